@@ -1,0 +1,323 @@
+//! The uniform grid with 3D-DDA traversal (Amanatides & Woo 1987).
+//!
+//! Mapping onto the computation model: the grid itself is 1 generic node
+//! (N_G = 1), each cell is an elementary node, empty or not (N_E = cells,
+//! N_EE = empty cells), and N_ER counts the object references of all cells
+//! (an object is referenced by every cell its bounding box overlaps). A
+//! query makes one traversal step into the grid node, then one per cell it
+//! visits, in ray order, until the closest hit found lies inside the current
+//! cell. With mailboxing an object already tested by this query is not
+//! tested again (it would give the same answer), so r_ITM drops; the report
+//! states whether it is on.
+//!
+//! Resolution: the usual heuristic of about `resolution` cells per object
+//! (default 1, Havran & Sixta's choice for the SPD scenes), distributed over
+//! the axes in proportion to the scene box; or explicit `dims=XxYxZ`.
+
+use glam::{IVec3, UVec3, Vec3};
+
+use crate::error::{Error, Result};
+use crate::geometry::{Aabb, Hit, Ray, NO_HIT};
+use crate::scene::Scene;
+use crate::stats::{Ctx, Instrument, NodeKind, Sigma};
+
+use super::spec::Options;
+use super::{DynRsa, Rsa};
+
+/// At most this many cells, whatever is asked (the offsets alone take
+/// 4 bytes a cell).
+const MAX_CELLS: u64 = 1 << 27;
+
+pub struct Grid {
+    bounds: Aabb,
+    dims: UVec3,
+    cell: Vec3,
+    inv_cell: Vec3,
+    /// Cell `c`'s objects are `refs[offsets[c]..offsets[c + 1]]`.
+    offsets: Vec<u32>,
+    refs: Vec<u32>,
+    mailbox: bool,
+    density: f64,
+    empty_cells: u64,
+}
+
+pub fn build(scene: &Scene, opts: &Options) -> Result<Box<dyn DynRsa>> {
+    opts.expect_only("grid", &["resolution", "dims", "mailbox"])?;
+    let density = opts.positive("resolution", 1.0)?;
+    let mailbox = opts.flag("mailbox", true)?;
+    let dims = opts.get("dims").map(parse_dims).transpose()?;
+    Ok(Box::new(Grid::new(scene, density, dims, mailbox)?))
+}
+
+fn parse_dims(v: &str) -> Result<UVec3> {
+    let parts: Vec<&str> = v.split('x').collect();
+    let nums: Option<Vec<u32>> = parts.iter().map(|p| p.trim().parse().ok()).collect();
+    match nums {
+        Some(n) if n.len() == 3 && n.iter().all(|&x| x >= 1) => {
+            let cells = n.iter().map(|&x| x as u64).product::<u64>();
+            if cells > MAX_CELLS {
+                return Err(Error::invalid(format!(
+                    "option dims={v}: {cells} cells exceed the limit of {MAX_CELLS}"
+                )));
+            }
+            Ok(UVec3::new(n[0], n[1], n[2]))
+        }
+        _ => Err(Error::invalid(format!(
+            "option dims={v}: expected XxYxZ with three integers >= 1"
+        ))),
+    }
+}
+
+/// About `density * n` cells over `ext`, cubic as far as the box allows.
+fn heuristic_dims(ext: Vec3, n: usize, density: f64) -> UVec3 {
+    let target = (density * n.max(1) as f64).min(MAX_CELLS as f64);
+    let e = ext.as_dvec3();
+    let vol = e.x * e.y * e.z;
+    let per = (target / vol).cbrt();
+    let d = (e * per).round().max(glam::DVec3::ONE).min(glam::DVec3::splat(1024.0));
+    UVec3::new(d.x as u32, d.y as u32, d.z as u32)
+}
+
+impl Grid {
+    pub fn new(scene: &Scene, density: f64, dims: Option<UVec3>, mailbox: bool) -> Result<Grid> {
+        let prims = scene.primitives();
+        let mut bounds = scene.bounds();
+        if bounds.is_empty() {
+            bounds = Aabb::new(Vec3::ZERO, Vec3::ONE);
+        }
+        // Give flat scenes (a single polygon) some thickness, so every axis
+        // has cells of positive size.
+        let ext = bounds.extent();
+        let pad = (ext.max_element() * 1e-4).max(1e-6);
+        let ext = ext.max(Vec3::splat(pad * 2.0));
+        let center = bounds.center();
+        let bounds = Aabb::new(center - ext * 0.5, center + ext * 0.5);
+        let dims = dims.unwrap_or_else(|| heuristic_dims(ext, prims.len(), density));
+        let cell = ext / dims.as_vec3();
+        let inv_cell = cell.recip();
+        let ncells = (dims.x * dims.y * dims.z) as usize;
+
+        // Each object goes into every cell its box, widened by a small part
+        // of a cell, overlaps: a ray that grazes a cell corner in rounding is
+        // then still tested against it.
+        let range = |b: &Aabb| -> (UVec3, UVec3) {
+            let slack = cell * 1e-4;
+            let lo = ((b.lo - slack - bounds.lo) * inv_cell).floor();
+            let hi = ((b.hi + slack - bounds.lo) * inv_cell).floor();
+            let maxc = (dims - UVec3::ONE).as_vec3();
+            (
+                lo.clamp(Vec3::ZERO, maxc).as_uvec3(),
+                hi.clamp(Vec3::ZERO, maxc).as_uvec3(),
+            )
+        };
+        let index = |c: UVec3| (c.x + dims.x * (c.y + dims.y * c.z)) as usize;
+        let mut counts = vec![0u32; ncells + 1];
+        let boxes: Vec<Aabb> = prims.iter().map(|p| p.bounds()).collect();
+        let mut total: u64 = 0;
+        for b in &boxes {
+            let (lo, hi) = range(b);
+            total += ((hi - lo + UVec3::ONE).as_u64vec3()).element_product();
+            for z in lo.z..=hi.z {
+                for y in lo.y..=hi.y {
+                    for x in lo.x..=hi.x {
+                        counts[index(UVec3::new(x, y, z))] += 1;
+                    }
+                }
+            }
+        }
+        if total > u32::MAX as u64 {
+            return Err(Error::new(
+                crate::error::Status::ErrNoMemory,
+                format!("grid {dims} would hold {total} object references (limit {})", u32::MAX),
+            ));
+        }
+        let mut offsets = vec![0u32; ncells + 1];
+        for c in 0..ncells {
+            offsets[c + 1] = offsets[c] + counts[c];
+        }
+        let mut fill = offsets.clone();
+        let mut refs = vec![0u32; total as usize];
+        for (id, b) in boxes.iter().enumerate() {
+            let (lo, hi) = range(b);
+            for z in lo.z..=hi.z {
+                for y in lo.y..=hi.y {
+                    for x in lo.x..=hi.x {
+                        let c = index(UVec3::new(x, y, z));
+                        refs[fill[c] as usize] = id as u32;
+                        fill[c] += 1;
+                    }
+                }
+            }
+        }
+        let empty_cells = counts[..ncells].iter().filter(|&&n| n == 0).count() as u64;
+        Ok(Grid {
+            bounds,
+            dims,
+            cell,
+            inv_cell,
+            offsets,
+            refs,
+            mailbox,
+            density,
+            empty_cells,
+        })
+    }
+
+    fn objects(&self, c: IVec3) -> &[u32] {
+        let d = self.dims.as_ivec3();
+        let i = (c.x + d.x * (c.y + d.y * c.z)) as usize;
+        &self.refs[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// Walk the cells the ray crosses, in order, calling `visit(objects,
+    /// t_exit)`; stop when it returns true.
+    #[inline]
+    fn walk(&self, ray: &Ray, mut visit: impl FnMut(&[u32], f32) -> bool) {
+        let Some((t0, t1)) = self.bounds.clip(ray) else {
+            return;
+        };
+        let d = self.dims.as_ivec3();
+        let p = ray.at(t0);
+        let mut c = ((p - self.bounds.lo) * self.inv_cell)
+            .floor()
+            .as_ivec3()
+            .clamp(IVec3::ZERO, d - IVec3::ONE);
+        let step = IVec3::new(
+            if ray.dir.x >= 0.0 { 1 } else { -1 },
+            if ray.dir.y >= 0.0 { 1 } else { -1 },
+            if ray.dir.z >= 0.0 { 1 } else { -1 },
+        );
+        let inv = ray.dir.recip();
+        let ahead = step.max(IVec3::ZERO);
+        // Distance to the next boundary on each axis, recomputed from the
+        // cell index every time so that no error accumulates.
+        let next = |c: IVec3, axis: usize| -> f32 {
+            if ray.dir[axis] == 0.0 {
+                return f32::INFINITY;
+            }
+            let b = self.bounds.lo[axis] + (c[axis] + ahead[axis]) as f32 * self.cell[axis];
+            (b - ray.org[axis]) * inv[axis]
+        };
+        loop {
+            let tx = next(c, 0);
+            let ty = next(c, 1);
+            let tz = next(c, 2);
+            let (axis, t_exit) = if tx <= ty && tx <= tz {
+                (0, tx)
+            } else if ty <= tz {
+                (1, ty)
+            } else {
+                (2, tz)
+            };
+            if visit(self.objects(c), t_exit) || t_exit >= t1 {
+                return;
+            }
+            c[axis] += step[axis];
+            if c[axis] < 0 || c[axis] >= d[axis] {
+                return;
+            }
+        }
+    }
+}
+
+/// Objects already tested by this query: a small direct-mapped cache (a
+/// collision only costs a repeated test, never a wrong answer).
+struct Mailbox {
+    slots: [u32; 64],
+}
+
+impl Mailbox {
+    fn new() -> Self {
+        Mailbox { slots: [NO_HIT; 64] }
+    }
+    /// True when `id` was seen; records it otherwise.
+    #[inline]
+    fn seen(&mut self, id: u32) -> bool {
+        let s = &mut self.slots[(id & 63) as usize];
+        if *s == id {
+            true
+        } else {
+            *s = id;
+            false
+        }
+    }
+}
+
+fn node(objs: &[u32]) -> NodeKind {
+    if objs.is_empty() {
+        NodeKind::Empty
+    } else {
+        NodeKind::Elementary
+    }
+}
+
+impl Rsa for Grid {
+    fn closest<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> Option<Hit> {
+        ctx.step(NodeKind::Generic);
+        let mut r = *ray;
+        let mut best: Option<Hit> = None;
+        let mut mb = Mailbox::new();
+        self.walk(ray, |objs, t_exit| {
+            ctx.step(node(objs));
+            for &id in objs {
+                if self.mailbox && mb.seen(id) {
+                    continue;
+                }
+                if let Some(h) = ctx.test(id, &r) {
+                    r.tmax = h.t;
+                    best = Some(h);
+                }
+            }
+            best.is_some_and(|h| h.t <= t_exit)
+        });
+        best
+    }
+
+    fn occluded<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> bool {
+        ctx.step(NodeKind::Generic);
+        let mut mb = Mailbox::new();
+        let mut hit = false;
+        self.walk(ray, |objs, _| {
+            ctx.step(node(objs));
+            for &id in objs {
+                if self.mailbox && mb.seen(id) {
+                    continue;
+                }
+                if ctx.test(id, ray).is_some() {
+                    hit = true;
+                    return true;
+                }
+            }
+            false
+        });
+        hit
+    }
+
+    fn sigma(&self) -> Sigma {
+        Sigma {
+            n_g: 1,
+            n_e: (self.offsets.len() - 1) as u64,
+            n_ee: self.empty_cells,
+            n_er: self.refs.len() as u64,
+        }
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "grid:resolution={},dims={}x{}x{},mailbox={}",
+            self.density,
+            self.dims.x,
+            self.dims.y,
+            self.dims.z,
+            if self.mailbox { "on" } else { "off" }
+        )
+    }
+
+    fn details(&self) -> serde_json::Value {
+        serde_json::json!({
+            "dims": [self.dims.x, self.dims.y, self.dims.z],
+            "mailbox": self.mailbox,
+            "cells_per_object": self.density,
+        })
+    }
+}

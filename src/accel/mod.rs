@@ -1,0 +1,115 @@
+//! The ray shooting algorithms, one module each behind the [`Rsa`] trait,
+//! a registry by name, and [`Accel`]: a built RSA with its counters, clocks
+//! and run options, which is what the C ABI's `rsa_accel` holds.
+
+mod built;
+pub mod grid;
+pub mod naive;
+pub mod spec;
+
+use crate::error::{Error, Result, Status};
+use crate::geometry::{Hit, Ray};
+use crate::scene::Scene;
+use crate::stats::{Counting, Ctx, Instrument, NoCount, Sigma};
+
+pub use built::Accel;
+
+/// A data structure and its traversal. Both queries are generic over the
+/// instrument, so the counting and the non-counting traversals are the same
+/// code, monomorphised twice.
+pub trait Rsa: Send + Sync + 'static {
+    /// The closest hit in `(ray.tmin, ray.tmax)`.
+    fn closest<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> Option<Hit>;
+    /// Whether anything is hit in `(ray.tmin, ray.tmax)`; may stop at the
+    /// first hit found.
+    fn occluded<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> bool;
+    /// Sigma of the built structure.
+    fn sigma(&self) -> Sigma;
+    /// The name with the options in effect (defaults filled in), for the
+    /// report's `accel` field.
+    fn describe(&self) -> String;
+    /// Further facts of the structure for the JSON report.
+    fn details(&self) -> serde_json::Value {
+        serde_json::Value::Null
+    }
+}
+
+/// The object-safe face of [`Rsa`], with both instantiations.
+pub trait DynRsa: Send + Sync {
+    fn closest_counted(&self, ray: &Ray, ctx: &mut Ctx<'_, Counting>) -> Option<Hit>;
+    fn closest_fast(&self, ray: &Ray, ctx: &mut Ctx<'_, NoCount>) -> Option<Hit>;
+    fn occluded_counted(&self, ray: &Ray, ctx: &mut Ctx<'_, Counting>) -> bool;
+    fn occluded_fast(&self, ray: &Ray, ctx: &mut Ctx<'_, NoCount>) -> bool;
+    fn sigma(&self) -> Sigma;
+    fn describe(&self) -> String;
+    fn details(&self) -> serde_json::Value;
+}
+
+impl<T: Rsa> DynRsa for T {
+    fn closest_counted(&self, ray: &Ray, ctx: &mut Ctx<'_, Counting>) -> Option<Hit> {
+        self.closest(ray, ctx)
+    }
+    fn closest_fast(&self, ray: &Ray, ctx: &mut Ctx<'_, NoCount>) -> Option<Hit> {
+        self.closest(ray, ctx)
+    }
+    fn occluded_counted(&self, ray: &Ray, ctx: &mut Ctx<'_, Counting>) -> bool {
+        self.occluded(ray, ctx)
+    }
+    fn occluded_fast(&self, ray: &Ray, ctx: &mut Ctx<'_, NoCount>) -> bool {
+        self.occluded(ray, ctx)
+    }
+    fn sigma(&self) -> Sigma {
+        Rsa::sigma(self)
+    }
+    fn describe(&self) -> String {
+        Rsa::describe(self)
+    }
+    fn details(&self) -> serde_json::Value {
+        Rsa::details(self)
+    }
+}
+
+/// How to build one RSA from a scene and its options.
+pub struct Entry {
+    pub name: &'static str,
+    /// One line for `--help` listings.
+    pub about: &'static str,
+    pub build: fn(&Scene, &spec::Options) -> Result<Box<dyn DynRsa>>,
+}
+
+/// Every RSA `rsa_build` knows, in the order listed to users.
+pub fn registry() -> &'static [Entry] {
+    static ENTRIES: &[Entry] = &[
+        Entry {
+            name: "naive",
+            about: "reference: one elementary node holding every object",
+            build: naive::build,
+        },
+        Entry {
+            name: "grid",
+            about: "uniform grid with 3D-DDA traversal (resolution=CELLS_PER_OBJECT, dims=XxYxZ, mailbox=on|off)",
+            build: grid::build,
+        },
+    ];
+    ENTRIES
+}
+
+/// The RSA used when none is named: the fastest one there is.
+pub const DEFAULT: &str = "grid";
+
+pub fn names() -> Vec<&'static str> {
+    registry().iter().map(|e| e.name).collect()
+}
+
+/// Look an RSA up by name, with the error of API.md when there is none.
+pub fn find(name: &str) -> Result<&'static Entry> {
+    registry().iter().find(|e| e.name == name).ok_or_else(|| {
+        Error::new(
+            Status::ErrUnknownAccel,
+            format!(
+                "unknown accelerator '{name}' (known: {})",
+                names().join(", ")
+            ),
+        )
+    })
+}

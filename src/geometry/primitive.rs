@@ -1,0 +1,70 @@
+use std::sync::Arc;
+
+use super::cone::Cone;
+use super::polygon::Polygon;
+use super::sphere::Sphere;
+use super::triangle::Triangle;
+use super::user::UserGeometry;
+use super::{Aabb, Hit, Ray};
+
+/// One object of a scene. The variant decides the bounds and the test; the
+/// scene's ids index a `Vec<Primitive>`.
+#[derive(Clone)]
+pub enum Primitive {
+    Triangle(Triangle),
+    Sphere(Sphere),
+    Polygon(Arc<Polygon>),
+    Cone(Cone),
+    User(Arc<dyn UserGeometry>, u32),
+}
+
+impl std::fmt::Debug for Primitive {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Primitive::Triangle(t) => t.fmt(f),
+            Primitive::Sphere(s) => s.fmt(f),
+            Primitive::Polygon(p) => write!(f, "Polygon({:?})", p.vertices()),
+            Primitive::Cone(c) => c.fmt(f),
+            Primitive::User(_, i) => write!(f, "User(index {i})"),
+        }
+    }
+}
+
+impl Primitive {
+    pub fn bounds(&self) -> Aabb {
+        match self {
+            Primitive::Triangle(t) => t.bounds(),
+            Primitive::Sphere(s) => s.bounds(),
+            Primitive::Polygon(p) => p.bounds(),
+            Primitive::Cone(c) => c.bounds(),
+            Primitive::User(g, i) => g.bounds(*i),
+        }
+    }
+
+    /// The raw intersection test. Do not call it from an RSA: go through
+    /// [`crate::stats::Ctx::test`], which counts it.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        match self {
+            Primitive::Triangle(t) => t.intersect(ray),
+            Primitive::Sphere(s) => s.intersect(ray),
+            Primitive::Polygon(p) => p.intersect(ray),
+            Primitive::Cone(c) => c.intersect(ray),
+            Primitive::User(g, i) => {
+                let h = g.intersect(*i, ray)?;
+                // A callback's answer is trusted only inside the segment.
+                (h.t > ray.tmin && h.t < ray.tmax).then_some(h)
+            }
+        }
+    }
+
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Primitive::Triangle(_) => "triangle",
+            Primitive::Sphere(_) => "sphere",
+            Primitive::Polygon(_) => "polygon",
+            Primitive::Cone(_) => "cone",
+            Primitive::User(..) => "user",
+        }
+    }
+}

@@ -1,0 +1,146 @@
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+
+use thread_local::ThreadLocal;
+
+use super::Counting;
+
+/// The two kinds of ray shooting query.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QueryKind {
+    /// Closest hit (`rsa_shoot`).
+    Closest = 0,
+    /// Any hit (`rsa_occluded`).
+    Any = 1,
+}
+
+const FIELDS: usize = 7;
+const QUERIES: usize = 0;
+const HITS: usize = 1;
+const STEPS: usize = 2;
+const ELEM: usize = 3;
+const EMPTY: usize = 4;
+const SUCC: usize = 5;
+const FAIL: usize = 6;
+
+/// One thread's running totals. Only the owning thread writes, so a plain
+/// load and store (no locked read-modify-write) is exact; other threads
+/// only read when a report is made.
+#[derive(Default)]
+struct Slot {
+    by_kind: [[AtomicU64; FIELDS]; 2],
+    invalid: AtomicU64,
+    inside_ns: AtomicU64,
+}
+
+#[inline(always)]
+fn bump(a: &AtomicU64, by: u64) {
+    a.store(a.load(Relaxed) + by, Relaxed);
+}
+
+/// Per-thread counters of one accel, merged when reported.
+#[derive(Default)]
+pub struct ThreadCounters {
+    slots: ThreadLocal<Slot>,
+}
+
+impl ThreadCounters {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Add one finished query.
+    #[inline]
+    pub fn add_query(&self, kind: QueryKind, hit: bool, c: &Counting) {
+        let s = &self.slots.get_or_default().by_kind[kind as usize];
+        bump(&s[QUERIES], 1);
+        bump(&s[HITS], hit as u64);
+        bump(&s[STEPS], c.steps);
+        bump(&s[ELEM], c.elementary);
+        bump(&s[EMPTY], c.empty);
+        bump(&s[SUCC], c.succ);
+        bump(&s[FAIL], c.fail);
+    }
+
+    /// Add finished queries whose operations were not counted.
+    #[inline]
+    pub fn add_uncounted(&self, kind: QueryKind, queries: u64, hits: u64) {
+        let s = &self.slots.get_or_default().by_kind[kind as usize];
+        bump(&s[QUERIES], queries);
+        bump(&s[HITS], hits);
+    }
+
+    pub fn add_invalid(&self) {
+        bump(&self.slots.get_or_default().invalid, 1);
+    }
+
+    pub fn add_inside(&self, ns: u64) {
+        bump(&self.slots.get_or_default().inside_ns, ns);
+    }
+
+    /// The sum over all threads.
+    pub fn merged(&self) -> Totals {
+        let mut t = Totals::default();
+        for s in self.slots.iter() {
+            for (k, fields) in s.by_kind.iter().enumerate() {
+                let d = &mut t.by_kind[k];
+                d.queries += fields[QUERIES].load(Relaxed);
+                d.hits += fields[HITS].load(Relaxed);
+                d.steps += fields[STEPS].load(Relaxed);
+                d.elementary += fields[ELEM].load(Relaxed);
+                d.empty += fields[EMPTY].load(Relaxed);
+                d.succ += fields[SUCC].load(Relaxed);
+                d.fail += fields[FAIL].load(Relaxed);
+            }
+            t.invalid += s.invalid.load(Relaxed);
+            t.inside_ns += s.inside_ns.load(Relaxed);
+        }
+        t
+    }
+}
+
+/// Totals of one query kind.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct KindTotals {
+    pub queries: u64,
+    pub hits: u64,
+    pub steps: u64,
+    pub elementary: u64,
+    pub empty: u64,
+    pub succ: u64,
+    pub fail: u64,
+}
+
+impl KindTotals {
+    fn add(&self, o: &KindTotals) -> KindTotals {
+        KindTotals {
+            queries: self.queries + o.queries,
+            hits: self.hits + o.hits,
+            steps: self.steps + o.steps,
+            elementary: self.elementary + o.elementary,
+            empty: self.empty + o.empty,
+            succ: self.succ + o.succ,
+            fail: self.fail + o.fail,
+        }
+    }
+}
+
+/// Merged counters of an accel.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Totals {
+    pub by_kind: [KindTotals; 2],
+    pub invalid: u64,
+    pub inside_ns: u64,
+}
+
+impl Totals {
+    pub fn closest(&self) -> &KindTotals {
+        &self.by_kind[QueryKind::Closest as usize]
+    }
+    pub fn any(&self) -> &KindTotals {
+        &self.by_kind[QueryKind::Any as usize]
+    }
+    /// Both kinds together.
+    pub fn all(&self) -> KindTotals {
+        self.by_kind[0].add(&self.by_kind[1])
+    }
+}
