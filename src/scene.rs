@@ -173,6 +173,14 @@ impl Scene {
         Ok(first)
     }
 
+    /// Append `other`'s primitives after these, ids following on; returns
+    /// the id of the first. Nothing changes on failure.
+    pub fn append(&mut self, other: Scene) -> Result<u32> {
+        let first = self.next_id(other.prims.len())?;
+        self.prims.extend(other.prims);
+        Ok(first)
+    }
+
     /// A hash of the geometry (kinds, coordinates, ids), naming the scene in
     /// trace files: a trace recorded on another scene is refused.
     pub fn hash(&self) -> u64 {

@@ -99,10 +99,16 @@ impl Accel {
         match ray.invalid_reason() {
             None => Ok(()),
             Some(why) => {
-                self.counters.add_invalid();
+                self.counters.add_invalid(1);
                 Err(Error::invalid(why))
             }
         }
+    }
+
+    /// Count `n` invalid queries that have no ray to check (a NULL ray or
+    /// hit pointer at the C ABI).
+    pub fn count_invalid(&self, n: u64) {
+        self.counters.add_invalid(n);
     }
 
     /// The closest hit, or `Err` for an invalid query (counted as such).

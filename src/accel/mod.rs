@@ -3,7 +3,10 @@
 //! and run options, which is what the C ABI's `rsa_accel` holds.
 
 mod built;
+pub mod bvh;
+pub mod embree;
 pub mod grid;
+pub mod kdtree;
 pub mod naive;
 pub mod spec;
 
@@ -89,6 +92,21 @@ pub fn registry() -> &'static [Entry] {
             name: "grid",
             about: "uniform grid with 3D-DDA traversal (resolution=CELLS_PER_OBJECT, dims=XxYxZ, mailbox=on|off)",
             build: grid::build,
+        },
+        Entry {
+            name: "bvh",
+            about: "wide SIMD BVH, binned SAH, packed watertight triangles (width=8|4, leaf_size=, bins=, threads=N, simd=auto|avx512|avx2|sse2|scalar)",
+            build: bvh::build,
+        },
+        Entry {
+            name: "kdtree",
+            about: "SAH kd-tree with split clipping, O(N log N) build (c_ts=, c_it=, empty_bonus=, max_depth=, leaf_size=, mailbox=on|off)",
+            build: kdtree::build,
+        },
+        Entry {
+            name: "embree",
+            about: "reference: Debian's Embree 3 (libembree3.so.3, loaded at run time); Sigma and traversal steps unknown (geometry=native|user, quality=low|medium|high, robust=on|off, threads=N)",
+            build: embree::build,
         },
     ];
     ENTRIES

@@ -1,2 +1,40 @@
 //! The C ABI (API.md): handles, status codes, the last error, and a panic
-//! boundary at every entry. No algorithm lives here.
+//! boundary at every entry. No algorithm lives here: every function checks
+//! and converts its arguments and forwards to the Rust API.
+//!
+//! - [`boundary`]: the `entry!` panic boundary and the per-thread last error;
+//! - [`handle`]: opaque handles with magic tags, and the checked casts of
+//!   every pointer from C;
+//! - [`types`]: the C types (`rsa_status`, `rsa_ray`, `rsa_output`, ...);
+//! - one file per section of API.md: [`version`], [`scene`] (with the user
+//!   geometry callbacks of [`user`]), [`accel`], [`report`]; [`registry`]
+//!   keeps the accels whose report is written again at exit.
+//!
+//! `include/rsa.h` is generated from these files by cbindgen
+//! (`cbindgen.toml`; `tests/header.rs` checks it is fresh).
+
+mod boundary;
+mod handle;
+mod registry;
+mod user;
+
+pub mod types;
+
+pub mod version;
+
+pub mod scene;
+
+pub mod accel;
+
+pub mod report;
+
+pub use accel::*;
+pub use report::*;
+pub use scene::*;
+pub use types::*;
+pub use version::*;
+
+// The Embree binding lives here with the crate's other `unsafe` code, but is
+// no part of the C ABI: kept out of `include/rsa.h`.
+/// cbindgen:ignore
+pub mod embree;

@@ -47,7 +47,9 @@ pub fn to_scene(nff: &NffScene) -> Result<Scene> {
 }
 
 /// A scene by file path, or by built-in name (`balls4`, `teapot12`, ...)
-/// when no such file exists.
+/// when no such file exists. A built-in scene goes through NFF text first,
+/// so it has the six significant digits of the SPD's files and gives the
+/// same answers as the file would.
 pub fn load(name_or_path: &str) -> Result<NffScene> {
     let path = Path::new(name_or_path);
     if path.exists() {
@@ -60,7 +62,12 @@ pub fn load(name_or_path: &str) -> Result<NffScene> {
         });
     }
     match super::generate::builtin(name_or_path) {
-        Some(Ok(scene)) => Ok(scene),
+        Some(Ok(scene)) => super::nff::parse(&super::nff::write(&scene)).map_err(|e| {
+            Error::new(
+                Status::ErrInternal,
+                format!("built-in scene '{name_or_path}' does not read back: {e}"),
+            )
+        }),
         Some(Err(e)) => Err(Error::invalid(e)),
         None => Err(Error::new(
             Status::ErrIo,

@@ -3,6 +3,9 @@
 //!
 //! Everything here works on [`nff::NffScene`], the scene description with its
 //! view, lights and materials; [`crate::scene::Scene`] is only the geometry
-//! that an RSA is built over (see `nff::NffScene::to_scene`).
+//! that an RSA is built over (see [`load::to_scene`]).
 
 pub mod nff;
+pub mod generate;
+pub mod tracer;
+pub mod load;

@@ -69,8 +69,8 @@ impl ThreadCounters {
         bump(&s[HITS], hits);
     }
 
-    pub fn add_invalid(&self) {
-        bump(&self.slots.get_or_default().invalid, 1);
+    pub fn add_invalid(&self, n: u64) {
+        bump(&self.slots.get_or_default().invalid, n);
     }
 
     pub fn add_inside(&self, ns: u64) {

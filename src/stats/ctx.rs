@@ -117,4 +117,28 @@ impl<'a, I: Instrument> Ctx<'a, I> {
             h
         })
     }
+
+    /// A packed (SIMD) test of `lanes` objects at once: `f` performs it and
+    /// returns the mask of the lanes that found an intersection. Each lane
+    /// is one logical test, counted once (`popcount(mask)` successes,
+    /// `lanes - popcount(mask)` failures); the whole pack is performed K
+    /// times, the repetitions through `black_box` like [`Ctx::test`]'s.
+    /// `f` must give the same answer every time it is called.
+    #[inline(always)]
+    pub fn test_packed<F: FnMut() -> u32>(&mut self, lanes: u32, mut f: F) -> u32 {
+        let mask = f();
+        for _ in 1..self.k {
+            black_box(black_box(&mut f)());
+        }
+        if I::COUNTING {
+            let hits = mask.count_ones();
+            for _ in 0..hits {
+                self.inst.test(true);
+            }
+            for _ in hits..lanes {
+                self.inst.test(false);
+            }
+        }
+        mask
+    }
 }

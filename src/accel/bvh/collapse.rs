@@ -1,0 +1,180 @@
+//! From the binary BVH to the wide one: each wide node takes a binary
+//! node's children and keeps opening the child of largest surface area
+//! (the one most rays enter) until it has `W` children or only leaves are
+//! left (Wald et al. 2008, "Getting rid of packets"; Embree does the same
+//! while building). Leaves are packed into blocks of four in the order the
+//! nodes are written (depth first), so a subtree's data lies together.
+
+use crate::error::{Error, Result, Status};
+use crate::geometry::Primitive;
+
+use super::build::{BNode, PrimRef};
+use super::node::{Block, NodeRef, WideNode, LANES, OTHER};
+use super::sah::SahCost;
+
+/// The wide BVH and the facts of it that the report needs.
+pub struct Wide<const W: usize> {
+    pub nodes: Vec<WideNode<W>>,
+    pub blocks: Vec<Block>,
+    pub root: NodeRef,
+    /// Wide nodes on the longest root-to-leaf path (0 when the root is a
+    /// leaf).
+    pub depth: u32,
+    pub leaves: u64,
+    /// Object references in all leaves (N_ER).
+    pub refs: u64,
+    /// Triangle blocks and the lanes they use.
+    pub tri_blocks: u64,
+    pub tri_lanes: u64,
+    /// SAH cost of the wide hierarchy, relative to the root box.
+    pub sah: f64,
+}
+
+struct Collapser<'a, const W: usize> {
+    bnodes: &'a [BNode],
+    refs: &'a [PrimRef],
+    prims: &'a [Primitive],
+    cost: SahCost,
+    out: Wide<W>,
+}
+
+pub fn collapse<const W: usize>(
+    bnodes: &[BNode],
+    refs: &[PrimRef],
+    prims: &[Primitive],
+    cost: SahCost,
+) -> Result<Wide<W>> {
+    let mut c = Collapser {
+        bnodes,
+        refs,
+        prims,
+        cost,
+        out: Wide {
+            nodes: Vec::with_capacity(refs.len() / (2 * W) + 1),
+            blocks: Vec::with_capacity(refs.len() / 3 + 1),
+            root: NodeRef::NONE,
+            depth: 0,
+            leaves: 0,
+            refs: 0,
+            tri_blocks: 0,
+            tri_lanes: 0,
+            sah: 0.0,
+        },
+    };
+    let root_area = bnodes[0].area().max(f32::MIN_POSITIVE) as f64;
+    let (root, depth, sah) = c.subtree(0)?;
+    c.out.root = root;
+    c.out.depth = depth;
+    c.out.sah = sah / root_area;
+    Ok(c.out)
+}
+
+impl<const W: usize> Collapser<'_, W> {
+    fn right(&self, i: usize) -> usize {
+        self.bnodes[i].index as usize
+    }
+
+    /// Writes binary node `i`'s subtree; returns its reference, its wide
+    /// depth and its SAH cost (unnormalised areas).
+    fn subtree(&mut self, i: usize) -> Result<(NodeRef, u32, f64)> {
+        let bn = self.bnodes[i];
+        if bn.is_leaf() {
+            let r = self.leaf(&bn)?;
+            let (tris, others) = self.kinds(&bn);
+            return Ok((r, 0, bn.area() as f64 * self.cost.leaf(tris, others) as f64));
+        }
+        let mut kids = [0usize; W];
+        kids[0] = i + 1;
+        kids[1] = self.right(i);
+        let mut len = 2;
+        while len < W {
+            let mut open = None;
+            let mut area = f32::NEG_INFINITY;
+            for (slot, &k) in kids[..len].iter().enumerate() {
+                let b = &self.bnodes[k];
+                if !b.is_leaf() && b.area() > area {
+                    area = b.area();
+                    open = Some(slot);
+                }
+            }
+            let Some(slot) = open else { break };
+            let k = kids[slot];
+            kids[slot] = k + 1;
+            kids[len] = self.right(k);
+            len += 1;
+        }
+        let kids = &kids[..len];
+        let index = self.out.nodes.len();
+        if index as u32 >= NodeRef::MAX_START {
+            return Err(Error::new(
+                Status::ErrNoMemory,
+                format!("bvh: more than {} wide nodes", NodeRef::MAX_START),
+            ));
+        }
+        self.out.nodes.push(WideNode::empty());
+        let mut depth = 0;
+        let mut sah = bn.area() as f64 * self.cost.node as f64;
+        for (slot, &k) in kids.iter().enumerate() {
+            let (r, d, s) = self.subtree(k)?;
+            depth = depth.max(d);
+            sah += s;
+            let b = self.bnodes[k].aabb();
+            self.out.nodes[index].set(slot, &b, r);
+        }
+        Ok((NodeRef::inner(index as u32), depth + 1, sah))
+    }
+
+    fn kinds(&self, bn: &BNode) -> (u32, u32) {
+        let rs = &self.refs[bn.index as usize..(bn.index + bn.count) as usize];
+        let others = rs.iter().filter(|r| r.id & OTHER != 0).count() as u32;
+        (bn.count - others, others)
+    }
+
+    fn leaf(&mut self, bn: &BNode) -> Result<NodeRef> {
+        let rs = &self.refs[bn.index as usize..(bn.index + bn.count) as usize];
+        let start = self.out.blocks.len();
+        let mut tris = Vec::with_capacity(LANES);
+        let mut others = Vec::with_capacity(LANES);
+        for r in rs {
+            if r.id & OTHER != 0 {
+                continue;
+            }
+            let Primitive::Triangle(t) = &self.prims[r.id as usize] else {
+                unreachable!("a reference without OTHER is a triangle")
+            };
+            tris.push((r.id, t.v));
+            if tris.len() == LANES {
+                self.out.blocks.push(Block::triangles(&tris));
+                self.out.tri_lanes += LANES as u64;
+                self.out.tri_blocks += 1;
+                tris.clear();
+            }
+        }
+        if !tris.is_empty() {
+            self.out.blocks.push(Block::triangles(&tris));
+            self.out.tri_lanes += tris.len() as u64;
+            self.out.tri_blocks += 1;
+        }
+        for r in rs.iter().filter(|r| r.id & OTHER != 0) {
+            others.push(r.id & !OTHER);
+            if others.len() == LANES {
+                self.out.blocks.push(Block::others(&others));
+                others.clear();
+            }
+        }
+        if !others.is_empty() {
+            self.out.blocks.push(Block::others(&others));
+        }
+        let count = self.out.blocks.len() - start;
+        if start + count > NodeRef::MAX_START as usize + 1 {
+            return Err(Error::new(
+                Status::ErrNoMemory,
+                format!("bvh: more than {} leaf blocks", NodeRef::MAX_START as u64 + 1),
+            ));
+        }
+        assert!(count >= 1 && count as u32 <= NodeRef::MAX_BLOCKS);
+        self.out.leaves += 1;
+        self.out.refs += rs.len() as u64;
+        Ok(NodeRef::leaf(start as u32, count as u32))
+    }
+}

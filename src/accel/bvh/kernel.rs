@@ -1,0 +1,531 @@
+//! The SIMD kernels: the box test of all children of a wide node at once,
+//! and the packed watertight triangle test of a block of four. One kernel
+//! per instruction set, chosen at run time from what the CPU has
+//! (AVX-512, AVX2, SSE2; the scalar one everywhere else), and a whole
+//! query runs inside one function compiled for that instruction set
+//! ([`Detected::query`]), so that every kernel call inlines into the
+//! traversal. For that the kernels are `#[inline(always)]` and use no
+//! closures (a closure outside a `#[target_feature]` function does not
+//! get its features, and the intrinsics inside it would stay calls).
+//!
+//! Box test: the slab test with the near and far planes picked once per ray
+//! by the signs of its direction, so that an empty slot (+inf, -inf) is
+//! never entered, `(plane - org) * inv` (no fused form, whose cancellation
+//! error is unbounded), and the far distance widened by a few ulps so that
+//! rounding never loses a box the ray touches. A direction component that
+//! is zero (or nearly) gets a large finite inverse: no NaN ever appears.
+//!
+//! Triangle test: the same floating-point operations, in the same order, as
+//! `geometry::triangle::Triangle::intersect` (Woop, Benthin and Wald's
+//! watertight test) on four lanes, so the answers are bit-identical; a lane
+//! whose edge functions include an exact zero (the ray through an edge or
+//! vertex) is decided by that scalar test itself, in double precision, as
+//! the library always does.
+//!
+//! `unsafe` is in this file only: calling a function compiled for an
+//! instruction set (sound because the kernel's token exists only after the
+//! set was detected) and the SIMD loads and stores (in bounds by the
+//! array types).
+
+use crate::geometry::triangle::Triangle;
+use crate::geometry::{Hit, Ray};
+use crate::stats::{Ctx, Instrument};
+
+use super::node::{Block, WideNode, LANES};
+use super::traverse::{queries, Tree};
+
+/// The far distance of a box is multiplied by this: a few ulps more than
+/// the error of `(plane - org) * inv` on both distances.
+const FAR_WIDEN: f32 = 1.0 + 1.0 / (1 << 20) as f32;
+
+/// A direction component below this in magnitude is treated as this (its
+/// inverse stays finite).
+const TINY_DIR: f32 = 1e-18;
+
+/// What both tests need of a ray, computed once per query.
+#[derive(Debug, Clone, Copy)]
+pub struct RayPre {
+    ray: Ray,
+    org: [f32; 3],
+    inv: [f32; 3],
+    /// Plane index (in `WideNode::planes`) of the near and far side of a
+    /// box on each axis.
+    near: [usize; 3],
+    far: [usize; 3],
+    /// The watertight test's axes (kx, ky, kz) and shear (sx, sy, sz).
+    k: [usize; 3],
+    shear: [f32; 3],
+}
+
+impl RayPre {
+    #[inline(always)]
+    pub fn new(ray: &Ray) -> RayPre {
+        let d = ray.dir;
+        let mut inv = [0.0; 3];
+        let mut near = [0; 3];
+        let mut far = [0; 3];
+        for a in 0..3 {
+            let da = if d[a].abs() < TINY_DIR {
+                TINY_DIR.copysign(d[a])
+            } else {
+                d[a]
+            };
+            inv[a] = 1.0 / da;
+            let neg = d[a].is_sign_negative() as usize;
+            near[a] = 2 * a + neg;
+            far[a] = 2 * a + 1 - neg;
+        }
+        // Exactly as Triangle::intersect chooses them.
+        let ad = d.abs();
+        let kz = if ad.x > ad.y {
+            if ad.x > ad.z {
+                0
+            } else {
+                2
+            }
+        } else if ad.y > ad.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let sz = 1.0 / d[kz];
+        RayPre {
+            ray: *ray,
+            org: ray.org.to_array(),
+            inv,
+            near,
+            far,
+            k: [kx, ky, kz],
+            shear: [d[kx] * sz, d[ky] * sz, sz],
+        }
+    }
+}
+
+/// A kernel: a zero-sized token of an instruction set that exists only
+/// once the set has been detected.
+pub trait Kernel: Copy {
+    /// Tests `ray` against the `W` child boxes of `n` within `(tmin,
+    /// tmax)`: the mask of the children entered, their entry distances in
+    /// `dist`.
+    fn boxes<const W: usize>(self, n: &WideNode<W>, r: &RayPre, tmax: f32, dist: &mut [f32; W])
+        -> u32;
+    /// The watertight test of the four lanes of triangle block `b` within
+    /// `(tmin, tmax)`: the mask of the lanes hit, their distances in `t`.
+    fn triangles(self, b: &Block, r: &RayPre, tmax: f32, t: &mut [f32; LANES]) -> u32;
+}
+
+/// The instruction sets there are kernels for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Simd {
+    Avx512,
+    Avx2,
+    Sse2,
+    Scalar,
+}
+
+impl Simd {
+    pub const ALL: [Simd; 4] = [Simd::Avx512, Simd::Avx2, Simd::Sse2, Simd::Scalar];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Simd::Avx512 => "avx512",
+            Simd::Avx2 => "avx2",
+            Simd::Sse2 => "sse2",
+            Simd::Scalar => "scalar",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Simd> {
+        Simd::ALL.into_iter().find(|k| k.name() == s)
+    }
+
+    /// Whether this CPU can run the kernel.
+    pub fn available(self) -> bool {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx512 => {
+                is_x86_feature_detected!("avx512f")
+                    && is_x86_feature_detected!("avx512vl")
+                    && Simd::Avx2.available()
+            }
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx2 => {
+                is_x86_feature_detected!("avx2")
+                    && is_x86_feature_detected!("avx")
+                    && is_x86_feature_detected!("fma")
+                    && is_x86_feature_detected!("bmi1")
+                    && is_x86_feature_detected!("bmi2")
+                    && is_x86_feature_detected!("lzcnt")
+                    && is_x86_feature_detected!("popcnt")
+            }
+            #[cfg(target_arch = "x86_64")]
+            Simd::Sse2 => true,
+            Simd::Scalar => true,
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The best kernel this CPU has.
+    pub fn best() -> Simd {
+        Simd::ALL.into_iter().find(|k| k.available()).unwrap_or(Simd::Scalar)
+    }
+
+}
+
+/// A kernel this CPU was found to have: the only way to run one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Detected(Simd);
+
+impl Detected {
+    pub fn new(simd: Simd) -> Option<Detected> {
+        simd.available().then_some(Detected(simd))
+    }
+
+    pub fn simd(self) -> Simd {
+        self.0
+    }
+
+    /// The closest hit (with `ANY`, whether there is one: `Some` of a
+    /// placeholder), by the traversal compiled for this kernel.
+    #[inline(always)]
+    pub fn query<I: Instrument, const W: usize, const S: usize, const ANY: bool>(
+        self,
+        tree: &Tree<W>,
+        ray: &Ray,
+        ctx: &mut Ctx<'_, I>,
+    ) -> Option<Hit> {
+        match self.0 {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: a `Detected` holds `Avx512` only if AVX-512F/VL and
+            // the AVX2 set were detected.
+            Simd::Avx512 => unsafe { x86::query_avx512::<I, W, S, ANY>(tree, ray, ctx) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: a `Detected` holds `Avx2` only if AVX2, AVX, FMA,
+            // BMI1/2, LZCNT and POPCNT were detected.
+            Simd::Avx2 => unsafe { x86::query_avx2::<I, W, S, ANY>(tree, ray, ctx) },
+            #[cfg(target_arch = "x86_64")]
+            Simd::Sse2 => x86::query_sse2::<I, W, S, ANY>(tree, ray, ctx),
+            _ => query_scalar::<I, W, S, ANY>(tree, ray, ctx),
+        }
+    }
+}
+
+queries!(query_scalar, Scalar);
+
+/// The portable kernel: plain loops, the reference the SIMD ones are
+/// checked against.
+#[derive(Debug, Clone, Copy)]
+pub struct Scalar;
+
+impl Kernel for Scalar {
+    #[inline(always)]
+    fn boxes<const W: usize>(
+        self,
+        n: &WideNode<W>,
+        r: &RayPre,
+        tmax: f32,
+        dist: &mut [f32; W],
+    ) -> u32 {
+        let mut mask = 0;
+        for (i, d) in dist.iter_mut().enumerate() {
+            let t = |plane: usize, a: usize| (n.planes[plane][i] - r.org[a]) * r.inv[a];
+            let tn = t(r.near[0], 0).max(t(r.near[1], 1)).max(t(r.near[2], 2)).max(r.ray.tmin);
+            let tf = (t(r.far[0], 0).min(t(r.far[1], 1)).min(t(r.far[2], 2)) * FAR_WIDEN).min(tmax);
+            *d = tn;
+            mask |= ((tn <= tf) as u32) << i;
+        }
+        mask
+    }
+
+    #[inline(always)]
+    fn triangles(self, b: &Block, r: &RayPre, tmax: f32, t: &mut [f32; LANES]) -> u32 {
+        let mut mask = 0;
+        let ray = Ray { tmax, ..r.ray };
+        for (lane, tl) in t.iter_mut().enumerate() {
+            if let Some(h) = (Triangle { v: b.vertices(lane) }).intersect(&ray) {
+                *tl = h.t;
+                mask |= 1 << lane;
+            }
+        }
+        mask
+    }
+}
+
+/// Asks for the cache lines of `bytes` bytes from `p` (a hint: it never
+/// faults, whatever the address).
+#[inline(always)]
+pub fn prefetch<T>(p: *const T, bytes: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = p.cast::<i8>();
+        let mut off = 0;
+        while off < bytes {
+            // SAFETY: a prefetch is only a hint and cannot fault, so any
+            // address will do; SSE is part of x86-64.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(off)) };
+            off += 64;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (p, bytes);
+}
+
+/// The lanes of `zero` (edge functions with an exact zero), decided by
+/// the library's scalar test, which goes to double precision there.
+#[cold]
+#[inline(never)]
+fn edge_lanes(b: &Block, r: &RayPre, tmax: f32, zero: u32, t: &mut [f32; LANES]) -> u32 {
+    let ray = Ray { tmax, ..r.ray };
+    let mut mask = 0;
+    for (lane, tl) in t.iter_mut().enumerate() {
+        if zero & (1 << lane) != 0 {
+            if let Some(h) = (Triangle { v: b.vertices(lane) }).intersect(&ray) {
+                *tl = h.t;
+                mask |= 1 << lane;
+            }
+        }
+    }
+    mask
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use std::arch::x86_64::*;
+
+    use super::{edge_lanes, Kernel, RayPre, FAR_WIDEN};
+    use crate::accel::bvh::node::{Block, WideNode, LANES};
+    use crate::accel::bvh::traverse::queries;
+
+    #[derive(Debug, Clone, Copy)]
+    pub struct Sse2(());
+    #[derive(Debug, Clone, Copy)]
+    pub struct Avx2(());
+    #[derive(Debug, Clone, Copy)]
+    pub struct Avx512(());
+
+    queries!(
+        #[target_feature(enable = "avx512f,avx512vl,avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt")]
+        query_avx512,
+        Avx512(())
+    );
+    queries!(
+        #[target_feature(enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt")]
+        query_avx2,
+        Avx2(())
+    );
+    queries!(query_sse2, Sse2(()));
+
+    /// `(plane - org) * inv` for the 4 (`_mm`) or 8 (`_mm256`) floats of
+    /// one plane.
+    macro_rules! slab {
+        (4, $p:expr, $stride:expr, $plane:expr, $r:expr, $a:expr) => {
+            _mm_mul_ps(
+                _mm_sub_ps(_mm_loadu_ps($p.add($plane * $stride)), _mm_set1_ps($r.org[$a])),
+                _mm_set1_ps($r.inv[$a]),
+            )
+        };
+        (8, $p:expr, $plane:expr, $r:expr, $a:expr) => {
+            _mm256_mul_ps(
+                _mm256_sub_ps(_mm256_loadu_ps($p.add($plane * 8)), _mm256_set1_ps($r.org[$a])),
+                _mm256_set1_ps($r.inv[$a]),
+            )
+        };
+    }
+
+    /// The box test of four children with SSE: planes of 4 floats at
+    /// `p + plane * stride`, distances to `dist`.
+    ///
+    /// # Safety
+    /// `p + plane * stride` must hold 4 floats for planes 0..6 and `dist`
+    /// room for 4 (SSE2 is part of x86-64).
+    #[inline(always)]
+    unsafe fn box4_sse(p: *const f32, stride: usize, r: &RayPre, tmax: f32, dist: *mut f32) -> u32 {
+        let tn = _mm_max_ps(
+            _mm_max_ps(slab!(4, p, stride, r.near[0], r, 0), slab!(4, p, stride, r.near[1], r, 1)),
+            _mm_max_ps(slab!(4, p, stride, r.near[2], r, 2), _mm_set1_ps(r.ray.tmin)),
+        );
+        let far = _mm_min_ps(
+            _mm_min_ps(slab!(4, p, stride, r.far[0], r, 0), slab!(4, p, stride, r.far[1], r, 1)),
+            slab!(4, p, stride, r.far[2], r, 2),
+        );
+        let tf = _mm_min_ps(_mm_mul_ps(far, _mm_set1_ps(FAR_WIDEN)), _mm_set1_ps(tmax));
+        _mm_storeu_ps(dist, tn);
+        _mm_movemask_ps(_mm_cmple_ps(tn, tf)) as u32
+    }
+
+    /// The box test of `W` children four at a time with SSE.
+    #[inline(always)]
+    fn boxes_sse<const W: usize>(n: &WideNode<W>, r: &RayPre, tmax: f32, dist: &mut [f32; W]) -> u32 {
+        const { assert!(W % 4 == 0) };
+        let p = n.planes.as_ptr().cast::<f32>();
+        let mut mask = 0;
+        let mut q = 0;
+        while q < W {
+            // SAFETY: `planes` is 6 rows of W floats (so rows are W apart)
+            // and `dist` W floats, with `q + 4 <= W`; the plane indices of
+            // a `RayPre` are below 6.
+            mask |= unsafe { box4_sse(p.add(q), W, r, tmax, dist.as_mut_ptr().add(q)) } << q;
+            q += 4;
+        }
+        mask
+    }
+
+    /// The box test of eight children with AVX: the distances, and the
+    /// comparison `tn <= tf` whose sign bits are the mask.
+    ///
+    /// # Safety
+    /// Only for kernels whose tokens exist after AVX was detected; `p`
+    /// must hold the 6 planes of 8 floats and `dist` room for 8.
+    #[inline(always)]
+    unsafe fn box8_avx(p: *const f32, r: &RayPre, tmax: f32, dist: *mut f32) -> (__m256, __m256) {
+        let tn = _mm256_max_ps(
+            _mm256_max_ps(slab!(8, p, r.near[0], r, 0), slab!(8, p, r.near[1], r, 1)),
+            _mm256_max_ps(slab!(8, p, r.near[2], r, 2), _mm256_set1_ps(r.ray.tmin)),
+        );
+        let far = _mm256_min_ps(
+            _mm256_min_ps(slab!(8, p, r.far[0], r, 0), slab!(8, p, r.far[1], r, 1)),
+            slab!(8, p, r.far[2], r, 2),
+        );
+        let tf = _mm256_min_ps(_mm256_mul_ps(far, _mm256_set1_ps(FAR_WIDEN)), _mm256_set1_ps(tmax));
+        _mm256_storeu_ps(dist, tn);
+        (tn, tf)
+    }
+
+    /// The watertight test of a block's four lanes with SSE: the same
+    /// operations as `Triangle::intersect`, in the same order.
+    #[inline(always)]
+    fn triangles_sse(b: &Block, r: &RayPre, tmax: f32, t: &mut [f32; LANES]) -> u32 {
+        let [kx, ky, kz] = r.k;
+        let v = &b.v;
+        // SAFETY: SSE2 is part of x86-64; every load reads one row of 4
+        // floats of the block, the store writes the 4 floats of `t`.
+        let (mut mask, zero) = unsafe {
+            let (ox, oy, oz) = (
+                _mm_set1_ps(r.org[kx]),
+                _mm_set1_ps(r.org[ky]),
+                _mm_set1_ps(r.org[kz]),
+            );
+            let (sx, sy, sz) = (
+                _mm_set1_ps(r.shear[0]),
+                _mm_set1_ps(r.shear[1]),
+                _mm_set1_ps(r.shear[2]),
+            );
+            let az = _mm_sub_ps(_mm_loadu_ps(v[0][kz].as_ptr()), oz);
+            let bz = _mm_sub_ps(_mm_loadu_ps(v[1][kz].as_ptr()), oz);
+            let cz = _mm_sub_ps(_mm_loadu_ps(v[2][kz].as_ptr()), oz);
+            let ax = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[0][kx].as_ptr()), ox), _mm_mul_ps(sx, az));
+            let ay = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[0][ky].as_ptr()), oy), _mm_mul_ps(sy, az));
+            let bx = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[1][kx].as_ptr()), ox), _mm_mul_ps(sx, bz));
+            let by = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[1][ky].as_ptr()), oy), _mm_mul_ps(sy, bz));
+            let cx = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[2][kx].as_ptr()), ox), _mm_mul_ps(sx, cz));
+            let cy = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[2][ky].as_ptr()), oy), _mm_mul_ps(sy, cz));
+            let u = _mm_sub_ps(_mm_mul_ps(cx, by), _mm_mul_ps(cy, bx));
+            let vv = _mm_sub_ps(_mm_mul_ps(ax, cy), _mm_mul_ps(ay, cx));
+            let w = _mm_sub_ps(_mm_mul_ps(bx, ay), _mm_mul_ps(by, ax));
+            let z = _mm_setzero_ps();
+            let zero = _mm_movemask_ps(_mm_or_ps(
+                _mm_or_ps(_mm_cmpeq_ps(u, z), _mm_cmpeq_ps(vv, z)),
+                _mm_cmpeq_ps(w, z),
+            )) as u32;
+            let neg = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(u, z), _mm_cmplt_ps(vv, z)), _mm_cmplt_ps(w, z));
+            let pos = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(u, z), _mm_cmpgt_ps(vv, z)), _mm_cmpgt_ps(w, z));
+            let inside = (_mm_movemask_ps(_mm_and_ps(neg, pos)) as u32 ^ 0xf) & !zero;
+            if inside == 0 {
+                (0, zero)
+            } else {
+                let det = _mm_add_ps(_mm_add_ps(u, vv), w);
+                let num = _mm_add_ps(
+                    _mm_add_ps(_mm_mul_ps(u, _mm_mul_ps(sz, az)), _mm_mul_ps(vv, _mm_mul_ps(sz, bz))),
+                    _mm_mul_ps(w, _mm_mul_ps(sz, cz)),
+                );
+                let tt = _mm_div_ps(num, det);
+                let ok = _mm_and_ps(
+                    _mm_and_ps(_mm_cmpneq_ps(det, z), _mm_cmpgt_ps(tt, _mm_set1_ps(r.ray.tmin))),
+                    _mm_cmplt_ps(tt, _mm_set1_ps(tmax)),
+                );
+                _mm_storeu_ps(t.as_mut_ptr(), tt);
+                (inside & _mm_movemask_ps(ok) as u32, zero)
+            }
+        };
+        if zero != 0 {
+            mask |= edge_lanes(b, r, tmax, zero, t);
+        }
+        mask
+    }
+
+    impl Kernel for Sse2 {
+        #[inline(always)]
+        fn boxes<const W: usize>(
+            self,
+            n: &WideNode<W>,
+            r: &RayPre,
+            tmax: f32,
+            dist: &mut [f32; W],
+        ) -> u32 {
+            boxes_sse(n, r, tmax, dist)
+        }
+        #[inline(always)]
+        fn triangles(self, b: &Block, r: &RayPre, tmax: f32, t: &mut [f32; LANES]) -> u32 {
+            triangles_sse(b, r, tmax, t)
+        }
+    }
+
+    impl Kernel for Avx2 {
+        #[inline(always)]
+        fn boxes<const W: usize>(
+            self,
+            n: &WideNode<W>,
+            r: &RayPre,
+            tmax: f32,
+            dist: &mut [f32; W],
+        ) -> u32 {
+            if W != 8 {
+                return boxes_sse(n, r, tmax, dist);
+            }
+            // SAFETY: an `Avx2` token exists only inside the functions
+            // compiled for AVX2, run after it was detected; with W == 8 the
+            // node has 6 planes of 8 floats and `dist` 8 floats.
+            unsafe {
+                let (tn, tf) = box8_avx(n.planes.as_ptr().cast(), r, tmax, dist.as_mut_ptr());
+                _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tn, tf)) as u32
+            }
+        }
+        #[inline(always)]
+        fn triangles(self, b: &Block, r: &RayPre, tmax: f32, t: &mut [f32; LANES]) -> u32 {
+            triangles_sse(b, r, tmax, t)
+        }
+    }
+
+    impl Kernel for Avx512 {
+        #[inline(always)]
+        fn boxes<const W: usize>(
+            self,
+            n: &WideNode<W>,
+            r: &RayPre,
+            tmax: f32,
+            dist: &mut [f32; W],
+        ) -> u32 {
+            if W != 8 {
+                return boxes_sse(n, r, tmax, dist);
+            }
+            // SAFETY: an `Avx512` token exists only inside the functions
+            // compiled for AVX-512F/VL, run after they were detected; with
+            // W == 8 the node has 6 planes of 8 floats and `dist` 8 floats.
+            unsafe {
+                let (tn, tf) = box8_avx(n.planes.as_ptr().cast(), r, tmax, dist.as_mut_ptr());
+                _mm256_cmp_ps_mask::<_CMP_LE_OQ>(tn, tf) as u32
+            }
+        }
+        #[inline(always)]
+        fn triangles(self, b: &Block, r: &RayPre, tmax: f32, t: &mut [f32; LANES]) -> u32 {
+            triangles_sse(b, r, tmax, t)
+        }
+    }
+}

@@ -1,0 +1,375 @@
+//! The wide SIMD bounding volume hierarchy: a binned SAH binary BVH
+//! collapsed into nodes of 8 (or 4) children whose boxes are tested all at
+//! once, with triangles packed four to a block and tested at once by the
+//! vectorised watertight test, ordered traversal and kernels chosen at run
+//! time from the CPU (AVX-512, AVX2, SSE2, scalar). It is the library's
+//! answer to Embree's BVH8 with triangle4 leaves.
+//!
+//! Mapping onto the computation model: every wide node is one generic node
+//! (N_G = wide nodes, however many children it has), every leaf one
+//! elementary node (N_E = leaves). A BVH has no empty leaves (N_EE = 0;
+//! only the empty scene has its one empty elementary node, as `naive`).
+//! N_ER = object references in all leaves, which is N_OBJ: every object is
+//! in exactly one leaf (no spatial splits). A query makes one traversal
+//! step per wide node it visits and one per leaf; each lane of a triangle
+//! block tested is one intersection test (through `Ctx::test_packed`,
+//! succeeded or failed, repeated K times with its block), each other
+//! object (sphere, cone, polygon, user object) one `Ctx::test`.
+//!
+//! Options (`bvh:key=value,...`), with their defaults and why:
+//!
+//! - `width=8` (or 4): children per node. 8 fills one AVX register per
+//!   plane and halves the depth; 4 is the SSE width, for comparison.
+//! - `leaf_size=8` (1..=32): the most objects a leaf may hold; the SAH
+//!   decides below it. Two blocks of four triangles, as Embree's leaves.
+//! - `bins=16` (2..=32): SAH bins per axis. More bins barely lower the
+//!   cost of the tree and slow the build.
+//! - `threads=N` (default: all cores): threads of the build; `threads=1`
+//!   builds on the calling thread alone. Queries are never threaded here:
+//!   the application shoots from its own threads.
+//! - `simd=auto` (or avx512, avx2, sse2, scalar): the kernel; `auto` is the
+//!   best this CPU has. All give the same answers (the tests check it).
+//!
+//! The layout (`node`), the builder (`build`, with its costs in `sah`), the
+//! collapse to wide nodes (`collapse`), the kernels (`kernel`) and the
+//! traversal (`traverse`) are apart, in the manner of madmann91/bvh.
+
+mod build;
+mod collapse;
+mod kernel;
+mod node;
+mod sah;
+mod traverse;
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::geometry::{Hit, Primitive, Ray};
+use crate::scene::Scene;
+use crate::stats::{Ctx, Instrument, NodeKind, Sigma};
+
+use self::build::{Params, PrimRef};
+use self::kernel::Detected;
+pub use self::kernel::Simd;
+use self::node::{Block, WideNode, OTHER};
+use self::sah::SahCost;
+use self::traverse::Tree;
+
+use super::spec::Options;
+use super::{DynRsa, Rsa};
+
+/// Stack entries of the usual traversal, and of the one for deep trees.
+const STACK: usize = 128;
+const DEEP_STACK: usize = 1024;
+
+/// The build options, defaults filled in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    pub width: usize,
+    pub leaf_size: usize,
+    pub bins: usize,
+    pub threads: usize,
+    pub simd: Simd,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            width: 8,
+            leaf_size: 8,
+            bins: 16,
+            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            simd: Simd::best(),
+        }
+    }
+}
+
+pub fn build(scene: &Scene, opts: &Options) -> Result<Box<dyn DynRsa>> {
+    opts.expect_only("bvh", &["width", "leaf_size", "bins", "threads", "simd"])?;
+    let d = Config::default();
+    let width = int(opts, "width", d.width, 4, 8)?;
+    if width != 4 && width != 8 {
+        return Err(Error::invalid(format!("option width={width}: expected 4 or 8")));
+    }
+    let simd = match opts.get("simd") {
+        None | Some("auto") => d.simd,
+        Some(v) => {
+            let k = Simd::parse(v).ok_or_else(|| {
+                Error::invalid(format!(
+                    "option simd={v}: expected auto, avx512, avx2, sse2 or scalar"
+                ))
+            })?;
+            if !k.available() {
+                return Err(Error::new(
+                    crate::error::Status::ErrUnavailable,
+                    format!("option simd={v}: this CPU has no {v}"),
+                ));
+            }
+            k
+        }
+    };
+    let cfg = Config {
+        width,
+        leaf_size: int(opts, "leaf_size", d.leaf_size, 1, 32)?,
+        bins: int(opts, "bins", d.bins, 2, build::MAX_BINS)?,
+        threads: int(opts, "threads", d.threads, 1, 1024)?,
+        simd,
+    };
+    Ok(Box::new(Bvh::new(scene, cfg)?))
+}
+
+fn int(opts: &Options, key: &str, default: usize, lo: usize, hi: usize) -> Result<usize> {
+    match opts.get(key) {
+        None => Ok(default),
+        Some(v) => match v.parse::<usize>() {
+            Ok(x) if (lo..=hi).contains(&x) => Ok(x),
+            _ => Err(Error::invalid(format!(
+                "option {key}={v}: expected an integer from {lo} to {hi}"
+            ))),
+        },
+    }
+}
+
+enum Trees {
+    W4(Tree<4>),
+    W8(Tree<8>),
+}
+
+/// What the report says of the built hierarchy.
+#[derive(Debug, Clone, Copy, Default)]
+struct Facts {
+    nodes: u64,
+    leaves: u64,
+    refs: u64,
+    blocks: u64,
+    tri_blocks: u64,
+    tri_lanes: u64,
+    depth: u32,
+    sah: f64,
+    bytes: u64,
+    ms_refs: f64,
+    ms_binary: f64,
+    ms_collapse: f64,
+}
+
+pub struct Bvh {
+    /// `None` for the empty scene.
+    tree: Option<Trees>,
+    kernel: Detected,
+    deep: bool,
+    cfg: Config,
+    n_obj: usize,
+    facts: Facts,
+}
+
+impl Bvh {
+    pub fn new(scene: &Scene, cfg: Config) -> Result<Bvh> {
+        let kernel = Detected::new(cfg.simd).ok_or_else(|| {
+            Error::new(
+                crate::error::Status::ErrUnavailable,
+                format!("bvh: this CPU has no {}", cfg.simd.name()),
+            )
+        })?;
+        let prims = scene.primitives();
+        if prims.len() >= OTHER as usize {
+            return Err(Error::invalid(format!(
+                "bvh: {} objects; at most {} are supported",
+                prims.len(),
+                OTHER - 1
+            )));
+        }
+        let mut bvh = Bvh {
+            tree: None,
+            kernel,
+            deep: false,
+            cfg,
+            n_obj: prims.len(),
+            facts: Facts::default(),
+        };
+        if prims.is_empty() {
+            return Ok(bvh);
+        }
+        let work = || -> Result<(Trees, Facts)> {
+            match cfg.width {
+                4 => Self::build_tree::<4>(prims, &cfg).map(|(t, f)| (Trees::W4(t), f)),
+                _ => Self::build_tree::<8>(prims, &cfg).map(|(t, f)| (Trees::W8(t), f)),
+            }
+        };
+        let (tree, facts) = if cfg.threads > 1 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(cfg.threads)
+                .build()
+                .map_err(|e| Error::new(crate::error::Status::ErrInternal, e.to_string()))?;
+            pool.install(work)?
+        } else {
+            work()?
+        };
+        bvh.deep = (cfg.width - 1) * facts.depth as usize + 1 > STACK;
+        bvh.tree = Some(tree);
+        bvh.facts = facts;
+        Ok(bvh)
+    }
+
+    fn build_tree<const W: usize>(prims: &[Primitive], cfg: &Config) -> Result<(Tree<W>, Facts)> {
+        let parallel = cfg.threads > 1;
+        let t0 = Instant::now();
+        let prim_ref = |(i, p): (usize, &Primitive)| {
+            let b = p.bounds();
+            let other = if matches!(p, Primitive::Triangle(_)) { 0 } else { OTHER };
+            PrimRef {
+                lo: b.lo.into(),
+                hi: b.hi.into(),
+                id: i as u32 | other,
+            }
+        };
+        let mut refs: Vec<PrimRef> = if parallel {
+            prims.par_iter().enumerate().map(prim_ref).collect()
+        } else {
+            prims.iter().enumerate().map(prim_ref).collect()
+        };
+        let t1 = Instant::now();
+        let cost = SahCost::default();
+        let params = Params {
+            leaf_size: cfg.leaf_size,
+            bins: cfg.bins,
+            parallel,
+            cost,
+        };
+        let bnodes = build::build(&mut refs, &params);
+        let t2 = Instant::now();
+        let wide = collapse::collapse::<W>(&bnodes, &refs, prims, cost)?;
+        let t3 = Instant::now();
+        let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+        let facts = Facts {
+            nodes: wide.nodes.len() as u64,
+            leaves: wide.leaves,
+            refs: wide.refs,
+            blocks: wide.blocks.len() as u64,
+            tri_blocks: wide.tri_blocks,
+            tri_lanes: wide.tri_lanes,
+            depth: wide.depth,
+            sah: wide.sah,
+            bytes: (wide.nodes.len() * std::mem::size_of::<WideNode<W>>()
+                + wide.blocks.len() * std::mem::size_of::<Block>()) as u64,
+            ms_refs: ms(t0, t1),
+            ms_binary: ms(t1, t2),
+            ms_collapse: ms(t2, t3),
+        };
+        let tree = Tree {
+            nodes: wide.nodes,
+            blocks: wide.blocks,
+            root: wide.root,
+        };
+        Ok((tree, facts))
+    }
+
+    /// The kernel in use.
+    pub fn simd(&self) -> Simd {
+        self.kernel.simd()
+    }
+}
+
+impl Rsa for Bvh {
+    fn closest<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> Option<Hit> {
+        let k = self.kernel;
+        match (&self.tree, self.deep) {
+            (None, _) => {
+                ctx.step(NodeKind::Empty);
+                None
+            }
+            (Some(Trees::W8(tree)), false) => k.query::<I, 8, STACK, false>(tree, ray, ctx),
+            (Some(Trees::W8(tree)), true) => {
+                k.query::<I, 8, DEEP_STACK, false>(tree, ray, ctx)
+            }
+            (Some(Trees::W4(tree)), false) => k.query::<I, 4, STACK, false>(tree, ray, ctx),
+            (Some(Trees::W4(tree)), true) => {
+                k.query::<I, 4, DEEP_STACK, false>(tree, ray, ctx)
+            }
+        }
+    }
+
+    fn occluded<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> bool {
+        let k = self.kernel;
+        match (&self.tree, self.deep) {
+            (None, _) => {
+                ctx.step(NodeKind::Empty);
+                false
+            }
+            (Some(Trees::W8(tree)), false) => {
+                k.query::<I, 8, STACK, true>(tree, ray, ctx).is_some()
+            }
+            (Some(Trees::W8(tree)), true) => {
+                k.query::<I, 8, DEEP_STACK, true>(tree, ray, ctx).is_some()
+            }
+            (Some(Trees::W4(tree)), false) => {
+                k.query::<I, 4, STACK, true>(tree, ray, ctx).is_some()
+            }
+            (Some(Trees::W4(tree)), true) => {
+                k.query::<I, 4, DEEP_STACK, true>(tree, ray, ctx).is_some()
+            }
+        }
+    }
+
+    fn sigma(&self) -> Sigma {
+        if self.tree.is_none() {
+            return Sigma {
+                n_g: 0,
+                n_e: 1,
+                n_ee: 1,
+                n_er: 0,
+            };
+        }
+        Sigma {
+            n_g: self.facts.nodes,
+            n_e: self.facts.leaves,
+            n_ee: 0,
+            n_er: self.facts.refs,
+        }
+    }
+
+    fn describe(&self) -> String {
+        let c = &self.cfg;
+        format!(
+            "bvh:width={},leaf_size={},bins={},threads={},simd={}",
+            c.width,
+            c.leaf_size,
+            c.bins,
+            c.threads,
+            c.simd.name()
+        )
+    }
+
+    fn details(&self) -> serde_json::Value {
+        let f = &self.facts;
+        let n = self.n_obj.max(1) as f64;
+        serde_json::json!({
+            "width": self.cfg.width,
+            "simd": self.kernel.simd().name(),
+            "sah_cost": f.sah,
+            "sah_constants": {
+                "node": SahCost::default().node,
+                "triangle_block": SahCost::default().pack,
+                "other_object": SahCost::default().prim,
+            },
+            "wide_nodes": f.nodes,
+            "leaves": f.leaves,
+            "depth": f.depth,
+            "blocks": f.blocks,
+            "triangle_blocks": f.tri_blocks,
+            "triangle_lane_fill": if f.tri_blocks > 0 {
+                f.tri_lanes as f64 / (4 * f.tri_blocks) as f64
+            } else {
+                0.0
+            },
+            "bytes": f.bytes,
+            "bytes_per_primitive": f.bytes as f64 / n,
+            "build_ms": {
+                "refs": f.ms_refs,
+                "binary_sah": f.ms_binary,
+                "collapse": f.ms_collapse,
+            },
+        })
+    }
+}

@@ -1,0 +1,292 @@
+//! A kd-tree built with the surface area heuristic (SAH), the RSA of the
+//! paper's Table 1.
+//!
+//! Mapping onto the computation model: interior nodes are generic nodes
+//! (N_G), leaves are elementary nodes (N_E), leaves without objects are
+//! empty elementary nodes (N_EE), and N_ER counts the references of all
+//! leaves: an object that straddles a split plane is referenced from both
+//! sides. A query visits the root (one traversal step, even when the ray
+//! misses the scene box), then every node it descends into or pops from the
+//! stack: each interior node is a `Generic` step, each leaf an `Elementary`
+//! or `Empty` one, and each object of a leaf is one counted test. A binary
+//! tree has N_E = N_G + 1.
+//!
+//! Modules, one job each: [`node`] the 8-byte node layout, [`cost`] the SAH
+//! constants, [`build`] the O(N log N) builder of Wald & Havran (2006),
+//! [`clip`] the split clipping of triangles and polygons ("perfect
+//! splits"), [`traverse`] the front-to-back stack traversal.
+//!
+//! # Options (`kdtree:key=value,...`)
+//!
+//! - `c_ts` (default 1) and `c_it` (default 1.5): the cost of a traversal
+//!   step and of an intersection test in the SAH. Only their ratio matters;
+//!   1 : 1.5 is close to Wald & Havran's 15 : 20 and to what our own profile
+//!   shows (a triangle test costs one to two steps; the SPD's spheres and
+//!   cones, tested in double precision, a little more). A higher `c_it`
+//!   gives deeper trees with fewer tests.
+//! - `empty_bonus` (default 0.2, in [0, 1)): the fraction of the cost taken
+//!   off a split that cuts off empty space (one child without objects and
+//!   with volume). 0.2 is Wald & Havran's `lambda = 0.8`; it makes the tree
+//!   wrap objects in empty leaves, which rays cross in one step.
+//! - `max_depth` (default `round(8 + 1.3 log2 N)`, at most [`MAX_DEPTH`]):
+//!   pbrt's rule, a little deeper than Havran's `1.2 log2 N + 2`, since the
+//!   cost model, not the depth, should end most branches.
+//! - `leaf_size` (default 1): a node holding at most this many objects
+//!   becomes a leaf without looking for a split; above it, only the cost
+//!   model decides. 1 keeps the tree from shrinking single objects'
+//!   leaves, which rarely pays; 0 leaves every decision to the cost model.
+//! - `mailbox` (default off): remember the objects tested during the query
+//!   and skip a second test of an object referenced from several leaves.
+//!   With split clipping few rays meet the same object twice, so the
+//!   bookkeeping costs about what it saves; it lowers r_ITM.
+//!
+//! The build also stops when a split would exceed its node's share of the
+//! reference budget, [`build::REF_FACTOR`] times N (see [`build`]), which
+//! bounds the memory of split clipping on pathological scenes.
+//!
+//! `details()` gives the SAH cost of the built tree (the cost per ray that
+//! crosses the scene box expected by the model), the depth reached and the
+//! leaf statistics.
+
+pub mod build;
+pub mod clip;
+pub mod cost;
+pub mod node;
+mod traverse;
+
+use crate::error::{Error, Result};
+use crate::geometry::{Aabb, Hit, Ray};
+use crate::scene::Scene;
+use crate::stats::{Ctx, Instrument, Sigma};
+
+use super::spec::Options;
+use super::{DynRsa, Rsa};
+
+use cost::Cost;
+use node::Node;
+
+/// The deepest tree allowed (the traversal's stack holds one entry a level).
+pub const MAX_DEPTH: u32 = 60;
+
+const KNOWN: [&str; 6] = ["c_ts", "c_it", "empty_bonus", "max_depth", "leaf_size", "mailbox"];
+
+/// The settings a tree was built with, defaults filled in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    pub cost: Cost,
+    pub max_depth: u32,
+    pub leaf_size: u32,
+    pub mailbox: bool,
+}
+
+impl Settings {
+    /// The defaults for a scene of `n` objects.
+    pub fn defaults(n: usize) -> Settings {
+        Settings {
+            cost: Cost::DEFAULT,
+            max_depth: default_depth(n),
+            leaf_size: 1,
+            mailbox: false,
+        }
+    }
+
+    /// The defaults with `opts` applied; unknown options are an error that
+    /// lists the known ones.
+    pub fn from_options(n: usize, opts: &Options) -> Result<Settings> {
+        opts.expect_only("kdtree", &KNOWN)?;
+        let d = Settings::defaults(n);
+        Ok(Settings {
+            cost: Cost {
+                c_ts: opts.positive("c_ts", d.cost.c_ts)?,
+                c_it: opts.positive("c_it", d.cost.c_it)?,
+                empty_bonus: fraction(opts, "empty_bonus", d.cost.empty_bonus)?,
+            },
+            max_depth: integer(opts, "max_depth", d.max_depth, MAX_DEPTH)?,
+            leaf_size: integer(opts, "leaf_size", d.leaf_size, u32::MAX >> 2)?,
+            mailbox: opts.flag("mailbox", d.mailbox)?,
+        })
+    }
+}
+
+/// `round(8 + 1.3 log2 n)`, at most [`MAX_DEPTH`].
+pub fn default_depth(n: usize) -> u32 {
+    let d = 8.0 + 1.3 * (n.max(1) as f64).log2();
+    (d.round() as u32).min(MAX_DEPTH)
+}
+
+fn fraction(opts: &Options, key: &str, default: f64) -> Result<f64> {
+    match opts.get(key) {
+        None => Ok(default),
+        Some(v) => match v.parse::<f64>() {
+            Ok(x) if (0.0..1.0).contains(&x) => Ok(x),
+            _ => Err(Error::invalid(format!(
+                "option {key}={v}: expected a number in [0, 1)"
+            ))),
+        },
+    }
+}
+
+fn integer(opts: &Options, key: &str, default: u32, max: u32) -> Result<u32> {
+    match opts.get(key) {
+        None => Ok(default),
+        Some(v) => match v.parse::<u32>() {
+            Ok(x) if x <= max => Ok(x),
+            _ => Err(Error::invalid(format!(
+                "option {key}={v}: expected an integer from 0 to {max}"
+            ))),
+        },
+    }
+}
+
+/// A built kd-tree.
+pub struct KdTree {
+    nodes: Vec<Node>,
+    refs: Vec<u32>,
+    bounds: Aabb,
+    settings: Settings,
+    stats: build::Stats,
+    expected: build::Expected,
+}
+
+pub fn build(scene: &Scene, opts: &Options) -> Result<Box<dyn DynRsa>> {
+    let settings = Settings::from_options(scene.len(), opts)?;
+    Ok(Box::new(KdTree::new(scene, settings)?))
+}
+
+impl KdTree {
+    pub fn new(scene: &Scene, settings: Settings) -> Result<KdTree> {
+        let tree = build::build(
+            scene.primitives(),
+            build::Params {
+                cost: settings.cost,
+                max_depth: settings.max_depth,
+                leaf_size: settings.leaf_size,
+            },
+        )?;
+        let expected = build::expected(&tree, &settings.cost);
+        Ok(KdTree {
+            nodes: tree.nodes,
+            refs: tree.refs,
+            bounds: tree.bounds,
+            settings,
+            stats: tree.stats,
+            expected,
+        })
+    }
+
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    pub fn stats(&self) -> &build::Stats {
+        &self.stats
+    }
+
+    /// The model's expectations for a ray crossing the scene box.
+    pub fn expected(&self) -> &build::Expected {
+        &self.expected
+    }
+}
+
+impl Rsa for KdTree {
+    fn closest<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> Option<Hit> {
+        if self.settings.mailbox {
+            self.closest_impl::<I, true>(ray, ctx)
+        } else {
+            self.closest_impl::<I, false>(ray, ctx)
+        }
+    }
+
+    fn occluded<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> bool {
+        if self.settings.mailbox {
+            self.occluded_impl::<I, true>(ray, ctx)
+        } else {
+            self.occluded_impl::<I, false>(ray, ctx)
+        }
+    }
+
+    fn sigma(&self) -> Sigma {
+        Sigma {
+            n_g: self.stats.interior,
+            n_e: self.stats.leaves,
+            n_ee: self.stats.empty_leaves,
+            n_er: self.stats.references,
+        }
+    }
+
+    fn describe(&self) -> String {
+        let s = &self.settings;
+        format!(
+            "kdtree:c_ts={},c_it={},empty_bonus={},max_depth={},leaf_size={},mailbox={}",
+            s.cost.c_ts,
+            s.cost.c_it,
+            s.cost.empty_bonus,
+            s.max_depth,
+            s.leaf_size,
+            if s.mailbox { "on" } else { "off" }
+        )
+    }
+
+    fn details(&self) -> serde_json::Value {
+        let st = &self.stats;
+        let full = st.leaves - st.empty_leaves;
+        serde_json::json!({
+            "sah_cost": self.expected.sah_cost,
+            "expected_per_ray": {
+                "interior_steps": self.expected.interior_steps,
+                "leaf_steps": self.expected.leaf_steps,
+                "tests": self.expected.tests,
+            },
+            "depth": st.depth,
+            "max_depth": self.settings.max_depth,
+            "interior_nodes": st.interior,
+            "leaves": {
+                "count": st.leaves,
+                "empty": st.empty_leaves,
+                "max_objects": st.max_leaf_objects,
+                "mean_objects_nonempty": if full > 0 {
+                    st.references as f64 / full as f64
+                } else {
+                    0.0
+                },
+                "depth_limited": st.depth_limited_leaves,
+                "budget_limited": st.budget_limited_leaves,
+            },
+            "references": st.references,
+            "bytes": self.nodes.len() * std::mem::size_of::<Node>()
+                + self.refs.len() * std::mem::size_of::<u32>(),
+            "mailbox": self.settings.mailbox,
+        })
+    }
+}
+
+impl KdTree {
+    /// DEBUG: boxes of the leaves holding `id`.
+    #[doc(hidden)]
+    pub fn debug_leaves_of(&self, id: u32) -> Vec<(Aabb, Vec<u32>)> {
+        let mut out = Vec::new();
+        let mut stack = vec![(0u32, self.bounds, Vec::new())];
+        while let Some((i, b, path)) = stack.pop() {
+            let n = self.nodes[i as usize];
+            if n.is_leaf() {
+                let objs: Vec<u32> = if n.count() == 1 {
+                    vec![n.first()]
+                } else {
+                    self.refs[n.first() as usize..(n.first() + n.count()) as usize].to_vec()
+                };
+                if objs.contains(&id) {
+                    out.push((b, path));
+                }
+            } else {
+                let (mut l, mut r) = (b, b);
+                l.hi[n.axis()] = n.split();
+                r.lo[n.axis()] = n.split();
+                let mut pl = path.clone();
+                pl.push(i);
+                stack.push((i + 1, l, pl.clone()));
+                stack.push((n.above(), r, pl));
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,247 @@
+//! `rsa_accel`: building an RSA over a scene and shooting rays at it.
+
+use std::ffi::{CStr, CString};
+use std::os::raw::c_char;
+use std::sync::{Arc, OnceLock};
+
+use crate::accel::Accel;
+use crate::error::{Error, Result};
+use crate::geometry::{Hit, Ray};
+
+use super::boundary::{entry, set_last_error};
+use super::handle::{self, Opaque, ACCEL_TAG};
+use super::registry;
+use super::types::{rsa_accel, rsa_hit, rsa_ray, rsa_scene, rsa_status};
+
+/// What an `rsa_accel` handle owns.
+pub(crate) struct LiveAccel {
+    pub(crate) accel: Arc<Accel>,
+    /// Its key in the exit-time registry (0: not registered).
+    registry_key: u64,
+}
+
+impl Opaque for rsa_accel {
+    type Inner = LiveAccel;
+    const MAGIC: u64 = ACCEL_TAG;
+    const NAME: &'static str = "rsa_accel";
+}
+
+/// The accel behind a live handle.
+///
+/// # Safety
+/// `accel` is NULL or an accel handle not freed during the borrow.
+pub(crate) unsafe fn accel_ref<'a>(accel: *const rsa_accel) -> Result<&'a Accel> {
+    // SAFETY: forwarded to the caller.
+    Ok(&unsafe { handle::borrow(accel, "accel") }?.accel)
+}
+
+/// Count `n` invalid queries that have no ray to check (NULL pointers).
+// Stopgap until `Accel::count_invalid(n)` exists: a ray with a NaN origin
+// is an invalid query, which `closest` counts and refuses without shooting.
+fn count_invalid(accel: &Accel, n: usize) {
+    accel.count_invalid(n as u64);
+}
+
+/// Build an accelerator over `scene`. `accel` is a name with options, as
+/// "grid:resolution=2.0;report=out.json"; NULL or "" means the environment
+/// variable RSA_ACCEL, else the default. On success `*out` is the new accel
+/// (free it with `rsa_free`), on failure NULL. The scene may be freed
+/// afterwards.
+///
+/// # Safety
+/// `scene` is NULL or a scene handle; `accel` is NULL or a NUL-terminated
+/// string; `out` is NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn rsa_build(
+    scene: *const rsa_scene,
+    accel: *const c_char,
+    out: *mut *mut rsa_accel,
+) -> rsa_status {
+    entry!("rsa_build", {
+        if out.is_null() {
+            return Err(Error::null("out is NULL"));
+        }
+        // SAFETY: non-NULL, and the caller guarantees it is writable.
+        unsafe { out.write(std::ptr::null_mut()) };
+        // SAFETY: the caller passes NULL or a scene handle.
+        let scene = unsafe { handle::borrow(scene, "scene") }?;
+        let spec = if accel.is_null() {
+            None
+        } else {
+            // SAFETY: non-NULL, and the caller guarantees a NUL-terminated
+            // string.
+            let s = unsafe { CStr::from_ptr(accel) };
+            Some(
+                s.to_str()
+                    .map_err(|_| Error::invalid(format!("accel {s:?} is not UTF-8")))?,
+            )
+        };
+        let built = Arc::new(Accel::build(scene, spec)?);
+        let registry_key = registry::register(&built);
+        let raw = handle::into_raw::<rsa_accel>(LiveAccel {
+            accel: built,
+            registry_key,
+        });
+        // SAFETY: checked non-NULL and writable above.
+        unsafe { out.write(raw) };
+        Ok(rsa_status::RSA_OK)
+    })
+}
+
+/// The closest hit of `ray`: true and `*hit` filled on a hit; false and
+/// `hit->id == RSA_NO_HIT` on a miss or an invalid query (which also sets
+/// the last error).
+///
+/// # Safety
+/// `accel` is NULL or an accel handle; `ray` is NULL or readable; `hit` is
+/// NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn rsa_shoot(
+    accel: *mut rsa_accel,
+    ray: *const rsa_ray,
+    hit: *mut rsa_hit,
+) -> bool {
+    entry!("rsa_shoot", {
+        // SAFETY: the caller passes NULL or a writable hit.
+        unsafe { handle::write_opt(hit, rsa_hit::miss()) };
+        // SAFETY: the caller passes NULL or an accel handle.
+        let accel = unsafe { accel_ref(accel) }?;
+        // SAFETY: the caller passes NULL or a readable ray.
+        let ray = unsafe { read_ray(accel, ray) }?;
+        if hit.is_null() {
+            count_invalid(accel, 1);
+            return Err(Error::null("hit is NULL"));
+        }
+        let found = accel.closest(&ray)?;
+        if let Some(h) = found {
+            // SAFETY: checked non-NULL; the caller guarantees it is writable.
+            unsafe { hit.write(h.into()) };
+        }
+        Ok(found.is_some())
+    })
+}
+
+/// Whether anything is hit along `ray` (any hit); false for an invalid
+/// query, which also sets the last error.
+///
+/// # Safety
+/// `accel` is NULL or an accel handle; `ray` is NULL or readable.
+#[no_mangle]
+pub unsafe extern "C" fn rsa_occluded(accel: *mut rsa_accel, ray: *const rsa_ray) -> bool {
+    entry!("rsa_occluded", {
+        // SAFETY: the caller passes NULL or an accel handle.
+        let accel = unsafe { accel_ref(accel) }?;
+        // SAFETY: the caller passes NULL or a readable ray.
+        let ray = unsafe { read_ray(accel, ray) }?;
+        accel.occluded(&ray)
+    })
+}
+
+/// `*ray`, or the error of a NULL ray (counted as an invalid query).
+///
+/// # Safety
+/// `ray` is NULL or readable.
+unsafe fn read_ray(accel: &Accel, ray: *const rsa_ray) -> Result<Ray> {
+    if ray.is_null() {
+        count_invalid(accel, 1);
+        return Err(Error::null("ray is NULL"));
+    }
+    // SAFETY: non-NULL, and the caller guarantees it is readable.
+    Ok(unsafe { ray.read() }.into())
+}
+
+/// The closest hits of `n` rays into `hits[0 .. n]`. Every ray is
+/// answered; an invalid one is a miss, and the call then returns
+/// RSA_ERR_INVALID_ARGUMENT naming the first.
+///
+/// # Safety
+/// `accel` is NULL or an accel handle; `rays` holds `n` readable rays and
+/// `hits` `n` writable hits (either may be NULL when `n` is 0).
+#[no_mangle]
+pub unsafe extern "C" fn rsa_shoot_n(
+    accel: *mut rsa_accel,
+    rays: *const rsa_ray,
+    hits: *mut rsa_hit,
+    n: usize,
+) -> rsa_status {
+    entry!("rsa_shoot_n", {
+        // SAFETY: the caller passes NULL or an accel handle.
+        let accel = unsafe { accel_ref(accel) }?;
+        // The rays are copied out before the hits are borrowed for writing,
+        // so that the two arrays are never borrowed at once.
+        // SAFETY: the caller guarantees `n` readable rays or NULL.
+        let rays = unsafe { handle::slice(rays, n, "rays", "n") }
+            .map(|r| r.iter().map(|r| Ray::from(*r)).collect::<Vec<Ray>>());
+        // SAFETY: the caller guarantees `n` writable hits or NULL.
+        let mut hits_out = unsafe { handle::slice_mut(hits, n, "hits", "n") };
+        if let Ok(h) = &mut hits_out {
+            h.fill(rsa_hit::miss());
+        }
+        let (rays, hits_out) = match (rays, hits_out) {
+            (Ok(r), Ok(h)) => (r, h),
+            (Err(e), _) | (_, Err(e)) => {
+                // No query can be answered: all `n` are invalid (unless `n`
+                // is too large to be an array at all).
+                if e.status == crate::error::Status::ErrNull {
+                    count_invalid(accel, n);
+                }
+                return Err(e);
+            }
+        };
+        let mut answers = vec![Hit::none(); n];
+        let result = accel.closest_n(&rays, &mut answers);
+        for (out, h) in hits_out.iter_mut().zip(answers) {
+            *out = h.into();
+        }
+        result.map(|()| rsa_status::RSA_OK)
+    })
+}
+
+/// Free an accel (NULL is a no-op), writing its report to RSA_REPORT (or
+/// `report=`) when set.
+///
+/// # Safety
+/// `accel` is NULL or an accel handle, in use by no other call.
+#[no_mangle]
+pub unsafe extern "C" fn rsa_free(accel: *mut rsa_accel) {
+    entry!("rsa_free", {
+        // SAFETY: the caller passes NULL or an accel handle it no longer uses.
+        let Some(live) = unsafe { handle::take(accel, "accel") }? else {
+            return Ok(());
+        };
+        match registry::unregister(live.registry_key) {
+            Some(a) => a.write_report(),
+            None => Ok(()),
+        }
+    })
+}
+
+/// The names `rsa_build` knows: fills at most `capacity` entries of
+/// `names` (static strings) and returns how many there are.
+///
+/// # Safety
+/// `names` is NULL or holds `capacity` writable pointers.
+#[no_mangle]
+pub unsafe extern "C" fn rsa_accel_names(names: *mut *const c_char, capacity: usize) -> usize {
+    entry!("rsa_accel_names", {
+        static NAMES: OnceLock<Vec<CString>> = OnceLock::new();
+        let all = NAMES.get_or_init(|| {
+            crate::accel::names()
+                .into_iter()
+                .map(|n| CString::new(n).expect("accel names have no NUL"))
+                .collect()
+        });
+        // SAFETY: the caller guarantees `capacity` writable pointers or NULL.
+        match unsafe { handle::slice_mut(names, capacity, "names", "capacity") } {
+            Ok(out) => {
+                for (slot, name) in out.iter_mut().zip(all) {
+                    *slot = name.as_ptr();
+                }
+            }
+            // The count is still the answer; the error says why none were
+            // filled.
+            Err(e) => set_last_error("rsa_accel_names", &e.message),
+        }
+        Ok(all.len())
+    })
+}

@@ -1,0 +1,166 @@
+//! The panic boundary every exported function runs inside, and the
+//! per-thread last error it records.
+
+use std::cell::RefCell;
+use std::ffi::CString;
+use std::os::raw::c_char;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use crate::error::{Error, Result};
+
+use super::types::rsa_status;
+
+thread_local! {
+    /// The message of the last failed call on this thread ("" when none).
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+/// Record `message` as this thread's last error, prefixed with the name of
+/// the function that failed.
+pub(crate) fn set_last_error(function: &str, message: &str) {
+    // A message cannot carry a NUL into C; paths and names might.
+    let text = format!("{function}: {message}").replace('\0', "\\0");
+    let text = CString::new(text).unwrap_or_default();
+    // During thread teardown the slot may be gone: the message is lost then.
+    let _ = LAST_ERROR.try_with(|slot| *slot.borrow_mut() = text);
+}
+
+/// This thread's last error, valid until the next failing call on this
+/// thread.
+pub(crate) fn last_error_ptr() -> *const c_char {
+    LAST_ERROR
+        .try_with(|slot| slot.borrow().as_ptr())
+        .unwrap_or(c"".as_ptr())
+}
+
+/// What an exported function returns when it fails or panics.
+pub(crate) trait FailValue {
+    fn fail(status: rsa_status) -> Self;
+}
+
+impl FailValue for rsa_status {
+    fn fail(status: rsa_status) -> Self {
+        status
+    }
+}
+
+impl FailValue for bool {
+    fn fail(_: rsa_status) -> Self {
+        false
+    }
+}
+
+impl FailValue for () {
+    fn fail(_: rsa_status) -> Self {}
+}
+
+impl FailValue for usize {
+    fn fail(_: rsa_status) -> Self {
+        0
+    }
+}
+
+impl FailValue for u32 {
+    fn fail(_: rsa_status) -> Self {
+        0
+    }
+}
+
+impl<T> FailValue for *mut T {
+    fn fail(_: rsa_status) -> Self {
+        std::ptr::null_mut()
+    }
+}
+
+impl FailValue for *const c_char {
+    fn fail(_: rsa_status) -> Self {
+        c"".as_ptr()
+    }
+}
+
+/// Run the body of the exported function `function`: an `Err` becomes the
+/// last error and the function's failure value, a panic the same with
+/// `RSA_ERR_INTERNAL`. Used only through [`entry!`].
+pub(crate) fn run<R: FailValue>(function: &str, body: impl FnOnce() -> Result<R>) -> R {
+    // The body's state is discarded on a panic: nothing observes it broken.
+    match catch_unwind(AssertUnwindSafe(body)) {
+        Ok(Ok(value)) => value,
+        Ok(Err(e)) => fail(function, e),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "a panic without a message".to_string());
+            fail(
+                function,
+                Error::new(
+                    crate::error::Status::ErrInternal,
+                    format!("internal error (panic: {what}); please report it"),
+                ),
+            )
+        }
+    }
+}
+
+fn fail<R: FailValue>(function: &str, e: Error) -> R {
+    // Formatting the message must not unwind into C either.
+    let status = rsa_status::from(e.status);
+    let _ = catch_unwind(AssertUnwindSafe(|| set_last_error(function, &e.message)));
+    R::fail(status)
+}
+
+/// The panic boundary: `entry!("rsa_name", { ...; Ok(value) })` runs the
+/// block (whose `?` returns an [`Error`]) inside [`run`]. Every exported
+/// function's body is one of these.
+macro_rules! entry {
+    ($function:literal, $body:block) => {
+        $crate::ffi::boundary::run($function, move || -> $crate::error::Result<_> { $body })
+    };
+}
+pub(crate) use entry;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn last() -> String {
+        // SAFETY: `last_error_ptr` is a NUL-terminated string that lives
+        // until the next failure on this thread.
+        unsafe { std::ffi::CStr::from_ptr(last_error_ptr()) }
+            .to_string_lossy()
+            .into_owned()
+    }
+
+    #[test]
+    fn a_panic_becomes_the_failure_value_and_a_message() {
+        let s: rsa_status = run("rsa_example", || panic!("boom {}", 42));
+        assert_eq!(s, rsa_status::RSA_ERR_INTERNAL);
+        assert!(
+            last().starts_with("rsa_example: internal error (panic: boom 42)"),
+            "{}",
+            last()
+        );
+        let b: bool = run("rsa_flag", || -> Result<bool> { panic!("static") });
+        assert!(!b);
+        assert!(last().contains("rsa_flag: internal error (panic: static)"));
+        let p: *mut u8 = run("rsa_ptr", || -> Result<*mut u8> { panic!() });
+        assert!(p.is_null());
+    }
+
+    #[test]
+    fn an_error_becomes_its_status_and_message() {
+        let s: rsa_status = run("rsa_example", || -> Result<rsa_status> {
+            Err(Error::invalid("value 3\0 is wrong"))
+        });
+        assert_eq!(s, rsa_status::RSA_ERR_INVALID_ARGUMENT);
+        assert_eq!(last(), "rsa_example: value 3\\0 is wrong");
+        let ok: usize = run("rsa_example", || Ok(5));
+        assert_eq!(ok, 5);
+        assert_eq!(
+            last(),
+            "rsa_example: value 3\\0 is wrong",
+            "success keeps the last error"
+        );
+    }
+}

@@ -1,0 +1,373 @@
+//! The part of the Embree 3 C API that rayshoot uses, bound at run time.
+//!
+//! Every type mirrors `/usr/include/embree3/rtcore_*.h` of Embree 3.13 as
+//! Debian builds it (`RTC_MAX_INSTANCE_LEVEL_COUNT` 1, `RTC_MIN_WIDTH` 0);
+//! the layout assertions at the end of this file check sizes, alignments and
+//! offsets against the headers. C enums are passed as `u32` (they are
+//! `int`-sized and all values used are non-negative).
+
+use std::ffi::{c_char, c_void};
+
+use libloading::Library;
+
+/// The soname Debian's `libembree3-3` installs.
+pub const LIBRARY: &str = "libembree3.so.3";
+
+// Opaque handles.
+#[repr(C)]
+pub struct RTCDeviceTy {
+    _private: [u8; 0],
+}
+#[repr(C)]
+pub struct RTCSceneTy {
+    _private: [u8; 0],
+}
+#[repr(C)]
+pub struct RTCGeometryTy {
+    _private: [u8; 0],
+}
+pub type RTCDevice = *mut RTCDeviceTy;
+pub type RTCScene = *mut RTCSceneTy;
+pub type RTCGeometry = *mut RTCGeometryTy;
+
+// enum RTCError
+pub type RTCError = u32;
+pub const RTC_ERROR_NONE: RTCError = 0;
+pub const RTC_ERROR_UNKNOWN: RTCError = 1;
+pub const RTC_ERROR_INVALID_ARGUMENT: RTCError = 2;
+pub const RTC_ERROR_INVALID_OPERATION: RTCError = 3;
+pub const RTC_ERROR_OUT_OF_MEMORY: RTCError = 4;
+pub const RTC_ERROR_UNSUPPORTED_CPU: RTCError = 5;
+pub const RTC_ERROR_CANCELLED: RTCError = 6;
+
+/// The name of an `RTCError` code, as the header spells it.
+pub fn error_name(code: RTCError) -> &'static str {
+    match code {
+        RTC_ERROR_NONE => "RTC_ERROR_NONE",
+        RTC_ERROR_UNKNOWN => "RTC_ERROR_UNKNOWN",
+        RTC_ERROR_INVALID_ARGUMENT => "RTC_ERROR_INVALID_ARGUMENT",
+        RTC_ERROR_INVALID_OPERATION => "RTC_ERROR_INVALID_OPERATION",
+        RTC_ERROR_OUT_OF_MEMORY => "RTC_ERROR_OUT_OF_MEMORY",
+        RTC_ERROR_UNSUPPORTED_CPU => "RTC_ERROR_UNSUPPORTED_CPU",
+        RTC_ERROR_CANCELLED => "RTC_ERROR_CANCELLED",
+        _ => "unknown RTCError",
+    }
+}
+
+// enum RTCDeviceProperty (the ones used)
+pub type RTCDeviceProperty = u32;
+pub const RTC_DEVICE_PROPERTY_VERSION: RTCDeviceProperty = 0;
+pub const RTC_DEVICE_PROPERTY_RAY_MASK_SUPPORTED: RTCDeviceProperty = 64;
+pub const RTC_DEVICE_PROPERTY_TASKING_SYSTEM: RTCDeviceProperty = 128;
+
+// enum RTCBuildQuality
+pub type RTCBuildQuality = u32;
+pub const RTC_BUILD_QUALITY_LOW: RTCBuildQuality = 0;
+pub const RTC_BUILD_QUALITY_MEDIUM: RTCBuildQuality = 1;
+pub const RTC_BUILD_QUALITY_HIGH: RTCBuildQuality = 2;
+
+// enum RTCSceneFlags
+pub type RTCSceneFlags = u32;
+pub const RTC_SCENE_FLAG_NONE: RTCSceneFlags = 0;
+pub const RTC_SCENE_FLAG_ROBUST: RTCSceneFlags = 1 << 2;
+
+// enum RTCGeometryType
+pub type RTCGeometryType = u32;
+pub const RTC_GEOMETRY_TYPE_TRIANGLE: RTCGeometryType = 0;
+pub const RTC_GEOMETRY_TYPE_USER: RTCGeometryType = 120;
+
+// enum RTCBufferType
+pub type RTCBufferType = u32;
+pub const RTC_BUFFER_TYPE_INDEX: RTCBufferType = 0;
+pub const RTC_BUFFER_TYPE_VERTEX: RTCBufferType = 1;
+
+// enum RTCFormat
+pub type RTCFormat = u32;
+pub const RTC_FORMAT_UINT3: RTCFormat = 0x5003;
+pub const RTC_FORMAT_FLOAT3: RTCFormat = 0x9003;
+
+// enum RTCIntersectContextFlags
+pub type RTCIntersectContextFlags = u32;
+pub const RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT: RTCIntersectContextFlags = 0;
+
+pub const RTC_INVALID_GEOMETRY_ID: u32 = u32::MAX;
+pub const RTC_MAX_INSTANCE_LEVEL_COUNT: usize = 1;
+
+/// `struct RTCRay` (rtcore_ray.h), aligned 16.
+#[repr(C, align(16))]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RTCRay {
+    pub org_x: f32,
+    pub org_y: f32,
+    pub org_z: f32,
+    pub tnear: f32,
+    pub dir_x: f32,
+    pub dir_y: f32,
+    pub dir_z: f32,
+    pub time: f32,
+    pub tfar: f32,
+    pub mask: u32,
+    pub id: u32,
+    pub flags: u32,
+}
+
+/// `struct RTCHit` (rtcore_ray.h), aligned 16.
+#[repr(C, align(16))]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RTCHit {
+    pub ng_x: f32,
+    pub ng_y: f32,
+    pub ng_z: f32,
+    pub u: f32,
+    pub v: f32,
+    pub prim_id: u32,
+    pub geom_id: u32,
+    pub inst_id: [u32; RTC_MAX_INSTANCE_LEVEL_COUNT],
+}
+
+/// `struct RTCRayHit` (rtcore_ray.h).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RTCRayHit {
+    pub ray: RTCRay,
+    pub hit: RTCHit,
+}
+
+/// `struct RTCBounds` (rtcore_common.h), aligned 16.
+#[repr(C, align(16))]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RTCBounds {
+    pub lower_x: f32,
+    pub lower_y: f32,
+    pub lower_z: f32,
+    pub align0: f32,
+    pub upper_x: f32,
+    pub upper_y: f32,
+    pub upper_z: f32,
+    pub align1: f32,
+}
+
+/// `RTCFilterFunctionN`; never set by rayshoot, present for the layout of
+/// the context. The argument is `const struct RTCFilterFunctionNArguments*`.
+pub type RTCFilterFunctionN = Option<unsafe extern "C" fn(args: *const c_void)>;
+
+/// `struct RTCIntersectContext` (rtcore_common.h) with
+/// `RTC_MAX_INSTANCE_LEVEL_COUNT` 1 (no `instStackSize`) and `RTC_MIN_WIDTH`
+/// 0 (no `minWidthDistanceFactor`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct RTCIntersectContext {
+    pub flags: RTCIntersectContextFlags,
+    pub filter: RTCFilterFunctionN,
+    pub inst_id: [u32; RTC_MAX_INSTANCE_LEVEL_COUNT],
+}
+
+impl RTCIntersectContext {
+    /// `rtcInitIntersectContext`, an inline function of the header.
+    pub fn new() -> Self {
+        RTCIntersectContext {
+            flags: RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT,
+            filter: None,
+            inst_id: [RTC_INVALID_GEOMETRY_ID; RTC_MAX_INSTANCE_LEVEL_COUNT],
+        }
+    }
+}
+
+impl Default for RTCIntersectContext {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// `struct RTCBoundsFunctionArguments` (rtcore_geometry.h).
+#[repr(C)]
+pub struct RTCBoundsFunctionArguments {
+    pub geometry_user_ptr: *mut c_void,
+    pub prim_id: u32,
+    pub time_step: u32,
+    pub bounds_o: *mut RTCBounds,
+}
+
+/// `struct RTCIntersectFunctionNArguments` (rtcore_geometry.h). `rayhit`
+/// points to an `RTCRayHitN`: N rays then N hits, structure of arrays.
+#[repr(C)]
+pub struct RTCIntersectFunctionNArguments {
+    pub valid: *mut i32,
+    pub geometry_user_ptr: *mut c_void,
+    pub prim_id: u32,
+    pub context: *mut RTCIntersectContext,
+    pub rayhit: *mut c_void,
+    pub n: u32,
+    pub geom_id: u32,
+}
+
+/// `struct RTCOccludedFunctionNArguments` (rtcore_geometry.h). `ray` points
+/// to an `RTCRayN`, structure of arrays.
+#[repr(C)]
+pub struct RTCOccludedFunctionNArguments {
+    pub valid: *mut i32,
+    pub geometry_user_ptr: *mut c_void,
+    pub prim_id: u32,
+    pub context: *mut RTCIntersectContext,
+    pub ray: *mut c_void,
+    pub n: u32,
+    pub geom_id: u32,
+}
+
+pub type RTCErrorFunction =
+    Option<unsafe extern "C" fn(user_ptr: *mut c_void, code: RTCError, str: *const c_char)>;
+pub type RTCBoundsFunction = Option<unsafe extern "C" fn(args: *const RTCBoundsFunctionArguments)>;
+pub type RTCIntersectFunctionN =
+    Option<unsafe extern "C" fn(args: *const RTCIntersectFunctionNArguments)>;
+pub type RTCOccludedFunctionN =
+    Option<unsafe extern "C" fn(args: *const RTCOccludedFunctionNArguments)>;
+
+/// Float offsets of the fields of `RTCRayN` / `RTCHitN` in units of N
+/// (the `RTCRayN_*` and `RTCHitN_*` accessors of rtcore_ray.h).
+pub mod soa {
+    pub const ORG_X: usize = 0;
+    pub const ORG_Y: usize = 1;
+    pub const ORG_Z: usize = 2;
+    pub const TNEAR: usize = 3;
+    pub const DIR_X: usize = 4;
+    pub const DIR_Y: usize = 5;
+    pub const DIR_Z: usize = 6;
+    pub const TFAR: usize = 8;
+    /// Where the hits start in an `RTCRayHitN` (`RTCRayHitN_HitN`).
+    pub const HIT: usize = 12;
+    pub const NG_X: usize = 0;
+    pub const NG_Y: usize = 1;
+    pub const NG_Z: usize = 2;
+    pub const U: usize = 3;
+    pub const V: usize = 4;
+    pub const PRIM_ID: usize = 5;
+    pub const GEOM_ID: usize = 6;
+    pub const INST_ID: usize = 7;
+}
+
+/// The functions rayshoot calls, resolved from the loaded library, which
+/// stays loaded with them.
+pub struct Api {
+    pub new_device: unsafe extern "C" fn(config: *const c_char) -> RTCDevice,
+    pub release_device: unsafe extern "C" fn(device: RTCDevice),
+    pub get_device_error: unsafe extern "C" fn(device: RTCDevice) -> RTCError,
+    pub set_device_error_function:
+        unsafe extern "C" fn(device: RTCDevice, error: RTCErrorFunction, user_ptr: *mut c_void),
+    pub get_device_property:
+        unsafe extern "C" fn(device: RTCDevice, prop: RTCDeviceProperty) -> isize,
+    pub new_scene: unsafe extern "C" fn(device: RTCDevice) -> RTCScene,
+    pub release_scene: unsafe extern "C" fn(scene: RTCScene),
+    pub set_scene_build_quality: unsafe extern "C" fn(scene: RTCScene, quality: RTCBuildQuality),
+    pub set_scene_flags: unsafe extern "C" fn(scene: RTCScene, flags: RTCSceneFlags),
+    pub new_geometry: unsafe extern "C" fn(device: RTCDevice, ty: RTCGeometryType) -> RTCGeometry,
+    pub set_new_geometry_buffer: unsafe extern "C" fn(
+        geometry: RTCGeometry,
+        ty: RTCBufferType,
+        slot: u32,
+        format: RTCFormat,
+        byte_stride: usize,
+        item_count: usize,
+    ) -> *mut c_void,
+    pub set_geometry_user_primitive_count: unsafe extern "C" fn(geometry: RTCGeometry, count: u32),
+    pub set_geometry_user_data: unsafe extern "C" fn(geometry: RTCGeometry, ptr: *mut c_void),
+    pub set_geometry_bounds_function: unsafe extern "C" fn(
+        geometry: RTCGeometry,
+        bounds: RTCBoundsFunction,
+        user_ptr: *mut c_void,
+    ),
+    pub set_geometry_intersect_function:
+        unsafe extern "C" fn(geometry: RTCGeometry, intersect: RTCIntersectFunctionN),
+    pub set_geometry_occluded_function:
+        unsafe extern "C" fn(geometry: RTCGeometry, occluded: RTCOccludedFunctionN),
+    pub commit_geometry: unsafe extern "C" fn(geometry: RTCGeometry),
+    pub attach_geometry_by_id:
+        unsafe extern "C" fn(scene: RTCScene, geometry: RTCGeometry, geom_id: u32),
+    pub release_geometry: unsafe extern "C" fn(geometry: RTCGeometry),
+    pub commit_scene: unsafe extern "C" fn(scene: RTCScene),
+    pub intersect1: unsafe extern "C" fn(
+        scene: RTCScene,
+        context: *mut RTCIntersectContext,
+        rayhit: *mut RTCRayHit,
+    ),
+    pub occluded1:
+        unsafe extern "C" fn(scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay),
+    _lib: Library,
+}
+
+impl Api {
+    /// Load `library` (normally [`LIBRARY`]) and resolve every function,
+    /// or say what failed.
+    pub fn load(library: &str) -> Result<Api, String> {
+        // SAFETY: loading a shared library runs its initialisers. This
+        // private module is only ever asked for LIBRARY, Debian's Embree,
+        // whose initialisers are the usual C++ static constructors (ISA
+        // detection, the tasking system's globals) with no preconditions
+        // on the caller (and, in a unit test, for a name that does not
+        // exist, which loads nothing).
+        let lib = unsafe { Library::new(library) }.map_err(|e| e.to_string())?;
+        macro_rules! sym {
+            ($name:literal) => {{
+                // SAFETY: the symbol is a function of the Embree 3 API and
+                // the field it is stored in has the exact signature of its
+                // prototype in /usr/include/embree3 (Embree 3.13); the
+                // pointer is copied out and used only while `_lib`, stored
+                // beside it, keeps the library loaded.
+                let s = unsafe { lib.get(concat!($name, "\0").as_bytes()) }
+                    .map_err(|e| format!("{library} has no usable {}: {e}", $name))?;
+                *s
+            }};
+        }
+        Ok(Api {
+            new_device: sym!("rtcNewDevice"),
+            release_device: sym!("rtcReleaseDevice"),
+            get_device_error: sym!("rtcGetDeviceError"),
+            set_device_error_function: sym!("rtcSetDeviceErrorFunction"),
+            get_device_property: sym!("rtcGetDeviceProperty"),
+            new_scene: sym!("rtcNewScene"),
+            release_scene: sym!("rtcReleaseScene"),
+            set_scene_build_quality: sym!("rtcSetSceneBuildQuality"),
+            set_scene_flags: sym!("rtcSetSceneFlags"),
+            new_geometry: sym!("rtcNewGeometry"),
+            set_new_geometry_buffer: sym!("rtcSetNewGeometryBuffer"),
+            set_geometry_user_primitive_count: sym!("rtcSetGeometryUserPrimitiveCount"),
+            set_geometry_user_data: sym!("rtcSetGeometryUserData"),
+            set_geometry_bounds_function: sym!("rtcSetGeometryBoundsFunction"),
+            set_geometry_intersect_function: sym!("rtcSetGeometryIntersectFunction"),
+            set_geometry_occluded_function: sym!("rtcSetGeometryOccludedFunction"),
+            commit_geometry: sym!("rtcCommitGeometry"),
+            attach_geometry_by_id: sym!("rtcAttachGeometryByID"),
+            release_geometry: sym!("rtcReleaseGeometry"),
+            commit_scene: sym!("rtcCommitScene"),
+            intersect1: sym!("rtcIntersect1"),
+            occluded1: sym!("rtcOccluded1"),
+            _lib: lib,
+        })
+    }
+}
+
+// The layouts of the headers, checked at compile time.
+const _: () = {
+    use std::mem::{align_of, offset_of, size_of};
+    assert!(size_of::<RTCRay>() == 48 && align_of::<RTCRay>() == 16);
+    assert!(offset_of!(RTCRay, tfar) == 32 && offset_of!(RTCRay, mask) == 36);
+    assert!(size_of::<RTCHit>() == 32 && align_of::<RTCHit>() == 16);
+    assert!(offset_of!(RTCHit, prim_id) == 20 && offset_of!(RTCHit, inst_id) == 28);
+    assert!(size_of::<RTCRayHit>() == 80 && offset_of!(RTCRayHit, hit) == 48);
+    assert!(size_of::<RTCBounds>() == 32 && align_of::<RTCBounds>() == 16);
+    assert!(size_of::<RTCIntersectContext>() == 24);
+    assert!(offset_of!(RTCIntersectContext, filter) == 8);
+    assert!(offset_of!(RTCIntersectContext, inst_id) == 16);
+    assert!(size_of::<RTCBoundsFunctionArguments>() == 24);
+    assert!(offset_of!(RTCBoundsFunctionArguments, bounds_o) == 16);
+    assert!(size_of::<RTCIntersectFunctionNArguments>() == 48);
+    assert!(offset_of!(RTCIntersectFunctionNArguments, context) == 24);
+    assert!(offset_of!(RTCIntersectFunctionNArguments, n) == 40);
+    assert!(offset_of!(RTCIntersectFunctionNArguments, geom_id) == 44);
+    assert!(size_of::<RTCOccludedFunctionNArguments>() == 48);
+    assert!(offset_of!(RTCOccludedFunctionNArguments, ray) == 32);
+    // The soa offsets match the single-ray structs when N = 1.
+    assert!(soa::TFAR * 4 == offset_of!(RTCRay, tfar));
+    assert!(soa::HIT * 4 == offset_of!(RTCRayHit, hit));
+    assert!(soa::PRIM_ID * 4 == offset_of!(RTCHit, prim_id));
+    assert!(soa::INST_ID * 4 == offset_of!(RTCHit, inst_id));
+};

@@ -1,0 +1,156 @@
+//! API.md "The report": the minimum testing output as `rsa_output` and as
+//! JSON, and the testing procedure's bracket.
+
+use std::os::raw::c_char;
+
+use crate::error::Error;
+use crate::report::Output;
+
+use super::accel::accel_ref;
+use super::boundary::entry;
+use super::handle;
+use super::types::{rsa_accel, rsa_output, rsa_status};
+
+/// Fill `c` with `o`, and `size` as the caller set it.
+fn fill(c: &mut rsa_output, o: &Output, size: u32) {
+    c.size = size;
+    let mut end = o.accel.len().min(c.accel.len() - 1);
+    while !o.accel.is_char_boundary(end) {
+        end -= 1;
+    }
+    for (dst, &src) in c.accel.iter_mut().zip(&o.accel.as_bytes()[..end]) {
+        *dst = src as c_char;
+    }
+    c.n_obj = o.n_obj;
+    c.n_g = o.n_g;
+    c.n_e = o.n_e;
+    c.n_ee = o.n_ee;
+    c.n_er = o.n_er;
+    c.r_itm = o.r_itm;
+    c.n_ts = o.n_ts;
+    c.n_ets = o.n_ets;
+    c.n_eets = o.n_eets;
+    c.theta_a = o.theta_a;
+    c.theta_it = o.theta_it;
+    c.theta_ts = o.theta_ts;
+    c.t_b = o.t_b;
+    c.t_r = o.t_r;
+    c.n_rays = o.n_rays;
+    c.n_hits = o.n_hits;
+    c.n_it_succ = o.n_it_succ;
+    c.n_it_fail = o.n_it_fail;
+    c.n_invalid = o.n_invalid;
+    c.r_si = o.r_si;
+    c.mode = o.mode;
+    c.k = o.k;
+}
+
+/// The figures so far into `*out` (when not NULL), writing no more than
+/// `out->size` bytes (a size of 0 is RSA_ERR_INVALID_ARGUMENT); and the
+/// JSON report to RSA_REPORT (or `report=`) when set.
+///
+/// # Safety
+/// `accel` is NULL or an accel handle; `out` is NULL or points to
+/// `out->size` writable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn rsa_report(accel: *mut rsa_accel, out: *mut rsa_output) -> rsa_status {
+    entry!("rsa_report", {
+        // SAFETY: the caller passes NULL or an accel handle.
+        let accel = unsafe { accel_ref(accel) }?;
+        let size = if out.is_null() {
+            None
+        } else {
+            // SAFETY: non-NULL; `size` is the first field, which even the
+            // smallest struct a caller may have has. Read unaligned, since
+            // only 4-byte alignment can be assumed of an older struct.
+            let size = unsafe { out.cast::<u32>().read_unaligned() };
+            if size == 0 {
+                return Err(Error::invalid(format!(
+                    "out->size is 0 (set it to sizeof(rsa_output), {})",
+                    std::mem::size_of::<rsa_output>()
+                )));
+            }
+            Some(size)
+        };
+        accel.write_report()?;
+        if let Some(size) = size {
+            // Zeroed in place and never moved, so that its padding bytes
+            // are initialised too when copied out as bytes.
+            let mut local = std::mem::MaybeUninit::<rsa_output>::zeroed();
+            // SAFETY: all-zero bytes are a valid `rsa_output` (integers,
+            // floats and chars only).
+            fill(unsafe { local.assume_init_mut() }, &accel.output(), size);
+            let n = (size as usize).min(std::mem::size_of::<rsa_output>());
+            // SAFETY: `local` has `size_of::<rsa_output>() >= n` initialised
+            // bytes; the caller guarantees `out->size >= n` writable bytes
+            // at `out`, which cannot overlap this local.
+            unsafe {
+                std::ptr::copy_nonoverlapping(local.as_ptr().cast::<u8>(), out.cast::<u8>(), n)
+            };
+        }
+        Ok(rsa_status::RSA_OK)
+    })
+}
+
+/// The report as a NUL-terminated JSON object in `buf`, with `*written`
+/// (when not NULL) its length without the NUL. When it does not fit in
+/// `capacity` bytes nothing is written to `buf`, `*written` is the size
+/// needed (NUL included) and the status is RSA_ERR_INVALID_ARGUMENT.
+///
+/// # Safety
+/// `accel` is NULL or an accel handle; `buf` is NULL or holds `capacity`
+/// writable bytes; `written` is NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn rsa_report_json(
+    accel: *mut rsa_accel,
+    buf: *mut c_char,
+    capacity: usize,
+    written: *mut usize,
+) -> rsa_status {
+    entry!("rsa_report_json", {
+        // SAFETY: the caller passes NULL or an accel handle.
+        let accel = unsafe { accel_ref(accel) }?;
+        let json = accel.output().to_json();
+        let needed = json.len() + 1;
+        if needed > capacity {
+            // SAFETY: the caller passes NULL or a writable `size_t`.
+            unsafe { handle::write_opt(written, needed) };
+            return Err(Error::invalid(format!(
+                "capacity {capacity} is too small: the report needs {needed} bytes, NUL included"
+            )));
+        }
+        // SAFETY: the caller guarantees `capacity` writable bytes or NULL.
+        let out = unsafe { handle::slice_mut(buf.cast::<u8>(), capacity, "buf", "capacity") }?;
+        out[..json.len()].copy_from_slice(json.as_bytes());
+        out[json.len()] = 0;
+        // SAFETY: the caller passes NULL or a writable `size_t`.
+        unsafe { handle::write_opt(written, json.len()) };
+        Ok(rsa_status::RSA_OK)
+    })
+}
+
+/// Start of the testing procedure: T_R is measured from here (optional).
+///
+/// # Safety
+/// `accel` is NULL or an accel handle.
+#[no_mangle]
+pub unsafe extern "C" fn rsa_tp_begin(accel: *mut rsa_accel) {
+    entry!("rsa_tp_begin", {
+        // SAFETY: the caller passes NULL or an accel handle.
+        unsafe { accel_ref(accel) }?.tp_begin();
+        Ok(())
+    })
+}
+
+/// End of the testing procedure: T_R is measured up to here (optional).
+///
+/// # Safety
+/// `accel` is NULL or an accel handle.
+#[no_mangle]
+pub unsafe extern "C" fn rsa_tp_end(accel: *mut rsa_accel) {
+    entry!("rsa_tp_end", {
+        // SAFETY: the caller passes NULL or an accel handle.
+        unsafe { accel_ref(accel) }?.tp_end();
+        Ok(())
+    })
+}

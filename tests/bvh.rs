@@ -1,0 +1,632 @@
+//! The wide BVH against the naive reference: the same answers on random
+//! scenes of mixed primitives and on the Table 1 scenes, for both widths,
+//! one and several build threads and every SIMD kernel of this CPU (each
+//! also checked bit for bit against the scalar kernel); the counters'
+//! invariants; the empty scene, a single primitive, shared edges, and
+//! options. Large runs and the speed measurement are `#[ignore]`d.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use rsa::accel::bvh::Simd;
+use rsa::accel::{spec, Accel, DynRsa};
+use rsa::geometry::user::UserGeometry;
+use rsa::geometry::{Aabb, Hit, Ray, Vec3};
+use rsa::scene::Scene;
+use rsa::stats::{Counting, Ctx, NoCount};
+
+mod common;
+use common::rays_for;
+
+struct Rng(u64);
+
+impl Rng {
+    fn f(&mut self) -> f32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn v(&mut self, lo: f32, hi: f32) -> Vec3 {
+        Vec3::new(self.f(), self.f(), self.f()) * (hi - lo) + Vec3::splat(lo)
+    }
+}
+
+/// The application's own objects: spheres of radius 0.3 on a diagonal,
+/// tested by the user callback (through `Ctx::test`).
+struct UserSpheres(Vec<Vec3>);
+
+impl UserGeometry for UserSpheres {
+    fn count(&self) -> u32 {
+        self.0.len() as u32
+    }
+    fn bounds(&self, i: u32) -> Aabb {
+        let c = self.0[i as usize];
+        Aabb::new(c - Vec3::splat(0.3), c + Vec3::splat(0.3))
+    }
+    fn intersect(&self, i: u32, ray: &Ray) -> Option<Hit> {
+        let s = rsa::geometry::sphere::Sphere {
+            center: self.0[i as usize],
+            radius: 0.3,
+        };
+        s.intersect(ray)
+    }
+}
+
+/// Random triangles, spheres, polygons and cones in [0, 10]^3, plus a
+/// small mesh with shared edges and a few user objects.
+fn mixed_scene(seed: u64, n: usize) -> Scene {
+    let mut r = Rng(seed | 1);
+    let mut s = Scene::new();
+    for i in 0..n {
+        let c = r.v(0.0, 10.0);
+        match i % 5 {
+            0 | 1 => {
+                let p = [c, c + r.v(-1.0, 1.0), c + r.v(-1.0, 1.0)].map(|v| v.to_array());
+                s.add_triangles(&p, &[[0, 1, 2]]).unwrap();
+            }
+            2 => {
+                s.add_spheres(&[[c.x, c.y, c.z, 0.05 + 0.4 * r.f()]]).unwrap();
+            }
+            3 => {
+                // A planar quad.
+                let (a, b) = (r.v(-0.8, 0.8), r.v(-0.8, 0.8));
+                let q = [c, c + a, c + a + b, c + b].map(|v| v.to_array());
+                s.add_polygon(&q).unwrap();
+            }
+            _ => {
+                let a = c + r.v(-1.0, 1.0);
+                s.add_cones(&[[c.x, c.y, c.z, 0.3 * r.f() + 0.01, a.x, a.y, a.z, 0.3 * r.f()]])
+                    .unwrap();
+            }
+        }
+    }
+    add_grid_mesh(&mut s, Vec3::new(2.0, 2.0, 5.0), 8, 0.75);
+    let user = (0..(n / 20).max(2)).map(|_| r.v(0.0, 10.0)).collect();
+    s.add_user(Arc::new(UserSpheres(user))).unwrap();
+    s
+}
+
+/// A flat `n` x `n` grid of quads split into triangles at height `o.z`.
+fn add_grid_mesh(s: &mut Scene, o: Vec3, n: u32, cell: f32) {
+    let mut xyz = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            xyz.push([o.x + i as f32 * cell, o.y + j as f32 * cell, o.z]);
+        }
+    }
+    let mut idx = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            idx.push([a, a + 1, a + n + 2]);
+            idx.push([a, a + n + 2, a + n + 1]);
+        }
+    }
+    s.add_triangles(&xyz, &idx).unwrap();
+}
+
+fn accel(scene: &Scene, text: &str) -> Accel {
+    Accel::build_with_env(scene, Some(text), &|_| None)
+        .unwrap_or_else(|e| panic!("building {text}: {e}"))
+}
+
+fn close(a: f32, b: f32) -> bool {
+    (a - b).abs() <= 1e-4 * a.abs().max(b.abs()).max(1e-6)
+}
+
+/// Whether `got` answers `ray` as `want` does: the same object, or one at
+/// the same distance, t within 1e-4 relative.
+fn same_answer(got: Option<Hit>, want: Option<Hit>) -> bool {
+    match (got, want) {
+        (None, None) => true,
+        (Some(g), Some(w)) => close(g.t, w.t),
+        _ => false,
+    }
+}
+
+/// Compares `accel_text` with naive on `rays` (closest and occluded);
+/// panics naming the first ray that differs.
+fn check_against_naive(scene: &Scene, rays: &[Ray], accel_text: &str, what: &str) -> Accel {
+    let naive = accel(scene, "naive;count=off");
+    let bvh = accel(scene, accel_text);
+    let mut hits = 0;
+    for (i, ray) in rays.iter().enumerate() {
+        let want = naive.closest(ray).unwrap();
+        let got = bvh.closest(ray).unwrap();
+        hits += want.is_some() as usize;
+        assert!(
+            same_answer(got, want),
+            "{what} [{accel_text}]: ray {i} {ray:?}: bvh {got:?}, naive {want:?}"
+        );
+        let (wo, go) = (naive.occluded(ray).unwrap(), bvh.occluded(ray).unwrap());
+        assert_eq!(go, wo, "{what} [{accel_text}]: ray {i} {ray:?}: occluded bvh {go}, naive {wo}");
+    }
+    assert!(hits > 0, "{what}: no ray hit anything");
+    bvh
+}
+
+fn check_invariants(a: &Accel, n_obj: usize, what: &str) {
+    let o = a.output();
+    assert_eq!(o.n_obj, n_obj as u64, "{what}");
+    assert_eq!(o.n_ee, 0, "{what}: a BVH has no empty leaves");
+    assert!(o.n_ee <= o.n_e, "{what}: N_EE {} > N_E {}", o.n_ee, o.n_e);
+    assert!(o.n_er >= o.n_obj, "{what}: N_ER {} < N_OBJ {}", o.n_er, o.n_obj);
+    assert!(o.n_ts >= 1.0, "{what}: N_TS {} < 1", o.n_ts);
+    assert!(o.n_ets <= o.n_ts, "{what}: N_ETS {} > N_TS {}", o.n_ets, o.n_ts);
+    assert_eq!(o.n_eets, 0.0, "{what}");
+    assert!(o.r_itm >= 1.0, "{what}: r_ITM {} < 1", o.r_itm);
+    assert!(o.n_g >= 1 && o.n_e >= 1, "{what}: N_G {} N_E {}", o.n_g, o.n_e);
+}
+
+fn kernels() -> Vec<Simd> {
+    Simd::ALL.into_iter().filter(|k| k.available()).collect()
+}
+
+#[test]
+fn mixed_scenes_match_naive() {
+    for (seed, n) in [(1u64, 60usize), (2, 400), (3, 3000)] {
+        let scene = mixed_scene(seed, n);
+        let rays = rays_for(&scene, 1500);
+        for width in [8, 4] {
+            for threads in [1, 2] {
+                let text = format!("bvh:width={width},threads={threads}");
+                let what = format!("mixed scene {seed} ({} objects)", scene.len());
+                let a = check_against_naive(&scene, &rays, &text, &what);
+                check_invariants(&a, scene.len(), &format!("{what} [{text}]"));
+            }
+        }
+        for leaf_size in [1, 3, 32] {
+            let text = format!("bvh:leaf_size={leaf_size},bins=4");
+            check_against_naive(&scene, &rays, &text, "mixed scene, leaf sizes");
+        }
+    }
+}
+
+/// Every kernel gives exactly the scalar kernel's answers and counts.
+#[test]
+fn every_kernel_matches_scalar() {
+    let scene = mixed_scene(7, 2000);
+    let mut rays = rays_for(&scene, 3000);
+    // Axis-parallel rays, and rays along the mesh's plane and through its
+    // vertices: the corner cases of the box and triangle tests.
+    for i in 0..200 {
+        let y = 2.0 + 0.75 * (i % 9) as f32;
+        rays.push(Ray::new(Vec3::new(-1.0, y, 5.0), Vec3::X, 0.0, f32::INFINITY));
+        let x = 2.0 + 0.75 * (i % 9) as f32;
+        rays.push(Ray::new(Vec3::new(x, y, 9.0), -Vec3::Z, 0.0, f32::INFINITY));
+        rays.push(Ray::new(Vec3::new(x, y, 1.0), Vec3::new(0.0, 0.0, 1.0), 0.0, 100.0));
+    }
+    for width in [8, 4] {
+        for k in kernels() {
+            let reference = accel(&scene, &format!("bvh:width={width},simd=scalar"));
+            let text = format!("bvh:width={width},simd={}", k.name());
+            let a = accel(&scene, &text);
+            for (i, ray) in rays.iter().enumerate() {
+                let (g, w) = (a.closest(ray).unwrap(), reference.closest(ray).unwrap());
+                assert_eq!(
+                    g.map(|h| (h.id, h.t.to_bits(), h.u.to_bits(), h.v.to_bits())),
+                    w.map(|h| (h.id, h.t.to_bits(), h.u.to_bits(), h.v.to_bits())),
+                    "[{text}] ray {i} {ray:?}: {g:?} vs scalar {w:?}"
+                );
+                assert_eq!(a.occluded(ray).unwrap(), reference.occluded(ray).unwrap(), "[{text}] ray {i}");
+            }
+            let (o, r) = (a.output(), reference.output());
+            assert_eq!(
+                (o.n_it_succ, o.n_it_fail, o.n_ts, o.n_ets),
+                (r.n_it_succ, r.n_it_fail, r.n_ts, r.n_ets),
+                "[{text}] counters differ from the scalar kernel's"
+            );
+        }
+    }
+}
+
+/// The answers do not depend on the build's thread count, and the hits on
+/// counting or K.
+#[test]
+fn threads_counting_and_k_do_not_change_answers() {
+    let scene = mixed_scene(11, 5000);
+    let rays = rays_for(&scene, 2000);
+    let one = accel(&scene, "bvh:threads=1");
+    let two = accel(&scene, "bvh:threads=2;count=off");
+    let k3 = accel(&scene, "bvh:threads=1;k=3");
+    for ray in &rays {
+        let a = one.closest(ray).unwrap();
+        assert_eq!(a, two.closest(ray).unwrap(), "{ray:?}");
+        assert_eq!(a, k3.closest(ray).unwrap(), "{ray:?}");
+    }
+    let (o1, o3) = (one.output(), k3.output());
+    let no_clock = |mut d: serde_json::Value| {
+        d.as_object_mut().unwrap().remove("build_ms");
+        d
+    };
+    assert_eq!(no_clock(o1.details.clone()), no_clock(two.output().details));
+    assert_eq!(
+        (o1.n_it_succ, o1.n_it_fail, o1.n_ts),
+        (o3.n_it_succ, o3.n_it_fail, o3.n_ts),
+        "K repeats tests, it does not count them again"
+    );
+}
+
+#[test]
+fn table1_scenes_match_naive() {
+    for name in common::TABLE1 {
+        let nff = rsa::spd::load::load(name).unwrap();
+        let scene = rsa::spd::load::to_scene(&nff).unwrap();
+        let rays = rays_for(&scene, 300);
+        let a = check_against_naive(&scene, &rays, "bvh", name);
+        check_invariants(&a, scene.len(), name);
+        let o = a.output();
+        eprintln!(
+            "{name}: N_OBJ {} N_G {} N_E {} N_ER {} sah {:.2} | N_TS {:.1} N_ETS {:.1} r_ITM {:.2}",
+            o.n_obj,
+            o.n_g,
+            o.n_e,
+            o.n_er,
+            o.details["sah_cost"].as_f64().unwrap_or(0.0),
+            o.n_ts,
+            o.n_ets,
+            o.r_itm
+        );
+    }
+}
+
+#[test]
+#[ignore]
+fn table1_scenes_match_naive_large() {
+    for name in common::TABLE1 {
+        let nff = rsa::spd::load::load(name).unwrap();
+        let scene = rsa::spd::load::to_scene(&nff).unwrap();
+        let rays = rays_for(&scene, 20_000);
+        for text in ["bvh", "bvh:width=4,threads=1", "bvh:simd=scalar"] {
+            check_against_naive(&scene, &rays, text, name);
+        }
+    }
+}
+
+#[test]
+fn empty_scene() {
+    let scene = Scene::new();
+    let a = accel(&scene, "bvh");
+    let r = Ray::new(Vec3::ZERO, Vec3::X, 0.0, f32::INFINITY);
+    assert_eq!(a.closest(&r).unwrap(), None);
+    assert!(!a.occluded(&r).unwrap());
+    let o = a.output();
+    assert_eq!((o.n_g, o.n_e, o.n_ee, o.n_er), (0, 1, 1, 0));
+    assert_eq!(o.n_ts, 1.0);
+}
+
+#[test]
+fn single_primitive() {
+    for prim in 0..2 {
+        let mut scene = Scene::new();
+        if prim == 0 {
+            scene.add_triangles(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &[[0, 1, 2]]).unwrap();
+        } else {
+            scene.add_spheres(&[[0.0, 0.0, 0.0, 1.0]]).unwrap();
+        }
+        for text in ["bvh", "bvh:width=4,simd=scalar"] {
+            let a = accel(&scene, text);
+            let r = Ray::new(Vec3::new(0.25, 0.25, 5.0), -Vec3::Z, 0.0, f32::INFINITY);
+            let h = a.closest(&r).unwrap().expect("hit");
+            assert_eq!(h.id, 0);
+            assert!(close(h.t, if prim == 0 { 5.0 } else { 5.0 - (1.0f32 - 0.125).sqrt() }), "{h:?}");
+            assert!(a.occluded(&r).unwrap());
+            let miss = Ray::new(Vec3::new(3.0, 3.0, 5.0), -Vec3::Z, 0.0, f32::INFINITY);
+            assert_eq!(a.closest(&miss).unwrap(), None);
+            let o = a.output();
+            assert_eq!((o.n_e, o.n_er), (1, 1));
+        }
+    }
+    // A tilted triangle (the rays of `rays_for` lie in the plane of a
+    // flat scene).
+    let mut scene = Scene::new();
+    scene.add_triangles(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.5], [0.0, 1.0, 0.25]], &[[0, 1, 2]]).unwrap();
+    for text in ["bvh", "bvh:width=4,simd=scalar"] {
+        check_against_naive(&scene, &rays_for(&scene, 200), text, "one primitive");
+    }
+}
+
+/// Rays through the shared edges and vertices of a mesh hit exactly one
+/// of the triangles there, never none (watertightness kept by the packed
+/// test), and the hit is naive's.
+#[test]
+fn shared_edges_are_watertight() {
+    let mut scene = Scene::new();
+    // A tilted grid, so that edges are not axis-aligned in every view.
+    let n = 16;
+    let mut xyz = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, y) = (i as f32 * 0.1, j as f32 * 0.1);
+            xyz.push([x, y, 0.3 * x + 0.2 * y]);
+        }
+    }
+    let mut idx = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            idx.push([a, a + 1, a + n + 2]);
+            idx.push([a, a + n + 2, a + n + 1]);
+        }
+    }
+    scene.add_triangles(&xyz, &idx).unwrap();
+    let naive = accel(&scene, "naive");
+    for k in kernels() {
+        for width in [4, 8] {
+            let a = accel(&scene, &format!("bvh:width={width},simd={}", k.name()));
+            let o = Vec3::new(0.77, 0.31, 3.0);
+            for j in 1..n {
+                for i in 1..n {
+                    // Towards a vertex, and towards the middle of an edge.
+                    let v = Vec3::from(xyz[(j * (n + 1) + i) as usize]);
+                    let w = Vec3::from(xyz[(j * (n + 1) + i + 1) as usize]);
+                    for target in [v, (v + w) * 0.5] {
+                        let r = Ray::new(o, target - o, 0.0, f32::INFINITY);
+                        let h = a.closest(&r).unwrap();
+                        assert!(h.is_some(), "[{}] ray through {target:?} slipped through", k.name());
+                        let want = naive.closest(&r).unwrap();
+                        assert!(same_answer(h, want), "[{}] {r:?}: {h:?} vs naive {want:?}", k.name());
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn options_are_checked() {
+    let scene = mixed_scene(3, 50);
+    for bad in [
+        "bvh:foo=1",
+        "bvh:width=3",
+        "bvh:width=16",
+        "bvh:leaf_size=0",
+        "bvh:leaf_size=33",
+        "bvh:bins=1",
+        "bvh:threads=0",
+        "bvh:simd=neon",
+        "bvh:width=wide",
+    ] {
+        assert!(Accel::build_with_env(&scene, Some(bad), &|_| None).is_err(), "{bad} accepted");
+    }
+    let a = accel(&scene, "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar");
+    assert_eq!(
+        a.output().accel,
+        "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar"
+    );
+    let d = accel(&scene, "bvh").output();
+    assert!(d.accel.starts_with("bvh:width=8,leaf_size="), "{}", d.accel);
+    for key in ["sah_cost", "wide_nodes", "bytes_per_primitive", "simd"] {
+        assert!(!d.details[key].is_null(), "details lack {key}: {}", d.details);
+    }
+}
+
+// ---------------------------------------------------------------------
+// Speed (cargo test --release --test bvh -- --ignored --nocapture speed)
+
+/// A sphere of radius 1 with bumps, `2 * n * n` triangles.
+fn bumpy_sphere(n: u32) -> Scene {
+    let mut xyz = Vec::with_capacity(((n + 1) * (n + 1)) as usize);
+    for j in 0..=n {
+        let th = std::f32::consts::PI * j as f32 / n as f32;
+        for i in 0..=n {
+            let ph = 2.0 * std::f32::consts::PI * i as f32 / n as f32;
+            let r = 1.0 + 0.05 * (12.0 * th).sin() * (12.0 * ph).sin();
+            xyz.push([r * th.sin() * ph.cos(), r * th.sin() * ph.sin(), r * th.cos()]);
+        }
+    }
+    let mut idx = Vec::with_capacity((2 * n * n) as usize);
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            let (b, c, d) = (a + 1, a + n + 1, a + n + 2);
+            // Skip the zero-area triangles at the poles.
+            if j != 0 {
+                idx.push([a, b, d]);
+            }
+            if j != n - 1 {
+                idx.push([a, d, c]);
+            }
+        }
+    }
+    let mut s = Scene::new();
+    s.add_triangles(&xyz, &idx).unwrap();
+    s
+}
+
+/// Random rays: origins in the scene box, directions uniform.
+fn random_rays(scene: &Scene, n: usize) -> Vec<Ray> {
+    let b = scene.bounds();
+    let mut r = Rng(0x2545_F491_4F6C_DD1D);
+    (0..n)
+        .map(|_| {
+            let o = b.lo + Vec3::new(r.f(), r.f(), r.f()) * b.extent();
+            let d = loop {
+                let d = r.v(-1.0, 1.0);
+                if d.length_squared() > 1e-3 && d.length_squared() <= 1.0 {
+                    break d.normalize();
+                }
+            };
+            Ray::new(o, d, 0.0, f32::INFINITY)
+        })
+        .collect()
+}
+
+/// Time this thread has run, in seconds (from /proc/thread-self/schedstat):
+/// on a loaded machine it leaves out the time other processes had the core.
+fn cpu_time() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+        .map_or(0.0, |ns| ns as f64 * 1e-9)
+}
+
+/// Seconds of wall time and of this thread's CPU time that `f` takes.
+fn timed(f: impl FnOnce()) -> (f64, f64) {
+    let (t, c) = (Instant::now(), cpu_time());
+    f();
+    (t.elapsed().as_secs_f64(), cpu_time() - c)
+}
+
+fn build_rsa(text: &str, scene: &Scene) -> Box<dyn DynRsa> {
+    let spec = spec::parse(Some(text), "bvh", &|_| None).unwrap();
+    let entry = rsa::accel::find(&spec.name).unwrap();
+    (entry.build)(scene, &spec.options).unwrap_or_else(|e| panic!("{text}: {e}"))
+}
+
+/// Times closest-hit (count off and on) and occlusion queries of `rays`
+/// with each accel of `texts`, interleaved, after timing their builds.
+fn bench(name: &str, scene: &Scene, rays: &[Ray], texts: &[String]) {
+    let mut built = Vec::new();
+    for text in texts {
+        for threads in ["threads=1", ""] {
+            let full = if threads.is_empty() {
+                text.clone()
+            } else if text.contains(':') {
+                format!("{text},{threads}")
+            } else {
+                format!("{text}:{threads}")
+            };
+            let mut rsa = None;
+            let (wall, cpu) = timed(|| rsa = Some(build_rsa(&full, scene)));
+            let rsa = rsa.unwrap();
+            eprintln!(
+                "{name}: build [{}] {:.1} ms wall, {:.1} ms CPU of this thread",
+                rsa.describe(),
+                wall * 1e3,
+                cpu * 1e3
+            );
+            if threads.is_empty() {
+                eprintln!("{name}: {}", rsa.details());
+                built.push(rsa);
+            }
+        }
+    }
+    let prims = scene.primitives();
+    // Never time an answer that was not checked.
+    let naive = build_rsa("naive", scene);
+    for rsa in &built {
+        for (i, r) in rays.iter().take(100).enumerate() {
+            let mut c1 = Ctx::<NoCount>::new(prims, 1);
+            let mut c2 = Ctx::<NoCount>::new(prims, 1);
+            let (got, want) = (rsa.closest_fast(r, &mut c1), naive.closest_fast(r, &mut c2));
+            assert!(same_answer(got, want), "{name} [{}] ray {i} {r:?}: {got:?} vs naive {want:?}", rsa.describe());
+        }
+    }
+    let n = rays.len() as f64;
+    for round in 0..3 {
+        for rsa in &built {
+            let mut hits = 0u64;
+            let off = timed(|| {
+                for r in rays {
+                    let mut ctx = Ctx::<NoCount>::new(prims, 1);
+                    hits += rsa.closest_fast(r, &mut ctx).is_some() as u64;
+                }
+            });
+            let mut tot = Counting::default();
+            let on = timed(|| {
+                for r in rays {
+                    let mut ctx = Ctx::<Counting>::new(prims, 1);
+                    rsa.closest_counted(r, &mut ctx);
+                    tot.steps += ctx.inst.steps;
+                    tot.elementary += ctx.inst.elementary;
+                    tot.succ += ctx.inst.succ;
+                    tot.fail += ctx.inst.fail;
+                }
+            });
+            let any = timed(|| {
+                for r in rays {
+                    let mut ctx = Ctx::<NoCount>::new(prims, 1);
+                    std::hint::black_box(rsa.occluded_fast(r, &mut ctx));
+                }
+            });
+            eprintln!(
+                "{name} round {round} [{}]: Mrays/s by CPU time (wall): closest {:.2} ({:.2}) count off, {:.2} ({:.2}) count on, on/off {:.3}; occluded {:.2} ({:.2}); r_SI {:.3}; N_TS {:.2} N_ETS {:.2} tests {:.2}",
+                rsa.describe(),
+                n / off.1 / 1e6,
+                n / off.0 / 1e6,
+                n / on.1 / 1e6,
+                n / on.0 / 1e6,
+                on.1 / off.1,
+                n / any.1 / 1e6,
+                n / any.0 / 1e6,
+                hits as f64 / n,
+                tot.steps as f64 / n,
+                tot.elementary as f64 / n,
+                (tot.succ + tot.fail) as f64 / n,
+            );
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn speed() {
+    let which = std::env::var("BVH_BENCH").unwrap_or_else(|_| "200k,1m,teapot".into());
+    let texts: Vec<String> = std::env::var("BVH_ACCELS")
+        .unwrap_or_else(|_| "bvh;embree".into())
+        .split(';')
+        .map(String::from)
+        .collect();
+    if which.contains("200k") {
+        let s = bumpy_sphere(317);
+        let rays = random_rays(&s, 500_000);
+        eprintln!("bumpy sphere: {} triangles", s.len());
+        bench("sphere200k", &s, &rays, &texts);
+    }
+    if which.contains("1m") {
+        let s = bumpy_sphere(708);
+        let rays = random_rays(&s, 500_000);
+        eprintln!("bumpy sphere: {} triangles", s.len());
+        bench("sphere1m", &s, &rays, &texts);
+    }
+    if which.contains("spd") {
+        let only = std::env::var("BVH_SPD").unwrap_or_default();
+        for name in common::TABLE1 {
+            if !only.is_empty() && !only.split(',').any(|o| o == name) {
+                continue;
+            }
+            let nff = rsa::spd::load::load(name).unwrap();
+            let s = rsa::spd::load::to_scene(&nff).unwrap();
+            let rays = rays_for(&s, 200_000);
+            eprintln!("{name}: {} objects", s.len());
+            bench(name, &s, &rays, &texts);
+        }
+    }
+    if which.contains("teapot") {
+        let nff = rsa::spd::generate::generate("teapot", 40).unwrap();
+        let s = rsa::spd::load::to_scene(&nff).unwrap();
+        let rays = rays_for(&s, 500_000);
+        eprintln!("teapot40: {} objects", s.len());
+        bench("teapot40", &s, &rays, &texts);
+    }
+}
+
+
+/// Build times of the 1M-triangle sphere, one thread and all, with the
+/// phases (cargo test --release --test bvh -- --ignored --nocapture build_speed).
+#[test]
+#[ignore]
+fn build_speed() {
+    let s = bumpy_sphere(708);
+    let texts: Vec<String> = std::env::var("BVH_ACCELS")
+        .unwrap_or_else(|_| "bvh:threads=1;bvh;embree:threads=1;embree".into())
+        .split(';')
+        .map(String::from)
+        .collect();
+    for round in 0..3 {
+        for text in &texts {
+            let mut rsa = None;
+            let (wall, cpu) = timed(|| rsa = Some(build_rsa(text, &s)));
+            let rsa = rsa.unwrap();
+            eprintln!(
+                "round {round} [{}]: {:.0} ms wall, {:.0} ms CPU of this thread; {}",
+                rsa.describe(),
+                wall * 1e3,
+                cpu * 1e3,
+                rsa.details().get("build_ms").map(|v| v.to_string()).unwrap_or_default()
+            );
+        }
+    }
+}

@@ -1,0 +1,286 @@
+//! The `rayshoot` command line, run as a program.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_rayshoot");
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .env_remove("RSA_ACCEL")
+        .env_remove("RSA_REPORT")
+        .env_remove("RSA_MODE")
+        .output()
+        .expect("rayshoot runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A fresh directory for one test.
+fn scratch(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rayshoot_cli_{}_{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = run(args);
+    assert!(
+        o.status.success(),
+        "rayshoot {args:?} failed ({:?}): {}",
+        o.status.code(),
+        stderr(&o)
+    );
+    stdout(&o)
+}
+
+/// The rest of the report line that starts with `key`, trimmed.
+fn field(report: &str, key: &str) -> Option<String> {
+    report.lines().find_map(|l| {
+        let l = l.trim_start();
+        let rest = l.strip_prefix(key)?;
+        rest.starts_with(' ').then(|| rest.trim().to_string())
+    })
+}
+
+/// The report without its time lines (those start with `T_`).
+fn timeless(report: &str) -> Vec<&str> {
+    report.lines().filter(|l| !l.starts_with("T_")).collect()
+}
+
+fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+#[test]
+fn builtin_and_reference_file_give_the_same_run() {
+    let Some(file) = common::reference_scene("balls4") else {
+        return;
+    };
+    let d = scratch("same_run");
+    let (a, b) = (d.join("A.ppm"), d.join("B.ppm"));
+    let ra = ok(&[
+        "trace",
+        "balls4",
+        "--accel",
+        "grid",
+        "-o",
+        p(&a),
+        "--size",
+        "64",
+    ]);
+    let rb = ok(&[
+        "trace",
+        p(&file),
+        "--accel",
+        "grid",
+        "-o",
+        p(&b),
+        "--size",
+        "64",
+    ]);
+    let (ia, ib) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert!(ia.starts_with(b"P6\n64 64\n255\n"));
+    assert_eq!(ia.len(), "P6\n64 64\n255\n".len() + 64 * 64 * 3);
+    assert!(ia == ib, "the images differ");
+    assert_eq!(timeless(&ra), timeless(&rb), "reports differ:\n{ra}\n{rb}");
+    assert_eq!(field(&ra, "scene").as_deref(), Some("balls4"));
+    assert!(field(&ra, "N_OBJ").unwrap().starts_with("7382 "));
+    assert!(field(&ra, "accel").unwrap().starts_with("grid:"));
+    assert!(field(&ra, "PrimaryRay").unwrap().starts_with("4225"));
+    assert!(field(&ra, "UsedIntPrimRay").unwrap().starts_with("4225 "));
+    for key in [
+        "Sigma",
+        "Delta",
+        "T_B",
+        "T_R",
+        "N_rays",
+        "r_SI",
+        "tests/query",
+        "closest",
+        "any",
+        "ShadowRay",
+        "UsedIntShadRay",
+        "SecondaryRay",
+        "UsedIntSecRay",
+        "TotalIntRefl",
+        "AllRays",
+        "IntersRequired",
+    ] {
+        assert!(field(&ra, key).is_some(), "no '{key}' in:\n{ra}");
+    }
+    for key in ["N_G", "N_E", "N_EE", "N_ER"] {
+        assert!(field(&ra, "Sigma").unwrap().contains(key));
+    }
+    for key in ["r_ITM", "N_TS", "N_ETS", "N_EETS"] {
+        assert!(field(&ra, "Delta").unwrap().contains(key));
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn threads_do_not_change_the_report() {
+    let a = ok(&["trace", "gears2", "--size", "24", "--threads", "1"]);
+    let b = ok(&["trace", "gears2", "--size", "24", "--threads", "3"]);
+    assert_eq!(timeless(&a), timeless(&b));
+}
+
+#[test]
+fn json_report_carries_the_ray_stats() {
+    let d = scratch("json");
+    let j = d.join("r.json");
+    let text = ok(&[
+        "trace",
+        "tetra3",
+        "--accel",
+        "naive",
+        "--size",
+        "16",
+        "--json",
+        p(&j),
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&j).unwrap()).unwrap();
+    assert_eq!(v["scene"], "tetra3");
+    assert_eq!(v["n_obj"], 64);
+    assert_eq!(v["accel"], "naive");
+    let rs = &v["ray_stats"];
+    assert_eq!(rs["PrimaryRay"], 17 * 17);
+    assert_eq!(
+        rs["AllRays"].as_u64().unwrap(),
+        v["n_rays"].as_u64().unwrap(),
+        "AllRays vs N_rays"
+    );
+    assert_eq!(v["queries"]["any"]["queries"], rs["ShadowRay"]);
+    assert_eq!(v["procedure"]["size"], 16);
+    assert_eq!(
+        field(&text, "AllRays"),
+        Some(rs["AllRays"].to_string()),
+        "{text}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn spd_writes_a_scene_that_reads_back() {
+    let d = scratch("spd");
+    let f = d.join("t.nff");
+    let o = ok(&["spd", "tetra", "3", "-o", p(&f)]);
+    assert!(o.is_empty());
+    let s = rsa::spd::nff::read_file(&f).unwrap();
+    assert_eq!(s.objects.len(), 64);
+    assert!(s.view.is_some());
+    // to standard output
+    let text = ok(&["spd", "balls", "2"]);
+    let s = rsa::spd::nff::parse(&text).unwrap();
+    assert_eq!(s.objects.len(), 91 + 1);
+    // and the file traces like the built-in scene
+    let ra = ok(&["trace", "tetra3", "--size", "8", "--accel", "grid"]);
+    let rb = ok(&["trace", p(&f), "--size", "8", "--accel", "grid"]);
+    assert_eq!(timeless(&ra)[1..], timeless(&rb)[1..]);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn accels_lists_the_registry() {
+    let o = ok(&["accels"]);
+    for e in rsa::accel::registry() {
+        let line = o
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(e.name))
+            .unwrap_or_else(|| panic!("{} not listed:\n{o}", e.name));
+        assert!(line.contains(e.about), "{line}");
+    }
+}
+
+/// Runs a command that must fail with `code` and a message containing
+/// `needle`.
+fn fails(args: &[&str], code: i32, needle: &str) {
+    let o = run(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(code), "rayshoot {args:?}: {err}");
+    assert!(err.starts_with("rayshoot: "), "rayshoot {args:?}: {err}");
+    assert!(
+        err.contains(needle),
+        "rayshoot {args:?}: expected '{needle}' in: {err}"
+    );
+    assert!(
+        o.stdout.is_empty(),
+        "rayshoot {args:?} printed {}",
+        stdout(&o)
+    );
+}
+
+#[test]
+fn bad_arguments_fail_clearly() {
+    let d = scratch("bad");
+    let missing = d.join("missing.nff");
+    fails(&["frobnicate"], 2, "frobnicate");
+    fails(&["trace"], 2, "SCENE");
+    fails(&["trace", "balls4", "--size", "0"], 2, "--size");
+    fails(&["trace", "balls4", "--size", "many"], 2, "many");
+    fails(&["trace", "balls4", "--threads", "0"], 2, "--threads");
+    fails(&["trace", "balls4", "--bogus"], 2, "--bogus");
+    fails(
+        &["trace", "tetra1", "--accel", "kdtre"],
+        2,
+        "unknown accelerator 'kdtre'",
+    );
+    fails(
+        &["trace", "tetra1", "--accel", "grid:colour=red"],
+        2,
+        "colour",
+    );
+    fails(&["trace", "tetra1", "--epsilon=-1"], 2, "--epsilon");
+    fails(&["trace", p(&missing)], 1, "missing.nff");
+    fails(&["trace", "balls0"], 2, "size factor 0");
+    fails(
+        &["spd", "nosuch", "3"],
+        2,
+        "unknown SPD scene type 'nosuch'",
+    );
+    fails(&["spd", "balls", "0"], 2, "size factor 0");
+    fails(&["spd", "balls"], 2, "SIZE");
+    fails(&["spd", "balls", "two"], 2, "two");
+    let bad_nff = d.join("bad.nff");
+    std::fs::write(&bad_nff, "b 0 0 0\ns 1 2 3 abc\n").unwrap();
+    fails(&["trace", p(&bad_nff)], 1, "line 2");
+    let no_view = d.join("noview.nff");
+    std::fs::write(&no_view, "s 0 0 0 1\n").unwrap();
+    fails(&["trace", p(&no_view)], 1, "no view");
+    let unwritable = d.join("no/such/dir/x.ppm");
+    fails(
+        &["trace", "tetra1", "--size", "4", "-o", p(&unwritable)],
+        1,
+        "cannot write",
+    );
+    fails(&["spd", "tetra", "1", "-o", p(&unwritable)], 1, "x.ppm");
+    assert!(
+        std::fs::read_dir(&d).unwrap().count() == 2,
+        "stray files left"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn help_and_version_succeed() {
+    let o = run(&["--help"]);
+    assert!(o.status.success());
+    let h = stdout(&o);
+    for c in ["trace", "spd", "accels"] {
+        assert!(h.contains(c), "{h}");
+    }
+    let o = run(&["trace", "--help"]);
+    assert!(o.status.success());
+    assert!(stdout(&o).contains("--size"));
+    assert!(run(&["--version"]).status.success());
+}

@@ -1,0 +1,711 @@
+//! The SAH kd-tree: the same answers as naive on the Table 1 scenes and on
+//! random scenes made to stress split clipping (objects in split planes,
+//! axis-parallel rays in them), small cases checked by hand, the counters'
+//! invariants, the options, and `count=off`.
+//!
+//! `cargo test --test kdtree -- --ignored --nocapture` runs the bigger
+//! comparisons and prints the build table (times, Sigma, depth).
+
+use std::time::Instant;
+
+use rsa::accel::Accel;
+use rsa::geometry::{Hit, Ray, Vec3};
+use rsa::scene::Scene;
+
+mod common;
+use common::{rays_for, TABLE1};
+
+fn no_env(_: &str) -> Option<String> {
+    None
+}
+
+fn accel(scene: &Scene, spec: &str) -> Accel {
+    Accel::build_with_env(scene, Some(spec), &no_env)
+        .unwrap_or_else(|e| panic!("building {spec}: {e}"))
+}
+
+fn table1_scene(name: &str) -> Scene {
+    let nff = rsa::spd::load::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+    rsa::spd::load::to_scene(&nff).unwrap()
+}
+
+/// Distances equal within 1e-4, relative.
+fn close(a: f32, b: f32) -> bool {
+    (a - b).abs() <= 1e-4 * a.abs().max(b.abs())
+}
+
+/// The differences between `kd` and `naive` on `rays` (closest and any-hit
+/// queries), each printed with its ray.
+fn differences(what: &str, kd: &Accel, naive: &Accel, rays: &[Ray]) -> usize {
+    let mut bad = 0;
+    for (i, r) in rays.iter().enumerate() {
+        let a: Option<Hit> = kd.closest(r).unwrap();
+        let b: Option<Hit> = naive.closest(r).unwrap();
+        let same = match (a, b) {
+            (None, None) => true,
+            // The same object, or another at the same distance (a tie).
+            (Some(x), Some(y)) => close(x.t, y.t),
+            _ => false,
+        };
+        if !same {
+            bad += 1;
+            if bad <= 10 {
+                let prim = |h: Option<Hit>| h.map(|h| &naive.primitives()[h.id as usize]);
+                eprintln!(
+                    "{what}: ray {i} {r:?}: kdtree {:?} {:?}, naive {:?} {:?}",
+                    a.map(|h| (h.id, h.t)),
+                    prim(a),
+                    b.map(|h| (h.id, h.t)),
+                    prim(b)
+                );
+            }
+        }
+        let (oa, ob) = (kd.occluded(r).unwrap(), naive.occluded(r).unwrap());
+        if oa != ob {
+            bad += 1;
+            if bad <= 10 {
+                eprintln!("{what}: ray {i} {r:?}: occluded kdtree {oa}, naive {ob}");
+            }
+        }
+    }
+    bad
+}
+
+/// The invariants of METHOD.md, and N_E = N_G + 1 of a binary tree.
+fn check_invariants(what: &str, a: &Accel) {
+    let o = a.output();
+    assert_eq!(o.n_e, o.n_g + 1, "{what}: N_E {} != N_G {} + 1", o.n_e, o.n_g);
+    assert!(o.n_ee <= o.n_e, "{what}: N_EE {} > N_E {}", o.n_ee, o.n_e);
+    assert!(o.n_er >= o.n_obj, "{what}: N_ER {} < N_OBJ {}", o.n_er, o.n_obj);
+    assert!(o.n_ts >= 1.0, "{what}: N_TS {} < 1", o.n_ts);
+    assert!(o.n_ets <= o.n_ts, "{what}: N_ETS {} > N_TS {}", o.n_ets, o.n_ts);
+    assert!(o.n_eets <= o.n_ets, "{what}: N_EETS {} > N_ETS {}", o.n_eets, o.n_ets);
+    if o.n_hits > 0 {
+        assert!(o.r_itm >= 1.0, "{what}: r_ITM {} < 1", o.r_itm);
+    }
+}
+
+// ---------------------------------------------------------------- scenes
+
+struct Rng(u64);
+
+impl Rng {
+    fn f(&mut self) -> f32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn v(&mut self) -> Vec3 {
+        Vec3::new(self.f(), self.f(), self.f())
+    }
+    /// A coordinate on a coarse grid, so that many objects share planes.
+    fn g(&mut self) -> f32 {
+        (self.f() * 8.0).floor() / 8.0
+    }
+}
+
+/// Triangles (small, large, axis-aligned, coplanar), spheres, cones and
+/// polygons (convex and concave, some in shared axis planes) in [0, 1]^3.
+fn random_scene(seed: u64, n: usize) -> Scene {
+    let mut rng = Rng(seed | 1);
+    let mut s = Scene::new();
+    let mut xyz: Vec<[f32; 3]> = Vec::new();
+    let mut idx: Vec<[u32; 3]> = Vec::new();
+    let tri = |a: Vec3, b: Vec3, c: Vec3, xyz: &mut Vec<[f32; 3]>, idx: &mut Vec<[u32; 3]>| {
+        if (b - a).cross(c - a).length_squared() > 1e-12 {
+            let i = xyz.len() as u32;
+            xyz.extend([a.to_array(), b.to_array(), c.to_array()]);
+            idx.push([i, i + 1, i + 2]);
+        }
+    };
+    for i in 0..n {
+        match i % 8 {
+            // Small random triangles.
+            0 | 1 => {
+                let c = rng.v();
+                let (a, b) = (rng.v() - 0.5, rng.v() - 0.5);
+                tri(c, c + a * 0.2, c + b * 0.2, &mut xyz, &mut idx);
+            }
+            // Axis-aligned triangles on the grid: planar events.
+            2 => {
+                let (x, y, z) = (rng.g(), rng.g(), rng.g());
+                let w = 0.125 + rng.g() * 0.25;
+                let (a, b, c) = match i % 3 {
+                    0 => (Vec3::new(x, y, z), Vec3::new(x + w, y, z), Vec3::new(x, y + w, z)),
+                    1 => (Vec3::new(x, y, z), Vec3::new(x, y + w, z), Vec3::new(x, y, z + w)),
+                    _ => (Vec3::new(x, y, z), Vec3::new(x + w, y, z), Vec3::new(x, y, z + w)),
+                };
+                tri(a, b, c, &mut xyz, &mut idx);
+            }
+            // Large thin triangles across the scene: straddle many splits.
+            3 => {
+                let (a, b) = (rng.v(), rng.v());
+                tri(a, b, a + (rng.v() - 0.5) * 0.05, &mut xyz, &mut idx);
+            }
+            4 => {
+                let c = rng.v();
+                s.add_spheres(&[[c.x, c.y, c.z, 0.01 + rng.f() * 0.05]]).unwrap();
+            }
+            5 => {
+                let b = rng.v();
+                let a = b + (rng.v() - 0.5) * 0.3;
+                s.add_cones(&[[b.x, b.y, b.z, 0.01 + rng.f() * 0.03, a.x, a.y, a.z, rng.f() * 0.03]])
+                    .unwrap();
+            }
+            // Axis-aligned squares on the grid, many in the same plane.
+            6 => {
+                let (x, y) = (rng.g(), rng.g());
+                let z = if rng.f() < 0.5 { 0.5 } else { rng.g() };
+                let w = 0.125;
+                s.add_polygon(&[[x, y, z], [x + w, y, z], [x + w, y + w, z], [x, y + w, z]])
+                    .unwrap();
+            }
+            // A concave "L" polygon, tilted.
+            _ => {
+                let o = rng.v() * 0.8;
+                let (u, w) = (Vec3::new(0.1, 0.0, 0.03), Vec3::new(0.0, 0.1, 0.05));
+                let pts = [
+                    o,
+                    o + u * 2.0,
+                    o + u * 2.0 + w,
+                    o + u + w,
+                    o + u + w * 2.0,
+                    o + w * 2.0,
+                ];
+                let v: Vec<[f32; 3]> = pts.iter().map(|p| p.to_array()).collect();
+                s.add_polygon(&v).unwrap();
+            }
+        }
+    }
+    s.add_triangles(&xyz, &idx).unwrap();
+    s
+}
+
+/// Rays that stress the traversal: axis-parallel rays along grid planes,
+/// rays with -0 and +0 components, rays starting on split planes and inside
+/// the scene, short segments.
+fn nasty_rays(n: usize) -> Vec<Ray> {
+    let mut rng = Rng(0x5eed);
+    let mut rays = Vec::with_capacity(n);
+    for i in 0..n {
+        let r = match i % 4 {
+            0 => {
+                // Along an axis, in grid planes.
+                let axis = i / 4 % 3;
+                let mut o = Vec3::new(rng.g(), rng.g(), rng.g());
+                o[axis] = -0.5;
+                let mut d = Vec3::ZERO;
+                d[axis] = 1.0;
+                if rng.f() < 0.5 {
+                    o[axis] = 1.5;
+                    d[axis] = -1.0;
+                }
+                // A zero of either sign on the other axes.
+                let z = if rng.f() < 0.5 { -0.0 } else { 0.0 };
+                d[(axis + 1) % 3] = z;
+                Ray::new(o, d, 0.0, f32::INFINITY)
+            }
+            1 => {
+                // From a grid point inside the scene, in a random direction.
+                let o = Vec3::new(rng.g(), rng.g(), rng.g());
+                Ray::new(o, rng.v() - 0.5, 1e-4, f32::INFINITY)
+            }
+            2 => {
+                // In a grid plane, not parallel to an axis.
+                let mut o = rng.v() * 2.0 - 0.5;
+                let mut d = rng.v() - 0.5;
+                let axis = i / 4 % 3;
+                o[axis] = rng.g();
+                d[axis] = 0.0;
+                Ray::new(o, d, 0.0, f32::INFINITY)
+            }
+            _ => {
+                // A short segment.
+                let o = rng.v();
+                Ray::new(o, rng.v() - 0.5, 0.0, rng.f() * 0.5)
+            }
+        };
+        rays.push(r);
+    }
+    rays
+}
+
+// ---------------------------------------------------------------- answers
+
+#[test]
+fn same_answers_as_naive_on_table1_scenes() {
+    let mut total = 0;
+    for name in TABLE1 {
+        let scene = table1_scene(name);
+        let rays = rays_for(&scene, 300);
+        let kd = accel(&scene, "kdtree");
+        let naive = accel(&scene, "naive");
+        total += differences(name, &kd, &naive, &rays);
+        check_invariants(name, &kd);
+    }
+    assert_eq!(total, 0, "differences from naive (printed above)");
+}
+
+#[test]
+fn same_answers_as_naive_on_random_scenes() {
+    let mut total = 0;
+    for (seed, n) in [(1u64, 50usize), (2, 400), (3, 2000)] {
+        let scene = random_scene(seed, n);
+        let mut rays = rays_for(&scene, 1500);
+        rays.extend(nasty_rays(1500));
+        let naive = accel(&scene, "naive");
+        for spec in [
+            "kdtree",
+            "kdtree:mailbox=on",
+            "kdtree:leaf_size=0,empty_bonus=0.5",
+            "kdtree:c_it=20",
+            "kdtree:max_depth=3",
+        ] {
+            let kd = accel(&scene, spec);
+            total += differences(&format!("random {seed}/{n} {spec}"), &kd, &naive, &rays);
+            check_invariants(spec, &kd);
+        }
+    }
+    assert_eq!(total, 0, "differences from naive (printed above)");
+}
+
+#[test]
+fn count_off_gives_the_same_answers() {
+    let scene = random_scene(7, 1000);
+    let mut rays = rays_for(&scene, 2000);
+    rays.extend(nasty_rays(1000));
+    let on = accel(&scene, "kdtree");
+    let off = accel(&scene, "kdtree;count=off");
+    for r in &rays {
+        assert_eq!(on.closest(r).unwrap(), off.closest(r).unwrap(), "{r:?}");
+        assert_eq!(on.occluded(r).unwrap(), off.occluded(r).unwrap(), "{r:?}");
+    }
+    let o = off.output();
+    assert!(!o.counting && o.n_ts.is_nan());
+    assert_eq!((o.n_g, o.n_e, o.n_ee, o.n_er), {
+        let p = on.output();
+        (p.n_g, p.n_e, p.n_ee, p.n_er)
+    });
+}
+
+#[test]
+fn mailbox_never_tests_more() {
+    let scene = random_scene(11, 1500);
+    let rays = rays_for(&scene, 3000);
+    let off = accel(&scene, "kdtree");
+    let on = accel(&scene, "kdtree:mailbox=on");
+    for r in &rays {
+        assert_eq!(off.closest(r).unwrap(), on.closest(r).unwrap(), "{r:?}");
+    }
+    let (a, b) = (off.output(), on.output());
+    assert_eq!(a.n_ts, b.n_ts);
+    assert!(b.n_it_succ + b.n_it_fail <= a.n_it_succ + a.n_it_fail);
+    assert!(b.accel.contains("mailbox=on") && a.accel.contains("mailbox=off"));
+}
+
+// ---------------------------------------------------------------- by hand
+
+fn ray(o: [f32; 3], d: [f32; 3]) -> Ray {
+    Ray::new(Vec3::from(o), Vec3::from(d), 0.0, f32::INFINITY)
+}
+
+/// (steps, elementary, empty, successful tests, failed tests) of one query.
+fn counts(a: &Accel, r: &Ray, closest: bool) -> [u64; 5] {
+    let before = a.output();
+    if closest {
+        a.closest(r).unwrap();
+    } else {
+        a.occluded(r).unwrap();
+    }
+    let o = a.output();
+    let sum = |o: &rsa::report::Output| {
+        let q = &o.queries;
+        [
+            q.closest.steps + q.any.steps,
+            q.closest.elementary + q.any.elementary,
+            q.closest.empty + q.any.empty,
+            o.n_it_succ,
+            o.n_it_fail,
+        ]
+    };
+    let (x, y) = (sum(&before), sum(&o));
+    [0, 1, 2, 3, 4].map(|i| y[i] - x[i])
+}
+
+/// Two triangles in z = 0, x in [0, 1] and [3, 4]: the root box is
+/// [0,4]x[0,1]x[0,0]. Splitting at x = 1 costs 1 + 1.5 (1/4 + 3/4) = 2.5 <
+/// 3 = 1.5 * 2, and each child holds one object (leaf_size 1): one split,
+/// two leaves, no empty leaf.
+#[test]
+fn two_separated_triangles_give_one_split_and_two_leaves() {
+    let mut s = Scene::new();
+    s.add_triangles(
+        &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [3.0, 0.0, 0.0], [4.0, 0.0, 0.0], [3.0, 1.0, 0.0]],
+        &[[0, 1, 2], [3, 4, 5]],
+    )
+    .unwrap();
+    let a = accel(&s, "kdtree");
+    let o = a.output();
+    assert_eq!((o.n_g, o.n_e, o.n_ee, o.n_er), (1, 2, 0, 2));
+    let d = &o.details;
+    assert_eq!(d["depth"], 1);
+    // SAH cost: 1 * c_ts + (1/4 + 3/4) * 1.5.
+    assert!((d["sah_cost"].as_f64().unwrap() - 2.5).abs() < 1e-9, "{d}");
+
+    // Down onto the first triangle: the root, its leaf, one successful test.
+    let down = ray([0.25, 0.25, 1.0], [0.0, 0.0, -1.0]);
+    assert_eq!(a.closest(&down).unwrap().map(|h| h.id), Some(0));
+    assert_eq!(counts(&a, &down, true), [2, 1, 0, 1, 0]);
+    // Down onto the second.
+    let down1 = ray([3.25, 0.25, 1.0], [0.0, 0.0, -1.0]);
+    assert_eq!(a.closest(&down1).unwrap().map(|h| h.id), Some(1));
+    assert_eq!(counts(&a, &down1, true), [2, 1, 0, 1, 0]);
+    // Down into the gap (x = 2): the right leaf only, whose test fails.
+    let gap = ray([2.0, 0.5, 1.0], [0.0, 0.0, -1.0]);
+    assert_eq!(a.closest(&gap).unwrap(), None);
+    assert_eq!(counts(&a, &gap, true), [2, 1, 0, 0, 1]);
+    // Across both boxes, above the plane, in x: the root box is flat in z,
+    // so a ray at z = 0.5 misses it: one step (the root), no test.
+    let over = ray([-1.0, 0.5, 0.5], [1.0, 0.0, 0.0]);
+    assert_eq!(counts(&a, &over, true), [1, 0, 0, 0, 0]);
+    // A slanted ray through both leaves, hitting the second triangle at
+    // (3.25, 0.25, 0): visits the left leaf (its test fails), then the right.
+    let slant = ray([0.25, 0.25, 1.0], [3.0, 0.0, -1.0]);
+    assert_eq!(a.closest(&slant).unwrap().map(|h| h.id), Some(1));
+    assert_eq!(counts(&a, &slant, true), [2, 1, 0, 1, 0]);
+    // Any-hit: the same.
+    assert!(a.occluded(&down).unwrap());
+    assert_eq!(counts(&a, &down, false), [2, 1, 0, 1, 0]);
+    check_invariants("two triangles", &a);
+}
+
+#[test]
+fn empty_scene() {
+    let s = Scene::new();
+    let a = accel(&s, "kdtree");
+    let o = a.output();
+    assert_eq!((o.n_g, o.n_e, o.n_ee, o.n_er), (0, 1, 1, 0));
+    let r = ray([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]);
+    assert_eq!(a.closest(&r).unwrap(), None);
+    assert!(!a.occluded(&r).unwrap());
+    // One step, into the empty root leaf; no test.
+    assert_eq!(counts(&a, &r, true), [1, 1, 1, 0, 0]);
+    assert!(a.accel_describes_defaults());
+}
+
+/// A helper trait so the empty-scene test reads well.
+trait Describes {
+    fn accel_describes_defaults(&self) -> bool;
+}
+
+impl Describes for Accel {
+    fn accel_describes_defaults(&self) -> bool {
+        self.output().accel
+            == "kdtree:c_ts=1,c_it=1.5,empty_bonus=0.2,max_depth=8,leaf_size=1,mailbox=off"
+    }
+}
+
+#[test]
+fn one_polygon() {
+    let mut s = Scene::new();
+    s.add_polygon(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
+        .unwrap();
+    let a = accel(&s, "kdtree");
+    let o = a.output();
+    assert_eq!((o.n_g, o.n_e, o.n_ee, o.n_er), (0, 1, 0, 1));
+    let hit = a.closest(&ray([0.5, 0.5, 1.0], [0.0, 0.0, -1.0])).unwrap().unwrap();
+    assert_eq!((hit.id, hit.t), (0, 1.0));
+    assert_eq!(a.closest(&ray([1.5, 0.5, 1.0], [0.0, 0.0, -1.0])).unwrap(), None);
+    // Hit from below, and a ray whose segment ends before the polygon.
+    assert!(a.occluded(&ray([0.5, 0.5, -1.0], [0.0, 0.0, 1.0])).unwrap());
+    let short = Ray::new(Vec3::new(0.5, 0.5, -1.0), Vec3::Z, 0.0, 0.5);
+    assert!(!a.occluded(&short).unwrap());
+    assert_eq!(counts(&a, &short, false), [1, 1, 0, 0, 0]);
+}
+
+/// A leaf test stops the query only when the hit lies in the leaf: a big
+/// triangle slanting across the split and a small one just past the split.
+#[test]
+fn hits_beyond_the_leaf_do_not_stop_the_query() {
+    let mut s = Scene::new();
+    // Triangle 0: a long sliver from x = 0 to x = 10, lying along the ray's
+    // path but hit only near x = 8; triangles 1-2: small, at x = 1 and x = 5,
+    // facing the ray (in x planes).
+    let xyz = [
+        [0.0, -1.0, -1.0],
+        [10.0, -1.0, 1.0],
+        [10.0, 1.0, 1.0],
+        [1.0, -0.1, -0.1],
+        [1.0, 0.1, -0.1],
+        [1.0, 0.0, 0.1],
+        [5.0, 0.3, 0.3],
+        [5.0, 0.5, 0.3],
+        [5.0, 0.4, 0.5],
+    ];
+    s.add_triangles(&xyz, &[[0, 1, 2], [3, 4, 5], [6, 7, 8]]).unwrap();
+    let naive = accel(&s, "naive");
+    let kd = accel(&s, "kdtree:leaf_size=0");
+    let mut rays = rays_for(&s, 2000);
+    rays.push(ray([-1.0, 0.4, 0.4], [1.0, 0.0, 0.0]));
+    rays.push(ray([-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]));
+    assert_eq!(differences("sliver", &kd, &naive, &rays), 0);
+}
+
+// ---------------------------------------------------------------- options
+
+#[test]
+fn options_are_parsed_and_described() {
+    let s = random_scene(5, 200);
+    let e = Accel::build_with_env(&s, Some("kdtree:depth=3"), &no_env)
+        .err()
+        .expect("unknown option accepted");
+    for k in ["c_ts", "c_it", "empty_bonus", "max_depth", "leaf_size", "mailbox"] {
+        assert!(e.message.contains(k), "{}", e.message);
+    }
+    assert!(e.message.contains("'depth'"), "{}", e.message);
+    for bad in [
+        "kdtree:c_ts=0",
+        "kdtree:c_it=-1",
+        "kdtree:c_it=nan",
+        "kdtree:empty_bonus=1",
+        "kdtree:empty_bonus=-0.1",
+        "kdtree:max_depth=61",
+        "kdtree:max_depth=2.5",
+        "kdtree:leaf_size=-1",
+        "kdtree:mailbox=maybe",
+    ] {
+        assert!(Accel::build_with_env(&s, Some(bad), &no_env).is_err(), "{bad} accepted");
+    }
+    let a = accel(&s, "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=on");
+    assert_eq!(
+        a.output().accel,
+        "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=on"
+    );
+    assert!(a.output().details["depth"].as_u64().unwrap() <= 5);
+    // The default depth follows the scene: round(8 + 1.3 log2 N).
+    let n = s.len() as f64;
+    let d = (8.0 + 1.3 * n.log2()).round() as u64;
+    assert!(accel(&s, "kdtree").output().accel.contains(&format!("max_depth={d},")));
+    // max_depth=0: the root is the one leaf, holding everything.
+    let o = accel(&s, "kdtree:max_depth=0").output();
+    assert_eq!((o.n_g, o.n_e, o.n_er), (0, 1, s.len() as u64));
+    // A leaf size above N: the same.
+    let o = accel(&s, "kdtree:leaf_size=100000").output();
+    assert_eq!((o.n_g, o.n_e, o.n_er), (0, 1, s.len() as u64));
+}
+
+#[test]
+fn details_report_the_tree() {
+    let s = random_scene(9, 500);
+    let o = accel(&s, "kdtree").output();
+    let d = &o.details;
+    assert!(d["sah_cost"].as_f64().unwrap() > 0.0, "{d}");
+    assert!(d["sah_cost"].as_f64().unwrap() < 1.5 * s.len() as f64, "{d}");
+    assert_eq!(d["leaves"]["count"].as_u64(), Some(o.n_e));
+    assert_eq!(d["leaves"]["empty"].as_u64(), Some(o.n_ee));
+    assert_eq!(d["references"].as_u64(), Some(o.n_er));
+    assert_eq!(d["interior_nodes"].as_u64(), Some(o.n_g));
+    assert!(d["depth"].as_u64().unwrap() >= 1);
+}
+
+// ---------------------------------------------------------------- bigger runs
+
+#[test]
+#[ignore]
+fn same_answers_as_naive_on_table1_scenes_many_rays() {
+    let mut total = 0;
+    for name in TABLE1 {
+        let scene = table1_scene(name);
+        let rays = rays_for(&scene, 20_000);
+        let naive = accel(&scene, "naive");
+        for spec in ["kdtree", "kdtree:mailbox=on,leaf_size=0"] {
+            let kd = accel(&scene, spec);
+            total += differences(&format!("{name} {spec}"), &kd, &naive, &rays);
+        }
+    }
+    assert_eq!(total, 0);
+}
+
+#[test]
+#[ignore]
+fn same_answers_as_naive_on_many_random_scenes() {
+    let mut total = 0;
+    for seed in 100..130u64 {
+        let n = 50 + (seed as usize * 397) % 3000;
+        let scene = random_scene(seed, n);
+        let mut rays = rays_for(&scene, 3000);
+        rays.extend(nasty_rays(3000));
+        let naive = accel(&scene, "naive");
+        let kd = accel(&scene, "kdtree");
+        total += differences(&format!("random {seed}/{n}"), &kd, &naive, &rays);
+    }
+    assert_eq!(total, 0);
+}
+
+/// This thread's time on a CPU, in ns (`/proc/thread-self/schedstat`; the
+/// wall clock where there is none): the machine is shared, and time spent
+/// descheduled is not ours.
+fn cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse().ok())
+        .unwrap_or_else(|| {
+            use std::sync::OnceLock;
+            static START: OnceLock<Instant> = OnceLock::new();
+            START.get_or_init(Instant::now).elapsed().as_nanos() as u64
+        })
+}
+
+/// The build table of the report: build time, Sigma, depth, SAH cost and
+/// the counters of 50k random rays per scene, and the time per ray beside
+/// other RSAs' (`KD_VS="grid embree:geometry=user"`; `KD_SPEC` for the
+/// kd-tree's options): the best of five interleaved rounds of CPU time,
+/// since the machine is shared.
+#[test]
+#[ignore]
+fn table1_build_report() {
+    let spec = std::env::var("KD_SPEC").unwrap_or_else(|_| "kdtree".into());
+    let others: Vec<String> = std::env::var("KD_VS")
+        .map(|v| v.split(' ').map(String::from).collect())
+        .unwrap_or_else(|_| vec!["grid".into()]);
+    println!("{spec}; ns per closest-hit query (count=off) of: kdtree {}", others.join(", "));
+    println!(
+        "{:<10} {:>6} {:>8} {:>7} {:>7} {:>7} {:>7} {:>5} {:>8} {:>6} {:>6} {:>6} {:>6}  ns/ray",
+        "scene", "N_OBJ", "T_B[ms]", "N_G", "N_E", "N_EE", "N_ER", "depth", "SAH", "r_ITM", "N_TS", "N_ETS",
+        "N_EETS"
+    );
+    let mut log_sum = vec![0.0; others.len() + 1];
+    for name in TABLE1 {
+        let scene = table1_scene(name);
+        let rays = rays_for(&scene, 50_000);
+        let t = Instant::now();
+        let kd = accel(&scene, &spec);
+        let t_b = t.elapsed().as_secs_f64() * 1e3;
+        for r in &rays {
+            kd.closest(r).unwrap();
+        }
+        let o = kd.output();
+        let mut timed: Vec<Accel> = vec![accel(&scene, &format!("{spec};count=off"))];
+        timed.extend(others.iter().map(|s| accel(&scene, &format!("{s};count=off"))));
+        // Each measure shoots the rays 20 times (a million queries), so the
+        // clock's tick (4 ms) is well under 1% of it.
+        let mut best = vec![f64::INFINITY; timed.len()];
+        for _ in 0..5 {
+            for (a, b) in timed.iter().zip(best.iter_mut()) {
+                let t = cpu_ns();
+                for _ in 0..20 {
+                    for r in &rays {
+                        std::hint::black_box(a.closest(r).unwrap());
+                    }
+                }
+                *b = b.min((cpu_ns() - t) as f64 / (20 * rays.len()) as f64);
+            }
+        }
+        println!(
+            "{:<10} {:>6} {:>8.1} {:>7} {:>7} {:>7} {:>7} {:>5} {:>8.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {}",
+            name,
+            o.n_obj,
+            t_b,
+            o.n_g,
+            o.n_e,
+            o.n_ee,
+            o.n_er,
+            o.details["depth"],
+            o.details["sah_cost"].as_f64().unwrap(),
+            o.r_itm,
+            o.n_ts,
+            o.n_ets,
+            o.n_eets,
+            best.iter().map(|t| format!("{t:>6.0}")).collect::<Vec<_>>().join(" ")
+        );
+        for (l, t) in log_sum.iter_mut().zip(&best) {
+            *l += t.ln();
+        }
+    }
+    let n = TABLE1.len() as f64;
+    println!(
+        "geometric mean of ns/ray: {}",
+        log_sum.iter().map(|l| format!("{:.0}", (l / n).exp())).collect::<Vec<_>>().join(" ")
+    );
+}
+
+/// A mesh of about a million triangles (a bumpy, folded sheet): the build
+/// time, and a check against naive on a few rays.
+#[test]
+#[ignore]
+fn million_triangle_mesh() {
+    let n = 708; // (n - 1)^2 * 2 triangles
+    let mut xyz = Vec::with_capacity(n * n);
+    for j in 0..n {
+        for i in 0..n {
+            let (u, v) = (i as f32 / (n - 1) as f32, j as f32 / (n - 1) as f32);
+            let h = 0.1 * ((u * 40.0).sin() * (v * 37.0).cos()) + 0.3 * (u * 3.0).sin();
+            xyz.push([u, v, h]);
+        }
+    }
+    let mut idx = Vec::with_capacity(2 * (n - 1) * (n - 1));
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let a = (j * n + i) as u32;
+            let (b, c, d) = (a + 1, a + n as u32, a + n as u32 + 1);
+            idx.push([a, b, d]);
+            idx.push([a, d, c]);
+        }
+    }
+    let mut s = Scene::new();
+    s.add_triangles(&xyz, &idx).unwrap();
+    let t = Instant::now();
+    let kd = accel(&s, "kdtree");
+    let t_b = t.elapsed().as_secs_f64();
+    let o = kd.output();
+    println!(
+        "{} triangles: build {t_b:.2} s, N_G {} N_E {} N_EE {} N_ER {}, details {}",
+        s.len(),
+        o.n_g,
+        o.n_e,
+        o.n_ee,
+        o.n_er,
+        o.details
+    );
+    let rays = rays_for(&s, 200_000);
+    let t = Instant::now();
+    for r in &rays {
+        std::hint::black_box(kd.closest(r).unwrap());
+    }
+    println!(
+        "{:.0} ns per closest-hit query (counted)",
+        t.elapsed().as_secs_f64() * 1e9 / rays.len() as f64
+    );
+    let naive = accel(&s, "naive");
+    assert_eq!(differences("mesh", &kd, &naive, &rays[..20]), 0);
+}
+
+#[test]
+fn debug_one() {
+    let scene = random_scene(2, 400);
+    let kd = rsa::accel::kdtree::KdTree::new(&scene, rsa::accel::kdtree::Settings::defaults(scene.len())).unwrap();
+    for (b, path) in kd.debug_leaves_of(390) {
+        println!("{:?} {:?}", b, path);
+    }
+    println!("{:?}", scene.primitives()[390].bounds());
+}
+
+/// A profiling workload: `KD_SCENE` (default teapot12), `KD_SPEC`,
+/// closest-hit queries of random rays, uncounted.
+#[test]
+#[ignore]
+fn profile_workload() {
+    let name = std::env::var("KD_SCENE").unwrap_or_else(|_| "teapot12".into());
+    let spec = std::env::var("KD_SPEC").unwrap_or_else(|_| "kdtree".into());
+    let scene = table1_scene(&name);
+    let rays = rays_for(&scene, 100_000);
+    let a = accel(&scene, &format!("{spec};count=off"));
+    let t = cpu_ns();
+    for _ in 0..20 {
+        for r in &rays {
+            std::hint::black_box(a.closest(r).unwrap());
+        }
+    }
+    println!("{name} {spec}: {:.0} ns/ray", (cpu_ns() - t) as f64 / (20.0 * rays.len() as f64));
+}
