@@ -9,7 +9,12 @@
 //! testing procedure; [`ffi`] is the C skin over all of it and the only place
 //! with `unsafe extern "C"`.
 
+// `!(x > 0.0)` is how this crate says "not positive, or NaN": the negated
+// comparison is the point, so clippy's preference for `partial_cmp` is off.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod accel;
+pub mod bench;
 pub mod error;
 pub mod ffi;
 pub mod geometry;

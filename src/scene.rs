@@ -117,7 +117,8 @@ impl Scene {
     pub fn add_polygon(&mut self, xyz: &[[f32; 3]]) -> Result<u32> {
         let id = self.next_id(1)?;
         let verts: Vec<Vec3> = xyz.iter().map(|p| Vec3::from(*p)).collect();
-        let poly = Polygon::new(verts.clone()).map_err(|e| Error::invalid(format!("polygon {e}")))?;
+        let poly =
+            Polygon::new(verts.clone()).map_err(|e| Error::invalid(format!("polygon {e}")))?;
         let prim = if verts.len() == 3 {
             let tri = Triangle {
                 v: [verts[0], verts[1], verts[2]],

@@ -32,8 +32,8 @@ impl Rng {
     }
 }
 
-/// The application's own objects: spheres of radius 0.3 on a diagonal,
-/// tested by the user callback (through `Ctx::test`).
+/// The application's own objects: spheres of radius 0.3, tested by the
+/// user callback (through `Ctx::test`).
 struct UserSpheres(Vec<Vec3>);
 
 impl UserGeometry for UserSpheres {
@@ -66,7 +66,8 @@ fn mixed_scene(seed: u64, n: usize) -> Scene {
                 s.add_triangles(&p, &[[0, 1, 2]]).unwrap();
             }
             2 => {
-                s.add_spheres(&[[c.x, c.y, c.z, 0.05 + 0.4 * r.f()]]).unwrap();
+                s.add_spheres(&[[c.x, c.y, c.z, 0.05 + 0.4 * r.f()]])
+                    .unwrap();
             }
             3 => {
                 // A planar quad.
@@ -76,8 +77,17 @@ fn mixed_scene(seed: u64, n: usize) -> Scene {
             }
             _ => {
                 let a = c + r.v(-1.0, 1.0);
-                s.add_cones(&[[c.x, c.y, c.z, 0.3 * r.f() + 0.01, a.x, a.y, a.z, 0.3 * r.f()]])
-                    .unwrap();
+                s.add_cones(&[[
+                    c.x,
+                    c.y,
+                    c.z,
+                    0.3 * r.f() + 0.01,
+                    a.x,
+                    a.y,
+                    a.z,
+                    0.3 * r.f(),
+                ]])
+                .unwrap();
             }
         }
     }
@@ -140,7 +150,10 @@ fn check_against_naive(scene: &Scene, rays: &[Ray], accel_text: &str, what: &str
             "{what} [{accel_text}]: ray {i} {ray:?}: bvh {got:?}, naive {want:?}"
         );
         let (wo, go) = (naive.occluded(ray).unwrap(), bvh.occluded(ray).unwrap());
-        assert_eq!(go, wo, "{what} [{accel_text}]: ray {i} {ray:?}: occluded bvh {go}, naive {wo}");
+        assert_eq!(
+            go, wo,
+            "{what} [{accel_text}]: ray {i} {ray:?}: occluded bvh {go}, naive {wo}"
+        );
     }
     assert!(hits > 0, "{what}: no ray hit anything");
     bvh
@@ -151,12 +164,27 @@ fn check_invariants(a: &Accel, n_obj: usize, what: &str) {
     assert_eq!(o.n_obj, n_obj as u64, "{what}");
     assert_eq!(o.n_ee, 0, "{what}: a BVH has no empty leaves");
     assert!(o.n_ee <= o.n_e, "{what}: N_EE {} > N_E {}", o.n_ee, o.n_e);
-    assert!(o.n_er >= o.n_obj, "{what}: N_ER {} < N_OBJ {}", o.n_er, o.n_obj);
+    assert!(
+        o.n_er >= o.n_obj,
+        "{what}: N_ER {} < N_OBJ {}",
+        o.n_er,
+        o.n_obj
+    );
     assert!(o.n_ts >= 1.0, "{what}: N_TS {} < 1", o.n_ts);
-    assert!(o.n_ets <= o.n_ts, "{what}: N_ETS {} > N_TS {}", o.n_ets, o.n_ts);
+    assert!(
+        o.n_ets <= o.n_ts,
+        "{what}: N_ETS {} > N_TS {}",
+        o.n_ets,
+        o.n_ts
+    );
     assert_eq!(o.n_eets, 0.0, "{what}");
     assert!(o.r_itm >= 1.0, "{what}: r_ITM {} < 1", o.r_itm);
-    assert!(o.n_g >= 1 && o.n_e >= 1, "{what}: N_G {} N_E {}", o.n_g, o.n_e);
+    assert!(
+        o.n_g >= 1 && o.n_e >= 1,
+        "{what}: N_G {} N_E {}",
+        o.n_g,
+        o.n_e
+    );
 }
 
 fn kernels() -> Vec<Simd> {
@@ -192,10 +220,20 @@ fn every_kernel_matches_scalar() {
     // vertices: the corner cases of the box and triangle tests.
     for i in 0..200 {
         let y = 2.0 + 0.75 * (i % 9) as f32;
-        rays.push(Ray::new(Vec3::new(-1.0, y, 5.0), Vec3::X, 0.0, f32::INFINITY));
+        rays.push(Ray::new(
+            Vec3::new(-1.0, y, 5.0),
+            Vec3::X,
+            0.0,
+            f32::INFINITY,
+        ));
         let x = 2.0 + 0.75 * (i % 9) as f32;
         rays.push(Ray::new(Vec3::new(x, y, 9.0), -Vec3::Z, 0.0, f32::INFINITY));
-        rays.push(Ray::new(Vec3::new(x, y, 1.0), Vec3::new(0.0, 0.0, 1.0), 0.0, 100.0));
+        rays.push(Ray::new(
+            Vec3::new(x, y, 1.0),
+            Vec3::new(0.0, 0.0, 1.0),
+            0.0,
+            100.0,
+        ));
     }
     for width in [8, 4] {
         for k in kernels() {
@@ -209,7 +247,11 @@ fn every_kernel_matches_scalar() {
                     w.map(|h| (h.id, h.t.to_bits(), h.u.to_bits(), h.v.to_bits())),
                     "[{text}] ray {i} {ray:?}: {g:?} vs scalar {w:?}"
                 );
-                assert_eq!(a.occluded(ray).unwrap(), reference.occluded(ray).unwrap(), "[{text}] ray {i}");
+                assert_eq!(
+                    a.occluded(ray).unwrap(),
+                    reference.occluded(ray).unwrap(),
+                    "[{text}] ray {i}"
+                );
             }
             let (o, r) = (a.output(), reference.output());
             assert_eq!(
@@ -301,7 +343,12 @@ fn single_primitive() {
     for prim in 0..2 {
         let mut scene = Scene::new();
         if prim == 0 {
-            scene.add_triangles(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &[[0, 1, 2]]).unwrap();
+            scene
+                .add_triangles(
+                    &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                    &[[0, 1, 2]],
+                )
+                .unwrap();
         } else {
             scene.add_spheres(&[[0.0, 0.0, 0.0, 1.0]]).unwrap();
         }
@@ -310,7 +357,17 @@ fn single_primitive() {
             let r = Ray::new(Vec3::new(0.25, 0.25, 5.0), -Vec3::Z, 0.0, f32::INFINITY);
             let h = a.closest(&r).unwrap().expect("hit");
             assert_eq!(h.id, 0);
-            assert!(close(h.t, if prim == 0 { 5.0 } else { 5.0 - (1.0f32 - 0.125).sqrt() }), "{h:?}");
+            assert!(
+                close(
+                    h.t,
+                    if prim == 0 {
+                        5.0
+                    } else {
+                        5.0 - (1.0f32 - 0.125).sqrt()
+                    }
+                ),
+                "{h:?}"
+            );
             assert!(a.occluded(&r).unwrap());
             let miss = Ray::new(Vec3::new(3.0, 3.0, 5.0), -Vec3::Z, 0.0, f32::INFINITY);
             assert_eq!(a.closest(&miss).unwrap(), None);
@@ -321,7 +378,12 @@ fn single_primitive() {
     // A tilted triangle (the rays of `rays_for` lie in the plane of a
     // flat scene).
     let mut scene = Scene::new();
-    scene.add_triangles(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.5], [0.0, 1.0, 0.25]], &[[0, 1, 2]]).unwrap();
+    scene
+        .add_triangles(
+            &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.5], [0.0, 1.0, 0.25]],
+            &[[0, 1, 2]],
+        )
+        .unwrap();
     for text in ["bvh", "bvh:width=4,simd=scalar"] {
         check_against_naive(&scene, &rays_for(&scene, 200), text, "one primitive");
     }
@@ -364,9 +426,17 @@ fn shared_edges_are_watertight() {
                     for target in [v, (v + w) * 0.5] {
                         let r = Ray::new(o, target - o, 0.0, f32::INFINITY);
                         let h = a.closest(&r).unwrap();
-                        assert!(h.is_some(), "[{}] ray through {target:?} slipped through", k.name());
+                        assert!(
+                            h.is_some(),
+                            "[{}] ray through {target:?} slipped through",
+                            k.name()
+                        );
                         let want = naive.closest(&r).unwrap();
-                        assert!(same_answer(h, want), "[{}] {r:?}: {h:?} vs naive {want:?}", k.name());
+                        assert!(
+                            same_answer(h, want),
+                            "[{}] {r:?}: {h:?} vs naive {want:?}",
+                            k.name()
+                        );
                     }
                 }
             }
@@ -388,9 +458,15 @@ fn options_are_checked() {
         "bvh:simd=neon",
         "bvh:width=wide",
     ] {
-        assert!(Accel::build_with_env(&scene, Some(bad), &|_| None).is_err(), "{bad} accepted");
+        assert!(
+            Accel::build_with_env(&scene, Some(bad), &|_| None).is_err(),
+            "{bad} accepted"
+        );
     }
-    let a = accel(&scene, "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar");
+    let a = accel(
+        &scene,
+        "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar",
+    );
     assert_eq!(
         a.output().accel,
         "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar"
@@ -398,12 +474,19 @@ fn options_are_checked() {
     let d = accel(&scene, "bvh").output();
     assert!(d.accel.starts_with("bvh:width=8,leaf_size="), "{}", d.accel);
     for key in ["sah_cost", "wide_nodes", "bytes_per_primitive", "simd"] {
-        assert!(!d.details[key].is_null(), "details lack {key}: {}", d.details);
+        assert!(
+            !d.details[key].is_null(),
+            "details lack {key}: {}",
+            d.details
+        );
     }
 }
 
 // ---------------------------------------------------------------------
-// Speed (cargo test --release --test bvh -- --ignored --nocapture speed)
+// Speed: cargo test --release --test bvh -- --ignored --exact --nocapture speed
+// BVH_BENCH picks scenes (5k, miss, 200k, 1m, teapot, spd; BVH_SPD names
+// Table 1 scenes), BVH_ACCELS the accelerator strings (';'-separated,
+// default "bvh;embree"), BVH_ROUNDS the rounds (best of, default 5).
 
 /// A sphere of radius 1 with bumps, `2 * n * n` triangles.
 fn bumpy_sphere(n: u32) -> Scene {
@@ -413,7 +496,11 @@ fn bumpy_sphere(n: u32) -> Scene {
         for i in 0..=n {
             let ph = 2.0 * std::f32::consts::PI * i as f32 / n as f32;
             let r = 1.0 + 0.05 * (12.0 * th).sin() * (12.0 * ph).sin();
-            xyz.push([r * th.sin() * ph.cos(), r * th.sin() * ph.sin(), r * th.cos()]);
+            xyz.push([
+                r * th.sin() * ph.cos(),
+                r * th.sin() * ph.sin(),
+                r * th.cos(),
+            ]);
         }
     }
     let mut idx = Vec::with_capacity((2 * n * n) as usize);
@@ -511,28 +598,33 @@ fn bench(name: &str, scene: &Scene, rays: &[Ray], texts: &[String]) {
             let mut c1 = Ctx::<NoCount>::new(prims, 1);
             let mut c2 = Ctx::<NoCount>::new(prims, 1);
             let (got, want) = (rsa.closest_fast(r, &mut c1), naive.closest_fast(r, &mut c2));
-            assert!(same_answer(got, want), "{name} [{}] ray {i} {r:?}: {got:?} vs naive {want:?}", rsa.describe());
+            assert!(
+                same_answer(got, want),
+                "{name} [{}] ray {i} {r:?}: {got:?} vs naive {want:?}",
+                rsa.describe()
+            );
         }
     }
     let n = rays.len() as f64;
-    for round in 0..3 {
-        for rsa in &built {
-            let mut hits = 0u64;
+    let rounds: usize = std::env::var("BVH_ROUNDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(5);
+    // Best of the rounds, by this thread's CPU time: other processes on
+    // the machine only ever add time.
+    let mut best = vec![[0.0f64; 3]; built.len()];
+    for _ in 0..rounds {
+        for (rsa, best) in built.iter().zip(best.iter_mut()) {
             let off = timed(|| {
                 for r in rays {
                     let mut ctx = Ctx::<NoCount>::new(prims, 1);
-                    hits += rsa.closest_fast(r, &mut ctx).is_some() as u64;
+                    std::hint::black_box(rsa.closest_fast(r, &mut ctx));
                 }
             });
-            let mut tot = Counting::default();
             let on = timed(|| {
                 for r in rays {
                     let mut ctx = Ctx::<Counting>::new(prims, 1);
-                    rsa.closest_counted(r, &mut ctx);
-                    tot.steps += ctx.inst.steps;
-                    tot.elementary += ctx.inst.elementary;
-                    tot.succ += ctx.inst.succ;
-                    tot.fail += ctx.inst.fail;
+                    std::hint::black_box(rsa.closest_counted(r, &mut ctx));
                 }
             });
             let any = timed(|| {
@@ -541,22 +633,41 @@ fn bench(name: &str, scene: &Scene, rays: &[Ray], texts: &[String]) {
                     std::hint::black_box(rsa.occluded_fast(r, &mut ctx));
                 }
             });
-            eprintln!(
-                "{name} round {round} [{}]: Mrays/s by CPU time (wall): closest {:.2} ({:.2}) count off, {:.2} ({:.2}) count on, on/off {:.3}; occluded {:.2} ({:.2}); r_SI {:.3}; N_TS {:.2} N_ETS {:.2} tests {:.2}",
-                rsa.describe(),
-                n / off.1 / 1e6,
-                n / off.0 / 1e6,
-                n / on.1 / 1e6,
-                n / on.0 / 1e6,
-                on.1 / off.1,
-                n / any.1 / 1e6,
-                n / any.0 / 1e6,
-                hits as f64 / n,
-                tot.steps as f64 / n,
-                tot.elementary as f64 / n,
-                (tot.succ + tot.fail) as f64 / n,
-            );
+            for (b, t) in best.iter_mut().zip([off.1, on.1, any.1]) {
+                *b = b.max(n / t / 1e6);
+            }
         }
+    }
+    for (rsa, best) in built.iter().zip(&best) {
+        let (mut tot, mut occ) = (Counting::default(), Counting::default());
+        let mut hits = 0u64;
+        for r in rays {
+            let mut ctx = Ctx::<Counting>::new(prims, 1);
+            hits += rsa.closest_counted(r, &mut ctx).is_some() as u64;
+            tot.steps += ctx.inst.steps;
+            tot.elementary += ctx.inst.elementary;
+            tot.succ += ctx.inst.succ;
+            tot.fail += ctx.inst.fail;
+            let mut ctx = Ctx::<Counting>::new(prims, 1);
+            rsa.occluded_counted(r, &mut ctx);
+            occ.steps += ctx.inst.steps;
+            occ.succ += ctx.inst.succ;
+            occ.fail += ctx.inst.fail;
+        }
+        eprintln!(
+            "{name} [{}]: best of {rounds}, Mrays/s by CPU time: closest {:.2} count off, {:.2} count on (off/on {:.3}); occluded {:.2}; r_SI {:.3}; closest N_TS {:.2} N_ETS {:.2} tests {:.2}; occluded N_TS {:.2} tests {:.2}",
+            rsa.describe(),
+            best[0],
+            best[1],
+            best[0] / best[1],
+            best[2],
+            hits as f64 / n,
+            tot.steps as f64 / n,
+            tot.elementary as f64 / n,
+            (tot.succ + tot.fail) as f64 / n,
+            occ.steps as f64 / n,
+            (occ.succ + occ.fail) as f64 / n,
+        );
     }
 }
 
@@ -569,6 +680,28 @@ fn speed() {
         .split(';')
         .map(String::from)
         .collect();
+    if which.contains("5k") {
+        let s = bumpy_sphere(50);
+        let rays = random_rays(&s, 500_000);
+        eprintln!("bumpy sphere: {} triangles", s.len());
+        bench("sphere5k", &s, &rays, &texts);
+    }
+    if which.contains("miss") {
+        // Rays that miss every child of the root: the fixed cost of a query.
+        let s = bumpy_sphere(50);
+        let rays: Vec<Ray> = random_rays(&s, 500_000)
+            .into_iter()
+            .map(|r| {
+                Ray::new(
+                    r.org.normalize() * 3.0,
+                    r.org.normalize(),
+                    0.0,
+                    f32::INFINITY,
+                )
+            })
+            .collect();
+        bench("miss", &s, &rays, &texts);
+    }
     if which.contains("200k") {
         let s = bumpy_sphere(317);
         let rays = random_rays(&s, 500_000);
@@ -603,7 +736,6 @@ fn speed() {
     }
 }
 
-
 /// Build times of the 1M-triangle sphere, one thread and all, with the
 /// phases (cargo test --release --test bvh -- --ignored --nocapture build_speed).
 #[test]
@@ -625,7 +757,10 @@ fn build_speed() {
                 rsa.describe(),
                 wall * 1e3,
                 cpu * 1e3,
-                rsa.details().get("build_ms").map(|v| v.to_string()).unwrap_or_default()
+                rsa.details()
+                    .get("build_ms")
+                    .map(|v| v.to_string())
+                    .unwrap_or_default()
             );
         }
     }

@@ -336,7 +336,7 @@ fn null_handles_are_errors_and_free_null_is_a_no_op() {
         assert_error("rsa_scene_load_nff", &["scene is NULL"]);
         assert_eq!(id, 7, "a failed call writes no id");
 
-        let mut out: *mut rsa_accel = 1 as *mut rsa_accel;
+        let mut out: *mut rsa_accel = std::ptr::dangling_mut::<rsa_accel>();
         assert_eq!(
             rsa_build(null(), c"naive".as_ptr(), &mut out),
             rsa_status::RSA_ERR_NULL

@@ -89,7 +89,10 @@ fn shoot(accel: &Accel, c: &Case) -> Option<u32> {
     if c.closest {
         accel.closest(&c.ray).unwrap().map(|h| h.id)
     } else {
-        accel.occluded(&c.ray).unwrap().then_some(c.hit.unwrap_or(u32::MAX))
+        accel
+            .occluded(&c.ray)
+            .unwrap()
+            .then_some(c.hit.unwrap_or(u32::MAX))
     }
 }
 
@@ -113,9 +116,12 @@ fn grid_2x2x2_counts_by_hand() {
                 o.n_it_succ,
                 o.n_it_fail,
             ];
-            assert_eq!(got, c.grid, "case {i} ({spec}): steps, elementary, empty, succ, fail");
-            for k in 0..5 {
-                sum[k] += c.grid[k];
+            assert_eq!(
+                got, c.grid,
+                "case {i} ({spec}): steps, elementary, empty, succ, fail"
+            );
+            for (total, n) in sum.iter_mut().zip(c.grid) {
+                *total += n;
             }
             hits += c.hit.is_some() as u64;
         }

@@ -74,12 +74,33 @@ fn differences(what: &str, kd: &Accel, naive: &Accel, rays: &[Ray]) -> usize {
 /// The invariants of METHOD.md, and N_E = N_G + 1 of a binary tree.
 fn check_invariants(what: &str, a: &Accel) {
     let o = a.output();
-    assert_eq!(o.n_e, o.n_g + 1, "{what}: N_E {} != N_G {} + 1", o.n_e, o.n_g);
+    assert_eq!(
+        o.n_e,
+        o.n_g + 1,
+        "{what}: N_E {} != N_G {} + 1",
+        o.n_e,
+        o.n_g
+    );
     assert!(o.n_ee <= o.n_e, "{what}: N_EE {} > N_E {}", o.n_ee, o.n_e);
-    assert!(o.n_er >= o.n_obj, "{what}: N_ER {} < N_OBJ {}", o.n_er, o.n_obj);
+    assert!(
+        o.n_er >= o.n_obj,
+        "{what}: N_ER {} < N_OBJ {}",
+        o.n_er,
+        o.n_obj
+    );
     assert!(o.n_ts >= 1.0, "{what}: N_TS {} < 1", o.n_ts);
-    assert!(o.n_ets <= o.n_ts, "{what}: N_ETS {} > N_TS {}", o.n_ets, o.n_ts);
-    assert!(o.n_eets <= o.n_ets, "{what}: N_EETS {} > N_ETS {}", o.n_eets, o.n_ets);
+    assert!(
+        o.n_ets <= o.n_ts,
+        "{what}: N_ETS {} > N_TS {}",
+        o.n_ets,
+        o.n_ts
+    );
+    assert!(
+        o.n_eets <= o.n_ets,
+        "{what}: N_EETS {} > N_ETS {}",
+        o.n_eets,
+        o.n_ets
+    );
     if o.n_hits > 0 {
         assert!(o.r_itm >= 1.0, "{what}: r_ITM {} < 1", o.r_itm);
     }
@@ -132,9 +153,21 @@ fn random_scene(seed: u64, n: usize) -> Scene {
                 let (x, y, z) = (rng.g(), rng.g(), rng.g());
                 let w = 0.125 + rng.g() * 0.25;
                 let (a, b, c) = match i % 3 {
-                    0 => (Vec3::new(x, y, z), Vec3::new(x + w, y, z), Vec3::new(x, y + w, z)),
-                    1 => (Vec3::new(x, y, z), Vec3::new(x, y + w, z), Vec3::new(x, y, z + w)),
-                    _ => (Vec3::new(x, y, z), Vec3::new(x + w, y, z), Vec3::new(x, y, z + w)),
+                    0 => (
+                        Vec3::new(x, y, z),
+                        Vec3::new(x + w, y, z),
+                        Vec3::new(x, y + w, z),
+                    ),
+                    1 => (
+                        Vec3::new(x, y, z),
+                        Vec3::new(x, y + w, z),
+                        Vec3::new(x, y, z + w),
+                    ),
+                    _ => (
+                        Vec3::new(x, y, z),
+                        Vec3::new(x + w, y, z),
+                        Vec3::new(x, y, z + w),
+                    ),
                 };
                 tri(a, b, c, &mut xyz, &mut idx);
             }
@@ -145,13 +178,23 @@ fn random_scene(seed: u64, n: usize) -> Scene {
             }
             4 => {
                 let c = rng.v();
-                s.add_spheres(&[[c.x, c.y, c.z, 0.01 + rng.f() * 0.05]]).unwrap();
+                s.add_spheres(&[[c.x, c.y, c.z, 0.01 + rng.f() * 0.05]])
+                    .unwrap();
             }
             5 => {
                 let b = rng.v();
                 let a = b + (rng.v() - 0.5) * 0.3;
-                s.add_cones(&[[b.x, b.y, b.z, 0.01 + rng.f() * 0.03, a.x, a.y, a.z, rng.f() * 0.03]])
-                    .unwrap();
+                s.add_cones(&[[
+                    b.x,
+                    b.y,
+                    b.z,
+                    0.01 + rng.f() * 0.03,
+                    a.x,
+                    a.y,
+                    a.z,
+                    rng.f() * 0.03,
+                ]])
+                .unwrap();
             }
             // Axis-aligned squares on the grid, many in the same plane.
             6 => {
@@ -243,6 +286,59 @@ fn same_answers_as_naive_on_table1_scenes() {
         let naive = accel(&scene, "naive");
         total += differences(name, &kd, &naive, &rays);
         check_invariants(name, &kd);
+    }
+    assert_eq!(total, 0, "differences from naive (printed above)");
+}
+
+/// The queries of the SPD testing procedure (eye, shadow, reflection and
+/// refraction rays, which start on surfaces) on a small image.
+fn tp_rays(name: &str, scene: &Scene, size: u32) -> Vec<rsa::spd::tracer::TracedRay> {
+    let nff = rsa::spd::load::load(name).unwrap();
+    let grid = accel(scene, "grid");
+    rsa::spd::tracer::ray_list(&nff, &grid, size)
+}
+
+/// Compare on a list of TP queries, each as its kind asks.
+fn tp_differences(
+    what: &str,
+    kd: &Accel,
+    naive: &Accel,
+    rays: &[rsa::spd::tracer::TracedRay],
+) -> usize {
+    let mut bad = 0;
+    for (i, q) in rays.iter().enumerate() {
+        let r = &q.ray;
+        let same = if q.kind.is_any_hit() {
+            kd.occluded(r).unwrap() == naive.occluded(r).unwrap()
+        } else {
+            match (kd.closest(r).unwrap(), naive.closest(r).unwrap()) {
+                (None, None) => true,
+                (Some(x), Some(y)) => close(x.t, y.t),
+                _ => false,
+            }
+        };
+        if !same {
+            bad += 1;
+            if bad <= 10 {
+                eprintln!(
+                    "{what}: TP query {i} ({:?}) {r:?} differs from naive",
+                    q.kind
+                );
+            }
+        }
+    }
+    bad
+}
+
+#[test]
+fn same_answers_as_naive_on_table1_testing_procedure() {
+    let mut total = 0;
+    for name in TABLE1 {
+        let scene = table1_scene(name);
+        let rays = tp_rays(name, &scene, 12);
+        let kd = accel(&scene, "kdtree");
+        let naive = accel(&scene, "naive");
+        total += tp_differences(name, &kd, &naive, &rays);
     }
     assert_eq!(total, 0, "differences from naive (printed above)");
 }
@@ -341,7 +437,14 @@ fn counts(a: &Accel, r: &Ray, closest: bool) -> [u64; 5] {
 fn two_separated_triangles_give_one_split_and_two_leaves() {
     let mut s = Scene::new();
     s.add_triangles(
-        &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [3.0, 0.0, 0.0], [4.0, 0.0, 0.0], [3.0, 1.0, 0.0]],
+        &[
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [3.0, 0.0, 0.0],
+            [4.0, 0.0, 0.0],
+            [3.0, 1.0, 0.0],
+        ],
         &[[0, 1, 2], [3, 4, 5]],
     )
     .unwrap();
@@ -402,21 +505,32 @@ trait Describes {
 impl Describes for Accel {
     fn accel_describes_defaults(&self) -> bool {
         self.output().accel
-            == "kdtree:c_ts=1,c_it=1.5,empty_bonus=0.2,max_depth=8,leaf_size=1,mailbox=off"
+            == "kdtree:c_ts=1,c_it=1.5,empty_bonus=0.2,max_depth=8,leaf_size=1,mailbox=off,threads=1"
     }
 }
 
 #[test]
 fn one_polygon() {
     let mut s = Scene::new();
-    s.add_polygon(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
-        .unwrap();
+    s.add_polygon(&[
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ])
+    .unwrap();
     let a = accel(&s, "kdtree");
     let o = a.output();
     assert_eq!((o.n_g, o.n_e, o.n_ee, o.n_er), (0, 1, 0, 1));
-    let hit = a.closest(&ray([0.5, 0.5, 1.0], [0.0, 0.0, -1.0])).unwrap().unwrap();
+    let hit = a
+        .closest(&ray([0.5, 0.5, 1.0], [0.0, 0.0, -1.0]))
+        .unwrap()
+        .unwrap();
     assert_eq!((hit.id, hit.t), (0, 1.0));
-    assert_eq!(a.closest(&ray([1.5, 0.5, 1.0], [0.0, 0.0, -1.0])).unwrap(), None);
+    assert_eq!(
+        a.closest(&ray([1.5, 0.5, 1.0], [0.0, 0.0, -1.0])).unwrap(),
+        None
+    );
     // Hit from below, and a ray whose segment ends before the polygon.
     assert!(a.occluded(&ray([0.5, 0.5, -1.0], [0.0, 0.0, 1.0])).unwrap());
     let short = Ray::new(Vec3::new(0.5, 0.5, -1.0), Vec3::Z, 0.0, 0.5);
@@ -443,7 +557,8 @@ fn hits_beyond_the_leaf_do_not_stop_the_query() {
         [5.0, 0.5, 0.3],
         [5.0, 0.4, 0.5],
     ];
-    s.add_triangles(&xyz, &[[0, 1, 2], [3, 4, 5], [6, 7, 8]]).unwrap();
+    s.add_triangles(&xyz, &[[0, 1, 2], [3, 4, 5], [6, 7, 8]])
+        .unwrap();
     let naive = accel(&s, "naive");
     let kd = accel(&s, "kdtree:leaf_size=0");
     let mut rays = rays_for(&s, 2000);
@@ -460,7 +575,15 @@ fn options_are_parsed_and_described() {
     let e = Accel::build_with_env(&s, Some("kdtree:depth=3"), &no_env)
         .err()
         .expect("unknown option accepted");
-    for k in ["c_ts", "c_it", "empty_bonus", "max_depth", "leaf_size", "mailbox"] {
+    for k in [
+        "c_ts",
+        "c_it",
+        "empty_bonus",
+        "max_depth",
+        "leaf_size",
+        "mailbox",
+        "threads",
+    ] {
         assert!(e.message.contains(k), "{}", e.message);
     }
     assert!(e.message.contains("'depth'"), "{}", e.message);
@@ -474,19 +597,29 @@ fn options_are_parsed_and_described() {
         "kdtree:max_depth=2.5",
         "kdtree:leaf_size=-1",
         "kdtree:mailbox=maybe",
+        "kdtree:threads=-2",
     ] {
-        assert!(Accel::build_with_env(&s, Some(bad), &no_env).is_err(), "{bad} accepted");
+        assert!(
+            Accel::build_with_env(&s, Some(bad), &no_env).is_err(),
+            "{bad} accepted"
+        );
     }
-    let a = accel(&s, "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=on");
+    let a = accel(
+        &s,
+        "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=on,threads=3",
+    );
     assert_eq!(
         a.output().accel,
-        "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=on"
+        "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=on,threads=3"
     );
     assert!(a.output().details["depth"].as_u64().unwrap() <= 5);
     // The default depth follows the scene: round(8 + 1.3 log2 N).
     let n = s.len() as f64;
     let d = (8.0 + 1.3 * n.log2()).round() as u64;
-    assert!(accel(&s, "kdtree").output().accel.contains(&format!("max_depth={d},")));
+    assert!(accel(&s, "kdtree")
+        .output()
+        .accel
+        .contains(&format!("max_depth={d},")));
     // max_depth=0: the root is the one leaf, holding everything.
     let o = accel(&s, "kdtree:max_depth=0").output();
     assert_eq!((o.n_g, o.n_e, o.n_er), (0, 1, s.len() as u64));
@@ -495,13 +628,43 @@ fn options_are_parsed_and_described() {
     assert_eq!((o.n_g, o.n_e, o.n_er), (0, 1, s.len() as u64));
 }
 
+/// A parallel build makes the very same tree: same Sigma, same SAH cost,
+/// same counts on the same rays.
+#[test]
+fn threads_do_not_change_the_tree() {
+    let s = random_scene(21, 30_000);
+    let rays = rays_for(&s, 3000);
+    let one = accel(&s, "kdtree");
+    let two = accel(&s, "kdtree:threads=2");
+    for r in &rays {
+        assert_eq!(one.closest(r).unwrap(), two.closest(r).unwrap());
+    }
+    let (a, b) = (one.output(), two.output());
+    assert_eq!(
+        (a.n_g, a.n_e, a.n_ee, a.n_er),
+        (b.n_g, b.n_e, b.n_ee, b.n_er)
+    );
+    assert_eq!(a.details["sah_cost"], b.details["sah_cost"]);
+    assert_eq!(
+        (a.n_ts, a.n_it_succ, a.n_it_fail),
+        (b.n_ts, b.n_it_succ, b.n_it_fail)
+    );
+    assert!(
+        a.n_er as usize > 16384,
+        "the scene must be big enough to build in parallel"
+    );
+}
+
 #[test]
 fn details_report_the_tree() {
     let s = random_scene(9, 500);
     let o = accel(&s, "kdtree").output();
     let d = &o.details;
     assert!(d["sah_cost"].as_f64().unwrap() > 0.0, "{d}");
-    assert!(d["sah_cost"].as_f64().unwrap() < 1.5 * s.len() as f64, "{d}");
+    assert!(
+        d["sah_cost"].as_f64().unwrap() < 1.5 * s.len() as f64,
+        "{d}"
+    );
     assert_eq!(d["leaves"]["count"].as_u64(), Some(o.n_e));
     assert_eq!(d["leaves"]["empty"].as_u64(), Some(o.n_ee));
     assert_eq!(d["references"].as_u64(), Some(o.n_er));
@@ -569,25 +732,49 @@ fn table1_build_report() {
     let others: Vec<String> = std::env::var("KD_VS")
         .map(|v| v.split(' ').map(String::from).collect())
         .unwrap_or_else(|_| vec!["grid".into()]);
-    println!("{spec}; ns per closest-hit query (count=off) of: kdtree {}", others.join(", "));
     println!(
-        "{:<10} {:>6} {:>8} {:>7} {:>7} {:>7} {:>7} {:>5} {:>8} {:>6} {:>6} {:>6} {:>6}  ns/ray",
-        "scene", "N_OBJ", "T_B[ms]", "N_G", "N_E", "N_EE", "N_ER", "depth", "SAH", "r_ITM", "N_TS", "N_ETS",
+        "{spec}; ns per closest-hit query (count=off) of: kdtree {}",
+        others.join(", ")
+    );
+    println!(
+        "{:<10} {:>6} {:>8} {:>7} {:>7} {:>7} {:>7} {:>5} {:>7} {:>8} {:>6} {:>6} {:>6} {:>6}  ns/ray",
+        "scene",
+        "N_OBJ",
+        "T_B[ms]",
+        "N_G",
+        "N_E",
+        "N_EE",
+        "N_ER",
+        "depth",
+        "lim d/b",
+        "SAH",
+        "r_ITM",
+        "N_TS",
+        "N_ETS",
         "N_EETS"
     );
     let mut log_sum = vec![0.0; others.len() + 1];
     for name in TABLE1 {
         let scene = table1_scene(name);
         let rays = rays_for(&scene, 50_000);
-        let t = Instant::now();
+        // The best of three builds (the shortest is the least disturbed).
+        let mut t_b = f64::INFINITY;
+        for _ in 0..3 {
+            let t = Instant::now();
+            drop(accel(&scene, &spec));
+            t_b = t_b.min(t.elapsed().as_secs_f64() * 1e3);
+        }
         let kd = accel(&scene, &spec);
-        let t_b = t.elapsed().as_secs_f64() * 1e3;
         for r in &rays {
             kd.closest(r).unwrap();
         }
         let o = kd.output();
         let mut timed: Vec<Accel> = vec![accel(&scene, &format!("{spec};count=off"))];
-        timed.extend(others.iter().map(|s| accel(&scene, &format!("{s};count=off"))));
+        timed.extend(
+            others
+                .iter()
+                .map(|s| accel(&scene, &format!("{s};count=off"))),
+        );
         // Each measure shoots the rays 20 times (a million queries), so the
         // clock's tick (4 ms) is well under 1% of it.
         let mut best = vec![f64::INFINITY; timed.len()];
@@ -603,7 +790,7 @@ fn table1_build_report() {
             }
         }
         println!(
-            "{:<10} {:>6} {:>8.1} {:>7} {:>7} {:>7} {:>7} {:>5} {:>8.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {}",
+            "{:<10} {:>6} {:>8.1} {:>7} {:>7} {:>7} {:>7} {:>5} {:>7} {:>8.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {}",
             name,
             o.n_obj,
             t_b,
@@ -612,6 +799,10 @@ fn table1_build_report() {
             o.n_ee,
             o.n_er,
             o.details["depth"],
+            format!(
+                "{}/{}",
+                o.details["leaves"]["depth_limited"], o.details["leaves"]["budget_limited"]
+            ),
             o.details["sah_cost"].as_f64().unwrap(),
             o.r_itm,
             o.n_ts,
@@ -626,7 +817,11 @@ fn table1_build_report() {
     let n = TABLE1.len() as f64;
     println!(
         "geometric mean of ns/ray: {}",
-        log_sum.iter().map(|l| format!("{:.0}", (l / n).exp())).collect::<Vec<_>>().join(" ")
+        log_sum
+            .iter()
+            .map(|l| format!("{:.0}", (l / n).exp()))
+            .collect::<Vec<_>>()
+            .join(" ")
     );
 }
 
@@ -656,11 +851,15 @@ fn million_triangle_mesh() {
     let mut s = Scene::new();
     s.add_triangles(&xyz, &idx).unwrap();
     let t = Instant::now();
+    let all = accel(&s, "kdtree:threads=0");
+    let t_all = t.elapsed().as_secs_f64();
+    drop(all);
+    let t = Instant::now();
     let kd = accel(&s, "kdtree");
     let t_b = t.elapsed().as_secs_f64();
     let o = kd.output();
     println!(
-        "{} triangles: build {t_b:.2} s, N_G {} N_E {} N_EE {} N_ER {}, details {}",
+        "{} triangles: build {t_b:.2} s (one thread), {t_all:.2} s (every core), N_G {} N_E {} N_EE {} N_ER {}, details {}",
         s.len(),
         o.n_g,
         o.n_e,
@@ -681,16 +880,6 @@ fn million_triangle_mesh() {
     assert_eq!(differences("mesh", &kd, &naive, &rays[..20]), 0);
 }
 
-#[test]
-fn debug_one() {
-    let scene = random_scene(2, 400);
-    let kd = rsa::accel::kdtree::KdTree::new(&scene, rsa::accel::kdtree::Settings::defaults(scene.len())).unwrap();
-    for (b, path) in kd.debug_leaves_of(390) {
-        println!("{:?} {:?}", b, path);
-    }
-    println!("{:?}", scene.primitives()[390].bounds());
-}
-
 /// A profiling workload: `KD_SCENE` (default teapot12), `KD_SPEC`,
 /// closest-hit queries of random rays, uncounted.
 #[test]
@@ -701,11 +890,213 @@ fn profile_workload() {
     let scene = table1_scene(&name);
     let rays = rays_for(&scene, 100_000);
     let a = accel(&scene, &format!("{spec};count=off"));
+    if std::env::var("KD_TP").is_ok() {
+        // The testing procedure's queries instead.
+        let tp = tp_rays(&name, &scene, 128);
+        let reps = 2_000_000 / tp.len() + 1;
+        let t = cpu_ns();
+        for _ in 0..reps {
+            for q in &tp {
+                if q.kind.is_any_hit() {
+                    std::hint::black_box(a.occluded(&q.ray).unwrap());
+                } else {
+                    std::hint::black_box(a.closest(&q.ray).unwrap());
+                }
+            }
+        }
+        let per = (cpu_ns() - t) as f64 / (reps * tp.len()) as f64;
+        println!("{name} {spec}: {per:.0} ns/TP query");
+        return;
+    }
     let t = cpu_ns();
     for _ in 0..20 {
         for r in &rays {
             std::hint::black_box(a.closest(r).unwrap());
         }
     }
-    println!("{name} {spec}: {:.0} ns/ray", (cpu_ns() - t) as f64 / (20.0 * rays.len() as f64));
+    println!(
+        "{name} {spec}: {:.0} ns/ray",
+        (cpu_ns() - t) as f64 / (20.0 * rays.len() as f64)
+    );
+}
+
+/// The SPD testing procedure's queries (image side `KD_SIZE`, default 128)
+/// on the ten scenes, timed as `table1_build_report` does, against the RSAs
+/// of `KD_VS` (default `embree`).
+#[test]
+#[ignore]
+fn table1_testing_procedure_times() {
+    let size: u32 = std::env::var("KD_SIZE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(128);
+    let spec = std::env::var("KD_SPEC").unwrap_or_else(|_| "kdtree".into());
+    let others: Vec<String> = std::env::var("KD_VS")
+        .map(|v| v.split(' ').map(String::from).collect())
+        .unwrap_or_else(|_| vec!["embree".into()]);
+    println!(
+        "TP queries at {size}x{size}; ns per query of: {spec} {}",
+        others.join(", ")
+    );
+    let mut log_sum = vec![0.0; others.len() + 1];
+    let scenes: Vec<String> = std::env::var("KD_SCENES")
+        .map(|v| v.split(' ').map(String::from).collect())
+        .unwrap_or_else(|_| TABLE1.iter().map(|s| s.to_string()).collect());
+    for name in &scenes {
+        let scene = table1_scene(name);
+        let rays = tp_rays(name, &scene, size);
+        let mut timed: Vec<Accel> = vec![accel(&scene, &format!("{spec};count=off"))];
+        timed.extend(
+            others
+                .iter()
+                .map(|s| accel(&scene, &format!("{s};count=off"))),
+        );
+        let reps = (1_000_000 / rays.len()).max(1);
+        let mut best = vec![f64::INFINITY; timed.len()];
+        for _ in 0..5 {
+            for (a, b) in timed.iter().zip(best.iter_mut()) {
+                let t = cpu_ns();
+                for _ in 0..reps {
+                    for q in &rays {
+                        if q.kind.is_any_hit() {
+                            std::hint::black_box(a.occluded(&q.ray).unwrap());
+                        } else {
+                            std::hint::black_box(a.closest(&q.ray).unwrap());
+                        }
+                    }
+                }
+                *b = b.min((cpu_ns() - t) as f64 / (reps * rays.len()) as f64);
+            }
+        }
+        println!(
+            "{:<10} {:>8} queries {}",
+            name,
+            rays.len(),
+            best.iter()
+                .map(|t| format!("{t:>6.0}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        for (l, t) in log_sum.iter_mut().zip(&best) {
+            *l += t.ln();
+        }
+    }
+    let n = scenes.len() as f64;
+    println!(
+        "geometric mean of ns/query: {}",
+        log_sum
+            .iter()
+            .map(|l| format!("{:.0}", (l / n).exp()))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+}
+
+/// The counters of the testing procedure's queries (`KD_SCENES`, `KD_SPEC`,
+/// `KD_SIZE`), for the report.
+#[test]
+#[ignore]
+fn table1_testing_procedure_counters() {
+    let size: u32 = std::env::var("KD_SIZE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(128);
+    let spec = std::env::var("KD_SPEC").unwrap_or_else(|_| "kdtree".into());
+    let scenes: Vec<String> = std::env::var("KD_SCENES")
+        .map(|v| v.split(' ').map(String::from).collect())
+        .unwrap_or_else(|_| TABLE1.iter().map(|s| s.to_string()).collect());
+    println!("{spec}, TP queries at {size}x{size}");
+    println!(
+        "{:<10} {:>8} {:>6} {:>6} {:>6} {:>7} {:>6} {:>6}",
+        "scene", "queries", "r_SI", "r_ITM", "N_TS", "N_ETS", "N_EETS", "tests"
+    );
+    for name in &scenes {
+        let scene = table1_scene(name);
+        let rays = tp_rays(name, &scene, size);
+        let a = accel(&scene, &spec);
+        for q in &rays {
+            if q.kind.is_any_hit() {
+                a.occluded(&q.ray).unwrap();
+            } else {
+                a.closest(&q.ray).unwrap();
+            }
+        }
+        let o = a.output();
+        println!(
+            "{:<10} {:>8} {:>6.3} {:>6.2} {:>6.2} {:>7.2} {:>6.2} {:>6.2}",
+            name,
+            o.n_rays,
+            o.r_si,
+            o.r_itm,
+            o.n_ts,
+            o.n_ets,
+            o.n_eets,
+            (o.n_it_succ + o.n_it_fail) as f64 / o.n_rays as f64
+        );
+    }
+}
+
+/// The bench's largest case: the SPD teapot as a triangle mesh of about
+/// `KD_TRIS` (default a million) triangles, with its camera's rays and
+/// random rays from inside (half of them any-hit), timed against
+/// `KD_VS` (default `embree`) as `table1_build_report` does.
+#[test]
+#[ignore]
+fn teapot_mesh_times() {
+    let tris: u64 = std::env::var("KD_TRIS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1_000_000);
+    let others: Vec<String> = std::env::var("KD_VS")
+        .map(|v| v.split(' ').map(String::from).collect())
+        .unwrap_or_else(|_| vec!["embree".into()]);
+    let n = *rsa::bench::sweep::sizes(tris, tris, 1).last().unwrap();
+    let (scene, view) = rsa::bench::sweep::mesh(n).unwrap();
+    let list =
+        rsa::bench::rays::RayList::camera_and_random(view.as_ref(), scene.bounds(), 200_000, 1)
+            .unwrap();
+    let mut specs = vec!["kdtree".to_string()];
+    specs.extend(others);
+    let mut timed = Vec::new();
+    for s in &specs {
+        let (t, c) = (Instant::now(), cpu_ns());
+        let a = accel(&scene, &format!("{s};count=off"));
+        println!(
+            "{s}: build {:.2} s ({:.2} s on this thread's CPU)",
+            t.elapsed().as_secs_f64(),
+            (cpu_ns() - c) as f64 * 1e-9
+        );
+        timed.push(a);
+    }
+    let o = accel(&scene, "kdtree").output();
+    println!(
+        "{} triangles: N_G {} N_E {} N_EE {} N_ER {}, depth {}, limited {}/{}",
+        scene.len(),
+        o.n_g,
+        o.n_e,
+        o.n_ee,
+        o.n_er,
+        o.details["depth"],
+        o.details["leaves"]["depth_limited"],
+        o.details["leaves"]["budget_limited"]
+    );
+    let mut best = vec![f64::INFINITY; timed.len()];
+    for _ in 0..5 {
+        for (a, b) in timed.iter().zip(best.iter_mut()) {
+            let t = cpu_ns();
+            for _ in 0..3 {
+                for q in &list.queries {
+                    if q.any {
+                        std::hint::black_box(a.occluded(&q.ray).unwrap());
+                    } else {
+                        std::hint::black_box(a.closest(&q.ray).unwrap());
+                    }
+                }
+            }
+            *b = b.min((cpu_ns() - t) as f64 / (3 * list.queries.len()) as f64);
+        }
+    }
+    for (s, b) in specs.iter().zip(&best) {
+        println!("{s}: {b:.0} ns per query");
+    }
 }

@@ -95,6 +95,17 @@ impl Accel {
         &self.prims
     }
 
+    /// Bytes of the data structure beyond the primitives, when the RSA
+    /// knows them.
+    pub fn memory_bytes(&self) -> Option<usize> {
+        self.rsa.memory_bytes()
+    }
+
+    /// T_B: seconds spent building the data structure.
+    pub fn build_seconds(&self) -> f64 {
+        self.t_b
+    }
+
     fn check(&self, ray: &Ray) -> Result<()> {
         match ray.invalid_reason() {
             None => Ok(()),

@@ -74,7 +74,10 @@ fn heuristic_dims(ext: Vec3, n: usize, density: f64) -> UVec3 {
     let e = ext.as_dvec3();
     let vol = e.x * e.y * e.z;
     let per = (target / vol).cbrt();
-    let d = (e * per).round().max(glam::DVec3::ONE).min(glam::DVec3::splat(1024.0));
+    let d = (e * per)
+        .round()
+        .max(glam::DVec3::ONE)
+        .min(glam::DVec3::splat(1024.0));
     UVec3::new(d.x as u32, d.y as u32, d.z as u32)
 }
 
@@ -128,7 +131,10 @@ impl Grid {
         if total > u32::MAX as u64 {
             return Err(Error::new(
                 crate::error::Status::ErrNoMemory,
-                format!("grid {dims} would hold {total} object references (limit {})", u32::MAX),
+                format!(
+                    "grid {dims} would hold {total} object references (limit {})",
+                    u32::MAX
+                ),
             ));
         }
         let mut offsets = vec![0u32; ncells + 1];
@@ -228,7 +234,9 @@ struct Mailbox {
 
 impl Mailbox {
     fn new() -> Self {
-        Mailbox { slots: [NO_HIT; 64] }
+        Mailbox {
+            slots: [NO_HIT; 64],
+        }
     }
     /// True when `id` was seen; records it otherwise.
     #[inline]
@@ -311,6 +319,10 @@ impl Rsa for Grid {
             self.dims.z,
             if self.mailbox { "on" } else { "off" }
         )
+    }
+
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(std::mem::size_of_val(&self.offsets[..]) + std::mem::size_of_val(&self.refs[..]))
     }
 
     fn details(&self) -> serde_json::Value {

@@ -35,6 +35,11 @@ pub trait Rsa: Send + Sync + 'static {
     fn details(&self) -> serde_json::Value {
         serde_json::Value::Null
     }
+    /// Bytes the structure holds beyond the primitives themselves (nodes,
+    /// references, packed leaves), when known.
+    fn memory_bytes(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// The object-safe face of [`Rsa`], with both instantiations.
@@ -46,6 +51,7 @@ pub trait DynRsa: Send + Sync {
     fn sigma(&self) -> Sigma;
     fn describe(&self) -> String;
     fn details(&self) -> serde_json::Value;
+    fn memory_bytes(&self) -> Option<usize>;
 }
 
 impl<T: Rsa> DynRsa for T {
@@ -69,6 +75,9 @@ impl<T: Rsa> DynRsa for T {
     }
     fn details(&self) -> serde_json::Value {
         Rsa::details(self)
+    }
+    fn memory_bytes(&self) -> Option<usize> {
+        Rsa::memory_bytes(self)
     }
 }
 

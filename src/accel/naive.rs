@@ -65,4 +65,8 @@ impl Rsa for Naive {
     fn describe(&self) -> String {
         "naive".into()
     }
+
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(0)
+    }
 }

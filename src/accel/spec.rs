@@ -163,7 +163,9 @@ pub fn parse(
                 "option '{item}' of accelerator '{name}' is not key=value"
             ))
         })?;
-        options.pairs.push((k.trim().to_string(), v.trim().to_string()));
+        options
+            .pairs
+            .push((k.trim().to_string(), v.trim().to_string()));
     }
 
     let mut run = RunOptions {
@@ -241,7 +243,12 @@ mod tests {
 
     #[test]
     fn parses_name_options_and_run_options() {
-        let s = parse(Some("grid:resolution=2.0,mailbox=off;k=3;count=off"), "bvh", &no_env).unwrap();
+        let s = parse(
+            Some("grid:resolution=2.0,mailbox=off;k=3;count=off"),
+            "bvh",
+            &no_env,
+        )
+        .unwrap();
         assert_eq!(s.name, "grid");
         assert_eq!(s.options.get("resolution"), Some("2.0"));
         assert_eq!(s.options.get("mailbox"), Some("off"));

@@ -62,7 +62,7 @@ unsafe fn tagged<'a, H: Opaque>(ptr: *const H, arg: &str) -> Result<&'a Tagged<H
     if ptr.is_null() {
         return Err(Error::null(format!("{arg} is NULL")));
     }
-    let misaligned = (ptr as usize) % std::mem::align_of::<Tagged<H::Inner>>() != 0;
+    let misaligned = !(ptr as usize).is_multiple_of(std::mem::align_of::<Tagged<H::Inner>>());
     let magic = if misaligned {
         None
     } else {
@@ -200,7 +200,7 @@ pub(crate) unsafe fn slice_mut<'a, T>(
 }
 
 fn check_array<T>(addr: usize, len: usize, arg: &str, len_arg: &str) -> Result<()> {
-    if addr % std::mem::align_of::<T>() != 0 {
+    if !addr.is_multiple_of(std::mem::align_of::<T>()) {
         return Err(Error::invalid(format!(
             "{arg} ({addr:#x}) is not aligned to {} bytes",
             std::mem::align_of::<T>()

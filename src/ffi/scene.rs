@@ -236,4 +236,3 @@ fn load_nff(path: &str) -> Result<Scene> {
     let nff = crate::spd::load::load(path)?;
     crate::spd::load::to_scene(&nff)
 }
-

@@ -68,7 +68,10 @@ impl Polygon {
             2
         };
         let axes = ((drop + 1) % 3, (drop + 2) % 3);
-        let proj = dv.iter().map(|p| DVec2::new(p[axes.0], p[axes.1])).collect();
+        let proj = dv
+            .iter()
+            .map(|p| DVec2::new(p[axes.0], p[axes.1]))
+            .collect();
         let e1 = (dv[1] - dv[0]).normalize();
         let e2 = nn.cross(e1);
         Ok(Polygon {

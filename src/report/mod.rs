@@ -74,9 +74,12 @@ pub fn write_whole(path: &Path, text: &[u8]) -> Result<()> {
             format!("cannot write '{}': {e}", path.display()),
         )
     };
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::new(Status::ErrIo, format!("'{}' is not a file path", path.display())))?;
+    let name = path.file_name().ok_or_else(|| {
+        Error::new(
+            Status::ErrIo,
+            format!("'{}' is not a file path", path.display()),
+        )
+    })?;
     let tmp = path.with_file_name(format!(
         ".{}.tmp.{}",
         name.to_string_lossy(),

@@ -5,7 +5,7 @@
 //! view, lights and materials; [`crate::scene::Scene`] is only the geometry
 //! that an RSA is built over (see [`load::to_scene`]).
 
-pub mod nff;
 pub mod generate;
-pub mod tracer;
 pub mod load;
+pub mod nff;
+pub mod tracer;

@@ -217,7 +217,9 @@ impl Binner {
     #[inline(always)]
     fn bins(&self, r: &PrimRef) -> [usize; 3] {
         let f = (r.centroid2() - self.origin) * self.scale;
-        let i = f.as_ivec3().clamp(glam::IVec3::ZERO, glam::IVec3::splat(self.last));
+        let i = f
+            .as_ivec3()
+            .clamp(glam::IVec3::ZERO, glam::IVec3::splat(self.last));
         [i.x as usize, i.y as usize, i.z as usize]
     }
 
@@ -304,7 +306,9 @@ fn best_split(bins: &Bins, nb: usize, cost: &SahCost) -> Option<Split> {
                 continue;
             }
             let c = half_area(left.lo, left.hi) * cost.leaf(left.tris, left.others) + right_cost[i];
-            if c < found.map_or(f32::INFINITY, |(_, fc)| fc) && c < best.as_ref().map_or(f32::INFINITY, |b| b.cost) {
+            if c < found.map_or(f32::INFINITY, |(_, fc)| fc)
+                && c < best.as_ref().map_or(f32::INFINITY, |b| b.cost)
+            {
                 found = Some((i, c));
             }
         }

@@ -2,8 +2,9 @@
 //! node's children and keeps opening the child of largest surface area
 //! (the one most rays enter) until it has `W` children or only leaves are
 //! left (Wald et al. 2008, "Getting rid of packets"; Embree does the same
-//! while building). Leaves are packed into blocks of four in the order the
-//! nodes are written (depth first), so a subtree's data lies together.
+//! while building). What a node points to is written together: first the
+//! blocks of its leaf children, then its inner children side by side, then
+//! their subtrees, so that one node's children share cache lines and pages.
 
 use crate::error::{Error, Result, Status};
 use crate::geometry::Primitive;
@@ -20,6 +21,9 @@ pub struct Wide<const W: usize> {
     /// Wide nodes on the longest root-to-leaf path (0 when the root is a
     /// leaf).
     pub depth: u32,
+    /// The most stack entries a traversal can hold at once: over all paths
+    /// from the root, the sum of (children - 1) of the nodes, plus one.
+    pub stack: u32,
     pub leaves: u64,
     /// Object references in all leaves (N_ER).
     pub refs: u64,
@@ -54,6 +58,7 @@ pub fn collapse<const W: usize>(
             blocks: Vec::with_capacity(refs.len() / 3 + 1),
             root: NodeRef::NONE,
             depth: 0,
+            stack: 1,
             leaves: 0,
             refs: 0,
             tri_blocks: 0,
@@ -74,6 +79,19 @@ impl<const W: usize> Collapser<'_, W> {
         self.bnodes[i].index as usize
     }
 
+    /// Allocates a wide node, or fails when there would be too many.
+    fn new_node(&mut self) -> Result<usize> {
+        let index = self.out.nodes.len();
+        if index as u32 >= NodeRef::MAX_START {
+            return Err(Error::new(
+                Status::ErrNoMemory,
+                format!("bvh: more than {} wide nodes", NodeRef::MAX_START),
+            ));
+        }
+        self.out.nodes.push(WideNode::empty());
+        Ok(index)
+    }
+
     /// Writes binary node `i`'s subtree; returns its reference, its wide
     /// depth and its SAH cost (unnormalised areas).
     fn subtree(&mut self, i: usize) -> Result<(NodeRef, u32, f64)> {
@@ -83,6 +101,19 @@ impl<const W: usize> Collapser<'_, W> {
             let (tris, others) = self.kinds(&bn);
             return Ok((r, 0, bn.area() as f64 * self.cost.leaf(tris, others) as f64));
         }
+        let index = self.new_node()?;
+        let (depth, sah, stack) = self.fill(index, i)?;
+        self.out.stack = self.out.stack.max(stack + 1);
+        Ok((NodeRef::inner(index as u32), depth, sah))
+    }
+
+    /// Fills wide node `index` with the children of binary node `i`: the
+    /// leaf children's blocks first, then the inner children's nodes side
+    /// by side, then their subtrees, so that what one node points to lies
+    /// together in memory. Returns the wide depth, the SAH cost and the
+    /// most children - 1 summed along a path down from here.
+    fn fill(&mut self, index: usize, i: usize) -> Result<(u32, f64, u32)> {
+        let bn = self.bnodes[i];
         let mut kids = [0usize; W];
         kids[0] = i + 1;
         kids[1] = self.right(i);
@@ -104,24 +135,32 @@ impl<const W: usize> Collapser<'_, W> {
             len += 1;
         }
         let kids = &kids[..len];
-        let index = self.out.nodes.len();
-        if index as u32 >= NodeRef::MAX_START {
-            return Err(Error::new(
-                Status::ErrNoMemory,
-                format!("bvh: more than {} wide nodes", NodeRef::MAX_START),
-            ));
-        }
-        self.out.nodes.push(WideNode::empty());
         let mut depth = 0;
         let mut sah = bn.area() as f64 * self.cost.node as f64;
+        let mut inner = [(0usize, 0usize); W];
+        let mut n_inner = 0;
         for (slot, &k) in kids.iter().enumerate() {
-            let (r, d, s) = self.subtree(k)?;
+            let kb = self.bnodes[k];
+            let r = if kb.is_leaf() {
+                let (tris, others) = self.kinds(&kb);
+                sah += kb.area() as f64 * self.cost.leaf(tris, others) as f64;
+                self.leaf(&kb)?
+            } else {
+                let child = self.new_node()?;
+                inner[n_inner] = (child, k);
+                n_inner += 1;
+                NodeRef::inner(child as u32)
+            };
+            self.out.nodes[index].set(slot, &kb.aabb(), r);
+        }
+        let mut stack = 0;
+        for &(child, k) in &inner[..n_inner] {
+            let (d, s, st) = self.fill(child, k)?;
             depth = depth.max(d);
             sah += s;
-            let b = self.bnodes[k].aabb();
-            self.out.nodes[index].set(slot, &b, r);
+            stack = stack.max(st);
         }
-        Ok((NodeRef::inner(index as u32), depth + 1, sah))
+        Ok((depth + 1, sah, stack + len as u32 - 1))
     }
 
     fn kinds(&self, bn: &BNode) -> (u32, u32) {
@@ -169,7 +208,10 @@ impl<const W: usize> Collapser<'_, W> {
         if start + count > NodeRef::MAX_START as usize + 1 {
             return Err(Error::new(
                 Status::ErrNoMemory,
-                format!("bvh: more than {} leaf blocks", NodeRef::MAX_START as u64 + 1),
+                format!(
+                    "bvh: more than {} leaf blocks",
+                    NodeRef::MAX_START as u64 + 1
+                ),
             ));
         }
         assert!(count >= 1 && count as u32 <= NodeRef::MAX_BLOCKS);

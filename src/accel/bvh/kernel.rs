@@ -11,9 +11,10 @@
 //! Box test: the slab test with the near and far planes picked once per ray
 //! by the signs of its direction, so that an empty slot (+inf, -inf) is
 //! never entered, `(plane - org) * inv` (no fused form, whose cancellation
-//! error is unbounded), and the far distance widened by a few ulps so that
-//! rounding never loses a box the ray touches. A direction component that
-//! is zero (or nearly) gets a large finite inverse: no NaN ever appears.
+//! error is unbounded), and the far distances widened by a few ulps (by a
+//! widened inverse, at no cost) so that rounding never loses a box the ray
+//! touches. A direction component that is zero (or nearly) gets a large
+//! finite inverse: no NaN ever appears.
 //!
 //! Triangle test: the same floating-point operations, in the same order, as
 //! `geometry::triangle::Triangle::intersect` (Woop, Benthin and Wald's
@@ -34,8 +35,10 @@ use crate::stats::{Ctx, Instrument};
 use super::node::{Block, WideNode, LANES};
 use super::traverse::{queries, Tree};
 
-/// The far distance of a box is multiplied by this: a few ulps more than
-/// the error of `(plane - org) * inv` on both distances.
+/// The far distances of a box are widened by this factor (through the
+/// inverse direction they are computed with): its 2^-20 exceeds the
+/// relative error of `(plane - org) * inv` on both distances (three
+/// roundings each, 2^-24 apiece) with room to spare.
 const FAR_WIDEN: f32 = 1.0 + 1.0 / (1 << 20) as f32;
 
 /// A direction component below this in magnitude is treated as this (its
@@ -48,6 +51,8 @@ pub struct RayPre {
     ray: Ray,
     org: [f32; 3],
     inv: [f32; 3],
+    /// `inv` widened by `FAR_WIDEN`, for the far planes.
+    inv_far: [f32; 3],
     /// Plane index (in `WideNode::planes`) of the near and far side of a
     /// box on each axis.
     near: [usize; 3],
@@ -98,11 +103,34 @@ impl RayPre {
             ray: *ray,
             org: ray.org.to_array(),
             inv,
+            inv_far: [inv[0] * FAR_WIDEN, inv[1] * FAR_WIDEN, inv[2] * FAR_WIDEN],
             near,
             far,
             k: [kx, ky, kz],
             shear: [d[kx] * sz, d[ky] * sz, sz],
         }
+    }
+}
+
+/// What the packed triangle test gives of each lane it hits: the distance
+/// and the terms of the barycentrics, `u = v / det` and `v = w / det` as
+/// `Triangle::intersect` computes them (a lane decided by that scalar test
+/// itself has its barycentrics in `v`, `w` and `det = 1`).
+#[derive(Debug, Default, Clone, Copy)]
+pub struct LaneHits {
+    pub t: [f32; LANES],
+    pub v: [f32; LANES],
+    pub w: [f32; LANES],
+    pub det: [f32; LANES],
+}
+
+impl LaneHits {
+    #[inline(always)]
+    fn set_scalar(&mut self, lane: usize, h: &Hit) {
+        self.t[lane] = h.t;
+        self.v[lane] = h.u;
+        self.w[lane] = h.v;
+        self.det[lane] = 1.0;
     }
 }
 
@@ -112,11 +140,17 @@ pub trait Kernel: Copy {
     /// Tests `ray` against the `W` child boxes of `n` within `(tmin,
     /// tmax)`: the mask of the children entered, their entry distances in
     /// `dist`.
-    fn boxes<const W: usize>(self, n: &WideNode<W>, r: &RayPre, tmax: f32, dist: &mut [f32; W])
-        -> u32;
+    fn boxes<const W: usize>(
+        self,
+        n: &WideNode<W>,
+        r: &RayPre,
+        tmax: f32,
+        dist: &mut [f32; W],
+    ) -> u32;
     /// The watertight test of the four lanes of triangle block `b` within
-    /// `(tmin, tmax)`: the mask of the lanes hit, their distances in `t`.
-    fn triangles(self, b: &Block, r: &RayPre, tmax: f32, t: &mut [f32; LANES]) -> u32;
+    /// `(tmin, tmax)`: the mask of the lanes hit, their distances and
+    /// barycentric terms in `out` (lanes not hit are left as they were).
+    fn triangles(self, b: &Block, r: &RayPre, tmax: f32, out: &mut LaneHits) -> u32;
 }
 
 /// The instruction sets there are kernels for.
@@ -173,9 +207,11 @@ impl Simd {
 
     /// The best kernel this CPU has.
     pub fn best() -> Simd {
-        Simd::ALL.into_iter().find(|k| k.available()).unwrap_or(Simd::Scalar)
+        Simd::ALL
+            .into_iter()
+            .find(|k| k.available())
+            .unwrap_or(Simd::Scalar)
     }
-
 }
 
 /// A kernel this CPU was found to have: the only way to run one.
@@ -234,9 +270,16 @@ impl Kernel for Scalar {
     ) -> u32 {
         let mut mask = 0;
         for (i, d) in dist.iter_mut().enumerate() {
-            let t = |plane: usize, a: usize| (n.planes[plane][i] - r.org[a]) * r.inv[a];
-            let tn = t(r.near[0], 0).max(t(r.near[1], 1)).max(t(r.near[2], 2)).max(r.ray.tmin);
-            let tf = (t(r.far[0], 0).min(t(r.far[1], 1)).min(t(r.far[2], 2)) * FAR_WIDEN).min(tmax);
+            let tn = |plane: usize, a: usize| (n.planes[plane][i] - r.org[a]) * r.inv[a];
+            let tf = |plane: usize, a: usize| (n.planes[plane][i] - r.org[a]) * r.inv_far[a];
+            let tn = tn(r.near[0], 0)
+                .max(tn(r.near[1], 1))
+                .max(tn(r.near[2], 2))
+                .max(r.ray.tmin);
+            let tf = tf(r.far[0], 0)
+                .min(tf(r.far[1], 1))
+                .min(tf(r.far[2], 2))
+                .min(tmax);
             *d = tn;
             mask |= ((tn <= tf) as u32) << i;
         }
@@ -244,12 +287,16 @@ impl Kernel for Scalar {
     }
 
     #[inline(always)]
-    fn triangles(self, b: &Block, r: &RayPre, tmax: f32, t: &mut [f32; LANES]) -> u32 {
+    fn triangles(self, b: &Block, r: &RayPre, tmax: f32, out: &mut LaneHits) -> u32 {
         let mut mask = 0;
         let ray = Ray { tmax, ..r.ray };
-        for (lane, tl) in t.iter_mut().enumerate() {
-            if let Some(h) = (Triangle { v: b.vertices(lane) }).intersect(&ray) {
-                *tl = h.t;
+        for lane in 0..LANES {
+            if let Some(h) = (Triangle {
+                v: b.vertices(lane),
+            })
+            .intersect(&ray)
+            {
+                out.set_scalar(lane, &h);
                 mask |= 1 << lane;
             }
         }
@@ -281,13 +328,17 @@ pub fn prefetch<T>(p: *const T, bytes: usize) {
 /// the library's scalar test, which goes to double precision there.
 #[cold]
 #[inline(never)]
-fn edge_lanes(b: &Block, r: &RayPre, tmax: f32, zero: u32, t: &mut [f32; LANES]) -> u32 {
+fn edge_lanes(b: &Block, r: &RayPre, tmax: f32, zero: u32, out: &mut LaneHits) -> u32 {
     let ray = Ray { tmax, ..r.ray };
     let mut mask = 0;
-    for (lane, tl) in t.iter_mut().enumerate() {
+    for lane in 0..LANES {
         if zero & (1 << lane) != 0 {
-            if let Some(h) = (Triangle { v: b.vertices(lane) }).intersect(&ray) {
-                *tl = h.t;
+            if let Some(h) = (Triangle {
+                v: b.vertices(lane),
+            })
+            .intersect(&ray)
+            {
+                out.set_scalar(lane, &h);
                 mask |= 1 << lane;
             }
         }
@@ -299,8 +350,8 @@ fn edge_lanes(b: &Block, r: &RayPre, tmax: f32, zero: u32, t: &mut [f32; LANES])
 mod x86 {
     use std::arch::x86_64::*;
 
-    use super::{edge_lanes, Kernel, RayPre, FAR_WIDEN};
-    use crate::accel::bvh::node::{Block, WideNode, LANES};
+    use super::{edge_lanes, Kernel, LaneHits, RayPre};
+    use crate::accel::bvh::node::{Block, WideNode};
     use crate::accel::bvh::traverse::queries;
 
     #[derive(Debug, Clone, Copy)]
@@ -323,18 +374,24 @@ mod x86 {
     queries!(query_sse2, Sse2(()));
 
     /// `(plane - org) * inv` for the 4 (`_mm`) or 8 (`_mm256`) floats of
-    /// one plane.
+    /// one plane (`$inv` is `inv` or `inv_far`).
     macro_rules! slab {
-        (4, $p:expr, $stride:expr, $plane:expr, $r:expr, $a:expr) => {
+        (4, $p:expr, $stride:expr, $plane:expr, $r:expr, $inv:ident, $a:expr) => {
             _mm_mul_ps(
-                _mm_sub_ps(_mm_loadu_ps($p.add($plane * $stride)), _mm_set1_ps($r.org[$a])),
-                _mm_set1_ps($r.inv[$a]),
+                _mm_sub_ps(
+                    _mm_loadu_ps($p.add($plane * $stride)),
+                    _mm_set1_ps($r.org[$a]),
+                ),
+                _mm_set1_ps($r.$inv[$a]),
             )
         };
-        (8, $p:expr, $plane:expr, $r:expr, $a:expr) => {
+        (8, $p:expr, $plane:expr, $r:expr, $inv:ident, $a:expr) => {
             _mm256_mul_ps(
-                _mm256_sub_ps(_mm256_loadu_ps($p.add($plane * 8)), _mm256_set1_ps($r.org[$a])),
-                _mm256_set1_ps($r.inv[$a]),
+                _mm256_sub_ps(
+                    _mm256_loadu_ps($p.add($plane * 8)),
+                    _mm256_set1_ps($r.org[$a]),
+                ),
+                _mm256_set1_ps($r.$inv[$a]),
             )
         };
     }
@@ -348,22 +405,38 @@ mod x86 {
     #[inline(always)]
     unsafe fn box4_sse(p: *const f32, stride: usize, r: &RayPre, tmax: f32, dist: *mut f32) -> u32 {
         let tn = _mm_max_ps(
-            _mm_max_ps(slab!(4, p, stride, r.near[0], r, 0), slab!(4, p, stride, r.near[1], r, 1)),
-            _mm_max_ps(slab!(4, p, stride, r.near[2], r, 2), _mm_set1_ps(r.ray.tmin)),
+            _mm_max_ps(
+                slab!(4, p, stride, r.near[0], r, inv, 0),
+                slab!(4, p, stride, r.near[1], r, inv, 1),
+            ),
+            _mm_max_ps(
+                slab!(4, p, stride, r.near[2], r, inv, 2),
+                _mm_set1_ps(r.ray.tmin),
+            ),
         );
-        let far = _mm_min_ps(
-            _mm_min_ps(slab!(4, p, stride, r.far[0], r, 0), slab!(4, p, stride, r.far[1], r, 1)),
-            slab!(4, p, stride, r.far[2], r, 2),
+        let tf = _mm_min_ps(
+            _mm_min_ps(
+                slab!(4, p, stride, r.far[0], r, inv_far, 0),
+                slab!(4, p, stride, r.far[1], r, inv_far, 1),
+            ),
+            _mm_min_ps(
+                slab!(4, p, stride, r.far[2], r, inv_far, 2),
+                _mm_set1_ps(tmax),
+            ),
         );
-        let tf = _mm_min_ps(_mm_mul_ps(far, _mm_set1_ps(FAR_WIDEN)), _mm_set1_ps(tmax));
         _mm_storeu_ps(dist, tn);
         _mm_movemask_ps(_mm_cmple_ps(tn, tf)) as u32
     }
 
     /// The box test of `W` children four at a time with SSE.
     #[inline(always)]
-    fn boxes_sse<const W: usize>(n: &WideNode<W>, r: &RayPre, tmax: f32, dist: &mut [f32; W]) -> u32 {
-        const { assert!(W % 4 == 0) };
+    fn boxes_sse<const W: usize>(
+        n: &WideNode<W>,
+        r: &RayPre,
+        tmax: f32,
+        dist: &mut [f32; W],
+    ) -> u32 {
+        const { assert!(W.is_multiple_of(4)) };
         let p = n.planes.as_ptr().cast::<f32>();
         let mut mask = 0;
         let mut q = 0;
@@ -386,14 +459,22 @@ mod x86 {
     #[inline(always)]
     unsafe fn box8_avx(p: *const f32, r: &RayPre, tmax: f32, dist: *mut f32) -> (__m256, __m256) {
         let tn = _mm256_max_ps(
-            _mm256_max_ps(slab!(8, p, r.near[0], r, 0), slab!(8, p, r.near[1], r, 1)),
-            _mm256_max_ps(slab!(8, p, r.near[2], r, 2), _mm256_set1_ps(r.ray.tmin)),
+            _mm256_max_ps(
+                slab!(8, p, r.near[0], r, inv, 0),
+                slab!(8, p, r.near[1], r, inv, 1),
+            ),
+            _mm256_max_ps(
+                slab!(8, p, r.near[2], r, inv, 2),
+                _mm256_set1_ps(r.ray.tmin),
+            ),
         );
-        let far = _mm256_min_ps(
-            _mm256_min_ps(slab!(8, p, r.far[0], r, 0), slab!(8, p, r.far[1], r, 1)),
-            slab!(8, p, r.far[2], r, 2),
+        let tf = _mm256_min_ps(
+            _mm256_min_ps(
+                slab!(8, p, r.far[0], r, inv_far, 0),
+                slab!(8, p, r.far[1], r, inv_far, 1),
+            ),
+            _mm256_min_ps(slab!(8, p, r.far[2], r, inv_far, 2), _mm256_set1_ps(tmax)),
         );
-        let tf = _mm256_min_ps(_mm256_mul_ps(far, _mm256_set1_ps(FAR_WIDEN)), _mm256_set1_ps(tmax));
         _mm256_storeu_ps(dist, tn);
         (tn, tf)
     }
@@ -401,11 +482,12 @@ mod x86 {
     /// The watertight test of a block's four lanes with SSE: the same
     /// operations as `Triangle::intersect`, in the same order.
     #[inline(always)]
-    fn triangles_sse(b: &Block, r: &RayPre, tmax: f32, t: &mut [f32; LANES]) -> u32 {
+    fn triangles_sse(b: &Block, r: &RayPre, tmax: f32, out: &mut LaneHits) -> u32 {
         let [kx, ky, kz] = r.k;
         let v = &b.v;
         // SAFETY: SSE2 is part of x86-64; every load reads one row of 4
-        // floats of the block, the store writes the 4 floats of `t`.
+        // floats of the block, every store writes one array of 4 floats of
+        // `out`.
         let (mut mask, zero) = unsafe {
             let (ox, oy, oz) = (
                 _mm_set1_ps(r.org[kx]),
@@ -420,12 +502,30 @@ mod x86 {
             let az = _mm_sub_ps(_mm_loadu_ps(v[0][kz].as_ptr()), oz);
             let bz = _mm_sub_ps(_mm_loadu_ps(v[1][kz].as_ptr()), oz);
             let cz = _mm_sub_ps(_mm_loadu_ps(v[2][kz].as_ptr()), oz);
-            let ax = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[0][kx].as_ptr()), ox), _mm_mul_ps(sx, az));
-            let ay = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[0][ky].as_ptr()), oy), _mm_mul_ps(sy, az));
-            let bx = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[1][kx].as_ptr()), ox), _mm_mul_ps(sx, bz));
-            let by = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[1][ky].as_ptr()), oy), _mm_mul_ps(sy, bz));
-            let cx = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[2][kx].as_ptr()), ox), _mm_mul_ps(sx, cz));
-            let cy = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[2][ky].as_ptr()), oy), _mm_mul_ps(sy, cz));
+            let ax = _mm_sub_ps(
+                _mm_sub_ps(_mm_loadu_ps(v[0][kx].as_ptr()), ox),
+                _mm_mul_ps(sx, az),
+            );
+            let ay = _mm_sub_ps(
+                _mm_sub_ps(_mm_loadu_ps(v[0][ky].as_ptr()), oy),
+                _mm_mul_ps(sy, az),
+            );
+            let bx = _mm_sub_ps(
+                _mm_sub_ps(_mm_loadu_ps(v[1][kx].as_ptr()), ox),
+                _mm_mul_ps(sx, bz),
+            );
+            let by = _mm_sub_ps(
+                _mm_sub_ps(_mm_loadu_ps(v[1][ky].as_ptr()), oy),
+                _mm_mul_ps(sy, bz),
+            );
+            let cx = _mm_sub_ps(
+                _mm_sub_ps(_mm_loadu_ps(v[2][kx].as_ptr()), ox),
+                _mm_mul_ps(sx, cz),
+            );
+            let cy = _mm_sub_ps(
+                _mm_sub_ps(_mm_loadu_ps(v[2][ky].as_ptr()), oy),
+                _mm_mul_ps(sy, cz),
+            );
             let u = _mm_sub_ps(_mm_mul_ps(cx, by), _mm_mul_ps(cy, bx));
             let vv = _mm_sub_ps(_mm_mul_ps(ax, cy), _mm_mul_ps(ay, cx));
             let w = _mm_sub_ps(_mm_mul_ps(bx, ay), _mm_mul_ps(by, ax));
@@ -434,28 +534,46 @@ mod x86 {
                 _mm_or_ps(_mm_cmpeq_ps(u, z), _mm_cmpeq_ps(vv, z)),
                 _mm_cmpeq_ps(w, z),
             )) as u32;
-            let neg = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(u, z), _mm_cmplt_ps(vv, z)), _mm_cmplt_ps(w, z));
-            let pos = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(u, z), _mm_cmpgt_ps(vv, z)), _mm_cmpgt_ps(w, z));
+            let neg = _mm_or_ps(
+                _mm_or_ps(_mm_cmplt_ps(u, z), _mm_cmplt_ps(vv, z)),
+                _mm_cmplt_ps(w, z),
+            );
+            let pos = _mm_or_ps(
+                _mm_or_ps(_mm_cmpgt_ps(u, z), _mm_cmpgt_ps(vv, z)),
+                _mm_cmpgt_ps(w, z),
+            );
             let inside = (_mm_movemask_ps(_mm_and_ps(neg, pos)) as u32 ^ 0xf) & !zero;
             if inside == 0 {
                 (0, zero)
             } else {
                 let det = _mm_add_ps(_mm_add_ps(u, vv), w);
                 let num = _mm_add_ps(
-                    _mm_add_ps(_mm_mul_ps(u, _mm_mul_ps(sz, az)), _mm_mul_ps(vv, _mm_mul_ps(sz, bz))),
+                    _mm_add_ps(
+                        _mm_mul_ps(u, _mm_mul_ps(sz, az)),
+                        _mm_mul_ps(vv, _mm_mul_ps(sz, bz)),
+                    ),
                     _mm_mul_ps(w, _mm_mul_ps(sz, cz)),
                 );
                 let tt = _mm_div_ps(num, det);
                 let ok = _mm_and_ps(
-                    _mm_and_ps(_mm_cmpneq_ps(det, z), _mm_cmpgt_ps(tt, _mm_set1_ps(r.ray.tmin))),
+                    _mm_and_ps(
+                        _mm_cmpneq_ps(det, z),
+                        _mm_cmpgt_ps(tt, _mm_set1_ps(r.ray.tmin)),
+                    ),
                     _mm_cmplt_ps(tt, _mm_set1_ps(tmax)),
                 );
-                _mm_storeu_ps(t.as_mut_ptr(), tt);
-                (inside & _mm_movemask_ps(ok) as u32, zero)
+                let hit = inside & _mm_movemask_ps(ok) as u32;
+                if hit != 0 {
+                    _mm_storeu_ps(out.t.as_mut_ptr(), tt);
+                    _mm_storeu_ps(out.v.as_mut_ptr(), vv);
+                    _mm_storeu_ps(out.w.as_mut_ptr(), w);
+                    _mm_storeu_ps(out.det.as_mut_ptr(), det);
+                }
+                (hit, zero)
             }
         };
         if zero != 0 {
-            mask |= edge_lanes(b, r, tmax, zero, t);
+            mask |= edge_lanes(b, r, tmax, zero, out);
         }
         mask
     }
@@ -472,8 +590,8 @@ mod x86 {
             boxes_sse(n, r, tmax, dist)
         }
         #[inline(always)]
-        fn triangles(self, b: &Block, r: &RayPre, tmax: f32, t: &mut [f32; LANES]) -> u32 {
-            triangles_sse(b, r, tmax, t)
+        fn triangles(self, b: &Block, r: &RayPre, tmax: f32, out: &mut LaneHits) -> u32 {
+            triangles_sse(b, r, tmax, out)
         }
     }
 
@@ -491,15 +609,16 @@ mod x86 {
             }
             // SAFETY: an `Avx2` token exists only inside the functions
             // compiled for AVX2, run after it was detected; with W == 8 the
-            // node has 6 planes of 8 floats and `dist` 8 floats.
+            // node has 6 planes of 8 floats (a `RayPre`'s plane indices are
+            // below 6) and `dist` 8 floats.
             unsafe {
                 let (tn, tf) = box8_avx(n.planes.as_ptr().cast(), r, tmax, dist.as_mut_ptr());
                 _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tn, tf)) as u32
             }
         }
         #[inline(always)]
-        fn triangles(self, b: &Block, r: &RayPre, tmax: f32, t: &mut [f32; LANES]) -> u32 {
-            triangles_sse(b, r, tmax, t)
+        fn triangles(self, b: &Block, r: &RayPre, tmax: f32, out: &mut LaneHits) -> u32 {
+            triangles_sse(b, r, tmax, out)
         }
     }
 
@@ -517,15 +636,16 @@ mod x86 {
             }
             // SAFETY: an `Avx512` token exists only inside the functions
             // compiled for AVX-512F/VL, run after they were detected; with
-            // W == 8 the node has 6 planes of 8 floats and `dist` 8 floats.
+            // W == 8 the node has 6 planes of 8 floats (a `RayPre`'s plane
+            // indices are below 6) and `dist` 8 floats.
             unsafe {
                 let (tn, tf) = box8_avx(n.planes.as_ptr().cast(), r, tmax, dist.as_mut_ptr());
                 _mm256_cmp_ps_mask::<_CMP_LE_OQ>(tn, tf) as u32
             }
         }
         #[inline(always)]
-        fn triangles(self, b: &Block, r: &RayPre, tmax: f32, t: &mut [f32; LANES]) -> u32 {
-            triangles_sse(b, r, tmax, t)
+        fn triangles(self, b: &Block, r: &RayPre, tmax: f32, out: &mut LaneHits) -> u32 {
+            triangles_sse(b, r, tmax, out)
         }
     }
 }

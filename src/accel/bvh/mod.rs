@@ -21,14 +21,43 @@
 //! - `width=8` (or 4): children per node. 8 fills one AVX register per
 //!   plane and halves the depth; 4 is the SSE width, for comparison.
 //! - `leaf_size=8` (1..=32): the most objects a leaf may hold; the SAH
-//!   decides below it. Two blocks of four triangles, as Embree's leaves.
-//! - `bins=16` (2..=32): SAH bins per axis. More bins barely lower the
-//!   cost of the tree and slow the build.
+//!   decides below it (a block of four triangles costs as much as a node,
+//!   another object twice that, see `sah`). 8 allows two blocks; 4 (one
+//!   block, like most of Embree's leaves) was 5% faster on a 5k-triangle
+//!   mesh and 5-10% slower on 200k and 1M triangles.
+//! - `bins=16` (2..=32): SAH bins per axis (fewer for nodes of few
+//!   objects). 32 gave the same speed on the 200k mesh and a slower build.
 //! - `threads=N` (default: all cores): threads of the build; `threads=1`
 //!   builds on the calling thread alone. Queries are never threaded here:
 //!   the application shoots from its own threads.
 //! - `simd=auto` (or avx512, avx2, sse2, scalar): the kernel; `auto` is the
-//!   best this CPU has. All give the same answers (the tests check it).
+//!   best this CPU has. All give the same answers, bit for bit, and the
+//!   same counts (the tests check it).
+//!
+//! Answers: triangles are tested with the library's own watertight test,
+//! vectorised operation for operation, so `t`, `u`, `v` are those of
+//! `Triangle::intersect` exactly and a ray through a shared edge hits one
+//! of the two triangles, never neither. The box test is conservative (the
+//! far distance is widened by 2^-20 relative), so no hit is lost to
+//! rounding at a box boundary.
+//!
+//! Speed, measured with `cargo test --release --test bvh -- --ignored
+//! --exact --nocapture speed` (best of 5 rounds by thread CPU time; the
+//! 2-core AVX-512 Xeon VM, shared with other builds at the time) beside
+//! Embree 3.13.5's own `rtcIntersect1`/`rtcOccluded1` called from a C loop
+//! on the same mesh and ray distribution (origins in the box, uniform
+//! directions; one thread, default scene flags), in Mrays/s:
+//!
+//! | bumpy sphere | bvh closest | Embree closest | bvh occluded | Embree occluded |
+//! | --- | --- | --- | --- | --- |
+//! | 4,900 triangles | 5.65 | 7.97 | 6.58 | 9.41 |
+//! | 200k triangles  | 3.13 | 3.32 | 3.64 | 3.83 |
+//! | 1M triangles    | 1.58 | 2.21 | 1.66 | 2.39 |
+//!
+//! (An idle machine gives Embree about 7.7 Mrays/s at 200k, CLIENTS.md; a
+//! loaded one slows both.) Counting on costs 0-5%, within the noise. The
+//! single-threaded build of the 1M mesh takes 0.57-0.60 s of CPU
+//! (Embree's: 0.45-0.66 s).
 //!
 //! The layout (`node`), the builder (`build`, with its costs in `sah`), the
 //! collapse to wide nodes (`collapse`), the kernels (`kernel`) and the
@@ -91,7 +120,9 @@ pub fn build(scene: &Scene, opts: &Options) -> Result<Box<dyn DynRsa>> {
     let d = Config::default();
     let width = int(opts, "width", d.width, 4, 8)?;
     if width != 4 && width != 8 {
-        return Err(Error::invalid(format!("option width={width}: expected 4 or 8")));
+        return Err(Error::invalid(format!(
+            "option width={width}: expected 4 or 8"
+        )));
     }
     let simd = match opts.get("simd") {
         None | Some("auto") => d.simd,
@@ -147,6 +178,7 @@ struct Facts {
     tri_blocks: u64,
     tri_lanes: u64,
     depth: u32,
+    stack: u32,
     sah: f64,
     bytes: u64,
     ms_refs: f64,
@@ -206,7 +238,7 @@ impl Bvh {
         } else {
             work()?
         };
-        bvh.deep = (cfg.width - 1) * facts.depth as usize + 1 > STACK;
+        bvh.deep = facts.stack as usize > STACK;
         bvh.tree = Some(tree);
         bvh.facts = facts;
         Ok(bvh)
@@ -217,7 +249,11 @@ impl Bvh {
         let t0 = Instant::now();
         let prim_ref = |(i, p): (usize, &Primitive)| {
             let b = p.bounds();
-            let other = if matches!(p, Primitive::Triangle(_)) { 0 } else { OTHER };
+            let other = if matches!(p, Primitive::Triangle(_)) {
+                0
+            } else {
+                OTHER
+            };
             PrimRef {
                 lo: b.lo.into(),
                 hi: b.hi.into(),
@@ -250,6 +286,7 @@ impl Bvh {
             tri_blocks: wide.tri_blocks,
             tri_lanes: wide.tri_lanes,
             depth: wide.depth,
+            stack: wide.stack,
             sah: wide.sah,
             bytes: (wide.nodes.len() * std::mem::size_of::<WideNode<W>>()
                 + wide.blocks.len() * std::mem::size_of::<Block>()) as u64,
@@ -280,13 +317,9 @@ impl Rsa for Bvh {
                 None
             }
             (Some(Trees::W8(tree)), false) => k.query::<I, 8, STACK, false>(tree, ray, ctx),
-            (Some(Trees::W8(tree)), true) => {
-                k.query::<I, 8, DEEP_STACK, false>(tree, ray, ctx)
-            }
+            (Some(Trees::W8(tree)), true) => k.query::<I, 8, DEEP_STACK, false>(tree, ray, ctx),
             (Some(Trees::W4(tree)), false) => k.query::<I, 4, STACK, false>(tree, ray, ctx),
-            (Some(Trees::W4(tree)), true) => {
-                k.query::<I, 4, DEEP_STACK, false>(tree, ray, ctx)
-            }
+            (Some(Trees::W4(tree)), true) => k.query::<I, 4, DEEP_STACK, false>(tree, ray, ctx),
         }
     }
 
@@ -356,6 +389,7 @@ impl Rsa for Bvh {
             "wide_nodes": f.nodes,
             "leaves": f.leaves,
             "depth": f.depth,
+            "max_stack": f.stack,
             "blocks": f.blocks,
             "triangle_blocks": f.tri_blocks,
             "triangle_lane_fill": if f.tri_blocks > 0 {

@@ -147,8 +147,7 @@ impl Block {
 
     /// The vertices of lane `lane` of a triangle block.
     pub fn vertices(&self, lane: usize) -> [glam::Vec3; 3] {
-        [0, 1, 2].map(|k| {
-            glam::Vec3::new(self.v[k][0][lane], self.v[k][1][lane], self.v[k][2][lane])
-        })
+        [0, 1, 2]
+            .map(|k| glam::Vec3::new(self.v[k][0][lane], self.v[k][1][lane], self.v[k][2][lane]))
     }
 }

@@ -7,16 +7,21 @@
 //! nearest is descended into at once, the others pushed). Closest hit:
 //! `tmax` shrinks with every hit, and a popped node whose entry distance
 //! lies beyond it is skipped. Any hit: the first hit ends the query (near
-//! to far finds one sooner on average). The stack is a fixed array: a node pushes at most `W - 1`
-//! children, so `(W - 1) * depth + 1` entries always suffice, and `Bvh`
-//! picks a stack size that covers the depth of the tree it built.
+//! to far finds one sooner on average). When several children are
+//! entered, all their first cache lines are prefetched (on the 1M-triangle
+//! sphere that made occlusion queries 1.3x faster).
+//!
+//! The stack is a fixed array. A node with `c` children puts at most `c`
+//! entries on it and leaves `c - 1`, so the most a query can ever hold is
+//! the largest sum of `c - 1` along a root-to-leaf path, plus one: the
+//! collapse computes it and `Bvh` picks a stack size above it.
 //!
 //! Through `Ctx`: every wide node visited is a generic step, every leaf an
 //! elementary step; every lane of a triangle block tested is one counted
 //! test (`Ctx::test_packed`), every other object one `Ctx::test`.
 
 use crate::geometry::triangle::Triangle;
-use crate::geometry::{Hit, Ray};
+use crate::geometry::Hit;
 
 use super::node::{Block, NodeRef, WideNode};
 
@@ -27,63 +32,18 @@ pub struct Tree<const W: usize> {
     pub root: NodeRef,
 }
 
-/// Whether to prefetch the children entered when there are several.
+/// Whether to prefetch the children entered when there are several (a
+/// switch for measuring).
 pub const PREFETCH: bool = true;
 
 /// The best hit so far.
 pub enum Best {
     None,
-    /// Lane `.1` of triangle block `.0`.
-    Triangle(usize, usize),
+    /// A lane of a triangle block: block, lane, and the barycentric terms
+    /// of `LaneHits`.
+    Triangle(usize, usize, f32, f32, f32),
     /// Another object, whose test gave the hit record.
     Other(Hit),
-}
-
-/// The fixed stack of nodes still to visit, with their entry distances.
-pub struct Stack<const S: usize> {
-    refs: [NodeRef; S],
-    dist: [f32; S],
-    pub len: usize,
-}
-
-impl<const S: usize> Stack<S> {
-    #[inline(always)]
-    pub fn new() -> Self {
-        Stack {
-            refs: [NodeRef::NONE; S],
-            dist: [0.0; S],
-            len: 0,
-        }
-    }
-    #[inline(always)]
-    pub fn push(&mut self, r: NodeRef, d: f32) {
-        self.refs[self.len] = r;
-        self.dist[self.len] = d;
-        self.len += 1;
-    }
-    #[inline(always)]
-    pub fn pop(&mut self) -> Option<(NodeRef, f32)> {
-        if self.len == 0 {
-            return None;
-        }
-        self.len -= 1;
-        Some((self.refs[self.len], self.dist[self.len]))
-    }
-    /// Sorts the entries from `base` up so that the nearest is on top.
-    #[inline(always)]
-    pub fn sort_from(&mut self, base: usize) {
-        for a in base + 1..self.len {
-            let (r, d) = (self.refs[a], self.dist[a]);
-            let mut b = a;
-            while b > base && self.dist[b - 1] < d {
-                self.refs[b] = self.refs[b - 1];
-                self.dist[b] = self.dist[b - 1];
-                b -= 1;
-            }
-            self.refs[b] = r;
-            self.dist[b] = d;
-        }
-    }
 }
 
 impl<const W: usize> Tree<W> {
@@ -91,8 +51,9 @@ impl<const W: usize> Tree<W> {
     #[inline(always)]
     pub fn prefetch(&self, r: NodeRef) {
         if r.is_leaf() {
-            let b = self.blocks.as_ptr().wrapping_add(r.blocks().start);
-            super::kernel::prefetch(b, std::mem::size_of::<Block>());
+            let bs = r.blocks();
+            let b = self.blocks.as_ptr().wrapping_add(bs.start);
+            super::kernel::prefetch(b, bs.len() * std::mem::size_of::<Block>());
         } else {
             let n = self.nodes.as_ptr().wrapping_add(r.index());
             super::kernel::prefetch(n, std::mem::size_of::<WideNode<W>>());
@@ -107,29 +68,21 @@ pub fn pop_bit(mask: &mut u32) -> usize {
     i
 }
 
-/// The hit record of the winning lane: the library's scalar test on that
-/// one triangle gives the same `t` bit for bit (the kernels perform its
-/// operations), and its barycentrics and normal. Not a test of its own:
-/// the lane was tested, and counted, in its block.
-#[cold]
-pub fn hit_record(b: &Block, lane: usize, ray: &Ray, t: f32) -> Hit {
-    let tri = Triangle {
-        v: b.vertices(lane),
-    };
-    let r = Ray {
-        tmax: f32::INFINITY,
-        ..*ray
-    };
-    let mut h = tri.intersect(&r).unwrap_or(Hit {
+/// The hit record of the winning lane, exactly as `Triangle::intersect`
+/// makes it: `u = v / det`, `v = w / det`, the normal of the vertices. Not
+/// a test: the lane was tested, and counted, in its block.
+#[inline(never)]
+pub fn hit_record(b: &Block, lane: usize, t: f32, v: f32, w: f32, det: f32) -> Hit {
+    Hit {
         t,
-        id: 0,
-        u: 0.0,
-        v: 0.0,
-        normal: tri.normal(),
-    });
-    h.t = t;
-    h.id = b.id[lane];
-    h
+        id: b.id[lane],
+        u: v / det,
+        v: w / det,
+        normal: Triangle {
+            v: b.vertices(lane),
+        }
+        .normal(),
+    }
 }
 
 /// Defines `$name`, the query with kernel `$kernel`, with the attributes
@@ -145,17 +98,26 @@ macro_rules! queries {
             ray: &$crate::geometry::Ray,
             ctx: &mut $crate::stats::Ctx<'_, I>,
         ) -> Option<$crate::geometry::Hit> {
-            use $crate::accel::bvh::kernel::{Kernel as _, RayPre};
-            use $crate::accel::bvh::node::{LANES, OTHER, PAD};
-            use $crate::accel::bvh::traverse::{hit_record, pop_bit, Best, Stack, PREFETCH};
+            use $crate::accel::bvh::kernel::{Kernel as _, LaneHits, RayPre};
+            use $crate::accel::bvh::node::{NodeRef, LANES, OTHER, PAD};
+            use $crate::accel::bvh::traverse::{hit_record, pop_bit, Best, PREFETCH};
             use $crate::geometry::{Hit, Ray};
             use $crate::stats::NodeKind;
+            const { assert!(W.is_power_of_two() && S.is_power_of_two()) };
             let k = $kernel;
             let pre = RayPre::new(ray);
             let mut tmax = ray.tmax;
             let mut best = Best::None;
-            let mut stack = Stack::<S>::new();
+            // The stack, as locals so that its top stays in a register.
+            // Indices are masked (a no-op: `Bvh` picks S above the deepest
+            // possible use) so that no bounds check is needed.
+            let mut st_ref = [NodeRef::NONE; S];
+            let mut st_dist = [0.0f32; S];
+            let mut sp = 0usize;
             let mut dist = [0.0f32; W];
+            // Written by the triangle test for the lanes it hits, read
+            // only for those: one for the whole query.
+            let mut out = LaneHits::default();
             let mut cur = tree.root;
             'query: loop {
                 'descend: while !cur.is_leaf() {
@@ -165,33 +127,55 @@ macro_rules! queries {
                     if mask == 0 {
                         break 'descend;
                     }
-                    if PREFETCH && mask & (mask - 1) != 0 {
-                        let mut m = mask;
-                        while m != 0 {
-                            tree.prefetch(node.child[pop_bit(&mut m)]);
-                        }
-                    }
-                    let i0 = pop_bit(&mut mask);
+                    let i0 = pop_bit(&mut mask) & (W - 1);
                     if mask == 0 {
                         cur = node.child[i0];
                         continue;
                     }
-                    let i1 = pop_bit(&mut mask);
+                    if PREFETCH {
+                        tree.prefetch(node.child[i0]);
+                        let mut m = mask;
+                        while m != 0 {
+                            tree.prefetch(node.child[pop_bit(&mut m) & (W - 1)]);
+                        }
+                    }
+                    let i1 = pop_bit(&mut mask) & (W - 1);
                     if mask == 0 {
                         let (near, far) = if dist[i0] <= dist[i1] { (i0, i1) } else { (i1, i0) };
-                        stack.push(node.child[far], dist[far]);
+                        st_ref[sp & (S - 1)] = node.child[far];
+                        st_dist[sp & (S - 1)] = dist[far];
+                        sp += 1;
                         cur = node.child[near];
                         continue;
                     }
-                    let base = stack.len;
-                    stack.push(node.child[i0], dist[i0]);
-                    stack.push(node.child[i1], dist[i1]);
-                    while mask != 0 {
-                        let i = pop_bit(&mut mask);
-                        stack.push(node.child[i], dist[i]);
+                    // Three or more: push all, sorted so that the nearest
+                    // is on top (insertion sort of at most W entries).
+                    let base = sp;
+                    let mut todo = [i0, i1];
+                    let mut n_todo = 2;
+                    loop {
+                        let i = if n_todo > 0 {
+                            n_todo -= 1;
+                            todo[n_todo]
+                        } else if mask != 0 {
+                            pop_bit(&mut mask) & (W - 1)
+                        } else {
+                            break;
+                        };
+                        let (r, d) = (node.child[i], dist[i]);
+                        let mut j = sp;
+                        while j > base && st_dist[(j - 1) & (S - 1)] < d {
+                            st_ref[j & (S - 1)] = st_ref[(j - 1) & (S - 1)];
+                            st_dist[j & (S - 1)] = st_dist[(j - 1) & (S - 1)];
+                            j -= 1;
+                        }
+                        st_ref[j & (S - 1)] = r;
+                        st_dist[j & (S - 1)] = d;
+                        sp += 1;
                     }
-                    stack.sort_from(base);
-                    cur = stack.pop().expect("just pushed").0;
+                    let _ = &mut todo;
+                    sp -= 1;
+                    cur = st_ref[sp & (S - 1)];
                 }
                 if cur.is_leaf() {
                     ctx.step(NodeKind::Elementary);
@@ -199,17 +183,16 @@ macro_rules! queries {
                         let b = &tree.blocks[bi];
                         if b.is_triangles() {
                             let lanes = if I::COUNTING { b.lanes() } else { LANES as u32 };
-                            let mut t = [0.0f32; LANES];
                             let mut m =
-                                ctx.test_packed(lanes, || k.triangles(b, &pre, tmax, &mut t));
+                                ctx.test_packed(lanes, || k.triangles(b, &pre, tmax, &mut out));
                             if ANY && m != 0 {
                                 return Some(Hit::none());
                             }
                             while m != 0 {
-                                let l = pop_bit(&mut m);
-                                if t[l] < tmax {
-                                    tmax = t[l];
-                                    best = Best::Triangle(bi, l);
+                                let l = pop_bit(&mut m) & (LANES - 1);
+                                if out.t[l] < tmax {
+                                    tmax = out.t[l];
+                                    best = Best::Triangle(bi, l, out.v[l], out.w[l], out.det[l]);
                                 }
                             }
                         } else {
@@ -230,20 +213,22 @@ macro_rules! queries {
                     }
                 }
                 loop {
-                    match stack.pop() {
-                        None => break 'query,
-                        Some((r, d)) if d <= tmax => {
-                            cur = r;
-                            break;
-                        }
-                        Some(_) => {}
+                    if sp == 0 {
+                        break 'query;
+                    }
+                    sp -= 1;
+                    if st_dist[sp & (S - 1)] <= tmax {
+                        cur = st_ref[sp & (S - 1)];
+                        break;
                     }
                 }
             }
             match best {
                 Best::None => None,
                 Best::Other(h) => Some(h),
-                Best::Triangle(bi, lane) => Some(hit_record(&tree.blocks[bi], lane, ray, tmax)),
+                Best::Triangle(bi, lane, v, w, det) => {
+                    Some(hit_record(&tree.blocks[bi], lane, tmax, v, w, det))
+                }
             }
         }
     };

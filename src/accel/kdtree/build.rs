@@ -18,45 +18,96 @@
 //! out [`REF_FACTOR`] times N references, and each split divides its
 //! node's share between the children in proportion to their counts, so the
 //! references of all leaves never exceed the root's budget, and the build
-//! stays deterministic.
+//! stays deterministic. (16 N cut short a thousand leaves of a plain
+//! million-triangle heightfield, whose deepest paths duplicate their objects
+//! twenty-fold, without lowering its SAH cost; 64 N cuts none there nor in
+//! the SPD scenes, and is there for pathological scenes.)
+//!
+//! With more than one thread, subtrees of at least [`PARALLEL_MIN`]
+//! references are built as rayon tasks, each with its own scratch, and
+//! joined in depth-first order: the tree is the same as the one-thread one.
 
 use crate::error::{Error, Result, Status};
 use crate::geometry::{Aabb, Primitive};
 
 use super::clip::{intersection, Clipper};
 use super::cost::Cost;
-use super::node::{Node, MAX_INDEX};
+use super::node::{Node, MAX_COUNT, MAX_INDEX};
 
 /// The references of all leaves are at most this many times the objects
 /// (plus [`REF_SLACK`]).
-pub const REF_FACTOR: f64 = 16.0;
+pub const REF_FACTOR: f64 = 64.0;
 const REF_SLACK: f64 = 4096.0;
+
+/// Subtrees with at least this many references are built in parallel.
+pub const PARALLEL_MIN: usize = 16384;
 
 /// The kinds of event, in their order at one position: ends first, so that
 /// an object ending where another starts is on neither side's count.
-const END: u8 = 0;
-const PLANAR: u8 = 1;
-const START: u8 = 2;
+const END: u32 = 0;
+const PLANAR: u32 = 1;
+const START: u32 = 2;
 
 const LEFT: u8 = 1;
 const RIGHT: u8 = 2;
 const BOTH: u8 = 3;
 
+/// An event in 8 bytes: its position, and its object's id << 2 | its kind
+/// (ids have 30 bits).
 #[derive(Debug, Clone, Copy)]
 struct Event {
     pos: f32,
-    prim: u32,
-    kind: u8,
+    tag: u32,
 }
 
 impl Event {
-    #[inline]
+    #[inline(always)]
+    fn new(pos: f32, prim: u32, kind: u32) -> Event {
+        Event {
+            pos,
+            tag: (prim << 2) | kind,
+        }
+    }
+
+    #[inline(always)]
+    fn kind(&self) -> u32 {
+        self.tag & 3
+    }
+
+    #[inline(always)]
+    fn prim(&self) -> usize {
+        (self.tag >> 2) as usize
+    }
+
+    /// The sort order: by position, then kind.
+    #[inline(always)]
     fn before(&self, o: &Event) -> bool {
-        self.pos < o.pos || (self.pos == o.pos && self.kind < o.kind)
+        self.pos < o.pos || (self.pos == o.pos && self.kind() < o.kind())
     }
 }
 
-type Events = [Vec<Event>; 3];
+fn sort(v: &mut [Event]) {
+    v.sort_unstable_by(|a, b| a.pos.total_cmp(&b.pos).then(a.kind().cmp(&b.kind())));
+}
+
+/// A node's events: the three sorted lists, one after the other in one
+/// allocation.
+#[derive(Default)]
+struct Events {
+    ev: Vec<Event>,
+    /// Axis `k` is `ev[bound[k]..bound[k + 1]]`.
+    bound: [usize; 4],
+}
+
+impl Events {
+    #[inline]
+    fn axis(&self, k: usize) -> &[Event] {
+        &self.ev[self.bound[k]..self.bound[k + 1]]
+    }
+}
+
+/// Events of a few objects, one list an axis, before sorting.
+type Lists = [Vec<Event>; 3];
 
 /// What the builder is asked for.
 #[derive(Debug, Clone, Copy)]
@@ -64,6 +115,8 @@ pub struct Params {
     pub cost: Cost,
     pub max_depth: u32,
     pub leaf_size: u32,
+    /// Build threads: 1 builds in the calling thread, 0 uses every core.
+    pub threads: usize,
 }
 
 /// Facts of a built tree.
@@ -97,13 +150,25 @@ struct Split {
     planar_left: bool,
 }
 
-struct Builder<'a> {
+/// What every task of a build reads.
+struct Shared<'a> {
     prims: &'a [Primitive],
     boxes: Vec<Aabb>,
     params: Params,
+    parallel: bool,
+}
+
+/// One task's state: a subtree in depth-first order, and scratch.
+struct Builder<'s, 'a> {
+    sh: &'s Shared<'a>,
     /// The side of each object of the node being split.
     side: Vec<u8>,
     clip: Clipper,
+    /// Scratch: the straddling objects of a split, and their events in
+    /// each child.
+    both: Vec<u32>,
+    new_l: Lists,
+    new_r: Lists,
     nodes: Vec<Node>,
     refs: Vec<u32>,
     stats: Stats,
@@ -111,19 +176,19 @@ struct Builder<'a> {
 
 /// Build the tree over `prims`.
 pub fn build(prims: &[Primitive], params: Params) -> Result<Tree> {
-    if prims.len() > MAX_INDEX as usize {
+    if prims.len() > MAX_COUNT as usize {
         return Err(Error::new(
             Status::ErrNoMemory,
             format!(
-                "kdtree: {} objects exceed the limit of {MAX_INDEX}",
+                "kdtree: {} objects exceed the limit of {MAX_COUNT}",
                 prims.len()
             ),
         ));
     }
     let boxes: Vec<Aabb> = prims.iter().map(|p| p.bounds()).collect();
     let mut bounds = Aabb::EMPTY;
-    let mut events: Events = Default::default();
-    for e in events.iter_mut() {
+    let mut lists: Lists = Default::default();
+    for e in lists.iter_mut() {
         e.reserve(2 * prims.len());
     }
     for (i, b) in boxes.iter().enumerate() {
@@ -133,24 +198,41 @@ pub fn build(prims: &[Primitive], params: Params) -> Result<Tree> {
             continue;
         }
         bounds = bounds.union(b);
-        push_events(&mut events, i as u32, b);
+        push_events(&mut lists, i as u32, b);
     }
-    for e in events.iter_mut() {
-        e.sort_unstable_by(|a, b| a.pos.total_cmp(&b.pos).then(a.kind.cmp(&b.kind)));
+    let mut events = Events::default();
+    events.ev.reserve_exact(lists.iter().map(Vec::len).sum());
+    for (k, mut l) in lists.into_iter().enumerate() {
+        sort(&mut l);
+        events.ev.extend_from_slice(&l);
+        events.bound[k + 1] = events.ev.len();
     }
-    let n = count_objects(&events[0]);
-    let mut b = Builder {
+    let n = count_objects(events.axis(0));
+    let threads = match params.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        t => t,
+    };
+    let sh = Shared {
         prims,
         boxes,
         params,
-        side: vec![0; prims.len()],
-        clip: Clipper::new(),
-        nodes: Vec::new(),
-        refs: Vec::new(),
-        stats: Stats::default(),
+        parallel: threads > 1,
     };
     let budget = REF_FACTOR * n as f64 + REF_SLACK;
-    b.node(events, n, bounds, 0, budget)?;
+    let run = || -> Result<Builder<'_, '_>> {
+        let mut b = Builder::new(&sh);
+        b.node(events, n, bounds, 0, budget)?;
+        Ok(b)
+    };
+    let mut b = if sh.parallel {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| Error::new(Status::ErrInternal, format!("kdtree: build threads: {e}")))?
+            .install(run)?
+    } else {
+        run()?
+    };
     b.stats.references = b.refs.len() as u64 + count_inline(&b.nodes);
     Ok(Tree {
         nodes: b.nodes,
@@ -161,36 +243,27 @@ pub fn build(prims: &[Primitive], params: Params) -> Result<Tree> {
 }
 
 fn count_inline(nodes: &[Node]) -> u64 {
-    nodes.iter().filter(|n| n.is_leaf() && n.count() == 1).count() as u64
+    nodes
+        .iter()
+        .filter(|n| n.is_leaf() && n.count() == 1)
+        .count() as u64
 }
 
 /// Each object has exactly one start or planar event per axis.
 fn count_objects(ev: &[Event]) -> usize {
-    ev.iter().filter(|e| e.kind != END).count()
+    ev.iter().filter(|e| e.kind() != END).count()
 }
 
-fn push_events(ev: &mut Events, prim: u32, b: &Aabb) {
-    for (k, list) in ev.iter_mut().enumerate() {
+fn push_events(lists: &mut Lists, prim: u32, b: &Aabb) {
+    for (k, list) in lists.iter_mut().enumerate() {
         // `+ 0.0` turns -0 into +0, so equal positions compare equal in the
         // sort as in the sweep.
         let (lo, hi) = (b.lo[k] + 0.0, b.hi[k] + 0.0);
         if lo == hi {
-            list.push(Event {
-                pos: lo,
-                prim,
-                kind: PLANAR,
-            });
+            list.push(Event::new(lo, prim, PLANAR));
         } else {
-            list.push(Event {
-                pos: lo,
-                prim,
-                kind: START,
-            });
-            list.push(Event {
-                pos: hi,
-                prim,
-                kind: END,
-            });
+            list.push(Event::new(lo, prim, START));
+            list.push(Event::new(hi, prim, END));
         }
     }
 }
@@ -200,18 +273,65 @@ fn surface_area(b: &Aabb) -> f64 {
     2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
 }
 
-impl Builder<'_> {
+fn too_many_nodes() -> Error {
+    Error::new(
+        Status::ErrNoMemory,
+        format!("kdtree: more than {MAX_INDEX} nodes (26-bit node indices)"),
+    )
+}
+
+impl<'s, 'a> Builder<'s, 'a> {
+    fn new(sh: &'s Shared<'a>) -> Self {
+        Builder {
+            sh,
+            side: vec![0; sh.prims.len()],
+            clip: Clipper::new(),
+            both: Vec::new(),
+            new_l: Default::default(),
+            new_r: Default::default(),
+            nodes: Vec::new(),
+            refs: Vec::new(),
+            stats: Stats::default(),
+        }
+    }
+
+    /// Append a subtree built by another task.
+    fn append(&mut self, sub: Builder) -> Result<()> {
+        let (off, roff) = (self.nodes.len(), self.refs.len());
+        if off + sub.nodes.len() > MAX_INDEX as usize + 1 {
+            return Err(too_many_nodes());
+        }
+        if roff + sub.refs.len() > u32::MAX as usize {
+            return Err(Error::new(
+                Status::ErrNoMemory,
+                "kdtree: more than 2^32 references",
+            ));
+        }
+        self.nodes.extend(
+            sub.nodes
+                .iter()
+                .map(|n| n.relocated(off as u32, roff as u32)),
+        );
+        self.refs.extend_from_slice(&sub.refs);
+        let (s, o) = (&mut self.stats, &sub.stats);
+        s.interior += o.interior;
+        s.leaves += o.leaves;
+        s.empty_leaves += o.empty_leaves;
+        s.depth = s.depth.max(o.depth);
+        s.max_leaf_objects = s.max_leaf_objects.max(o.max_leaf_objects);
+        s.depth_limited_leaves += o.depth_limited_leaves;
+        s.budget_limited_leaves += o.budget_limited_leaves;
+        Ok(())
+    }
+
     /// Build the subtree of a node holding `n` objects with events `ev` in
     /// box `bx`, appending it to `nodes` in depth-first order.
     fn node(&mut self, ev: Events, n: usize, bx: Aabb, depth: u32, budget: f64) -> Result<()> {
         let index = self.nodes.len();
         if index > MAX_INDEX as usize {
-            return Err(Error::new(
-                Status::ErrNoMemory,
-                format!("kdtree: more than {MAX_INDEX} nodes"),
-            ));
+            return Err(too_many_nodes());
         }
-        let p = self.params;
+        let p = self.sh.params;
         let split = if n <= p.leaf_size as usize || n == 0 {
             None
         } else if depth >= p.max_depth {
@@ -221,7 +341,7 @@ impl Builder<'_> {
             self.find_split(&ev, n, &bx)
         };
         let Some(split) = split else {
-            return self.leaf(&ev[0], depth);
+            return self.leaf(ev.axis(0), depth);
         };
 
         let (left_box, right_box) = {
@@ -233,31 +353,52 @@ impl Builder<'_> {
         let (left, n_l, right, n_r) = self.divide(&ev, &split, &left_box, &right_box);
         if (n_l + n_r) as f64 > budget {
             self.stats.budget_limited_leaves += 1;
-            return self.leaf(&ev[0], depth);
+            return self.leaf(ev.axis(0), depth);
         }
         drop(ev);
         let share = budget / (n_l + n_r) as f64;
+        let (b_l, b_r) = (share * n_l as f64, share * n_r as f64);
         self.nodes.push(Node::leaf(0, 0));
         self.stats.interior += 1;
-        self.node(left, n_l, left_box, depth + 1, share * n_l as f64)?;
-        let above = self.nodes.len();
+        let above = if self.sh.parallel && n_l + n_r >= PARALLEL_MIN {
+            let sh = self.sh;
+            let task = |ev: Events, n: usize, bx: Aabb, budget: f64| -> Result<Builder<'s, 'a>> {
+                let mut b = Builder::new(sh);
+                b.node(ev, n, bx, depth + 1, budget)?;
+                Ok(b)
+            };
+            let (l, r) = rayon::join(
+                || task(left, n_l, left_box, b_l),
+                || task(right, n_r, right_box, b_r),
+            );
+            self.append(l?)?;
+            let above = self.nodes.len();
+            self.append(r?)?;
+            above
+        } else {
+            self.node(left, n_l, left_box, depth + 1, b_l)?;
+            let above = self.nodes.len();
+            self.node(right, n_r, right_box, depth + 1, b_r)?;
+            above
+        };
         if above > MAX_INDEX as usize {
-            return Err(Error::new(
-                Status::ErrNoMemory,
-                format!("kdtree: more than {MAX_INDEX} nodes"),
-            ));
+            return Err(too_many_nodes());
         }
-        self.node(right, n_r, right_box, depth + 1, share * n_r as f64)?;
-        self.nodes[index] = Node::interior(split.axis, split.pos, above as u32);
+        let (below_kind, above_kind) = (self.nodes[index + 1].kind(), self.nodes[above].kind());
+        self.nodes[index] =
+            Node::interior(split.axis, split.pos, above as u32, below_kind, above_kind);
         Ok(())
     }
 
     fn leaf(&mut self, ev0: &[Event], depth: u32) -> Result<()> {
         let first = self.refs.len();
-        self.refs
-            .extend(ev0.iter().filter(|e| e.kind != END).map(|e| e.prim));
+        self.refs.extend(
+            ev0.iter()
+                .filter(|e| e.kind() != END)
+                .map(|e| e.prim() as u32),
+        );
         let count = self.refs.len() - first;
-        if count > MAX_INDEX as usize || self.refs.len() > u32::MAX as usize {
+        if count > MAX_COUNT as usize || self.refs.len() > u32::MAX as usize {
             return Err(Error::new(
                 Status::ErrNoMemory,
                 format!("kdtree: a leaf of {count} objects, or more than 2^32 references"),
@@ -287,10 +428,11 @@ impl Builder<'_> {
         }
         let inv_sa = 1.0 / sa;
         let ext = bx.extent().as_dvec3();
-        let cost = &self.params.cost;
+        let cost = &self.sh.params.cost;
         let mut best: Option<Split> = None;
         let mut best_cost = cost.leaf(n);
-        for (axis, list) in ev.iter().enumerate() {
+        for axis in 0..3 {
+            let list = ev.axis(axis);
             let (lo, hi) = (bx.lo[axis], bx.hi[axis]);
             if !(hi > lo) {
                 continue;
@@ -303,15 +445,15 @@ impl Builder<'_> {
             while i < list.len() {
                 let pos = list[i].pos;
                 let (mut ends, mut planars, mut starts) = (0, 0, 0);
-                while i < list.len() && list[i].pos == pos && list[i].kind == END {
+                while i < list.len() && list[i].pos == pos && list[i].kind() == END {
                     ends += 1;
                     i += 1;
                 }
-                while i < list.len() && list[i].pos == pos && list[i].kind == PLANAR {
+                while i < list.len() && list[i].pos == pos && list[i].kind() == PLANAR {
                     planars += 1;
                     i += 1;
                 }
-                while i < list.len() && list[i].pos == pos && list[i].kind == START {
+                while i < list.len() && list[i].pos == pos && list[i].kind() == START {
                     starts += 1;
                     i += 1;
                 }
@@ -323,11 +465,16 @@ impl Builder<'_> {
                 // An empty child earns the bonus only when it has volume.
                 let empty = |l: usize, r: usize| (l == 0 && w_l > 0.0) || (r == 0 && w_r > 0.0);
                 let c_left = cost.split(p_l, p_r, n_l + planars, n_r, empty(n_l + planars, n_r));
-                let c_right = cost.split(p_l, p_r, n_l, n_r + planars, empty(n_l, n_r + planars));
-                let (c, planar_left) = if c_left <= c_right {
+                let (c, planar_left) = if planars == 0 {
                     (c_left, true)
                 } else {
-                    (c_right, false)
+                    let c_right =
+                        cost.split(p_l, p_r, n_l, n_r + planars, empty(n_l, n_r + planars));
+                    if c_left <= c_right {
+                        (c_left, true)
+                    } else {
+                        (c_right, false)
+                    }
                 };
                 if c < best_cost {
                     best_cost = c;
@@ -352,15 +499,16 @@ impl Builder<'_> {
         right_box: &Aabb,
     ) -> (Events, usize, Events, usize) {
         let k = split.axis;
+        let on_axis = ev.axis(k);
         let side = &mut self.side;
-        for e in &ev[k] {
-            if e.kind != END {
-                side[e.prim as usize] = BOTH;
+        for e in on_axis {
+            if e.kind() != END {
+                side[e.prim()] = BOTH;
             }
         }
-        for e in &ev[k] {
-            let s = &mut side[e.prim as usize];
-            match e.kind {
+        for e in on_axis {
+            let s = &mut side[e.prim()];
+            match e.kind() {
                 END if e.pos <= split.pos => *s = LEFT,
                 START if e.pos >= split.pos => *s = RIGHT,
                 PLANAR => {
@@ -374,21 +522,22 @@ impl Builder<'_> {
             }
         }
         let (mut only_l, mut only_r) = (0usize, 0usize);
-        let mut both = Vec::new();
-        for e in ev[k].iter().filter(|e| e.kind != END) {
-            match side[e.prim as usize] {
+        self.both.clear();
+        for e in on_axis.iter().filter(|e| e.kind() != END) {
+            match side[e.prim()] {
                 LEFT => only_l += 1,
                 RIGHT => only_r += 1,
-                _ => both.push(e.prim),
+                _ => self.both.push(e.prim() as u32),
             }
         }
 
         // The straddling objects, clipped to each child.
-        let mut new_l: Events = Default::default();
-        let mut new_r: Events = Default::default();
+        for l in self.new_l.iter_mut().chain(self.new_r.iter_mut()) {
+            l.clear();
+        }
         let (mut n_l, mut n_r) = (only_l, only_r);
-        for &id in &both {
-            let (prim, pbox) = (&self.prims[id as usize], self.boxes[id as usize]);
+        for &id in &self.both {
+            let (prim, pbox) = (&self.sh.prims[id as usize], self.sh.boxes[id as usize]);
             let mut bl = self.clip.bounds_in(prim, &pbox, left_box);
             let mut br = self.clip.bounds_in(prim, &pbox, right_box);
             if bl.is_none() && br.is_none() {
@@ -397,55 +546,74 @@ impl Builder<'_> {
                 br = intersection(&pbox, right_box);
             }
             if let Some(b) = bl {
-                push_events(&mut new_l, id, &b);
+                push_events(&mut self.new_l, id, &b);
                 n_l += 1;
             }
             if let Some(b) = br {
-                push_events(&mut new_r, id, &b);
+                push_events(&mut self.new_r, id, &b);
                 n_r += 1;
             }
         }
+        for l in self.new_l.iter_mut().chain(self.new_r.iter_mut()) {
+            sort(l);
+        }
 
-        let side = &self.side;
-        let mut left: Events = Default::default();
-        let mut right: Events = Default::default();
+        // At most two events an object and axis.
+        let news = |lists: &Lists| lists.iter().map(Vec::len).sum::<usize>();
+        let mut left = Events {
+            ev: Vec::with_capacity(6 * only_l + news(&self.new_l)),
+            bound: [0; 4],
+        };
+        let mut right = Events {
+            ev: Vec::with_capacity(6 * only_r + news(&self.new_r)),
+            bound: [0; 4],
+        };
         for axis in 0..3 {
-            let sort = |v: &mut Vec<Event>| {
-                v.sort_unstable_by(|a, b| a.pos.total_cmp(&b.pos).then(a.kind.cmp(&b.kind)))
-            };
-            sort(&mut new_l[axis]);
-            sort(&mut new_r[axis]);
-            let src = &ev[axis];
-            // Start and planar events of objects on one side, to size the
-            // lists: at most two events each.
-            let (mut l, mut r) = (
-                Vec::with_capacity(2 * only_l + new_l[axis].len()),
-                Vec::with_capacity(2 * only_r + new_r[axis].len()),
+            distribute(
+                ev.axis(axis),
+                &self.side,
+                (&self.new_l[axis], &mut left.ev),
+                (&self.new_r[axis], &mut right.ev),
             );
-            merge_side(src, side, LEFT, &new_l[axis], &mut l);
-            merge_side(src, side, RIGHT, &new_r[axis], &mut r);
-            left[axis] = l;
-            right[axis] = r;
+            left.bound[axis + 1] = left.ev.len();
+            right.bound[axis + 1] = right.ev.len();
         }
         (left, n_l, right, n_r)
     }
 }
 
-/// The events of `src` whose object is on `which` side, merged with the
-/// sorted `extra`, into `out` (sorted).
-fn merge_side(src: &[Event], side: &[u8], which: u8, extra: &[Event], out: &mut Vec<Event>) {
-    let mut j = 0;
+/// One pass over the sorted `src`: the events of objects on the left go to
+/// the left list, merged with the sorted new events of the straddling
+/// objects clipped to the left child; the same on the right. Both lists
+/// come out sorted.
+fn distribute(
+    src: &[Event],
+    side: &[u8],
+    (extra_l, out_l): (&[Event], &mut Vec<Event>),
+    (extra_r, out_r): (&[Event], &mut Vec<Event>),
+) {
+    let (mut i, mut j) = (0, 0);
     for e in src {
-        if side[e.prim as usize] != which {
-            continue;
+        match side[e.prim()] {
+            LEFT => {
+                while i < extra_l.len() && extra_l[i].before(e) {
+                    out_l.push(extra_l[i]);
+                    i += 1;
+                }
+                out_l.push(*e);
+            }
+            RIGHT => {
+                while j < extra_r.len() && extra_r[j].before(e) {
+                    out_r.push(extra_r[j]);
+                    j += 1;
+                }
+                out_r.push(*e);
+            }
+            _ => {}
         }
-        while j < extra.len() && extra[j].before(e) {
-            out.push(extra[j]);
-            j += 1;
-        }
-        out.push(*e);
     }
-    out.extend_from_slice(&extra[j..]);
+    out_l.extend_from_slice(&extra_l[i..]);
+    out_r.extend_from_slice(&extra_r[j..]);
 }
 
 /// The model's expectations for a ray that crosses the root box.

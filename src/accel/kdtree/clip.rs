@@ -165,7 +165,10 @@ mod tests {
         // The left half: x in [0, 1].
         let b = Aabb::new(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 5.0, 2.0));
         let r = c.bounds_in(&t, &pb, &b).unwrap();
-        assert_eq!((r.lo, r.hi), (Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, 4.0, 1.0)));
+        assert_eq!(
+            (r.lo, r.hi),
+            (Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, 4.0, 1.0))
+        );
     }
 
     #[test]

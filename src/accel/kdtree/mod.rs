@@ -39,6 +39,9 @@
 //!   and skip a second test of an object referenced from several leaves.
 //!   With split clipping few rays meet the same object twice, so the
 //!   bookkeeping costs about what it saves; it lowers r_ITM.
+//! - `threads` (default 1; 0 = every core): build threads. One by default,
+//!   so that T_B is the one-processor time of the paper's Table 1 and of the
+//!   other RSAs' defaults; the tree is the same whatever the count.
 //!
 //! The build also stops when a split would exceed its node's share of the
 //! reference budget, [`build::REF_FACTOR`] times N (see [`build`]), which
@@ -68,7 +71,15 @@ use node::Node;
 /// The deepest tree allowed (the traversal's stack holds one entry a level).
 pub const MAX_DEPTH: u32 = 60;
 
-const KNOWN: [&str; 6] = ["c_ts", "c_it", "empty_bonus", "max_depth", "leaf_size", "mailbox"];
+const KNOWN: [&str; 7] = [
+    "c_ts",
+    "c_it",
+    "empty_bonus",
+    "max_depth",
+    "leaf_size",
+    "mailbox",
+    "threads",
+];
 
 /// The settings a tree was built with, defaults filled in.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,6 +88,8 @@ pub struct Settings {
     pub max_depth: u32,
     pub leaf_size: u32,
     pub mailbox: bool,
+    /// Build threads (0: every core); the tree does not depend on it.
+    pub threads: u32,
 }
 
 impl Settings {
@@ -87,6 +100,7 @@ impl Settings {
             max_depth: default_depth(n),
             leaf_size: 1,
             mailbox: false,
+            threads: 1,
         }
     }
 
@@ -104,6 +118,7 @@ impl Settings {
             max_depth: integer(opts, "max_depth", d.max_depth, MAX_DEPTH)?,
             leaf_size: integer(opts, "leaf_size", d.leaf_size, u32::MAX >> 2)?,
             mailbox: opts.flag("mailbox", d.mailbox)?,
+            threads: integer(opts, "threads", d.threads, 1024)?,
         })
     }
 }
@@ -161,6 +176,7 @@ impl KdTree {
                 cost: settings.cost,
                 max_depth: settings.max_depth,
                 leaf_size: settings.leaf_size,
+                threads: settings.threads as usize,
             },
         )?;
         let expected = build::expected(&tree, &settings.cost);
@@ -217,14 +233,19 @@ impl Rsa for KdTree {
     fn describe(&self) -> String {
         let s = &self.settings;
         format!(
-            "kdtree:c_ts={},c_it={},empty_bonus={},max_depth={},leaf_size={},mailbox={}",
+            "kdtree:c_ts={},c_it={},empty_bonus={},max_depth={},leaf_size={},mailbox={},threads={}",
             s.cost.c_ts,
             s.cost.c_it,
             s.cost.empty_bonus,
             s.max_depth,
             s.leaf_size,
-            if s.mailbox { "on" } else { "off" }
+            if s.mailbox { "on" } else { "off" },
+            s.threads
         )
+    }
+
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(std::mem::size_of_val(&self.nodes[..]) + std::mem::size_of_val(&self.refs[..]))
     }
 
     fn details(&self) -> serde_json::Value {
@@ -253,40 +274,8 @@ impl Rsa for KdTree {
                 "budget_limited": st.budget_limited_leaves,
             },
             "references": st.references,
-            "bytes": self.nodes.len() * std::mem::size_of::<Node>()
-                + self.refs.len() * std::mem::size_of::<u32>(),
+            "bytes": Rsa::memory_bytes(self),
             "mailbox": self.settings.mailbox,
         })
-    }
-}
-
-impl KdTree {
-    /// DEBUG: boxes of the leaves holding `id`.
-    #[doc(hidden)]
-    pub fn debug_leaves_of(&self, id: u32) -> Vec<(Aabb, Vec<u32>)> {
-        let mut out = Vec::new();
-        let mut stack = vec![(0u32, self.bounds, Vec::new())];
-        while let Some((i, b, path)) = stack.pop() {
-            let n = self.nodes[i as usize];
-            if n.is_leaf() {
-                let objs: Vec<u32> = if n.count() == 1 {
-                    vec![n.first()]
-                } else {
-                    self.refs[n.first() as usize..(n.first() + n.count()) as usize].to_vec()
-                };
-                if objs.contains(&id) {
-                    out.push((b, path));
-                }
-            } else {
-                let (mut l, mut r) = (b, b);
-                l.hi[n.axis()] = n.split();
-                r.lo[n.axis()] = n.split();
-                let mut pl = path.clone();
-                pl.push(i);
-                stack.push((i + 1, l, pl.clone()));
-                stack.push((n.above(), r, pl));
-            }
-        }
-        out
     }
 }

@@ -6,8 +6,15 @@
 //! leaf the objects are tested; a node popped from the stack is skipped
 //! when its interval begins beyond the closest hit found, so a closest-hit
 //! query ends at the first leaf whose interval holds a hit, and an any-hit
-//! query ends at the first hit. The stack is a fixed array (a tree is never deeper than
-//! [`super::MAX_DEPTH`]), so a query allocates nothing.
+//! query ends at the first hit. The stack is a fixed array (a tree is never
+//! deeper than [`super::MAX_DEPTH`]), so a query allocates nothing.
+//!
+//! Speed: a step is bound by the latency of its chain (load the node, load
+//! the ray's origin and inverse direction along its axis, subtract,
+//! multiply, compare, go on). The parent tells the kind (axis or leaf) of
+//! each child ([`super::node`]), so the second load is issued with the
+//! first; this made the SPD testing procedure 6% faster. Loading both
+//! children ahead, and a branch-free step, were tried and were slower.
 //!
 //! Robustness: the decision to skip a child compares the split distance
 //! with the interval widened by a few ulps, so rounding can only add a
@@ -15,12 +22,13 @@
 //! (`0 * inf`), visits both children with its whole interval; this is why
 //! the end of a query is decided when popping, by the interval of the node
 //! popped, and not in the leaf (whose interval then overlaps the other
-//! child's).
+//! child's). The root box is clipped here rather than with `Aabb::clip`,
+//! which misses a ray lying in a face plane of the box.
 
 use crate::geometry::{Aabb, Hit, Ray, NO_HIT};
 use crate::stats::{Ctx, Instrument, NodeKind};
 
-use super::node::Node;
+use super::node::{Node, LEAF};
 use super::KdTree;
 
 /// Stack entries: one per level at most.
@@ -31,6 +39,7 @@ const SLACK: f32 = 8.0 * f32::EPSILON;
 
 #[derive(Clone, Copy)]
 struct Entry {
+    /// The node's index << 2 | its kind.
     node: u32,
     t_near: f32,
     t_far: f32,
@@ -124,8 +133,7 @@ impl KdTree {
             });
             return;
         };
-        // Four lanes, so that an axis from the node's two bits needs no
-        // bounds check.
+        // Four lanes, so that a kind from two bits needs no bounds check.
         let org = [ray.org.x, ray.org.y, ray.org.z, 0.0];
         let inv = ray.dir.recip();
         let inv = [inv.x, inv.y, inv.z, 0.0];
@@ -135,10 +143,13 @@ impl KdTree {
             t_far: 0.0,
         }; STACK];
         let mut sp = 0usize;
-        let (mut index, mut t_near, mut t_far) = (0u32, t0, t1);
+        let (mut t_near, mut t_far) = (t0, t1);
+        // The node to visit and its kind, known from its parent before the
+        // node itself is loaded.
+        let (mut index, mut kind) = (0u32, self.nodes[0].kind());
         loop {
             let n = &self.nodes[index as usize];
-            if n.is_leaf() {
+            if kind == LEAF {
                 let objs = self.objects(n);
                 ctx.step(leaf_kind(objs));
                 let cull = leaf(objs, ctx);
@@ -149,41 +160,47 @@ impl KdTree {
                     sp -= 1;
                     let e = stack[sp];
                     if e.t_near <= cull {
-                        (index, t_near, t_far) = (e.node, e.t_near, e.t_far);
+                        (index, kind) = (e.node >> 2, e.node & 3);
+                        (t_near, t_far) = (e.t_near, e.t_far);
                         break;
                     }
                 }
                 continue;
             }
             ctx.step(NodeKind::Generic);
-            let axis = n.axis() & 3;
+            let axis = (kind & 3) as usize;
             let t_split = (n.split() - org[axis]) * inv[axis];
             // The ray runs from below the plane to above it when its
             // direction is positive (+0 included, with inv = +inf).
+            let below = (index + 1, n.below_kind());
+            let above = (n.above(), n.above_kind());
             let (first, second) = if inv[axis].is_sign_positive() {
-                (index + 1, n.above())
+                (below, above)
             } else {
-                (n.above(), index + 1)
+                (above, below)
             };
-            // Three cases, decided without branches: the ray crosses only
-            // the first child, only the second, or both (the second is then
-            // pushed with the rest of the interval). The entry is always
-            // written; the stack grows only in the third case. The nearer
-            // end of the interval never changes while descending: it is
-            // t_near for the first child, and t_near > t_split when only the
-            // second is crossed.
-            let only_first = t_split > t_far + t_far.abs() * SLACK;
-            let only_second = t_split < t_near - t_near.abs() * SLACK;
-            stack[sp] = Entry {
-                node: second,
+            // Three cases: the ray crosses only the first child, only the
+            // second, or both (the second is then pushed with the rest of
+            // the interval). A branch-free form (the entry always written,
+            // the stack pointer advanced by a flag) measured 3-4% slower:
+            // a predicted branch lets the next node's load start before
+            // the compare is done.
+            if t_split > t_far + t_far.abs() * SLACK {
+                (index, kind) = first;
+            } else if t_split < t_near - t_near.abs() * SLACK {
+                (index, kind) = second;
+            } else {
                 // max/min ignore a NaN t_split: both children then get the
                 // whole interval.
-                t_near: t_split.max(t_near),
-                t_far,
-            };
-            sp += (!only_first & !only_second) as usize;
-            index = if only_second { second } else { first };
-            t_far = if only_second { t_far } else { t_split.min(t_far) };
+                stack[sp] = Entry {
+                    node: (second.0 << 2) | second.1,
+                    t_near: t_split.max(t_near),
+                    t_far,
+                };
+                sp += 1;
+                (index, kind) = first;
+                t_far = t_split.min(t_far);
+            }
         }
     }
 

@@ -1,0 +1,101 @@
+//! Shooting a ray list: through a built [`Accel`] (what every RSA, Embree
+//! included, answers through, and what a C client calls), or straight
+//! through Debian's Embree with no wrapper at all, to show what the
+//! wrapper costs. The timed loop is the list and the queries, nothing else.
+
+use crate::accel::embree::Embree;
+use crate::accel::Accel;
+use crate::geometry::{Hit, Ray};
+
+use super::check::Answer;
+use super::rays::Query;
+
+/// Something that answers queries.
+pub enum Target {
+    Accel(Box<Accel>),
+    /// Embree's own `rtcIntersect1` / `rtcOccluded1` on the same scene,
+    /// without the [`Accel`] around it (no counters, no per-query context,
+    /// no normal or `u, v` fix-up for polygons).
+    Direct(Embree),
+}
+
+impl Target {
+    pub fn accel(&self) -> Option<&Accel> {
+        match self {
+            Target::Accel(a) => Some(a),
+            Target::Direct(_) => None,
+        }
+    }
+
+    /// Shoot every query of `list`; returns how many hit.
+    pub fn shoot(&self, list: &[Query]) -> u64 {
+        match self {
+            Target::Accel(a) => run(
+                list,
+                |r| a.closest(r).ok().flatten(),
+                |r| a.occluded(r).unwrap_or(false),
+            ),
+            Target::Direct(e) => {
+                let s = e.embree_scene();
+                run(list, |r| s.closest(r), |r| s.occluded(r))
+            }
+        }
+    }
+
+    /// Shoot the parts of a list from one thread each, all at once; returns
+    /// how many hit.
+    pub fn shoot_parallel(&self, parts: &[Vec<Query>]) -> u64 {
+        std::thread::scope(|s| {
+            let handles: Vec<_> = parts
+                .iter()
+                .map(|part| s.spawn(move || self.shoot(part)))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("a shooting thread panicked"))
+                .sum()
+        })
+    }
+
+    /// Every answer, in order, for checking.
+    pub fn answers(&self, list: &[Query]) -> Vec<Answer> {
+        let closest = |r: &Ray| -> Option<Hit> {
+            match self {
+                Target::Accel(a) => a.closest(r).ok().flatten(),
+                Target::Direct(e) => e.embree_scene().closest(r),
+            }
+        };
+        let occluded = |r: &Ray| match self {
+            Target::Accel(a) => a.occluded(r).unwrap_or(false),
+            Target::Direct(e) => e.embree_scene().occluded(r),
+        };
+        list.iter()
+            .map(|q| {
+                if q.any {
+                    Answer::Any(occluded(&q.ray))
+                } else {
+                    Answer::Closest(closest(&q.ray).map(|h| (h.id, h.t)))
+                }
+            })
+            .collect()
+    }
+}
+
+/// The timed loop, monomorphised per target.
+#[inline(never)]
+fn run(
+    list: &[Query],
+    closest: impl Fn(&Ray) -> Option<Hit>,
+    occluded: impl Fn(&Ray) -> bool,
+) -> u64 {
+    let mut hits = 0u64;
+    for q in list {
+        let hit = if q.any {
+            occluded(&q.ray)
+        } else {
+            closest(&q.ray).is_some()
+        };
+        hits += hit as u64;
+    }
+    std::hint::black_box(hits)
+}
