@@ -178,7 +178,8 @@ fn minimal_runs_with_grid() {
 
 #[test]
 fn minimal_runs_with_null_meaning_the_default() {
-    assert_passes(&[], &[], "grid:");
+    let expected = format!("{}:", rsa::accel::DEFAULT);
+    assert_passes(&[], &[], &expected);
 }
 
 #[test]

@@ -122,7 +122,7 @@ pub fn registry() -> &'static [Entry] {
 }
 
 /// The RSA used when none is named: the fastest one there is.
-pub const DEFAULT: &str = "grid";
+pub const DEFAULT: &str = "bvh";
 
 pub fn names() -> Vec<&'static str> {
     registry().iter().map(|e| e.name).collect()
