@@ -374,6 +374,10 @@ impl Rsa for Bvh {
         )
     }
 
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(self.facts.bytes as usize)
+    }
+
     fn details(&self) -> serde_json::Value {
         let f = &self.facts;
         let n = self.n_obj.max(1) as f64;
