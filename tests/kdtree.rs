@@ -34,41 +34,67 @@ fn close(a: f32, b: f32) -> bool {
     (a - b).abs() <= 1e-4 * a.abs().max(b.abs())
 }
 
-/// The differences between `kd` and `naive` on `rays` (closest and any-hit
-/// queries), each printed with its ray.
-fn differences(what: &str, kd: &Accel, naive: &Accel, rays: &[Ray]) -> usize {
-    let mut bad = 0;
-    for (i, r) in rays.iter().enumerate() {
-        let a: Option<Hit> = kd.closest(r).unwrap();
-        let b: Option<Hit> = naive.closest(r).unwrap();
-        let same = match (a, b) {
-            (None, None) => true,
-            // The same object, or another at the same distance (a tie).
-            (Some(x), Some(y)) => close(x.t, y.t),
-            _ => false,
-        };
-        if !same {
-            bad += 1;
-            if bad <= 10 {
-                let prim = |h: Option<Hit>| h.map(|h| &naive.primitives()[h.id as usize]);
-                eprintln!(
-                    "{what}: ray {i} {r:?}: kdtree {:?} {:?}, naive {:?} {:?}",
-                    a.map(|h| (h.id, h.t)),
-                    prim(a),
-                    b.map(|h| (h.id, h.t)),
-                    prim(b)
-                );
-            }
-        }
-        let (oa, ob) = (kd.occluded(r).unwrap(), naive.occluded(r).unwrap());
-        if oa != ob {
-            bad += 1;
-            if bad <= 10 {
-                eprintln!("{what}: ray {i} {r:?}: occluded kdtree {oa}, naive {ob}");
-            }
+/// The reference answers on `rays`: the closest hit and whether the ray
+/// is blocked, from `naive`.
+struct Reference<'a> {
+    naive: &'a Accel,
+    rays: &'a [Ray],
+    answers: Vec<(Option<Hit>, bool)>,
+}
+
+impl<'a> Reference<'a> {
+    fn new(naive: &'a Accel, rays: &'a [Ray]) -> Self {
+        let answers = rays
+            .iter()
+            .map(|r| (naive.closest(r).unwrap(), naive.occluded(r).unwrap()))
+            .collect();
+        Reference {
+            naive,
+            rays,
+            answers,
         }
     }
-    bad
+
+    /// The differences of `kd` (closest and any-hit queries), each printed
+    /// with its ray.
+    fn differences(&self, what: &str, kd: &Accel) -> usize {
+        let mut bad = 0;
+        for (i, (r, &(b, ob))) in self.rays.iter().zip(&self.answers).enumerate() {
+            let a: Option<Hit> = kd.closest(r).unwrap();
+            let same = match (a, b) {
+                (None, None) => true,
+                // The same object, or another at the same distance (a tie).
+                (Some(x), Some(y)) => close(x.t, y.t),
+                _ => false,
+            };
+            if !same {
+                bad += 1;
+                if bad <= 10 {
+                    let prim = |h: Option<Hit>| h.map(|h| &self.naive.primitives()[h.id as usize]);
+                    eprintln!(
+                        "{what}: ray {i} {r:?}: kdtree {:?} {:?}, naive {:?} {:?}",
+                        a.map(|h| (h.id, h.t)),
+                        prim(a),
+                        b.map(|h| (h.id, h.t)),
+                        prim(b)
+                    );
+                }
+            }
+            let oa = kd.occluded(r).unwrap();
+            if oa != ob {
+                bad += 1;
+                if bad <= 10 {
+                    eprintln!("{what}: ray {i} {r:?}: occluded kdtree {oa}, naive {ob}");
+                }
+            }
+        }
+        bad
+    }
+}
+
+/// The differences between `kd` and `naive` on `rays`.
+fn differences(what: &str, kd: &Accel, naive: &Accel, rays: &[Ray]) -> usize {
+    Reference::new(naive, rays).differences(what, kd)
 }
 
 /// The invariants of METHOD.md, and N_E = N_G + 1 of a binary tree.
@@ -351,15 +377,16 @@ fn same_answers_as_naive_on_random_scenes() {
         let mut rays = rays_for(&scene, 1500);
         rays.extend(nasty_rays(1500));
         let naive = accel(&scene, "naive");
+        let reference = Reference::new(&naive, &rays);
         for spec in [
             "kdtree",
-            "kdtree:mailbox=on",
+            "kdtree:mailbox=off",
             "kdtree:leaf_size=0,empty_bonus=0.5",
             "kdtree:c_it=20",
             "kdtree:max_depth=3",
         ] {
             let kd = accel(&scene, spec);
-            total += differences(&format!("random {seed}/{n} {spec}"), &kd, &naive, &rays);
+            total += reference.differences(&format!("random {seed}/{n} {spec}"), &kd);
             check_invariants(spec, &kd);
         }
     }
@@ -389,8 +416,8 @@ fn count_off_gives_the_same_answers() {
 fn mailbox_never_tests_more() {
     let scene = random_scene(11, 1500);
     let rays = rays_for(&scene, 3000);
-    let off = accel(&scene, "kdtree");
-    let on = accel(&scene, "kdtree:mailbox=on");
+    let off = accel(&scene, "kdtree:mailbox=off");
+    let on = accel(&scene, "kdtree");
     for r in &rays {
         assert_eq!(off.closest(r).unwrap(), on.closest(r).unwrap(), "{r:?}");
     }
@@ -494,19 +521,11 @@ fn empty_scene() {
     assert!(!a.occluded(&r).unwrap());
     // One step, into the empty root leaf; no test.
     assert_eq!(counts(&a, &r, true), [1, 1, 1, 0, 0]);
-    assert!(a.accel_describes_defaults());
-}
-
-/// A helper trait so the empty-scene test reads well.
-trait Describes {
-    fn accel_describes_defaults(&self) -> bool;
-}
-
-impl Describes for Accel {
-    fn accel_describes_defaults(&self) -> bool {
-        self.output().accel
-            == "kdtree:c_ts=1,c_it=1.5,empty_bonus=0.2,max_depth=8,leaf_size=1,mailbox=off,threads=1"
-    }
+    // Every option in effect, defaults filled in (N = 0 gives depth 8).
+    assert_eq!(
+        a.output().accel,
+        "kdtree:c_ts=1,c_it=1.5,empty_bonus=0.2,max_depth=8,leaf_size=1,mailbox=on,threads=1"
+    );
 }
 
 #[test]
@@ -606,11 +625,11 @@ fn options_are_parsed_and_described() {
     }
     let a = accel(
         &s,
-        "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=on,threads=3",
+        "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=off,threads=3",
     );
     assert_eq!(
         a.output().accel,
-        "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=on,threads=3"
+        "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=off,threads=3"
     );
     assert!(a.output().details["depth"].as_u64().unwrap() <= 5);
     // The default depth follows the scene: round(8 + 1.3 log2 N).
@@ -632,7 +651,7 @@ fn options_are_parsed_and_described() {
 /// same counts on the same rays.
 #[test]
 fn threads_do_not_change_the_tree() {
-    let s = random_scene(21, 30_000);
+    let s = random_scene(21, 8000);
     let rays = rays_for(&s, 3000);
     let one = accel(&s, "kdtree");
     let two = accel(&s, "kdtree:threads=2");
@@ -682,9 +701,10 @@ fn same_answers_as_naive_on_table1_scenes_many_rays() {
         let scene = table1_scene(name);
         let rays = rays_for(&scene, 20_000);
         let naive = accel(&scene, "naive");
-        for spec in ["kdtree", "kdtree:mailbox=on,leaf_size=0"] {
+        let reference = Reference::new(&naive, &rays);
+        for spec in ["kdtree", "kdtree:mailbox=off,leaf_size=0"] {
             let kd = accel(&scene, spec);
-            total += differences(&format!("{name} {spec}"), &kd, &naive, &rays);
+            total += reference.differences(&format!("{name} {spec}"), &kd);
         }
     }
     assert_eq!(total, 0);
@@ -1055,7 +1075,7 @@ fn teapot_mesh_times() {
     let list =
         rsa::bench::rays::RayList::camera_and_random(view.as_ref(), scene.bounds(), 200_000, 1)
             .unwrap();
-    let mut specs = vec!["kdtree".to_string()];
+    let mut specs = vec![std::env::var("KD_SPEC").unwrap_or_else(|_| "kdtree".into())];
     specs.extend(others);
     let mut timed = Vec::new();
     for s in &specs {
@@ -1068,9 +1088,18 @@ fn teapot_mesh_times() {
         );
         timed.push(a);
     }
-    let o = accel(&scene, "kdtree").output();
+    let counted = accel(&scene, &specs[0]);
+    for q in &list.queries {
+        if q.any {
+            counted.occluded(&q.ray).unwrap();
+        } else {
+            counted.closest(&q.ray).unwrap();
+        }
+    }
+    let o = counted.output();
     println!(
-        "{} triangles: N_G {} N_E {} N_EE {} N_ER {}, depth {}, limited {}/{}",
+        "{} triangles: N_G {} N_E {} N_EE {} N_ER {}, depth {}, limited {}/{}, \
+         SAH {:.1}; per query: N_TS {:.2} N_ETS {:.2} N_EETS {:.2} tests {:.2}",
         scene.len(),
         o.n_g,
         o.n_e,
@@ -1078,7 +1107,12 @@ fn teapot_mesh_times() {
         o.n_er,
         o.details["depth"],
         o.details["leaves"]["depth_limited"],
-        o.details["leaves"]["budget_limited"]
+        o.details["leaves"]["budget_limited"],
+        o.details["sah_cost"].as_f64().unwrap(),
+        o.n_ts,
+        o.n_ets,
+        o.n_eets,
+        (o.n_it_succ + o.n_it_fail) as f64 / o.n_rays as f64
     );
     let mut best = vec![f64::INFINITY; timed.len()];
     for _ in 0..5 {

@@ -68,21 +68,38 @@ impl Aabb {
     }
 
     /// The parametric interval of `ray` inside the box, clipped to
-    /// `[tmin, tmax]`, or `None` when the ray misses it. Robust for axis
-    /// parallel rays (the division gives infinities, and the NaN of `0 * inf`
-    /// is avoided by `min`/`max` ordering).
+    /// `[tmin, tmax]`, or `None` when the ray misses it. An axis-parallel
+    /// ray (a zero direction component) gives infinities, and `0 * inf` a
+    /// NaN when it lies exactly in a face plane: such an axis does not bound
+    /// the ray (it is on the box surface, which counts as inside).
     pub fn clip(&self, ray: &Ray) -> Option<(f32, f32)> {
         let inv = ray.dir.recip();
         let t0 = (self.lo - ray.org) * inv;
         let t1 = (self.hi - ray.org) * inv;
-        let near = t0.min(t1);
-        let far = t0.max(t1);
-        // f32::max ignores a NaN operand, so a ray in the plane of a face
-        // (0 * inf) does not poison the interval.
+        let on_face = t0.is_nan_mask() | t1.is_nan_mask();
+        let near = Vec3::select(on_face, Vec3::NEG_INFINITY, t0.min(t1));
+        let far = Vec3::select(on_face, Vec3::INFINITY, t0.max(t1));
         let tn = near.x.max(near.y).max(near.z).max(ray.tmin);
         let tf = far.x.min(far.y).min(far.z).min(ray.tmax);
         // Widen by a few ulps so that hits on the box surface are kept.
         let tf = tf + tf.abs() * (4.0 * f32::EPSILON);
         (tn <= tf).then_some((tn, tf))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axis_parallel_rays_in_a_face_plane_are_inside() {
+        let b = Aabb::new(Vec3::ZERO, Vec3::ONE);
+        for org in [Vec3::new(0.0, 0.5, -1.0), Vec3::new(1.0, 0.5, -1.0)] {
+            let r = Ray::new(org, Vec3::Z, 0.0, f32::INFINITY);
+            let (tn, tf) = b.clip(&r).expect("the ray runs along a face");
+            assert!((tn - 1.0).abs() < 1e-6 && (tf - 2.0).abs() < 1e-5);
+        }
+        let outside = Ray::new(Vec3::new(1.5, 0.5, -1.0), Vec3::Z, 0.0, f32::INFINITY);
+        assert!(b.clip(&outside).is_none());
     }
 }

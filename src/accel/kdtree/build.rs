@@ -20,8 +20,9 @@
 //! references of all leaves never exceed the root's budget, and the build
 //! stays deterministic. (16 N cut short a thousand leaves of a plain
 //! million-triangle heightfield, whose deepest paths duplicate their objects
-//! twenty-fold, without lowering its SAH cost; 64 N cuts none there nor in
-//! the SPD scenes, and is there for pathological scenes.)
+//! twenty-fold, with no gain in SAH cost; 64 N cuts none there, and in the
+//! SPD scenes only 24 of teapot12's 33k leaves, where dozens of slivers meet
+//! in one point and every split copies them all.)
 //!
 //! With more than one thread, subtrees of at least [`PARALLEL_MIN`]
 //! references are built as rayon tasks, each with its own scratch, and
@@ -35,7 +36,7 @@ use super::cost::Cost;
 use super::node::{Node, MAX_COUNT, MAX_INDEX};
 
 /// The references of all leaves are at most this many times the objects
-/// (plus [`REF_SLACK`]).
+/// (plus 4096).
 pub const REF_FACTOR: f64 = 64.0;
 const REF_SLACK: f64 = 4096.0;
 

@@ -12,18 +12,20 @@
 //! tree has N_E = N_G + 1.
 //!
 //! Modules, one job each: [`node`] the 8-byte node layout, [`cost`] the SAH
-//! constants, [`build`] the O(N log N) builder of Wald & Havran (2006),
+//! constants, [`mod@build`] the O(N log N) builder of Wald & Havran (2006),
 //! [`clip`] the split clipping of triangles and polygons ("perfect
-//! splits"), [`traverse`] the front-to-back stack traversal.
+//! splits"), `traverse` the front-to-back stack traversal.
 //!
 //! # Options (`kdtree:key=value,...`)
 //!
 //! - `c_ts` (default 1) and `c_it` (default 1.5): the cost of a traversal
 //!   step and of an intersection test in the SAH. Only their ratio matters;
-//!   1 : 1.5 is close to Wald & Havran's 15 : 20 and to what our own profile
-//!   shows (a triangle test costs one to two steps; the SPD's spheres and
-//!   cones, tested in double precision, a little more). A higher `c_it`
-//!   gives deeper trees with fewer tests.
+//!   1 : 1.5 is close to Wald & Havran's 15 : 20 and to what a profile shows
+//!   here (a step costs about 9 ns, a triangle test 20 to 30, a sphere or
+//!   cone test, in double precision, more; but a test that is not made also
+//!   saves the steps to reach its leaf). A higher `c_it` gives deeper trees
+//!   with fewer tests. The choice is not critical: on the SPD testing
+//!   procedure any `c_it` from 0.75 to 3 is within 3% of the default.
 //! - `empty_bonus` (default 0.2, in [0, 1)): the fraction of the cost taken
 //!   off a split that cuts off empty space (one child without objects and
 //!   with volume). 0.2 is Wald & Havran's `lambda = 0.8`; it makes the tree
@@ -33,23 +35,39 @@
 //!   cost model, not the depth, should end most branches.
 //! - `leaf_size` (default 1): a node holding at most this many objects
 //!   becomes a leaf without looking for a split; above it, only the cost
-//!   model decides. 1 keeps the tree from shrinking single objects'
-//!   leaves, which rarely pays; 0 leaves every decision to the cost model.
-//! - `mailbox` (default off): remember the objects tested during the query
-//!   and skip a second test of an object referenced from several leaves.
-//!   With split clipping few rays meet the same object twice, so the
-//!   bookkeeping costs about what it saves; it lowers r_ITM.
+//!   model decides. 1 keeps the tree from cutting the empty space around
+//!   single objects, which adds empty leaves and rarely pays; 0 leaves
+//!   every decision to the cost model (within 2% of 1 on the SPD scenes).
+//! - `mailbox` (default on): remember the objects tested during the query
+//!   (a 32-slot direct-mapped cache) and skip a second test of an object
+//!   referenced from several leaves; it lowers r_ITM. Split clipping leaves
+//!   few such repeats for triangles and polygons (no gain on teapot12), but
+//!   spheres and cones, whose boxes are clipped, straddle more leaves: 2%
+//!   faster on the SPD testing procedure, 4.5% on random rays, 8% on
+//!   jacks4.
 //! - `threads` (default 1; 0 = every core): build threads. One by default,
-//!   so that T_B is the one-processor time of the paper's Table 1 and of the
-//!   other RSAs' defaults; the tree is the same whatever the count.
+//!   so that T_B is a one-processor time, as in the paper's Table 1 and as
+//!   for the bench's Embree reference (`threads=1`); the tree is the same
+//!   whatever the count.
 //!
 //! The build also stops when a split would exceed its node's share of the
-//! reference budget, [`build::REF_FACTOR`] times N (see [`build`]), which
+//! reference budget, [`build::REF_FACTOR`] times N (see [`mod@build`]), which
 //! bounds the memory of split clipping on pathological scenes.
 //!
 //! `details()` gives the SAH cost of the built tree (the cost per ray that
 //! crosses the scene box expected by the model), the depth reached and the
-//! leaf statistics.
+//! leaf statistics (how many leaves the depth limit and the budget made).
+//!
+//! # Measured
+//!
+//! On the queries of the SPD testing procedure (128 x 128, the ten Table 1
+//! scenes), CPU time per query against Debian's Embree 3.13 with its own
+//! triangles: 1.5 times Embree's on the geometric mean, 2.0 at worst
+//! (teapot12), `cargo test --release --test kdtree
+//! table1_testing_procedure_times -- --ignored --nocapture`, on a 2.6 GHz
+//! Xeon (2 vCPUs, shared). The builds take 1 to 60 ms for the SPD scenes
+//! and about 5 s of one core for the bench's million-triangle teapot
+//! (`teapot_mesh_times`).
 
 pub mod build;
 pub mod clip;
@@ -99,7 +117,7 @@ impl Settings {
             cost: Cost::DEFAULT,
             max_depth: default_depth(n),
             leaf_size: 1,
-            mailbox: false,
+            mailbox: true,
             threads: 1,
         }
     }
