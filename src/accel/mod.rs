@@ -109,7 +109,7 @@ pub fn registry() -> &'static [Entry] {
         },
         Entry {
             name: "kdtree",
-            about: "SAH kd-tree with split clipping, O(N log N) build (c_ts=, c_it=, empty_bonus=, max_depth=, leaf_size=, mailbox=on|off)",
+            about: "SAH kd-tree with split clipping, O(N log N) build (c_ts=, c_it=, empty_bonus=, max_depth=, leaf_size=, mailbox=on|off, threads=N)",
             build: kdtree::build,
         },
         Entry {
