@@ -15,7 +15,7 @@ LIBDIR   ?= ../target/release
 BUILD    ?= $(LIBDIR)/c-examples
 ARGS     ?=
 
-EXAMPLES := $(BUILD)/minimal
+EXAMPLES := $(BUILD)/minimal $(BUILD)/probe_grid
 
 .PHONY: all run clean
 

@@ -403,6 +403,187 @@ void rsa_tp_begin(rsa_accel *accel);
  */
 void rsa_tp_end(rsa_accel *accel);
 
+/**
+ * A new probe for the application's own RSA named `name` (NULL or "":
+ * "probe"), with optional run options after a `;` as in an accel string
+ * (`"mygrid;mode=record;trace=FILE"`), else from the environment
+ * (`RSA_MODE`, `RSA_TRACE`, `RSA_K`, `RSA_COUNT`, `RSA_REPLAY`,
+ * `RSA_REPORT`). In replay and verify mode the trace is read here, before
+ * anything is timed. NULL on failure (see `rsa_last_error`).
+ *
+ * # Safety
+ * `name` is NULL or a NUL-terminated string.
+ */
+rsa_probe *rsa_probe_new(const char *name);
+
+/**
+ * Free a probe (NULL is a no-op): its JSON report is written to
+ * `RSA_REPORT` (or `report=`) and, in record mode, its trace closed under
+ * its final name.
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle, in use by no other call.
+ */
+void rsa_probe_free(rsa_probe *probe);
+
+/**
+ * Sigma of the application's data structure: generic nodes, elementary
+ * nodes (empty ones included), empty elementary nodes, object references.
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+void rsa_probe_sigma(rsa_probe *probe, uint64_t n_g, uint64_t n_e, uint64_t n_ee, uint64_t n_er);
+
+/**
+ * N_OBJ: the objects the application's RSA holds (an addition to API.md).
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+void rsa_probe_objects(rsa_probe *probe, uint64_t n_obj);
+
+/**
+ * T_B as the application measured it, in seconds. Without a
+ * `rsa_probe_tp_begin` bracket, T_R is measured from this call.
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+void rsa_probe_build_time(rsa_probe *probe, double seconds);
+
+/**
+ * Start a closest-hit query with `ray`. An invalid ray is counted as an
+ * invalid query (no query is then under way); in replay mode a ray that
+ * does not match the trace stops the replay ("... diverged at query N").
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle; `ray` is NULL or readable.
+ */
+void rsa_probe_begin(rsa_probe *probe, const rsa_ray *ray);
+
+/**
+ * Start an any-hit (occlusion) query with `ray` (an addition to API.md);
+ * its answer is an object that blocks the ray, or `RSA_NO_HIT`.
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle; `ray` is NULL or readable.
+ */
+void rsa_probe_begin_any(rsa_probe *probe, const rsa_ray *ray);
+
+/**
+ * One traversal step into a node: `RSA_NODE_GENERIC`,
+ * `RSA_NODE_ELEMENTARY` or `RSA_NODE_EMPTY`.
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+void rsa_probe_step(rsa_probe *probe, int node_kind);
+
+/**
+ * One intersection test done, successful or not (counted once, however
+ * many times `rsa_probe_k` had it performed).
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+void rsa_probe_test(rsa_probe *probe, bool success);
+
+/**
+ * How many times to perform each intersection test (K; 1 for a NULL
+ * probe, never 0).
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+uint32_t rsa_probe_k(const rsa_probe *probe);
+
+/**
+ * Whether the probe counts (`RSA_COUNT`, on by default): when it does
+ * not (the timed runs of the profiling driver), `rsa_probe_step` and
+ * `rsa_probe_test` count nothing, and the application may skip them (an
+ * addition to API.md).
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+bool rsa_probe_counting(const rsa_probe *probe);
+
+/**
+ * Whether the probe replays a trace: the application then tests only the
+ * object `rsa_probe_replay_next` names, and traverses nothing.
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+bool rsa_probe_replaying(const rsa_probe *probe);
+
+/**
+ * The recorded answer of the query under way, or `RSA_NO_HIT` (also when
+ * the replay has stopped, or no query is under way).
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+uint32_t rsa_probe_replay_next(rsa_probe *probe);
+
+/**
+ * End the query under way with its answer: the object hit (for an any-hit
+ * query, one that blocks the ray), or `RSA_NO_HIT`. Recorded in record
+ * mode, compared in verify mode.
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+void rsa_probe_answer(rsa_probe *probe, uint32_t id);
+
+/**
+ * As `rsa_probe_answer`, with the distance `t` of the hit, so that verify
+ * counts a different object at the same distance as a tie (an addition to
+ * API.md).
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+void rsa_probe_answer_at(rsa_probe *probe, uint32_t id, float t);
+
+/**
+ * Start of the testing procedure: T_R is measured from here (optional).
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+void rsa_probe_tp_begin(rsa_probe *probe);
+
+/**
+ * End of the testing procedure: T_R is measured up to here (optional).
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle.
+ */
+void rsa_probe_tp_end(rsa_probe *probe);
+
+/**
+ * The figures so far into `*out` (when not NULL), writing no more than
+ * `out->size` bytes (a size of 0 is RSA_ERR_INVALID_ARGUMENT); and the
+ * JSON report to RSA_REPORT (or `report=`) when set. As `rsa_report`.
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle; `out` is NULL or points to
+ * `out->size` writable bytes.
+ */
+rsa_status rsa_probe_report(rsa_probe *probe, rsa_output *out);
+
+/**
+ * The probe's report as a NUL-terminated JSON object in `buf`, as
+ * `rsa_report_json` (an addition to API.md).
+ *
+ * # Safety
+ * `probe` is NULL or a probe handle; `buf` is NULL or holds `capacity`
+ * writable bytes; `written` is NULL or writable.
+ */
+rsa_status rsa_probe_report_json(rsa_probe *probe, char *buf, size_t capacity, size_t *written);
+
 #ifdef __cplusplus
 }  // extern "C"
 #endif  // __cplusplus

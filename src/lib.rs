@@ -24,3 +24,5 @@ pub mod spd;
 pub mod stats;
 
 pub use error::{Error, Status};
+pub mod ideal;
+pub mod profile;

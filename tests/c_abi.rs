@@ -1372,3 +1372,75 @@ fn report_file_is_written_at_exit_for_live_accels() {
     assert_eq!(j["n_rays"], 5, "{text}");
     assert!(j["accel"].as_str().unwrap().starts_with("grid"));
 }
+
+#[test]
+fn traces_of_live_accels_and_probes_are_closed_at_exit() {
+    const CHILD: &str = "C_ABI_EXIT_CHILD_TRACE";
+    if let Some(dir) = std::env::var_os(CHILD) {
+        // In the child process: a recording accel and a recording probe,
+        // neither ever freed.
+        let dir = PathBuf::from(dir);
+        let s = rsa_scene_new();
+        let sph = [5.0f32, 0.0, 0.0, 1.0];
+        // SAFETY: a live scene and a sphere.
+        unsafe {
+            assert_eq!(
+                rsa_scene_add_spheres(s, sph.as_ptr(), 1, null_mut()),
+                rsa_status::RSA_OK
+            )
+        };
+        let spec = format!(
+            "grid;mode=record;trace={}",
+            dir.join("accel.trace").display()
+        );
+        let a = build(s, &spec).unwrap();
+        for _ in 0..5 {
+            assert!(shoot(a, &ray([0.0; 3], [1.0, 0.0, 0.0])).is_some());
+        }
+        let name = format!(
+            "mine;mode=record;trace={}",
+            dir.join("probe.trace").display()
+        );
+        let name = CString::new(name).unwrap();
+        // SAFETY: a NUL-terminated name; the probe lives to the end.
+        unsafe {
+            let p = rsa_probe_new(name.as_ptr());
+            assert!(!p.is_null(), "{}", last_error());
+            let r = ray([0.0; 3], [1.0, 0.0, 0.0]);
+            for _ in 0..3 {
+                rsa_probe_begin(p, &r);
+                rsa_probe_step(p, RSA_NODE_ELEMENTARY);
+                rsa_probe_test(p, true);
+                rsa_probe_answer(p, 0);
+            }
+        }
+        return;
+    }
+    let dir = tmp("at-exit-traces");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "traces_of_live_accels_and_probes_are_closed_at_exit",
+            "--test-threads=1",
+        ])
+        .env(CHILD, &dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["accel.trace", "probe.trace"], "no temporary left");
+    let accel = rsa::ideal::Trace::read(&dir.join("accel.trace")).expect("a whole trace");
+    assert_eq!(accel.header.queries, 5);
+    let probe = rsa::ideal::Trace::read(&dir.join("probe.trace")).expect("a whole trace");
+    assert_eq!(probe.header.queries, 3);
+}

@@ -1,33 +1,54 @@
-use std::sync::atomic::{AtomicUsize, Ordering};
+//! [`Accel`]: a built RSA with its counters, its clocks and the mode of the
+//! run (normal, record, replay, verify; K), shared by any number of
+//! shooting threads.
+//!
+//! The mode is decided once, at build, into a [`Path`]; every query then
+//! makes one `match` on it. The normal paths (counting or not) are the
+//! RSA's traversal and nothing else but the in-library clock (two reads of
+//! a raw time-stamp counter per call, [`crate::ideal::clock`]); record,
+//! replay and verify take the other arm. K is not a mode of its own: it is
+//! the repetition factor of the one intersection test, [`Ctx::test`], in
+//! every mode.
+
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-use crate::error::{Error, Result, Status};
-use crate::geometry::{Hit, Primitive, Ray};
-use crate::report::{Output, Queries};
+use serde_json::{Map, Value};
+
+use crate::error::{Error, Result};
+use crate::geometry::{Hit, Primitive, Ray, NO_HIT};
+use crate::ideal::clock::{self, InsideClock};
+use crate::ideal::run::{
+    make_output, next_number, numbered, output_json, process_cpu, trace_path, OutputParts, Tp,
+};
+use crate::ideal::shim::{
+    self, ideal_closest, ideal_occluded, IdealRsa, Recorder, Replayer, Verifier,
+};
+use crate::ideal::Trace;
+use crate::report::Output;
 use crate::scene::Scene;
 use crate::stats::{Counting, Ctx, NoCount, QueryKind, ThreadCounters};
 
-use super::spec::{self, Mode, RunOptions};
+use super::spec::{self, Mode, Replay, RunOptions};
 use super::DynRsa;
 
-/// How many accels this process has built: the second and later ones that
-/// take a file name from the environment get `.1`, `.2`, ... appended.
-static BUILT: AtomicUsize = AtomicUsize::new(0);
-
-fn numbered(path: &str, nth: usize) -> String {
-    if nth == 0 {
-        path.to_string()
-    } else {
-        format!("{path}.{nth}")
-    }
+/// What a query does, decided at build.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Path {
+    /// Normal mode, the non-counting traversal.
+    Fast,
+    /// Normal mode, the counting traversal.
+    Counted,
+    /// Record, replay or verify.
+    Shim,
 }
 
-/// Bracket of the testing procedure.
-#[derive(Default, Clone, Copy)]
-struct Tp {
-    begin: Option<Instant>,
-    end: Option<Instant>,
+/// What the mode does besides answering.
+enum Shim {
+    None,
+    Record(Box<Recorder>),
+    Replay(Arc<Replayer>),
+    Verify(Box<Verifier>),
 }
 
 /// A built RSA with everything a run needs: the primitives it tests, its
@@ -36,11 +57,15 @@ struct Tp {
 pub struct Accel {
     prims: Arc<[Primitive]>,
     rsa: Box<dyn DynRsa>,
+    path: Path,
+    shim: Shim,
     run: RunOptions,
     report_path: Option<String>,
     counters: ThreadCounters,
+    inside: InsideClock,
     t_b: f64,
     built_at: Instant,
+    built_cpu: std::time::Duration,
     tp: Mutex<Tp>,
 }
 
@@ -59,34 +84,73 @@ impl Accel {
     ) -> Result<Accel> {
         let spec = spec::parse(accel, super::DEFAULT, env)?;
         let entry = super::find(&spec.name)?;
-        if spec.run.mode != Mode::Normal {
-            return Err(Error::new(
-                Status::ErrUnavailable,
-                format!(
-                    "mode '{}' is not available in this version (only 'normal')",
-                    spec.run.mode.name()
-                ),
-            ));
-        }
+        let run = spec.run;
+        // Calibrated once per process, before anything is timed.
+        clock::clock();
+        let n_obj = scene.len() as u64;
         let start = Instant::now();
-        let rsa = (entry.build)(scene, &spec.options)?;
+        let (rsa, shim, nth): (Box<dyn DynRsa>, Shim, usize) = match run.mode {
+            Mode::Replay => {
+                // The ideal RSA has no data structure: its build is
+                // reading the trace, so T_B is the time to load it.
+                let nth = next_number();
+                let path = trace_path(&run, nth)?;
+                let trace = shim::load(&path, scene.hash(), n_obj)?;
+                let r = Arc::new(Replayer::new(&path, trace, run.replay == Replay::Keyed));
+                let ideal = Box::new(IdealRsa {
+                    replayer: r.clone(),
+                });
+                (ideal, Shim::Replay(r), nth)
+            }
+            _ => {
+                let rsa = (entry.build)(scene, &spec.options)?;
+                (rsa, Shim::None, next_number())
+            }
+        };
         let built_at = Instant::now();
-        let nth = BUILT.fetch_add(1, Ordering::Relaxed);
-        let report_path = spec.run.report.clone().map(|p| {
-            if spec.run.report_from_option {
+        let shim = match run.mode {
+            Mode::Normal | Mode::Replay => shim,
+            Mode::Record => {
+                let path = trace_path(&run, nth)?;
+                Shim::Record(Box::new(Recorder::create(
+                    std::path::Path::new(&path),
+                    scene.hash(),
+                    n_obj,
+                    &rsa.describe(),
+                )?))
+            }
+            Mode::Verify => {
+                let path = trace_path(&run, nth)?;
+                let trace: Trace = shim::load(&path, scene.hash(), n_obj)?;
+                Shim::Verify(Box::new(Verifier::new(&path, trace)))
+            }
+        };
+        let report_path = run.report.clone().map(|p| {
+            if run.report_from_option {
                 p
             } else {
                 numbered(&p, nth)
             }
         });
+        let path = match (&shim, run.count) {
+            (Shim::None, true) => Path::Counted,
+            (Shim::None, false) => Path::Fast,
+            _ => Path::Shim,
+        };
         Ok(Accel {
             prims: scene.primitives().into(),
             rsa,
-            run: spec.run,
+            path,
+            shim,
+            run,
             report_path,
             counters: ThreadCounters::new(),
+            inside: InsideClock::new(),
             t_b: (built_at - start).as_secs_f64(),
-            built_at,
+            // T_R without a bracket starts when the accel is ready, after
+            // the trace is open or loaded.
+            built_at: Instant::now(),
+            built_cpu: process_cpu(),
             tp: Mutex::new(Tp::default()),
         })
     }
@@ -101,11 +165,23 @@ impl Accel {
         self.rsa.memory_bytes()
     }
 
-    /// T_B: seconds spent building the data structure.
+    /// T_B: seconds spent building the data structure (in replay mode,
+    /// loading the trace).
     pub fn build_seconds(&self) -> f64 {
         self.t_b
     }
 
+    /// The mode of this run.
+    pub fn mode(&self) -> Mode {
+        self.run.mode
+    }
+
+    /// The run options in effect.
+    pub fn run_options(&self) -> &RunOptions {
+        &self.run
+    }
+
+    #[inline]
     fn check(&self, ray: &Ray) -> Result<()> {
         match ray.invalid_reason() {
             None => Ok(()),
@@ -122,56 +198,183 @@ impl Accel {
         self.counters.add_invalid(n);
     }
 
-    /// The closest hit, or `Err` for an invalid query (counted as such).
+    /// The closest hit, or `Err` for an invalid query (counted as such) or
+    /// a replay that diverged.
     pub fn closest(&self, ray: &Ray) -> Result<Option<Hit>> {
-        self.check(ray)?;
-        Ok(self.closest_valid(ray))
+        let start = self.inside.start();
+        let hit = self.closest_inner(ray);
+        self.inside.stop(start, 1);
+        hit
     }
 
     #[inline]
-    fn closest_valid(&self, ray: &Ray) -> Option<Hit> {
-        if self.run.count {
-            let start = Instant::now();
-            let mut ctx = Ctx::<Counting>::new(&self.prims, self.run.k);
-            let hit = self.rsa.closest_counted(ray, &mut ctx);
-            self.counters
-                .add_query(QueryKind::Closest, hit.is_some(), &ctx.inst);
-            self.counters.add_inside(start.elapsed().as_nanos() as u64);
-            hit
-        } else {
-            let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
-            let hit = self.rsa.closest_fast(ray, &mut ctx);
-            self.counters
-                .add_uncounted(QueryKind::Closest, 1, hit.is_some() as u64);
-            hit
+    fn closest_inner(&self, ray: &Ray) -> Result<Option<Hit>> {
+        self.check(ray)?;
+        match self.path {
+            Path::Fast => Ok(self.closest_fast(ray)),
+            Path::Counted => Ok(self.closest_counted(ray)),
+            Path::Shim => self.closest_shim(ray),
         }
     }
 
-    /// Whether anything blocks the ray, or `Err` for an invalid query.
-    pub fn occluded(&self, ray: &Ray) -> Result<bool> {
-        self.check(ray)?;
+    #[inline]
+    fn closest_fast(&self, ray: &Ray) -> Option<Hit> {
+        let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
+        let hit = self.rsa.closest_fast(ray, &mut ctx);
+        self.counters
+            .add_uncounted(QueryKind::Closest, 1, hit.is_some() as u64);
+        hit
+    }
+
+    #[inline]
+    fn closest_counted(&self, ray: &Ray) -> Option<Hit> {
+        let mut ctx = Ctx::<Counting>::new(&self.prims, self.run.k);
+        let hit = self.rsa.closest_counted(ray, &mut ctx);
+        self.counters
+            .add_query(QueryKind::Closest, hit.is_some(), &ctx.inst);
+        hit
+    }
+
+    /// The RSA's own answer, counting or not as the run says.
+    #[inline]
+    fn closest_rsa(&self, ray: &Ray) -> Option<Hit> {
         if self.run.count {
-            let start = Instant::now();
-            let mut ctx = Ctx::<Counting>::new(&self.prims, self.run.k);
-            let hit = self.rsa.occluded_counted(ray, &mut ctx);
-            self.counters.add_query(QueryKind::Any, hit, &ctx.inst);
-            self.counters.add_inside(start.elapsed().as_nanos() as u64);
-            Ok(hit)
+            self.closest_counted(ray)
         } else {
-            let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
-            let hit = self.rsa.occluded_fast(ray, &mut ctx);
-            self.counters.add_uncounted(QueryKind::Any, 1, hit as u64);
-            Ok(hit)
+            self.closest_fast(ray)
+        }
+    }
+
+    fn closest_shim(&self, ray: &Ray) -> Result<Option<Hit>> {
+        match &self.shim {
+            Shim::Replay(r) => {
+                if self.run.count {
+                    let mut ctx = Ctx::<Counting>::new(&self.prims, self.run.k);
+                    let hit = ideal_closest(r, ray, &mut ctx)?;
+                    self.counters
+                        .add_query(QueryKind::Closest, hit.is_some(), &ctx.inst);
+                    Ok(hit)
+                } else {
+                    let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
+                    let hit = ideal_closest(r, ray, &mut ctx)?;
+                    self.counters
+                        .add_uncounted(QueryKind::Closest, 1, hit.is_some() as u64);
+                    Ok(hit)
+                }
+            }
+            Shim::Record(rec) => {
+                let hit = self.closest_rsa(ray);
+                let (id, t) = hit.map_or((NO_HIT, f32::NAN), |h| (h.id, h.t));
+                rec.push(ray, QueryKind::Closest, id, t);
+                Ok(hit)
+            }
+            Shim::Verify(v) => {
+                let hit = self.closest_rsa(ray);
+                let (id, t) = hit.map_or((NO_HIT, f32::NAN), |h| (h.id, h.t));
+                v.check(ray, QueryKind::Closest, id, t);
+                Ok(hit)
+            }
+            Shim::None => Ok(self.closest_rsa(ray)),
+        }
+    }
+
+    /// Whether anything blocks the ray, or `Err` for an invalid query or a
+    /// replay that diverged.
+    pub fn occluded(&self, ray: &Ray) -> Result<bool> {
+        let start = self.inside.start();
+        let hit = self.occluded_inner(ray);
+        self.inside.stop(start, 1);
+        hit
+    }
+
+    #[inline]
+    fn occluded_inner(&self, ray: &Ray) -> Result<bool> {
+        self.check(ray)?;
+        match self.path {
+            Path::Fast => Ok(self.occluded_fast(ray)),
+            Path::Counted => Ok(self.occluded_counted(ray)),
+            Path::Shim => self.occluded_shim(ray),
+        }
+    }
+
+    #[inline]
+    fn occluded_fast(&self, ray: &Ray) -> bool {
+        let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
+        let hit = self.rsa.occluded_fast(ray, &mut ctx);
+        self.counters.add_uncounted(QueryKind::Any, 1, hit as u64);
+        hit
+    }
+
+    #[inline]
+    fn occluded_counted(&self, ray: &Ray) -> bool {
+        let mut ctx = Ctx::<Counting>::new(&self.prims, self.run.k);
+        let hit = self.rsa.occluded_counted(ray, &mut ctx);
+        self.counters.add_query(QueryKind::Any, hit, &ctx.inst);
+        hit
+    }
+
+    #[inline]
+    fn occluded_rsa(&self, ray: &Ray) -> bool {
+        if self.run.count {
+            self.occluded_counted(ray)
+        } else {
+            self.occluded_fast(ray)
+        }
+    }
+
+    /// An object that blocks `ray` (the closest one), found without
+    /// counting: what record mode writes for an any-hit query, so that the
+    /// ideal RSA has one object to test.
+    fn blocker(&self, ray: &Ray) -> (u32, f32) {
+        let mut ctx = Ctx::<NoCount>::new(&self.prims, 1);
+        match self.rsa.closest_fast(ray, &mut ctx) {
+            Some(h) => (h.id, h.t),
+            None => (NO_HIT, f32::NAN),
+        }
+    }
+
+    fn occluded_shim(&self, ray: &Ray) -> Result<bool> {
+        match &self.shim {
+            Shim::Replay(r) => {
+                if self.run.count {
+                    let mut ctx = Ctx::<Counting>::new(&self.prims, self.run.k);
+                    let hit = ideal_occluded(r, ray, &mut ctx)?;
+                    self.counters.add_query(QueryKind::Any, hit, &ctx.inst);
+                    Ok(hit)
+                } else {
+                    let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
+                    let hit = ideal_occluded(r, ray, &mut ctx)?;
+                    self.counters.add_uncounted(QueryKind::Any, 1, hit as u64);
+                    Ok(hit)
+                }
+            }
+            Shim::Record(rec) => {
+                let hit = self.occluded_rsa(ray);
+                let (id, t) = if hit {
+                    self.blocker(ray)
+                } else {
+                    (NO_HIT, f32::NAN)
+                };
+                rec.push(ray, QueryKind::Any, id, t);
+                Ok(hit)
+            }
+            Shim::Verify(v) => {
+                let hit = self.occluded_rsa(ray);
+                v.check(ray, QueryKind::Any, if hit { 0 } else { NO_HIT }, f32::NAN);
+                Ok(hit)
+            }
+            Shim::None => Ok(self.occluded_rsa(ray)),
         }
     }
 
     /// Closest hits of a batch; a miss or an invalid ray gives
     /// [`Hit::none`]. Fails, after answering every valid ray, naming the
-    /// first invalid one.
+    /// first invalid one. The in-library clock is read once for the batch.
     pub fn closest_n(&self, rays: &[Ray], hits: &mut [Hit]) -> Result<()> {
+        let start = self.inside.start();
         let mut first_bad = None;
         for (i, (ray, out)) in rays.iter().zip(hits.iter_mut()).enumerate() {
-            *out = match self.closest(ray) {
+            *out = match self.closest_inner(ray) {
                 Ok(h) => h.unwrap_or_else(Hit::none),
                 Err(e) => {
                     first_bad.get_or_insert((i, e));
@@ -179,6 +382,7 @@ impl Accel {
                 }
             };
         }
+        self.inside.stop(start, rays.len() as u64);
         match first_bad {
             None => Ok(()),
             Some((i, e)) => Err(e.context(&format!("ray {i} of {}", rays.len()))),
@@ -186,97 +390,98 @@ impl Accel {
     }
 
     pub fn tp_begin(&self) {
-        let mut tp = self.tp.lock().unwrap_or_else(|e| e.into_inner());
-        *tp = Tp {
-            begin: Some(Instant::now()),
-            end: None,
-        };
+        self.tp.lock().unwrap_or_else(|e| e.into_inner()).begin();
     }
 
     pub fn tp_end(&self) {
-        let mut tp = self.tp.lock().unwrap_or_else(|e| e.into_inner());
-        if tp.begin.is_some() {
-            tp.end = Some(Instant::now());
-        }
+        self.tp.lock().unwrap_or_else(|e| e.into_inner()).end();
     }
 
     /// T_R: the bracketed testing procedure when there is one, else from
     /// the end of the build to now.
     fn t_r(&self) -> f64 {
         let tp = *self.tp.lock().unwrap_or_else(|e| e.into_inner());
-        match (tp.begin, tp.end) {
-            (Some(b), Some(e)) => (e - b).as_secs_f64(),
-            (Some(b), None) => b.elapsed().as_secs_f64(),
-            _ => self.built_at.elapsed().as_secs_f64(),
+        tp.seconds(self.built_at)
+    }
+
+    /// Whether the run so far is valid: a replay that diverged is not, nor
+    /// a record whose trace could not be written.
+    pub fn valid(&self) -> bool {
+        match &self.shim {
+            Shim::Replay(r) => r.valid(),
+            Shim::Record(r) => r.valid(),
+            _ => true,
         }
     }
 
     /// The report so far.
     pub fn output(&self) -> Output {
-        let t = self.counters.merged();
-        let all = t.all();
-        let sigma = self.rsa.sigma();
-        let n = all.queries as f64;
-        let counting = self.run.count;
-        let per = |x: u64| {
-            if counting && all.queries > 0 {
-                x as f64 / n
-            } else {
-                f64::NAN
-            }
-        };
-        let tests = all.succ + all.fail;
-        let r_itm = if counting && all.hits > 0 {
-            tests as f64 / all.hits as f64
-        } else {
-            f64::NAN
-        };
-        let mut accel = self.rsa.describe();
-        if self.run.k != 1 {
-            accel.push_str(&format!(";k={}", self.run.k));
-        }
-        if !counting {
-            accel.push_str(";count=off");
-        }
-        Output {
-            accel,
+        let totals = self.counters.merged();
+        let t_inside = self.inside.seconds(totals.all().queries + totals.invalid);
+        make_output(OutputParts {
+            accel: self.rsa.describe(),
             n_obj: self.prims.len() as u64,
-            n_g: sigma.n_g,
-            n_e: sigma.n_e,
-            n_ee: sigma.n_ee,
-            n_er: sigma.n_er,
-            r_itm,
-            n_ts: per(all.steps),
-            n_ets: per(all.elementary),
-            n_eets: per(all.empty),
-            theta_a: f64::NAN,
-            theta_it: f64::NAN,
-            theta_ts: f64::NAN,
+            sigma: self.rsa.sigma(),
+            totals,
+            t_inside,
+            counting: self.run.count,
             t_b: self.t_b,
             t_r: self.t_r(),
-            n_rays: all.queries,
-            n_hits: all.hits,
-            n_it_succ: if counting { all.succ } else { 0 },
-            n_it_fail: if counting { all.fail } else { 0 },
-            n_invalid: t.invalid,
-            r_si: if all.queries > 0 {
-                all.hits as f64 / n
-            } else {
-                f64::NAN
-            },
-            mode: self.run.mode as u32,
+            mode: self.run.mode,
             k: self.run.k,
-            mode_name: self.run.mode.name().to_string(),
-            counting,
-            t_inside: t.inside_ns as f64 * 1e-9,
-            it_succ_per_query: per(all.succ),
-            it_fail_per_query: per(all.fail),
-            queries: Queries {
-                closest: *t.closest(),
-                any: *t.any(),
-            },
-            valid: true,
+            valid: self.valid(),
             details: self.rsa.details(),
+        })
+    }
+
+    /// The facts of the mode for the JSON report: the trace, and in verify
+    /// mode `differences` and `ties`, in replay mode `diverged_at`.
+    pub fn mode_facts(&self) -> Map<String, Value> {
+        let mut m = match &self.shim {
+            Shim::None => Map::new(),
+            Shim::Record(r) => r.facts(),
+            Shim::Replay(r) => r.facts(),
+            Shim::Verify(v) => v.facts(),
+        };
+        let t = self.counters.merged();
+        m.insert(
+            "t_inside_timed_queries".into(),
+            self.inside
+                .sampled()
+                .min(t.all().queries + t.invalid)
+                .into(),
+        );
+        let cpu = self
+            .tp
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .cpu_seconds(self.built_cpu);
+        m.insert("t_r_cpu".into(), cpu.into());
+        m.insert("clock_sample".into(), clock::sample_rate().into());
+        m.insert("clock_overhead_ns".into(), clock::overhead_ns().into());
+        m
+    }
+
+    /// The JSON report: [`Accel::output`] with [`Accel::mode_facts`].
+    pub fn report_json(&self) -> String {
+        output_json(&self.output(), self.mode_facts())
+    }
+
+    /// Verify mode: answers that differ from the trace, and ties.
+    pub fn verify_counts(&self) -> Option<(u64, u64)> {
+        match &self.shim {
+            Shim::Verify(v) => Some((v.differences(), v.ties())),
+            _ => None,
+        }
+    }
+
+    /// Record mode: write what is buffered and close the trace under its
+    /// final name (also done when the accel is dropped). Returns the
+    /// queries written; `Ok(0)` in other modes.
+    pub fn close_trace(&self) -> Result<u64> {
+        match &self.shim {
+            Shim::Record(r) => r.close(),
+            _ => Ok(0),
         }
     }
 
@@ -289,10 +494,9 @@ impl Accel {
     pub fn write_report(&self) -> Result<()> {
         match &self.report_path {
             None => Ok(()),
-            Some(p) => crate::report::write_whole(
-                std::path::Path::new(p),
-                self.output().to_json().as_bytes(),
-            ),
+            Some(p) => {
+                crate::report::write_whole(std::path::Path::new(p), self.report_json().as_bytes())
+            }
         }
     }
 }

@@ -45,6 +45,10 @@ enum Command {
     Accels,
     /// Benchmark every RSA against Debian's Embree 3 on the same rays (ratios, not a timed test)
     Bench(BenchArgs),
+    /// Multiple run profiling of any program that uses librsa: the thirteen parameters, the costs, the checks
+    Profile(ProfileArgs),
+    /// The paper's Table 1 by multiple run profiling of the SPD testing procedure, per RSA
+    Table(TableArgs),
 }
 
 #[derive(Args)]
@@ -191,6 +195,8 @@ fn main() -> ExitCode {
         Command::Spd(a) => spd(a),
         Command::Accels => accels(),
         Command::Bench(a) => bench(a),
+        Command::Profile(a) => profile(a),
+        Command::Table(a) => table(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -521,4 +527,347 @@ fn bench(a: BenchArgs) -> Result<(), Fail> {
         .write_all(text.as_bytes())
         .and_then(|_| stdout.flush())
         .map_err(|e| Fail::failure(format!("cannot write the tables: {e}")))
+}
+
+// ---------------------------------------------------------------------------
+// profile and table: multiple run profiling (src/profile)
+
+#[derive(Args)]
+struct ProfileArgs {
+    /// Rounds of the four timed runs, interleaved (medians of this many)
+    #[arg(long, value_name = "N", default_value_t = 5,
+          value_parser = clap::value_parser!(u32).range(1..=1000))]
+    runs: u32,
+    /// K of the T_R(K) and T_R_MIN(K) runs: every intersection test performed K times
+    #[arg(long, value_name = "K", default_value_t = 2,
+          value_parser = clap::value_parser!(u32).range(2..=1000))]
+    k: u32,
+    /// K2 of the two check runs whose times the solved costs predict
+    #[arg(long = "check-k", value_name = "K2", default_value_t = 3,
+          value_parser = clap::value_parser!(u32).range(2..=1000))]
+    check_k: u32,
+    /// RSAs to profile, comma separated, each set as RSA_ACCEL (default: the program's own choice)
+    #[arg(long, value_name = "NAMES")]
+    accel: Option<String>,
+    /// Corrected measuring (paper section 6.2.2): r_corr_rep, r_corr_hit, r_corr_fail in (0, 1]
+    #[arg(long = "r-corr", value_name = "REP,HIT,FAIL")]
+    r_corr: Option<String>,
+    /// Triples of replay runs (T_R_MIN, T_R_MIN(K), T_R_MIN(K2)) per round, the fastest of each kind taken
+    #[arg(long, value_name = "M", default_value_t = 1,
+          value_parser = clap::value_parser!(u32).range(1..=1000))]
+    replays: u32,
+    /// Replay by the queries' fingerprints (RSA_REPLAY=keyed), for multithreaded programs
+    #[arg(long)]
+    keyed: bool,
+    /// T_R as wall-clock time (default: the program's CPU time, all its threads)
+    #[arg(long)]
+    wall: bool,
+    /// Write the profiles as JSON
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Keep the traces, reports and logs of the runs in this folder (default: a temporary folder, removed)
+    #[arg(long, value_name = "DIR")]
+    keep: Option<PathBuf>,
+    /// The program and its arguments
+    #[arg(last = true, required = true, num_args = 1.., value_name = "COMMAND")]
+    command: Vec<String>,
+}
+
+#[derive(Args)]
+struct TableArgs {
+    /// Scenes: built-in names, NFF files, or folders of .nff files (default: the ten of Table 1, built in)
+    #[arg(long, value_name = "DIR|FILES", num_args = 1..)]
+    scenes: Option<Vec<String>>,
+    /// RSAs, comma separated, with options (default: bvh,kdtree)
+    #[arg(long, value_name = "NAMES")]
+    accel: Option<String>,
+    /// Rounds of the four timed runs per scene and RSA (medians of this many)
+    #[arg(long, value_name = "N", default_value_t = 5,
+          value_parser = clap::value_parser!(u32).range(1..=1000))]
+    runs: u32,
+    /// K of the T_R(K) and T_R_MIN(K) runs
+    #[arg(long, value_name = "K", default_value_t = 2,
+          value_parser = clap::value_parser!(u32).range(2..=1000))]
+    k: u32,
+    /// K2 of the two check runs
+    #[arg(long = "check-k", value_name = "K2", default_value_t = 3,
+          value_parser = clap::value_parser!(u32).range(2..=1000))]
+    check_k: u32,
+    /// Corrected measuring: r_corr_rep, r_corr_hit, r_corr_fail in (0, 1]
+    #[arg(long = "r-corr", value_name = "REP,HIT,FAIL")]
+    r_corr: Option<String>,
+    /// Image side N of the testing procedure: (N+1) x (N+1) eye rays (the SPD's is 512)
+    #[arg(long, value_name = "N", default_value_t = 512,
+          value_parser = clap::value_parser!(u32).range(1..=tracer::MAX_SIZE as i64))]
+    size: u32,
+    /// Output format
+    #[arg(long, value_enum, default_value_t = TableFormat::Md)]
+    format: TableFormat,
+    /// Write the table to this file (default: standard output)
+    #[arg(short = 'o', long = "output", value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Also write the rows as JSON to this file, whatever --format says
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// The SVG chart of the Theta split (default: beside -o with .svg, else theta-split.svg)
+    #[arg(long, value_name = "FILE.svg")]
+    svg: Option<PathBuf>,
+    /// At most this many triples of replay runs (T_R_MIN, T_R_MIN(K), T_R_MIN(K2)) per round, the fastest of each kind taken
+    #[arg(long, value_name = "M", default_value_t = 25,
+          value_parser = clap::value_parser!(u32).range(1..=1000))]
+    replays: u32,
+    /// Repeat the replay triples of a round until they took this long (0: exactly --replays)
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.8)]
+    replay_seconds: f64,
+    /// At least this many replay triples per round (the fastest of each kind is the round's)
+    #[arg(long, value_name = "M", default_value_t = 2,
+          value_parser = clap::value_parser!(u32).range(1..=1000))]
+    replays_min: u32,
+    /// Repeat each of T_R, T_R(K), T_R(K2) in a round until it took this long (0: once)
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.4)]
+    repeat_seconds: f64,
+    /// At most this many runs of each of T_R, T_R(K), T_R(K2) per round
+    #[arg(long, value_name = "R", default_value_t = 4,
+          value_parser = clap::value_parser!(u32).range(1..=1000))]
+    repeats: u32,
+    /// T_R as wall-clock time (default: the CPU time of the tracing thread)
+    #[arg(long)]
+    wall: bool,
+    /// Skip the direct measure of the replay machinery on each scene
+    #[arg(long)]
+    no_replay_cost: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum TableFormat {
+    Md,
+    Csv,
+    Latex,
+    Json,
+}
+
+fn parse_corrections(text: Option<&str>) -> Result<rsa::profile::Corrections, Fail> {
+    let Some(text) = text else {
+        return Ok(rsa::profile::Corrections::default());
+    };
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            Fail::usage(format!(
+                "--r-corr {text}: expected three numbers REP,HIT,FAIL"
+            ))
+        })?;
+    if v.len() != 3 || !v.iter().all(|&x| x > 0.0 && x <= 1.0) {
+        return Err(Fail::usage(format!(
+            "--r-corr {text}: expected three numbers in (0, 1], REP,HIT,FAIL"
+        )));
+    }
+    Ok(rsa::profile::Corrections {
+        rep: v[0],
+        hit: v[1],
+        fail: v[2],
+    })
+}
+
+fn split_names(text: &str) -> Vec<String> {
+    text.split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(String::from)
+        .collect()
+}
+
+/// A folder for the runs' files: `keep`, or a fresh one under the
+/// system's temporary folder (removed when dropped).
+struct WorkDir {
+    path: PathBuf,
+    remove: bool,
+}
+
+impl WorkDir {
+    fn new(keep: Option<&Path>, what: &str) -> Result<WorkDir, Fail> {
+        let (path, remove) = match keep {
+            Some(p) => (p.to_path_buf(), false),
+            None => (
+                std::env::temp_dir().join(format!("rayshoot-{what}-{}", std::process::id())),
+                true,
+            ),
+        };
+        std::fs::create_dir_all(&path)
+            .map_err(|e| Fail::failure(format!("cannot create '{}': {e}", path.display())))?;
+        Ok(WorkDir { path, remove })
+    }
+}
+
+impl Drop for WorkDir {
+    fn drop(&mut self) {
+        if self.remove {
+            let _ = std::fs::remove_dir_all(&self.path);
+        }
+    }
+}
+
+fn write_out(path: Option<&Path>, text: &str) -> Result<(), Fail> {
+    match path {
+        Some(p) => Ok(rsa::report::write_whole(p, text.as_bytes())?),
+        None => {
+            let mut stdout = std::io::stdout().lock();
+            stdout
+                .write_all(text.as_bytes())
+                .and_then(|_| stdout.flush())
+                .map_err(|e| Fail::failure(format!("cannot write the output: {e}")))
+        }
+    }
+}
+
+/// The machine's 1-minute load average, for the record of a measurement.
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(String::from))
+        .unwrap_or_else(|| "unknown".into())
+}
+
+fn profile(a: ProfileArgs) -> Result<(), Fail> {
+    use rsa::profile::{command::CommandRunner, text, Config};
+    let cfg = Config {
+        rounds: a.runs as usize,
+        k: a.k,
+        check_k: a.check_k,
+        corrections: parse_corrections(a.r_corr.as_deref())?,
+        replays: a.replays as usize,
+        replay_seconds: 0.0,
+        replays_min: 1,
+        repeat_seconds: 0.0,
+        repeats: 1,
+    };
+    if let Some(p) = &a.json {
+        check_writable(p)?;
+    }
+    let accels = match &a.accel {
+        Some(s) => split_names(s),
+        None => vec![String::new()],
+    };
+    let dir = WorkDir::new(a.keep.as_deref(), "profile")?;
+    let mut runner = CommandRunner::new(&a.command, &dir.path)?;
+    runner.keyed = a.keyed;
+    runner.cpu_time = !a.wall;
+    let what = a.command.join(" ");
+    let mut bar = text::Bar::new((cfg.runs() * accels.len()) as u64);
+    let mut profiles = Vec::new();
+    for accel in &accels {
+        let p = rsa::profile::profile(&mut runner, accel, &cfg, &mut bar).map_err(|e| {
+            bar.finish();
+            Fail::failure(if accel.is_empty() {
+                e.message
+            } else {
+                format!("{accel}: {}", e.message)
+            })
+        })?;
+        profiles.push(p);
+    }
+    bar.finish();
+    let mut out = String::new();
+    for p in &profiles {
+        out.push_str(&text::profile_text(p, &what));
+        out.push('\n');
+    }
+    if let Some(p) = &a.json {
+        let json = serde_json::to_string_pretty(&profiles)
+            .map_err(|e| Fail::failure(format!("cannot write the JSON: {e}")))?;
+        rsa::report::write_whole(p, json.as_bytes())?;
+    }
+    write_out(None, &out)
+}
+
+fn table(a: TableArgs) -> Result<(), Fail> {
+    use rsa::profile::table::{self, TableConfig};
+    use rsa::profile::{text, Config};
+    let scenes = match &a.scenes {
+        Some(v) => table::expand_scenes(v)?,
+        None => table::table1_scenes(),
+    };
+    let accels = match &a.accel {
+        Some(s) => split_names(s),
+        None => table::DEFAULT_ACCELS
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+    };
+    for accel in &accels {
+        let name = accel.split([':', ';']).next().unwrap_or(accel);
+        accel::find(name).map_err(|e| Fail::usage(e.message))?;
+    }
+    for p in a.output.iter().chain(&a.svg).chain(&a.json) {
+        check_writable(p)?;
+    }
+    let dir = WorkDir::new(None, "table")?;
+    let cfg = TableConfig {
+        scenes,
+        accels,
+        profile: Config {
+            rounds: a.runs as usize,
+            k: a.k,
+            check_k: a.check_k,
+            corrections: parse_corrections(a.r_corr.as_deref())?,
+            replays: a.replays as usize,
+            replay_seconds: a.replay_seconds,
+            replays_min: a.replays_min as usize,
+            repeat_seconds: a.repeat_seconds,
+            repeats: a.repeats as usize,
+        },
+        tracer: tracer::Options::with_size(a.size),
+        cpu_time: !a.wall,
+        dir: dir.path.clone(),
+        replay_cost: !a.no_replay_cost,
+    };
+    let total = cfg.scenes.len() * cfg.accels.len() * cfg.profile.runs();
+    let mut bar = text::Bar::new(total as u64);
+    let started = std::time::Instant::now();
+    let load_before = load_average();
+    let rows = table::run(&cfg, &mut bar);
+    bar.finish();
+    let rows = rows.map_err(|e| Fail::failure(e.message))?;
+    let cmd = std::env::args().collect::<Vec<_>>().join(" ");
+    let line = format!(
+        "`{cmd}`: {} scenes x {} RSAs, SPD procedure at {s} x {s} pixels on 1 thread, T_R as {}; record + {} rounds of T_R, T_R(K), T_R(K2) (each repeated for {} s, at most {} times) and {} to {} triples of T_R_MIN, T_R_MIN(K), T_R_MIN(K2) (for {} s), the fastest of each kind in a round, medians over rounds (K = {}, K2 = {}); {:.0} s; load average {} before, {} after",
+        cfg.scenes.len(),
+        cfg.accels.len(),
+        if a.wall { "wall-clock time" } else { "CPU time of the tracing thread" },
+        cfg.profile.rounds,
+        cfg.profile.repeat_seconds,
+        cfg.profile.repeats,
+        cfg.profile.replays_min.min(cfg.profile.replays),
+        cfg.profile.replays,
+        cfg.profile.replay_seconds,
+        cfg.profile.k,
+        cfg.profile.check_k,
+        started.elapsed().as_secs_f64(),
+        load_before,
+        load_average(),
+        s = a.size
+    );
+    let text = match a.format {
+        TableFormat::Md => table::markdown(&rows, &line),
+        TableFormat::Csv => table::csv(&rows)?,
+        TableFormat::Latex => table::latex(&rows),
+        TableFormat::Json => table::json(&rows),
+    };
+    let svg_path = a.svg.clone().unwrap_or_else(|| match &a.output {
+        Some(o) => o.with_extension("svg"),
+        None => PathBuf::from("theta-split.svg"),
+    });
+    if let Some(p) = &a.json {
+        rsa::report::write_whole(p, table::json(&rows).as_bytes())?;
+    }
+    let svg = table::chart_svg(&rows)?;
+    rsa::report::write_whole(&svg_path, svg.as_bytes())?;
+    write_out(a.output.as_deref(), &text)?;
+    eprintln!(
+        "rayshoot: the chart of the Theta split is in {}",
+        svg_path.display()
+    );
+    Ok(())
 }

@@ -35,13 +35,6 @@ pub(crate) unsafe fn accel_ref<'a>(accel: *const rsa_accel) -> Result<&'a Accel>
     Ok(&unsafe { handle::borrow(accel, "accel") }?.accel)
 }
 
-/// Count `n` invalid queries that have no ray to check (NULL pointers).
-// Stopgap until `Accel::count_invalid(n)` exists: a ray with a NaN origin
-// is an invalid query, which `closest` counts and refuses without shooting.
-fn count_invalid(accel: &Accel, n: usize) {
-    accel.count_invalid(n as u64);
-}
-
 /// Build an accelerator over `scene`. `accel` is a name with options, as
 /// "grid:resolution=2.0;report=out.json"; NULL or "" means the environment
 /// variable RSA_ACCEL, else the default. On success `*out` is the new accel
@@ -77,7 +70,7 @@ pub unsafe extern "C" fn rsa_build(
             )
         };
         let built = Arc::new(Accel::build(scene, spec)?);
-        let registry_key = registry::register(&built);
+        let registry_key = registry::register(built.clone());
         let raw = handle::into_raw::<rsa_accel>(LiveAccel {
             accel: built,
             registry_key,
@@ -109,7 +102,7 @@ pub unsafe extern "C" fn rsa_shoot(
         // SAFETY: the caller passes NULL or a readable ray.
         let ray = unsafe { read_ray(accel, ray) }?;
         if hit.is_null() {
-            count_invalid(accel, 1);
+            accel.count_invalid(1);
             return Err(Error::null("hit is NULL"));
         }
         let found = accel.closest(&ray)?;
@@ -143,7 +136,7 @@ pub unsafe extern "C" fn rsa_occluded(accel: *mut rsa_accel, ray: *const rsa_ray
 /// `ray` is NULL or readable.
 unsafe fn read_ray(accel: &Accel, ray: *const rsa_ray) -> Result<Ray> {
     if ray.is_null() {
-        count_invalid(accel, 1);
+        accel.count_invalid(1);
         return Err(Error::null("ray is NULL"));
     }
     // SAFETY: non-NULL, and the caller guarantees it is readable.
@@ -183,7 +176,7 @@ pub unsafe extern "C" fn rsa_shoot_n(
                 // No query can be answered: all `n` are invalid (unless `n`
                 // is too large to be an array at all).
                 if e.status == crate::error::Status::ErrNull {
-                    count_invalid(accel, n);
+                    accel.count_invalid(n as u64);
                 }
                 return Err(e);
             }
@@ -209,10 +202,7 @@ pub unsafe extern "C" fn rsa_free(accel: *mut rsa_accel) {
         let Some(live) = unsafe { handle::take(accel, "accel") }? else {
             return Ok(());
         };
-        match registry::unregister(live.registry_key) {
-            Some(a) => a.write_report(),
-            None => Ok(()),
-        }
+        registry::finish(live.registry_key)
     })
 }
 

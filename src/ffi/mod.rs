@@ -7,8 +7,9 @@
 //!   every pointer from C;
 //! - [`types`]: the C types (`rsa_status`, `rsa_ray`, `rsa_output`, ...);
 //! - one file per section of API.md: [`version`], [`scene`] (with the user
-//!   geometry callbacks of [`user`]), [`accel`], [`report`]; [`registry`]
-//!   keeps the accels whose report is written again at exit.
+//!   geometry callbacks of [`user`]), [`accel`], [`report`], [`probe`];
+//!   [`registry`] keeps the accels and probes whose trace is closed and
+//!   report written at exit.
 //!
 //! `include/rsa.h` is generated from these files by cbindgen
 //! (`cbindgen.toml`; `tests/header.rs` checks it is fresh).
@@ -28,7 +29,10 @@ pub mod accel;
 
 pub mod report;
 
+pub mod probe;
+
 pub use accel::*;
+pub use probe::*;
 pub use report::*;
 pub use scene::*;
 pub use types::*;

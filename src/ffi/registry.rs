@@ -1,61 +1,104 @@
-//! The live accels that have a report file, so that their report is
-//! written once more at process exit (API.md, `RSA_REPORT`).
+//! The live accels and probes that have something to finish at exit: a
+//! report file to write (API.md, `RSA_REPORT`) or a trace being recorded,
+//! which is only renamed to its final name once closed. A program that
+//! never frees its handles still leaves a whole trace and its report.
 //!
-//! Whoever removes an accel from the registry writes its final report: the
-//! accel's `rsa_free`, or the exit handler for those still alive. The
-//! registry holds an `Arc`, so an accel freed while the exit handler runs
-//! stays alive until its report is written.
+//! Whoever removes an entry from the registry finishes it: the handle's
+//! free function, or the exit handler for those still alive. The registry
+//! holds an `Arc`, so a handle freed while the exit handler runs stays
+//! alive until it is finished.
 
 use std::collections::BTreeMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, Once};
 
+use crate::accel::spec::Mode;
 use crate::accel::Accel;
+use crate::error::Result;
+use crate::ideal::Probe;
 
-static LIVE: Mutex<BTreeMap<u64, Arc<Accel>>> = Mutex::new(BTreeMap::new());
+/// What the registry knows how to finish.
+pub(crate) trait Finish: Send + Sync {
+    /// Whether there is anything to finish (a report path or a trace).
+    fn needs_finish(&self) -> bool;
+    /// Close the trace, then write the report; the first error wins, but
+    /// the report is written even when the trace could not be closed (it
+    /// then says the run is invalid).
+    fn finish(&self) -> Result<()>;
+}
+
+impl Finish for Accel {
+    fn needs_finish(&self) -> bool {
+        self.report_path().is_some() || self.mode() == Mode::Record
+    }
+    fn finish(&self) -> Result<()> {
+        let closed = self.close_trace();
+        let written = self.write_report();
+        closed.and(written)
+    }
+}
+
+impl Finish for Probe {
+    fn needs_finish(&self) -> bool {
+        self.report_path().is_some() || self.mode() == Mode::Record
+    }
+    fn finish(&self) -> Result<()> {
+        let closed = self.close_trace();
+        let written = self.write_report();
+        closed.and(written)
+    }
+}
+
+type Live = BTreeMap<u64, Arc<dyn Finish>>;
+
+static LIVE: Mutex<Live> = Mutex::new(BTreeMap::new());
 static NEXT: AtomicU64 = AtomicU64::new(1);
 static AT_EXIT: Once = Once::new();
 
-fn live() -> MutexGuard<'static, BTreeMap<u64, Arc<Accel>>> {
+fn live() -> MutexGuard<'static, Live> {
     // The map stays consistent whatever panicked while holding the lock.
     LIVE.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// Register an accel whose report must be written at exit; returns its key
-/// for [`unregister`], or 0 when it has no report file (nothing to do).
-pub(crate) fn register(accel: &Arc<Accel>) -> u64 {
-    if accel.report_path().is_none() {
+/// Register a handle to finish at exit; returns its key for
+/// [`unregister`], or 0 when it has nothing to finish.
+pub(crate) fn register(item: Arc<dyn Finish>) -> u64 {
+    if !item.needs_finish() {
         return 0;
     }
     AT_EXIT.call_once(|| {
-        // SAFETY: `write_live_reports` is an `extern "C" fn()` that never
+        // SAFETY: `finish_live` is an `extern "C" fn()` that never
         // unwinds. In a shared library glibc's `atexit` registers it with
         // the library's DSO handle, so it also runs (and is dropped) at
         // `dlclose`.
-        let _ = unsafe { libc::atexit(write_live_reports) };
+        let _ = unsafe { libc::atexit(finish_live) };
     });
     let key = NEXT.fetch_add(1, Ordering::Relaxed);
-    live().insert(key, accel.clone());
+    live().insert(key, item);
     key
 }
 
-/// Remove an accel; `Some` when the caller is the one to write its final
-/// report (the exit handler did not take it first).
-pub(crate) fn unregister(key: u64) -> Option<Arc<Accel>> {
+/// Remove a handle's entry and finish it, when the exit handler did not
+/// take it first (it then finishes it itself).
+pub(crate) fn finish(key: u64) -> Result<()> {
     if key == 0 {
-        return None;
+        return Ok(());
     }
-    live().remove(&key)
+    let taken = live().remove(&key);
+    match taken {
+        Some(item) => item.finish(),
+        None => Ok(()),
+    }
 }
 
-/// At exit: the final report of every accel still alive.
-extern "C" fn write_live_reports() {
+/// At exit: finish every handle still alive.
+extern "C" fn finish_live() {
     let _ = catch_unwind(AssertUnwindSafe(|| {
         let drained = std::mem::take(&mut *live());
-        for accel in drained.values() {
+        for item in drained.values() {
             // Nobody is left to hear about a failure.
-            let _ = accel.write_report();
+            let _ = item.finish();
         }
     }));
 }

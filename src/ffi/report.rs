@@ -110,7 +110,7 @@ pub unsafe extern "C" fn rsa_report_json(
     entry!("rsa_report_json", {
         // SAFETY: the caller passes NULL or an accel handle.
         let accel = unsafe { accel_ref(accel) }?;
-        let json = accel.output().to_json();
+        let json = accel.report_json();
         let needed = json.len() + 1;
         if needed > capacity {
             // SAFETY: the caller passes NULL or a writable `size_t`.

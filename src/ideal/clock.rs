@@ -1,0 +1,200 @@
+//! The in-library clock: the time spent inside the library answering
+//! queries (`t_inside`), so that `T_app = T_R - t_inside` can be set beside
+//! the estimate of eq. 10.
+//!
+//! The clock is a raw time-stamp counter read through `quanta` (`rdtsc` on
+//! x86-64 with an invariant TSC; the monotonic clock of the OS elsewhere),
+//! twice a call: at its entry and at its exit (a batch, `rsa_shoot_n`,
+//! once for all its rays). No system call: `clock_gettime` around every
+//! ray halved the throughput of a fast RSA, a TSC read costs some 20
+//! cycles (measured on the project's 2-core Xeon VM: 8 to 20 ns a read,
+//! the more the busier the machine). The cost of the two reads
+//! ([`overhead_ns`], their median back-to-back delta, measured once when
+//! the clock is calibrated) is taken off each call, so the reads fall
+//! outside the time inside: `T_app = T_R - t_inside` holds them, as the
+//! estimate of eq. 10 does (the ideal run reads the clock too).
+//!
+//! `RSA_CLOCK_SAMPLE=R` (a power of two) times only one call in R, drawn
+//! by a per-thread xorshift step independent of the queries, and scales
+//! the sampled time by the queries answered over the queries sampled: it
+//! saves the reads of the other calls, at the price of a sampling error
+//! that is large when the cost of a query varies a lot (a grid whose
+//! worst rays test hundreds of objects): a few percent of `t_inside`,
+//! which is a large share of a small T_app. The default is every call.
+
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering::Relaxed};
+use std::sync::OnceLock;
+
+use thread_local::ThreadLocal;
+
+/// One call in `RATE` is timed by default: every call
+/// (`RSA_CLOCK_SAMPLE`, a power of two, sets another rate for a process).
+pub const RATE: u32 = 1;
+
+/// `rate - 1` of the process.
+static MASK: AtomicU32 = AtomicU32::new(RATE - 1);
+/// The first calls of each thread are all timed, so that a short run has
+/// a `t_inside` too.
+///
+/// (`rate` is a power of two so that the draw is a mask, not a division.)
+pub const WARM: u32 = 64;
+
+struct Calibrated {
+    clock: quanta::Clock,
+    /// Nanoseconds between two back-to-back reads (the median of many).
+    overhead_ns: u64,
+}
+
+static CLOCK: OnceLock<Calibrated> = OnceLock::new();
+
+fn calibrated() -> &'static Calibrated {
+    CLOCK.get_or_init(|| {
+        let clock = quanta::Clock::new();
+        let mut d: Vec<u64> = (0..2001)
+            .map(|_| {
+                let a = clock.raw();
+                let b = clock.raw();
+                clock.delta_as_nanos(a, b)
+            })
+            .collect();
+        d.sort_unstable();
+        let rate = std::env::var("RSA_CLOCK_SAMPLE")
+            .ok()
+            .and_then(|v| v.trim().parse::<u32>().ok())
+            .filter(|r| r.is_power_of_two())
+            .unwrap_or(RATE);
+        MASK.store(rate - 1, Relaxed);
+        Calibrated {
+            overhead_ns: d[d.len() / 2],
+            clock,
+        }
+    })
+}
+
+/// The process's clock, calibrated on first use (a fraction of a second,
+/// once per process: called at every build, before anything is timed).
+#[inline]
+pub fn clock() -> &'static quanta::Clock {
+    &calibrated().clock
+}
+
+/// What timing a call costs in itself (two reads), in nanoseconds.
+pub fn overhead_ns() -> u64 {
+    calibrated().overhead_ns
+}
+
+/// One call in how many is timed in this process.
+pub fn sample_rate() -> u32 {
+    calibrated();
+    MASK.load(Relaxed) + 1
+}
+
+/// The raw counter now.
+#[inline(always)]
+pub fn now() -> u64 {
+    clock().raw()
+}
+
+/// Nanoseconds from `start` (a value of [`now`]) to now.
+#[inline(always)]
+pub fn since(start: u64) -> u64 {
+    let c = clock();
+    c.delta_as_nanos(start, c.raw())
+}
+
+thread_local! {
+    /// Calls seen by this thread (up to `WARM`), and the xorshift state.
+    static DRAW: Cell<(u32, u32)> = const { Cell::new((0, 0x9E37_79B9)) };
+}
+
+/// Whether to time this call.
+#[inline(always)]
+fn draw() -> bool {
+    let mask = MASK.load(Relaxed);
+    if mask == 0 {
+        return true;
+    }
+    DRAW.with(|c| {
+        let (n, mut x) = c.get();
+        if n < WARM {
+            c.set((n + 1, x));
+            return true;
+        }
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        c.set((n, x));
+        x & mask == 0
+    })
+}
+
+#[derive(Default)]
+struct Slot {
+    ns: AtomicU64,
+    queries: AtomicU64,
+}
+
+/// The sampled time inside one accel (or probe), per thread, merged when
+/// reported.
+#[derive(Default)]
+pub struct InsideClock {
+    slots: ThreadLocal<Slot>,
+}
+
+/// The start of a timed call, or `None` for a call not drawn.
+#[derive(Clone, Copy)]
+pub struct Start(Option<u64>);
+
+impl Start {
+    /// A call not timed.
+    pub fn none() -> Start {
+        Start(None)
+    }
+}
+
+impl InsideClock {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Start timing a call, when it is drawn.
+    #[inline(always)]
+    pub fn start(&self) -> Start {
+        if draw() {
+            Start(Some(now()))
+        } else {
+            Start(None)
+        }
+    }
+
+    /// The call that `start` began has answered `queries` queries.
+    #[inline(always)]
+    pub fn stop(&self, start: Start, queries: u64) {
+        if let Start(Some(t0)) = start {
+            let ns = since(t0).saturating_sub(overhead_ns());
+            let s = self.slots.get_or_default();
+            s.ns.store(s.ns.load(Relaxed) + ns, Relaxed);
+            s.queries.store(s.queries.load(Relaxed) + queries, Relaxed);
+        }
+    }
+
+    /// Seconds inside, estimated for `total` queries answered in all.
+    pub fn seconds(&self, total: u64) -> f64 {
+        let (mut ns, mut q) = (0u64, 0u64);
+        for s in self.slots.iter() {
+            ns += s.ns.load(Relaxed);
+            q += s.queries.load(Relaxed);
+        }
+        if q == 0 {
+            0.0
+        } else {
+            ns as f64 * 1e-9 * total as f64 / q as f64
+        }
+    }
+
+    /// Queries whose calls were timed.
+    pub fn sampled(&self) -> u64 {
+        self.slots.iter().map(|s| s.queries.load(Relaxed)).sum()
+    }
+}

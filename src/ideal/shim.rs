@@ -1,0 +1,594 @@
+//! Record, replay and verify: what an accel (or a probe) does besides
+//! answering, in each mode.
+//!
+//! - [`Recorder`]: every answer, with the fingerprint of its query, goes to
+//!   a per-thread buffer, written to the trace a block at a time; the trace
+//!   is renamed to its final name when closed.
+//! - [`Replayer`]: the trace read whole at build; each query takes the next
+//!   recorded answer (or, keyed, the answer recorded for its fingerprint)
+//!   after checking the fingerprint. The first query that does not match
+//!   stops the replay: every later query is refused too, and the run is
+//!   marked invalid.
+//! - [`IdealRsa`]: the ideal RSA over a [`Replayer`]: the recorded object is
+//!   tested once (K times, counted once, through [`Ctx::test`]), a recorded
+//!   miss tests nothing; no node, no traversal step.
+//! - [`Verifier`]: the RSA's answer compared with the one recorded for the
+//!   same query (looked up by fingerprint, so that a query sequence that
+//!   forks after a tie still compares every query it shares with the
+//!   trace).
+
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::Relaxed};
+use std::sync::Mutex;
+
+use serde_json::{json, Map, Value};
+use thread_local::ThreadLocal;
+
+use crate::accel::Rsa;
+use crate::error::{Error, Result, Status};
+use crate::geometry::{Hit, Ray, NO_HIT};
+use crate::stats::{Ctx, Instrument, QueryKind, Sigma};
+
+use super::fingerprint::fingerprint;
+use super::trace::{Entry, Header, Trace, TraceWriter, BLOCK_ENTRIES, FORMAT_VERSION};
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Fingerprints are hashes already: the table uses them as they are.
+#[derive(Default)]
+pub struct PassThrough(u64);
+
+impl Hasher for PassThrough {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 << 8) | b as u64;
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = x;
+    }
+}
+
+type Table<V> = HashMap<u64, V, BuildHasherDefault<PassThrough>>;
+
+fn kind_name(kind: QueryKind) -> &'static str {
+    match kind {
+        QueryKind::Closest => "closest",
+        QueryKind::Any => "any",
+    }
+}
+
+fn ray_json(ray: &Ray) -> Value {
+    json!({
+        "org": ray.org.to_array(),
+        "dir": ray.dir.to_array(),
+        "tmin": ray.tmin,
+        "tmax": ray.tmax,
+    })
+}
+
+fn id_json(id: u32) -> Value {
+    if id == NO_HIT {
+        Value::Null
+    } else {
+        id.into()
+    }
+}
+
+// ---------------------------------------------------------------------------
+// record
+
+/// The writing side of record mode.
+pub struct Recorder {
+    path: PathBuf,
+    writer: Mutex<Option<TraceWriter>>,
+    buffers: ThreadLocal<Mutex<Vec<Entry>>>,
+    recorded: AtomicU64,
+    closed: AtomicBool,
+    /// Queries asked after the trace was closed (not recorded).
+    late: AtomicU64,
+    /// The first failure (the run is then invalid).
+    error: Mutex<Option<Error>>,
+    /// What closing said: the queries written.
+    result: Mutex<Option<u64>>,
+}
+
+impl Recorder {
+    /// Start recording to `path` answers of the RSA `accel` over the scene
+    /// named by `scene_hash`.
+    pub fn create(path: &Path, scene_hash: u64, n_obj: u64, accel: &str) -> Result<Recorder> {
+        let header = Header {
+            version: FORMAT_VERSION,
+            scene_hash,
+            n_obj,
+            queries: 0,
+            accel: accel.to_string(),
+        };
+        let writer = TraceWriter::create(path, header)?;
+        Ok(Recorder {
+            path: path.to_path_buf(),
+            writer: Mutex::new(Some(writer)),
+            buffers: ThreadLocal::new(),
+            recorded: AtomicU64::new(0),
+            closed: AtomicBool::new(false),
+            late: AtomicU64::new(0),
+            error: Mutex::new(None),
+            result: Mutex::new(None),
+        })
+    }
+
+    fn fail(&self, e: Error) {
+        lock(&self.error).get_or_insert(e);
+    }
+
+    fn flush(&self, entries: &mut Vec<Entry>) {
+        if entries.is_empty() {
+            return;
+        }
+        let mut w = lock(&self.writer);
+        if let Some(writer) = w.as_mut() {
+            if let Err(e) = writer.write_block(entries) {
+                self.fail(e);
+                // Nothing more can be written: drop the temporary file.
+                *w = None;
+            }
+        }
+        entries.clear();
+    }
+
+    /// Record one answer: `id` (or `NO_HIT`) at distance `t` for the query
+    /// `ray` of kind `kind`.
+    pub fn push(&self, ray: &Ray, kind: QueryKind, id: u32, t: f32) {
+        if self.closed.load(Relaxed) {
+            self.late.fetch_add(1, Relaxed);
+            return;
+        }
+        let entry = Entry {
+            fp: fingerprint(ray, kind),
+            id,
+            t,
+        };
+        let buf = self
+            .buffers
+            .get_or(|| Mutex::new(Vec::with_capacity(BLOCK_ENTRIES as usize)));
+        let mut b = lock(buf);
+        b.push(entry);
+        self.recorded.fetch_add(1, Relaxed);
+        if b.len() >= BLOCK_ENTRIES as usize {
+            self.flush(&mut b);
+        }
+    }
+
+    /// Write what is buffered and close the trace under its final name
+    /// (once; later calls give the same answer). Returns the queries
+    /// written.
+    pub fn close(&self) -> Result<u64> {
+        let mut result = lock(&self.result);
+        if let Some(n) = *result {
+            return Ok(n);
+        }
+        if let Some(e) = lock(&self.error).clone() {
+            return Err(e);
+        }
+        self.closed.store(true, Relaxed);
+        for buf in self.buffers.iter() {
+            let mut b = lock(buf);
+            self.flush(&mut b);
+        }
+        if let Some(e) = lock(&self.error).clone() {
+            return Err(e);
+        }
+        let writer = lock(&self.writer).take();
+        let done = match writer {
+            Some(w) => w.finish(),
+            None => Err(Error::new(
+                Status::ErrState,
+                format!("trace '{}' was not written", self.path.display()),
+            )),
+        };
+        match done {
+            Ok(n) => {
+                *result = Some(n);
+                Ok(n)
+            }
+            Err(e) => {
+                self.fail(e.clone());
+                Err(e)
+            }
+        }
+    }
+
+    pub fn valid(&self) -> bool {
+        lock(&self.error).is_none()
+    }
+
+    pub fn facts(&self) -> Map<String, Value> {
+        let mut m = Map::new();
+        m.insert("trace".into(), self.path.display().to_string().into());
+        m.insert("trace_queries".into(), self.recorded.load(Relaxed).into());
+        m.insert("trace_complete".into(), lock(&self.result).is_some().into());
+        let late = self.late.load(Relaxed);
+        if late > 0 {
+            m.insert("queries_after_close".into(), late.into());
+        }
+        if let Some(e) = lock(&self.error).as_ref() {
+            m.insert("error".into(), e.message.clone().into());
+        }
+        m
+    }
+}
+
+impl Drop for Recorder {
+    fn drop(&mut self) {
+        let _ = self.close();
+    }
+}
+
+// ---------------------------------------------------------------------------
+// replay
+
+/// Replay by query order, or by the query's fingerprint.
+enum Lookup {
+    Sequence,
+    Keyed(Table<u32>),
+}
+
+/// The reading side of replay mode: the recorded answers, in memory.
+pub struct Replayer {
+    path: String,
+    recorded_accel: String,
+    fps: Box<[u64]>,
+    ids: Box<[u32]>,
+    lookup: Lookup,
+    /// The next query's index in the sequence (or, keyed, the count of
+    /// queries answered). Only the shooting thread of a sequence replay
+    /// writes it: a plain load and store, not a locked increment.
+    next: AtomicUsize,
+    stopped: AtomicBool,
+    /// The message of the first divergence.
+    diverged: Mutex<Option<(u64, String)>>,
+    /// Queries refused after the replay stopped, the diverging one included.
+    refused: AtomicU64,
+    /// Keyed: fingerprints recorded twice with different answers.
+    conflicts: u64,
+}
+
+impl Replayer {
+    /// Load `trace` (read before the timed phase), keyed or in sequence.
+    pub fn new(path: &str, trace: Trace, keyed: bool) -> Replayer {
+        let mut conflicts = 0;
+        let lookup = if keyed {
+            let mut t: Table<u32> = Table::default();
+            t.reserve(trace.len());
+            for (&fp, &id) in trace.fps.iter().zip(&trace.ids) {
+                if let Some(old) = t.insert(fp, id) {
+                    if old != id {
+                        conflicts += 1;
+                        t.insert(fp, old);
+                    }
+                }
+            }
+            Lookup::Keyed(t)
+        } else {
+            Lookup::Sequence
+        };
+        Replayer {
+            path: path.to_string(),
+            recorded_accel: trace.header.accel,
+            fps: trace.fps.into_boxed_slice(),
+            ids: trace.ids.into_boxed_slice(),
+            lookup,
+            next: AtomicUsize::new(0),
+            stopped: AtomicBool::new(false),
+            diverged: Mutex::new(None),
+            refused: AtomicU64::new(0),
+            conflicts,
+        }
+    }
+
+    /// The RSA that recorded the trace.
+    pub fn recorded_accel(&self) -> &str {
+        &self.recorded_accel
+    }
+
+    pub fn is_keyed(&self) -> bool {
+        matches!(self.lookup, Lookup::Keyed(_))
+    }
+
+    /// The recorded answer of this query (an object id or `NO_HIT`), or the
+    /// error that stops the replay.
+    #[inline]
+    pub fn next(&self, ray: &Ray, kind: QueryKind) -> Result<u32> {
+        let i = self.next.load(Relaxed);
+        self.next.store(i + 1, Relaxed);
+        let fp = fingerprint(ray, kind);
+        let found = match &self.lookup {
+            Lookup::Sequence => match self.fps.get(i) {
+                Some(&rec) if rec == fp => Some(self.ids[i]),
+                _ => None,
+            },
+            Lookup::Keyed(t) => t.get(&fp).copied(),
+        };
+        match found {
+            Some(id) if !self.stopped.load(Relaxed) => Ok(id),
+            _ => Err(self.diverge(i, fp, ray, kind)),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn diverge(&self, i: usize, fp: u64, ray: &Ray, kind: QueryKind) -> Error {
+        self.refused.fetch_add(1, Relaxed);
+        let mut d = lock(&self.diverged);
+        if d.is_none() {
+            let why = match &self.lookup {
+                Lookup::Keyed(_) => format!(
+                    "the {} query {:?} (fingerprint {fp:016x}) was never recorded",
+                    kind_name(kind),
+                    ray_json(ray).to_string()
+                ),
+                Lookup::Sequence if i >= self.fps.len() => format!(
+                    "the program asks more queries than the {} recorded",
+                    self.fps.len()
+                ),
+                Lookup::Sequence => format!(
+                    "the program asked another query than was recorded: {} {} (fingerprint {fp:016x}, recorded {:016x})",
+                    kind_name(kind),
+                    ray_json(ray),
+                    self.fps[i]
+                ),
+            };
+            *d = Some((
+                i as u64,
+                format!(
+                    "replay of '{}' diverged at query {i} (counting from 0): {why}; the trace answers no further query and the run is invalid",
+                    self.path
+                ),
+            ));
+            self.stopped.store(true, Relaxed);
+        }
+        Error::new(Status::ErrTraceMismatch, d.as_ref().unwrap().1.clone())
+    }
+
+    pub fn valid(&self) -> bool {
+        !self.stopped.load(Relaxed)
+    }
+
+    /// Queries answered from the trace.
+    pub fn answered(&self) -> u64 {
+        let asked = self.next.load(Relaxed) as u64;
+        asked - self.refused.load(Relaxed).min(asked)
+    }
+
+    pub fn facts(&self) -> Map<String, Value> {
+        let mut m = Map::new();
+        m.insert("trace".into(), self.path.clone().into());
+        m.insert("trace_accel".into(), self.recorded_accel.clone().into());
+        m.insert(
+            "replay".into(),
+            if self.is_keyed() { "keyed" } else { "sequence" }.into(),
+        );
+        m.insert("trace_queries".into(), (self.fps.len() as u64).into());
+        let answered = self.answered();
+        m.insert("replay_answered".into(), answered.into());
+        if !self.is_keyed() {
+            m.insert(
+                "replay_unused".into(),
+                (self.fps.len() as u64).saturating_sub(answered).into(),
+            );
+        }
+        if self.conflicts > 0 {
+            m.insert("replay_conflicts".into(), self.conflicts.into());
+        }
+        match lock(&self.diverged).as_ref() {
+            Some((i, msg)) => {
+                m.insert("diverged_at".into(), (*i).into());
+                m.insert("replay_refused".into(), self.refused.load(Relaxed).into());
+                m.insert("error".into(), msg.clone().into());
+            }
+            None => {
+                m.insert("diverged_at".into(), Value::Null);
+            }
+        }
+        m
+    }
+}
+
+/// The ideal RSA's closest-hit query: the recorded object tested once
+/// (none for a recorded miss), or the error that stops the replay.
+#[inline]
+pub fn ideal_closest<I: Instrument>(
+    r: &Replayer,
+    ray: &Ray,
+    ctx: &mut Ctx<'_, I>,
+) -> Result<Option<Hit>> {
+    let id = r.next(ray, QueryKind::Closest)?;
+    Ok(if id == NO_HIT {
+        None
+    } else {
+        ctx.test(id, ray)
+    })
+}
+
+/// The ideal RSA's any-hit query.
+#[inline]
+pub fn ideal_occluded<I: Instrument>(
+    r: &Replayer,
+    ray: &Ray,
+    ctx: &mut Ctx<'_, I>,
+) -> Result<bool> {
+    let id = r.next(ray, QueryKind::Any)?;
+    Ok(id != NO_HIT && ctx.test(id, ray).is_some())
+}
+
+/// The ideal RSA: answers from a trace, with no data structure.
+pub struct IdealRsa {
+    pub replayer: std::sync::Arc<Replayer>,
+}
+
+impl Rsa for IdealRsa {
+    fn closest<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> Option<Hit> {
+        ideal_closest(&self.replayer, ray, ctx).unwrap_or(None)
+    }
+    fn occluded<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> bool {
+        ideal_occluded(&self.replayer, ray, ctx).unwrap_or(false)
+    }
+    fn sigma(&self) -> Sigma {
+        Sigma::default()
+    }
+    fn describe(&self) -> String {
+        format!("ideal({})", self.replayer.recorded_accel())
+    }
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(self.replayer.fps.len() * 12)
+    }
+}
+
+// ---------------------------------------------------------------------------
+// verify
+
+/// How many differing queries the report lists.
+pub const FIRST_DIFFERENCES: usize = 10;
+
+/// Whether two distances are the same, for ties.
+pub fn same_distance(a: f32, b: f32) -> bool {
+    if !(a.is_finite() && b.is_finite()) {
+        return false;
+    }
+    (a - b).abs() <= 1e-4 * a.abs().max(b.abs()).max(1e-6)
+}
+
+/// The comparing side of verify mode.
+pub struct Verifier {
+    path: String,
+    recorded_accel: String,
+    table: Table<(u32, f32)>,
+    queries: AtomicU64,
+    compared: AtomicU64,
+    differences: AtomicU64,
+    ties: AtomicU64,
+    unmatched: AtomicU64,
+    first: Mutex<Vec<Value>>,
+    first_ties: Mutex<Vec<Value>>,
+}
+
+impl Verifier {
+    pub fn new(path: &str, trace: Trace) -> Verifier {
+        let mut table: Table<(u32, f32)> = Table::default();
+        table.reserve(trace.len());
+        for i in 0..trace.len() {
+            table
+                .entry(trace.fps[i])
+                .or_insert((trace.ids[i], trace.ts[i]));
+        }
+        Verifier {
+            path: path.to_string(),
+            recorded_accel: trace.header.accel,
+            table,
+            queries: AtomicU64::new(0),
+            compared: AtomicU64::new(0),
+            differences: AtomicU64::new(0),
+            ties: AtomicU64::new(0),
+            unmatched: AtomicU64::new(0),
+            first: Mutex::new(Vec::new()),
+            first_ties: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// Compare the answer `id` (`NO_HIT` for none; for an any-hit query
+    /// any object id means "blocked") at distance `t` with the recorded one.
+    pub fn check(&self, ray: &Ray, kind: QueryKind, id: u32, t: f32) {
+        let q = self.queries.fetch_add(1, Relaxed);
+        let Some(&(rec_id, rec_t)) = self.table.get(&fingerprint(ray, kind)) else {
+            self.unmatched.fetch_add(1, Relaxed);
+            return;
+        };
+        self.compared.fetch_add(1, Relaxed);
+        let (now_hit, rec_hit) = (id != NO_HIT, rec_id != NO_HIT);
+        let entry = || {
+            json!({
+                "query": q,
+                "kind": kind_name(kind),
+                "ray": ray_json(ray),
+                "recorded": {"id": id_json(rec_id), "t": rec_t},
+                "answered": {"id": id_json(id), "t": t},
+            })
+        };
+        if now_hit != rec_hit {
+            self.difference(entry());
+            return;
+        }
+        if !now_hit || kind == QueryKind::Any || id == rec_id {
+            return;
+        }
+        if same_distance(t, rec_t) {
+            self.ties.fetch_add(1, Relaxed);
+            let mut f = lock(&self.first_ties);
+            if f.len() < FIRST_DIFFERENCES {
+                f.push(entry());
+            }
+        } else {
+            self.difference(entry());
+        }
+    }
+
+    fn difference(&self, e: Value) {
+        self.differences.fetch_add(1, Relaxed);
+        let mut f = lock(&self.first);
+        if f.len() < FIRST_DIFFERENCES {
+            f.push(e);
+        }
+    }
+
+    pub fn differences(&self) -> u64 {
+        self.differences.load(Relaxed)
+    }
+
+    pub fn ties(&self) -> u64 {
+        self.ties.load(Relaxed)
+    }
+
+    pub fn facts(&self) -> Map<String, Value> {
+        let mut m = Map::new();
+        m.insert("trace".into(), self.path.clone().into());
+        m.insert("trace_accel".into(), self.recorded_accel.clone().into());
+        m.insert("compared".into(), self.compared.load(Relaxed).into());
+        m.insert("differences".into(), self.differences().into());
+        m.insert("ties".into(), self.ties().into());
+        m.insert("unmatched".into(), self.unmatched.load(Relaxed).into());
+        m.insert(
+            "first_differences".into(),
+            Value::Array(lock(&self.first).clone()),
+        );
+        m.insert(
+            "first_ties".into(),
+            Value::Array(lock(&self.first_ties).clone()),
+        );
+        m
+    }
+}
+
+/// Read the trace at `path` for replay or verify over the scene named by
+/// `scene_hash` (0: no scene to check, as for a probe), refusing a trace of
+/// another scene with `ErrTraceMismatch`.
+pub fn load(path: &str, scene_hash: u64, n_obj: u64) -> Result<Trace> {
+    let trace = Trace::read(Path::new(path))?;
+    let h = &trace.header;
+    if scene_hash != 0 && (h.scene_hash != scene_hash || h.n_obj != n_obj) {
+        return Err(Error::new(
+            Status::ErrTraceMismatch,
+            format!(
+                "trace '{path}' was recorded on another scene (scene hash {:016x}, {} objects; this scene {scene_hash:016x}, {n_obj} objects)",
+                h.scene_hash, h.n_obj
+            ),
+        ));
+    }
+    Ok(trace)
+}

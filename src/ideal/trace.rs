@@ -1,0 +1,515 @@
+//! The trace file: the answers of a record run (the paper's array A_S),
+//! one entry per query, each with the fingerprint of its query.
+//!
+//! Layout (little-endian), format version 1:
+//!
+//! ```text
+//! header   "RSATRACE"  version u32  flags u32  scene_hash u64  n_obj u64
+//!          queries u64  blocks u32  block_entries u32  accel_len u32
+//!          accel (UTF-8, accel_len bytes)  header_sum u64
+//! block    "BLK1"  count u32  count x (fingerprint u64, id u32, t f32)
+//!          block_sum u64
+//! trailer  "END1"  queries u64  chain u64
+//! ```
+//!
+//! `header_sum` is the XXH3 of the header bytes before it, `block_sum` the
+//! XXH3 of the block's count and entries, and `chain` the XXH3 of all the
+//! block sums in order: a truncated or corrupted file is detected wherever
+//! it was cut or changed. `id` is the object answered (`RSA_NO_HIT` for a
+//! miss; for an any-hit query, an object that blocks the ray) and `t` its
+//! distance (NaN when unknown), which lets verify tell a tie (another
+//! object at the same distance) from a difference.
+//!
+//! A trace is written by blocks to a temporary name beside the final one,
+//! and the header (with the query count and the complete flag) rewritten
+//! and the file renamed only when the trace is closed: a file with the
+//! final name is always complete. It is read whole, before the timed phase.
+
+use std::fs::File;
+use std::io::{BufWriter, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+use xxhash_rust::xxh3::{xxh3_64, Xxh3};
+
+use crate::error::{Error, Result, Status};
+use crate::geometry::NO_HIT;
+
+/// The version of the format this library writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+const MAGIC: &[u8; 8] = b"RSATRACE";
+const BLOCK: &[u8; 4] = b"BLK1";
+const END: &[u8; 4] = b"END1";
+const FLAG_COMPLETE: u32 = 1;
+/// Entries per block when writing.
+pub const BLOCK_ENTRIES: u32 = 1 << 16;
+const ENTRY_BYTES: usize = 16;
+
+/// One recorded answer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Entry {
+    /// Fingerprint of the query ([`super::fingerprint`]).
+    pub fp: u64,
+    /// The object answered, or `NO_HIT`.
+    pub id: u32,
+    /// Its distance (NaN when not known).
+    pub t: f32,
+}
+
+/// What a trace says of itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Header {
+    pub version: u32,
+    /// [`crate::scene::Scene::hash`] of the scene recorded on (0 for a
+    /// probe, which has no scene).
+    pub scene_hash: u64,
+    /// Objects in that scene.
+    pub n_obj: u64,
+    /// Queries recorded.
+    pub queries: u64,
+    /// The RSA that answered, with its options.
+    pub accel: String,
+}
+
+impl Header {
+    fn encode(&self, complete: bool, blocks: u32) -> Vec<u8> {
+        let mut b = Vec::with_capacity(64 + self.accel.len());
+        b.extend_from_slice(MAGIC);
+        b.extend_from_slice(&self.version.to_le_bytes());
+        let flags = if complete { FLAG_COMPLETE } else { 0 };
+        b.extend_from_slice(&flags.to_le_bytes());
+        b.extend_from_slice(&self.scene_hash.to_le_bytes());
+        b.extend_from_slice(&self.n_obj.to_le_bytes());
+        b.extend_from_slice(&self.queries.to_le_bytes());
+        b.extend_from_slice(&blocks.to_le_bytes());
+        b.extend_from_slice(&BLOCK_ENTRIES.to_le_bytes());
+        b.extend_from_slice(&(self.accel.len() as u32).to_le_bytes());
+        b.extend_from_slice(self.accel.as_bytes());
+        let sum = xxh3_64(&b);
+        b.extend_from_slice(&sum.to_le_bytes());
+        b
+    }
+}
+
+fn io_error(path: &Path, what: &str, e: std::io::Error) -> Error {
+    Error::new(
+        Status::ErrIo,
+        format!("cannot {what} trace '{}': {e}", path.display()),
+    )
+}
+
+/// A trace being written. Nothing appears under the final name until
+/// [`TraceWriter::finish`]; dropped unfinished, the temporary file is
+/// removed.
+pub struct TraceWriter {
+    path: PathBuf,
+    tmp: PathBuf,
+    file: Option<BufWriter<File>>,
+    header: Header,
+    blocks: u32,
+    chain: Xxh3,
+}
+
+impl TraceWriter {
+    /// Start a trace at `path` (written to a temporary name beside it).
+    pub fn create(path: &Path, header: Header) -> Result<TraceWriter> {
+        let name = path.file_name().ok_or_else(|| {
+            Error::new(
+                Status::ErrIo,
+                format!("trace '{}' is not a file path", path.display()),
+            )
+        })?;
+        let tmp = path.with_file_name(format!(
+            ".{}.tmp.{}",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        let file = File::create(&tmp).map_err(|e| io_error(path, "create", e))?;
+        let mut w = TraceWriter {
+            path: path.to_path_buf(),
+            tmp,
+            file: Some(BufWriter::with_capacity(1 << 20, file)),
+            header: Header {
+                queries: 0,
+                ..header
+            },
+            blocks: 0,
+            chain: Xxh3::new(),
+        };
+        let bytes = w.header.encode(false, 0);
+        w.write(&bytes)?;
+        Ok(w)
+    }
+
+    /// The final path of the trace.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Queries written so far.
+    pub fn queries(&self) -> u64 {
+        self.header.queries
+    }
+
+    fn write(&mut self, bytes: &[u8]) -> Result<()> {
+        let path = &self.path;
+        match &mut self.file {
+            Some(f) => f.write_all(bytes).map_err(|e| io_error(path, "write", e)),
+            None => Err(Error::new(
+                Status::ErrState,
+                format!("trace '{}' is already closed", path.display()),
+            )),
+        }
+    }
+
+    /// Append a block of entries (at most [`BLOCK_ENTRIES`]; longer slices
+    /// are split).
+    pub fn write_block(&mut self, entries: &[Entry]) -> Result<()> {
+        for chunk in entries.chunks(BLOCK_ENTRIES as usize) {
+            let mut body = Vec::with_capacity(4 + chunk.len() * ENTRY_BYTES);
+            body.extend_from_slice(&(chunk.len() as u32).to_le_bytes());
+            for e in chunk {
+                body.extend_from_slice(&e.fp.to_le_bytes());
+                body.extend_from_slice(&e.id.to_le_bytes());
+                body.extend_from_slice(&e.t.to_bits().to_le_bytes());
+            }
+            let sum = xxh3_64(&body);
+            self.write(BLOCK)?;
+            self.write(&body)?;
+            self.write(&sum.to_le_bytes())?;
+            self.chain.update(&sum.to_le_bytes());
+            self.blocks += 1;
+            self.header.queries += chunk.len() as u64;
+        }
+        Ok(())
+    }
+
+    /// Write the trailer and the final header, and rename the file to its
+    /// final name. Returns the number of queries written.
+    pub fn finish(mut self) -> Result<u64> {
+        let mut trailer = Vec::with_capacity(20);
+        trailer.extend_from_slice(END);
+        trailer.extend_from_slice(&self.header.queries.to_le_bytes());
+        trailer.extend_from_slice(&self.chain.digest().to_le_bytes());
+        self.write(&trailer)?;
+        let header = self.header.encode(true, self.blocks);
+        let path = self.path.clone();
+        let file = self.file.take().expect("finish runs once");
+        let mut f = file
+            .into_inner()
+            .map_err(|e| io_error(&path, "write", e.into_error()))?;
+        f.seek(SeekFrom::Start(0))
+            .and_then(|_| f.write_all(&header))
+            .and_then(|_| f.sync_all())
+            .map_err(|e| io_error(&path, "write", e))?;
+        drop(f);
+        std::fs::rename(&self.tmp, &self.path).map_err(|e| io_error(&path, "rename", e))?;
+        Ok(self.header.queries)
+    }
+}
+
+impl Drop for TraceWriter {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// A whole trace in memory, as the replay uses it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trace {
+    pub header: Header,
+    pub fps: Vec<u64>,
+    pub ids: Vec<u32>,
+    pub ts: Vec<f32>,
+}
+
+/// Reads little-endian fields off a byte slice, with the file's name for
+/// messages.
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+    path: &'a str,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8]> {
+        if self.bytes.len() - self.at < n {
+            return Err(Error::new(
+                Status::ErrParse,
+                format!(
+                    "trace '{}' is truncated: it ends at byte {} inside {what}",
+                    self.path,
+                    self.bytes.len()
+                ),
+            ));
+        }
+        let s = &self.bytes[self.at..self.at + n];
+        self.at += n;
+        Ok(s)
+    }
+    fn u32(&mut self, what: &str) -> Result<u32> {
+        Ok(u32::from_le_bytes(self.take(4, what)?.try_into().unwrap()))
+    }
+    fn u64(&mut self, what: &str) -> Result<u64> {
+        Ok(u64::from_le_bytes(self.take(8, what)?.try_into().unwrap()))
+    }
+}
+
+fn corrupt(path: &str, what: String) -> Error {
+    Error::new(
+        Status::ErrParse,
+        format!("trace '{path}' is corrupted: {what}"),
+    )
+}
+
+impl Trace {
+    /// Read and check the whole trace at `path`.
+    pub fn read(path: &Path) -> Result<Trace> {
+        let bytes = std::fs::read(path).map_err(|e| io_error(path, "read", e))?;
+        Trace::parse(&bytes, &path.display().to_string())
+    }
+
+    /// Parse a whole trace file; `path` names it in messages.
+    pub fn parse(bytes: &[u8], path: &str) -> Result<Trace> {
+        let mut r = Reader { bytes, at: 0, path };
+        let magic = r.take(8, "the header")?;
+        if magic != MAGIC {
+            return Err(Error::new(
+                Status::ErrParse,
+                format!("'{path}' is not a trace file (it does not start with RSATRACE)"),
+            ));
+        }
+        let version = r.u32("the header")?;
+        if version != FORMAT_VERSION {
+            return Err(Error::new(
+                Status::ErrParse,
+                format!(
+                    "trace '{path}' has format version {version}; this library reads version {FORMAT_VERSION}"
+                ),
+            ));
+        }
+        let flags = r.u32("the header")?;
+        let scene_hash = r.u64("the header")?;
+        let n_obj = r.u64("the header")?;
+        let queries = r.u64("the header")?;
+        let blocks = r.u32("the header")?;
+        let block_entries = r.u32("the header")?;
+        let accel_len = r.u32("the header")? as usize;
+        if accel_len > 1 << 16 {
+            return Err(corrupt(path, format!("accel name of {accel_len} bytes")));
+        }
+        let accel = r.take(accel_len, "the header")?;
+        let header_end = r.at;
+        let header_sum = r.u64("the header")?;
+        if xxh3_64(&bytes[..header_end]) != header_sum {
+            return Err(corrupt(path, "the header's checksum does not match".into()));
+        }
+        if flags & FLAG_COMPLETE == 0 {
+            return Err(Error::new(
+                Status::ErrParse,
+                format!("trace '{path}' is incomplete (its recording was never closed)"),
+            ));
+        }
+        let accel = String::from_utf8(accel.to_vec())
+            .map_err(|_| corrupt(path, "the accel name is not UTF-8".into()))?;
+        let header = Header {
+            version,
+            scene_hash,
+            n_obj,
+            queries,
+            accel,
+        };
+        // The header's counts are checksummed, but a lie in a consistent
+        // header must not allocate without bound: the file's size decides.
+        let room = (bytes.len() - r.at) / ENTRY_BYTES;
+        if queries as usize > room {
+            return Err(Error::new(
+                Status::ErrParse,
+                format!(
+                    "trace '{path}' is truncated: its header records {queries} queries, the file holds at most {room}"
+                ),
+            ));
+        }
+        let n = queries as usize;
+        let (mut fps, mut ids, mut ts) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
+        let mut chain = Xxh3::new();
+        for b in 0..blocks {
+            let what = format!("block {b} of {blocks}");
+            let tag = r.take(4, &what)?;
+            if tag != BLOCK {
+                return Err(corrupt(path, format!("{what} does not start with BLK1")));
+            }
+            let start = r.at;
+            let count = r.u32(&what)?;
+            if count > block_entries || count as usize > n - fps.len() {
+                return Err(corrupt(
+                    path,
+                    format!("{what} claims {count} entries (at most {block_entries} a block, {n} in all)"),
+                ));
+            }
+            let body = r.take(count as usize * ENTRY_BYTES, &what)?;
+            let sum = r.u64(&what)?;
+            if xxh3_64(&bytes[start..start + 4 + body.len()]) != sum {
+                return Err(corrupt(
+                    path,
+                    format!("the checksum of {what} does not match"),
+                ));
+            }
+            chain.update(&sum.to_le_bytes());
+            for e in body.chunks_exact(ENTRY_BYTES) {
+                fps.push(u64::from_le_bytes(e[0..8].try_into().unwrap()));
+                ids.push(u32::from_le_bytes(e[8..12].try_into().unwrap()));
+                ts.push(f32::from_bits(u32::from_le_bytes(
+                    e[12..16].try_into().unwrap(),
+                )));
+            }
+        }
+        let tag = r.take(4, "the trailer")?;
+        if tag != END {
+            return Err(corrupt(path, "the trailer does not start with END1".into()));
+        }
+        let total = r.u64("the trailer")?;
+        let sum = r.u64("the trailer")?;
+        if total != queries || fps.len() as u64 != queries {
+            return Err(corrupt(
+                path,
+                format!(
+                    "the trailer counts {total} queries, the header {queries}, the blocks {}",
+                    fps.len()
+                ),
+            ));
+        }
+        if sum != chain.digest() {
+            return Err(corrupt(
+                path,
+                "the trailer's checksum does not match".into(),
+            ));
+        }
+        if r.at != bytes.len() {
+            return Err(corrupt(
+                path,
+                format!("{} bytes follow the trailer", bytes.len() - r.at),
+            ));
+        }
+        // A probe's trace knows no scene (n_obj 0).
+        if let Some(i) = ids
+            .iter()
+            .position(|&id| n_obj > 0 && id != NO_HIT && id as u64 >= n_obj)
+        {
+            return Err(corrupt(
+                path,
+                format!("query {i} answers object {} of a scene of {n_obj}", ids[i]),
+            ));
+        }
+        Ok(Trace {
+            header,
+            fps,
+            ids,
+            ts,
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.fps.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.fps.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header() -> Header {
+        Header {
+            version: FORMAT_VERSION,
+            scene_hash: 0x1234,
+            n_obj: 10,
+            queries: 0,
+            accel: "grid:resolution=1".into(),
+        }
+    }
+
+    fn entries(n: usize) -> Vec<Entry> {
+        (0..n)
+            .map(|i| Entry {
+                fp: (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+                id: if i % 3 == 0 { NO_HIT } else { (i % 10) as u32 },
+                t: i as f32 * 0.5,
+            })
+            .collect()
+    }
+
+    fn write(dir: &Path, name: &str, e: &[Entry]) -> PathBuf {
+        let p = dir.join(name);
+        let mut w = TraceWriter::create(&p, header()).unwrap();
+        let (a, b) = e.split_at(e.len() / 2);
+        w.write_block(a).unwrap();
+        w.write_block(b).unwrap();
+        assert_eq!(w.finish().unwrap(), e.len() as u64);
+        p
+    }
+
+    fn tmp() -> PathBuf {
+        let d = std::env::temp_dir().join(format!("rsa-trace-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn round_trip() {
+        let e = entries(1000);
+        let p = write(&tmp(), "rt.trace", &e);
+        let t = Trace::read(&p).unwrap();
+        assert_eq!(t.header.queries, 1000);
+        assert_eq!(t.header.accel, "grid:resolution=1");
+        assert_eq!(t.len(), 1000);
+        for (i, x) in e.iter().enumerate() {
+            assert_eq!((t.fps[i], t.ids[i], t.ts[i]), (x.fp, x.id, x.t));
+        }
+    }
+
+    #[test]
+    fn nothing_under_the_final_name_until_finished() {
+        let d = tmp();
+        let p = d.join("unfinished.trace");
+        let _ = std::fs::remove_file(&p);
+        let mut w = TraceWriter::create(&p, header()).unwrap();
+        w.write_block(&entries(10)).unwrap();
+        assert!(!p.exists());
+        drop(w);
+        assert!(!p.exists());
+        let left: Vec<_> = std::fs::read_dir(&d)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().contains("unfinished"))
+            .collect();
+        assert!(left.is_empty(), "the temporary file is removed");
+    }
+
+    #[test]
+    fn every_truncation_and_every_flipped_byte_is_detected() {
+        let p = write(&tmp(), "cut.trace", &entries(40));
+        let bytes = std::fs::read(&p).unwrap();
+        for cut in 0..bytes.len() {
+            let e = Trace::parse(&bytes[..cut], "cut").unwrap_err();
+            assert_eq!(e.status, Status::ErrParse, "cut at {cut}: {e}");
+        }
+        for i in 0..bytes.len() {
+            let mut b = bytes.clone();
+            b[i] ^= 0x10;
+            assert!(Trace::parse(&b, "flip").is_err(), "flipped byte {i}");
+        }
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert!(Trace::parse(&longer, "long").is_err());
+    }
+}

@@ -1,0 +1,25 @@
+//! Multiple run profiling (METHOD.md, "Multiple run profiling"): a record
+//! run, then rounds of the four timed runs interleaved, medians, the
+//! solved costs and the thirteen parameters, checked by a prediction.
+//!
+//! - [`equations`]: eqs. 2-12 and the corrected system as pure functions.
+//! - [`driver`]: the order of the runs and what is made of them, over any
+//!   [`driver::Runner`]: a way to run the testing procedure once in a
+//!   given mode and read its report.
+//! - [`command`]: the runner of `rayshoot profile -- COMMAND`: the program
+//!   run as a subprocess with the environment of each mode (`RSA_MODE`,
+//!   `RSA_TRACE`, `RSA_K`, `RSA_COUNT`, `RSA_REPORT`), its JSON report read.
+//! - [`spd`]: the runner of `rayshoot table`: the SPD testing procedure in
+//!   this process, the mode in the accel string.
+//! - [`table`]: the paper's Table 1 (Markdown, CSV, LaTeX, JSON), its
+//!   published values beside ours, and the SVG chart of the Theta split.
+
+pub mod command;
+pub mod driver;
+pub mod equations;
+pub mod spd;
+pub mod table;
+pub mod text;
+
+pub use driver::{profile, Config, Profile, RunKind, RunReport, RunSpec, Runner};
+pub use equations::{Corrections, Counts, Solution, Times};

@@ -1,0 +1,910 @@
+//! `rayshoot table`: multiple run profiling of the SPD testing procedure on
+//! a set of scenes (by default the ten of the paper's Table 1, built in)
+//! for each RSA, printed as the paper's Table 1, one table per RSA, with
+//! the paper's own values and the hardware-independent comparison
+//! (`Theta_IT + Theta_TS`, ours over the paper's) beside it; as CSV, LaTeX
+//! or JSON; and an SVG chart of the Theta split.
+//!
+//! Besides the four timed runs per round, each scene gets one direct
+//! measure of the replay machinery: its queries (the procedure's ray list)
+//! answered by the ideal RSA in a tight loop, in sequence and keyed, less
+//! the same loop of bare intersection tests of the recorded objects.
+
+use std::fmt::Write as _;
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::error::{Error, Result, Status};
+use crate::geometry::NO_HIT;
+use crate::ideal::Trace;
+use crate::spd::{load, tracer};
+
+use super::driver::{profile, Config, Profile, Progress, Range, RunSpec};
+use super::spd::SpdRunner;
+
+/// A row of the paper's Table 1: N_OBJ, Sigma, Delta, Theta, T_B, T_R.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaperRow {
+    pub scene: &'static str,
+    pub n_obj: u64,
+    pub n_g: u64,
+    pub n_e: u64,
+    pub n_ee: u64,
+    pub n_er: u64,
+    pub r_itm: f64,
+    pub n_ts: f64,
+    pub n_ets: f64,
+    pub n_eets: f64,
+    pub theta_a: f64,
+    pub theta_it: f64,
+    pub theta_ts: f64,
+    pub t_b: f64,
+    pub t_r: f64,
+}
+
+macro_rules! paper {
+    ($($s:literal $o:literal $g:literal $e:literal $ee:literal $er:literal $itm:literal $ts:literal $ets:literal $eets:literal $a:literal $it:literal $tts:literal $tb:literal $tr:literal;)*) => {
+        &[$(PaperRow { scene: $s, n_obj: $o, n_g: $g, n_e: $e, n_ee: $ee, n_er: $er, r_itm: $itm, n_ts: $ts,
+            n_ets: $ets, n_eets: $eets, theta_a: $a, theta_it: $it, theta_ts: $tts, t_b: $tb, t_r: $tr }),*]
+    };
+}
+
+/// Havran & Purgathofer (2000), Table 1: a kd-tree, Pentium II 466 MHz.
+/// (The paper spells the sombrero "sombbrero2".)
+pub const PAPER: &[PaperRow] = paper! {
+    "balls4"    7382 7892 7893 1479 17323 12.79 27.13 5.34 1.61 5.67 2.83 8.00 1.22 14.69;
+    "gears4"    9345 27471 27472 964 53681 7.55 21.85 3.29 0.68 5.70 2.48 5.97 1.67 20.10;
+    "jacks4"    5265 17878 17879 4883 25902 21.04 39.51 7.20 3.08 2.33 4.46 7.40 1.13 13.05;
+    "lattice12" 8281 42904 42905 5197 49876 4.94 42.78 6.85 3.12 4.80 3.17 5.82 1.58 27.03;
+    "mount6"    8196 13191 13192 5649 12237 6.57 20.73 3.71 1.69 8.19 4.17 6.51 0.93 11.89;
+    "rings7"    8401 14951 14952 2527 35894 19.32 37.40 6.67 2.90 3.06 7.44 6.50 1.45 40.29;
+    "sombrero2" 7938 13927 13928 7677 10234 6.05 18.88 3.51 2.39 4.17 1.18 5.21 0.87 2.43;
+    "teapot12"  9264 23502 23503 6337 38220 12.01 28.97 5.50 3.33 9.33 3.18 10.97 1.50 9.16;
+    "tetra6"    4096 2971 2972 1948 4096 10.47 14.83 2.79 2.31 29.00 6.37 22.30 0.31 1.73;
+    "tree11"    8191 4369 4370 1743 11327 22.24 14.94 3.70 0.91 31.38 41.02 9.98 1.38 10.71;
+};
+
+/// The paper's row of a scene.
+pub fn paper_row(scene: &str) -> Option<&'static PaperRow> {
+    PAPER.iter().find(|r| r.scene == scene)
+}
+
+/// The scenes of Table 1, in its order.
+pub fn table1_scenes() -> Vec<String> {
+    PAPER.iter().map(|r| r.scene.to_string()).collect()
+}
+
+/// The direct measure of the replay machinery on one scene.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ReplayCost {
+    pub queries: u64,
+    /// What the in-library clock's two reads cost a call (they are in the
+    /// replay loop's time, not in `t_inside`).
+    pub clock_ns: f64,
+    /// Per query: the ideal RSA (sequence replay) through the accel, the
+    /// same answers by bare tests, and keyed replay.
+    pub replay_ns: f64,
+    pub bare_ns: f64,
+    pub keyed_ns: f64,
+}
+
+impl ReplayCost {
+    /// Replay less a bare successful test, per query.
+    pub fn machinery_ns(&self) -> f64 {
+        self.replay_ns - self.bare_ns
+    }
+    /// What keyed replay adds to sequence replay, per query.
+    pub fn keyed_extra_ns(&self) -> f64 {
+        self.keyed_ns - self.replay_ns
+    }
+}
+
+/// One row of our table: a scene profiled with one RSA.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub scene: String,
+    /// The RSA as the table was asked for it (`kdtree`).
+    pub accel: String,
+    /// The RSA with every option in effect, as its report names it.
+    pub rsa: String,
+    pub n_obj: u64,
+    pub n_g: u64,
+    pub n_e: u64,
+    pub n_ee: u64,
+    pub n_er: u64,
+    pub r_itm: f64,
+    pub n_ts: f64,
+    pub n_ets: f64,
+    pub n_eets: f64,
+    pub theta_a: f64,
+    pub theta_it: f64,
+    pub theta_ts: f64,
+    pub t_b: f64,
+    pub t_r: f64,
+    pub t_rsa_min: f64,
+    pub t_app: f64,
+    /// T_app by the in-library clock: `T_R - t_inside`.
+    pub t_app_inside: f64,
+    pub c_succ: f64,
+    pub c_fail: f64,
+    pub c_ts: f64,
+    pub predict_error: f64,
+    /// The relative errors of the two predictions apart.
+    pub predict_error_t_r: f64,
+    pub predict_error_t_rmin: f64,
+    pub n_rays: u64,
+    pub r_si: f64,
+    pub theta_a_spread: Range,
+    pub theta_it_spread: Range,
+    pub theta_ts_spread: Range,
+    pub theta_rsa_spread: Range,
+    pub t_r_spread: Range,
+    pub t_app_spread: Range,
+    pub t_app_inside_spread: Range,
+    pub c_succ_spread: Range,
+    pub c_fail_spread: Range,
+    pub c_ts_spread: Range,
+    pub t_rsa_min_spread: Range,
+    /// The replay runs' own cost per query by the in-library clock (s).
+    pub replay_cost_per_query: f64,
+    /// The direct measure of the replay machinery on this scene.
+    pub replay: Option<ReplayCost>,
+    pub warnings: Vec<String>,
+    /// Everything the profile found.
+    pub profile: Profile,
+}
+
+impl Row {
+    pub fn new(scene: &str, accel: &str, p: Profile, replay: Option<ReplayCost>) -> Row {
+        let r = &p.record;
+        let s = &p.solution;
+        let sp = &p.spread;
+        Row {
+            scene: scene.to_string(),
+            accel: accel.to_string(),
+            rsa: p.accel.clone(),
+            n_obj: r.n_obj,
+            n_g: r.n_g,
+            n_e: r.n_e,
+            n_ee: r.n_ee,
+            n_er: r.n_er,
+            r_itm: r.r_itm,
+            n_ts: r.n_ts,
+            n_ets: r.n_ets,
+            n_eets: r.n_eets,
+            theta_a: s.theta_a,
+            theta_it: s.theta_it,
+            theta_ts: s.theta_ts,
+            t_b: p.t_b,
+            t_r: p.times.t_r,
+            t_rsa_min: s.t_rsa_min,
+            t_app: s.t_app,
+            t_app_inside: p.t_app_inside,
+            c_succ: s.c_succ,
+            c_fail: s.c_fail,
+            c_ts: s.c_ts,
+            predict_error: p.check.predict_error,
+            predict_error_t_r: (p.check.t_r_predicted / p.check.t_r_measured - 1.0).abs(),
+            predict_error_t_rmin: (p.check.t_rmin_predicted / p.check.t_rmin_measured - 1.0).abs(),
+            n_rays: r.n_rays,
+            r_si: p.counts.r_si,
+            theta_a_spread: sp.theta_a,
+            theta_it_spread: sp.theta_it,
+            theta_ts_spread: sp.theta_ts,
+            theta_rsa_spread: sp.theta_rsa,
+            t_r_spread: sp.t_r,
+            t_app_spread: sp.t_app,
+            t_app_inside_spread: sp.t_app_inside,
+            c_succ_spread: sp.c_succ,
+            c_fail_spread: sp.c_fail,
+            c_ts_spread: sp.c_ts,
+            t_rsa_min_spread: sp.t_rsa_min,
+            replay_cost_per_query: p.replay_cost_per_query,
+            replay,
+            warnings: p.warnings.clone(),
+            profile: p,
+        }
+    }
+
+    pub fn theta_rsa(&self) -> f64 {
+        self.theta_it + self.theta_ts
+    }
+
+    /// The RSA's name without its options.
+    pub fn accel_name(&self) -> &str {
+        self.accel.split([':', ';']).next().unwrap_or(&self.accel)
+    }
+}
+
+/// How to make the table.
+#[derive(Debug, Clone)]
+pub struct TableConfig {
+    /// Built-in names or NFF files.
+    pub scenes: Vec<String>,
+    pub accels: Vec<String>,
+    pub profile: Config,
+    pub tracer: tracer::Options,
+    /// Where traces go.
+    pub dir: PathBuf,
+    /// Measure the replay machinery directly on each scene.
+    pub replay_cost: bool,
+    /// T_R as CPU time of the tracing thread (else wall-clock time).
+    pub cpu_time: bool,
+}
+
+/// The accels of the table by default: the fastest and the kd-tree.
+pub const DEFAULT_ACCELS: [&str; 2] = ["bvh", "kdtree"];
+
+/// The scenes named by `args`: built-in names, NFF files, or folders
+/// (every `.nff` file in them, by name).
+pub fn expand_scenes(args: &[String]) -> Result<Vec<String>> {
+    let mut out = Vec::new();
+    for a in args {
+        for part in a.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let p = Path::new(part);
+            if p.is_dir() {
+                let mut files: Vec<String> = std::fs::read_dir(p)
+                    .map_err(|e| Error::new(Status::ErrIo, format!("cannot list '{part}': {e}")))?
+                    .filter_map(|e| e.ok())
+                    .map(|e| e.path())
+                    .filter(|f| f.extension().is_some_and(|x| x.eq_ignore_ascii_case("nff")))
+                    .map(|f| f.display().to_string())
+                    .collect();
+                files.sort();
+                if files.is_empty() {
+                    return Err(Error::invalid(format!(
+                        "folder '{part}' holds no .nff file"
+                    )));
+                }
+                out.extend(files);
+            } else {
+                out.push(part.to_string());
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// A scene's label: a file by its stem, a built-in scene by its name.
+pub fn scene_label(name: &str) -> String {
+    let p = Path::new(name);
+    match p.file_stem() {
+        Some(stem) if p.exists() => stem.to_string_lossy().into_owned(),
+        _ => name.to_string(),
+    }
+}
+
+/// Time `f` `reps` times, keep the fastest (seconds).
+fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
+    (0..reps)
+        .map(|_| {
+            let t = cpu_time::ThreadTime::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The replay machinery measured directly on the scene of `runner`, from
+/// the trace `accel`'s record run left.
+pub fn measure_replay(runner: &SpdRunner, accel: &str) -> Result<ReplayCost> {
+    let normal = runner.build(accel, &RunSpec::t_r(1))?;
+    let list = tracer::try_ray_list(&runner.nff, &normal, runner.options.size)?;
+    drop(normal);
+    let trace = Trace::read(&runner.trace(accel))?;
+    if trace.len() != list.len() {
+        return Err(Error::new(
+            Status::ErrState,
+            format!(
+                "the ray list has {} queries, the trace {}",
+                list.len(),
+                trace.len()
+            ),
+        ));
+    }
+    let prims = runner.scene.primitives();
+    let bare = best_of(3, || {
+        for (q, &id) in list.iter().zip(&trace.ids) {
+            if id != NO_HIT {
+                black_box(prims[id as usize].intersect(black_box(&q.ray)));
+            }
+        }
+    });
+    let replay_with = |keyed: bool| -> Result<f64> {
+        let mut best = f64::INFINITY;
+        for _ in 0..3 {
+            let mut s = runner.accel_string(accel, &RunSpec::t_rmin(1));
+            if keyed {
+                s.push_str(";replay=keyed");
+            }
+            let a = crate::accel::Accel::build_with_env(&runner.scene, Some(&s), &|_| None)?;
+            let t = cpu_time::ThreadTime::now();
+            for q in &list {
+                if q.kind.is_any_hit() {
+                    black_box(a.occluded(&q.ray)?);
+                } else {
+                    black_box(a.closest(&q.ray)?);
+                }
+            }
+            best = best.min(t.elapsed().as_secs_f64());
+        }
+        Ok(best)
+    };
+    let replay = replay_with(false)?;
+    let keyed = replay_with(true)?;
+    let n = list.len() as f64;
+    Ok(ReplayCost {
+        queries: list.len() as u64,
+        clock_ns: crate::ideal::clock::overhead_ns() as f64,
+        replay_ns: replay / n * 1e9,
+        bare_ns: bare / n * 1e9,
+        keyed_ns: keyed / n * 1e9,
+    })
+}
+
+/// Profile every scene with every accel.
+pub fn run(cfg: &TableConfig, progress: &mut dyn TableProgress) -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    for name in &cfg.scenes {
+        let label = scene_label(name);
+        let nff = load::load(name)?;
+        let mut runner = SpdRunner::new(&label, nff, cfg.tracer, &cfg.dir)?;
+        runner.cpu_time = cfg.cpu_time;
+        let mut replay = None;
+        for accel in &cfg.accels {
+            let mut p = Named {
+                inner: &mut *progress,
+                prefix: format!("{label} {accel}"),
+            };
+            let prof = profile(&mut runner, accel, &cfg.profile, &mut p)
+                .map_err(|e| e.context(&format!("{label}, {accel}")))?;
+            if cfg.replay_cost && replay.is_none() {
+                progress.note(&format!("{label}: measuring the replay machinery"));
+                replay = Some(
+                    measure_replay(&runner, accel)
+                        .map_err(|e| e.context(&format!("{label}, replay cost")))?,
+                );
+            }
+            let row = Row::new(&label, accel, prof, replay);
+            progress.row_done(&row);
+            rows.push(row);
+            let _ = std::fs::remove_file(runner.trace(accel));
+        }
+    }
+    Ok(rows)
+}
+
+/// Told of each run and each finished row.
+pub trait TableProgress {
+    fn run_begins(&mut self, what: &str);
+    fn run_ends(&mut self) {}
+    fn more_runs(&mut self, _n: u64) {}
+    fn note(&mut self, _what: &str) {}
+    fn row_done(&mut self, _row: &Row) {}
+}
+
+struct Named<'a> {
+    inner: &'a mut dyn TableProgress,
+    prefix: String,
+}
+
+impl Progress for Named<'_> {
+    fn begin(&mut self, what: &str) {
+        self.inner.run_begins(&format!("{}: {what}", self.prefix));
+    }
+    fn end(&mut self) {
+        self.inner.run_ends();
+    }
+    fn more(&mut self, n: u64) {
+        self.inner.more_runs(n);
+    }
+}
+
+// ---------------------------------------------------------------------------
+// formats
+
+fn f2(x: f64) -> String {
+    if x.is_nan() {
+        "n/a".into()
+    } else {
+        format!("{x:.2}")
+    }
+}
+
+fn f3(x: f64) -> String {
+    if x.is_nan() {
+        "n/a".into()
+    } else {
+        format!("{x:.3}")
+    }
+}
+
+fn ns(x: f64) -> String {
+    if x.is_nan() {
+        "n/a".into()
+    } else {
+        format!("{:.1}", x * 1e9)
+    }
+}
+
+fn pct(x: f64) -> String {
+    if x.is_nan() {
+        "n/a".into()
+    } else {
+        format!("{:.1} %", x * 100.0)
+    }
+}
+
+fn range2(r: Range) -> String {
+    format!("{}–{}", f2(r.0), f2(r.1))
+}
+
+/// The accels of `rows`, in order of first appearance.
+fn accels_of(rows: &[Row]) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for r in rows {
+        if !v.contains(&r.accel) {
+            v.push(r.accel.clone());
+        }
+    }
+    v
+}
+
+const HEAD: [&str; 15] = [
+    "Scene", "N_OBJ", "N_G", "N_E", "N_EE", "N_ER", "r_ITM", "N_TS", "N_ETS", "N_EETS", "Θ_A",
+    "Θ_IT", "Θ_TS", "T_B", "T_R",
+];
+
+fn cells(r: &Row) -> Vec<String> {
+    vec![
+        r.scene.clone(),
+        r.n_obj.to_string(),
+        r.n_g.to_string(),
+        r.n_e.to_string(),
+        r.n_ee.to_string(),
+        r.n_er.to_string(),
+        f2(r.r_itm),
+        f2(r.n_ts),
+        f2(r.n_ets),
+        f2(r.n_eets),
+        f2(r.theta_a),
+        f2(r.theta_it),
+        f2(r.theta_ts),
+        f3(r.t_b),
+        f3(r.t_r),
+    ]
+}
+
+fn paper_cells(p: &PaperRow) -> Vec<String> {
+    vec![
+        p.scene.to_string(),
+        p.n_obj.to_string(),
+        p.n_g.to_string(),
+        p.n_e.to_string(),
+        p.n_ee.to_string(),
+        p.n_er.to_string(),
+        f2(p.r_itm),
+        f2(p.n_ts),
+        f2(p.n_ets),
+        f2(p.n_eets),
+        f2(p.theta_a),
+        f2(p.theta_it),
+        f2(p.theta_ts),
+        f2(p.t_b),
+        f2(p.t_r),
+    ]
+}
+
+fn md_table(out: &mut String, head: &[&str], body: &[Vec<String>]) {
+    let _ = writeln!(out, "| {} |", head.join(" | "));
+    let _ = writeln!(
+        out,
+        "|{}",
+        head.iter()
+            .enumerate()
+            .map(|(i, _)| if i == 0 { "---|" } else { "---:|" })
+            .collect::<String>()
+    );
+    for row in body {
+        let _ = writeln!(out, "| {} |", row.join(" | "));
+    }
+}
+
+/// The tables as Markdown: per accel its Table 1 and its costs and checks;
+/// then the paper's Table 1 and the comparison of `Theta_IT + Theta_TS`.
+pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "{cfg_line}\n");
+    for accel in accels_of(rows) {
+        let mine: Vec<&Row> = rows.iter().filter(|r| r.accel == accel).collect();
+        let _ = writeln!(
+            s,
+            "### Table 1 for `{accel}` (T_B, T_R in seconds; `{}`)\n",
+            mine[0].rsa
+        );
+        md_table(
+            &mut s,
+            &HEAD,
+            &mine.iter().map(|r| cells(r)).collect::<Vec<_>>(),
+        );
+        let _ = writeln!(
+            s,
+            "\nCosts and checks for `{accel}` (costs in ns; spreads are min–max over rounds; \
+             T_app (clock) is T_R − t_inside; replay cost: the replay runs' time in the library \
+             per query less r_SI·C_succ, which eq. 10 counts as the application's: compare it with \
+             eq.10 − clock)\n"
+        );
+        let head = [
+            "Scene",
+            "T_RSA_MIN",
+            "T_app (eq. 10)",
+            "T_app (clock)",
+            "clock/eq.10",
+            "eq.10 − clock, ns/q",
+            "C_succ",
+            "C_fail",
+            "C_TS",
+            "predict_error",
+            "(T_R, T_R_MIN)",
+            "Θ_IT+Θ_TS",
+            "spread",
+            "replay cost ns/q",
+        ];
+        let body: Vec<Vec<String>> = mine
+            .iter()
+            .map(|r| {
+                vec![
+                    r.scene.clone(),
+                    format!("{:.4}", r.t_rsa_min),
+                    format!("{:.4}", r.t_app),
+                    format!("{:.4}", r.t_app_inside),
+                    f3(r.t_app_inside / r.t_app),
+                    format!("{:.1}", (r.t_app - r.t_app_inside) / r.n_rays as f64 * 1e9),
+                    ns(r.c_succ),
+                    ns(r.c_fail),
+                    ns(r.c_ts),
+                    pct(r.predict_error),
+                    format!(
+                        "{}, {}",
+                        pct(r.predict_error_t_r),
+                        pct(r.predict_error_t_rmin)
+                    ),
+                    f2(r.theta_rsa()),
+                    range2(r.theta_rsa_spread),
+                    ns(r.replay_cost_per_query),
+                ]
+            })
+            .collect();
+        md_table(&mut s, &head, &body);
+        let warned: Vec<&&Row> = mine.iter().filter(|r| !r.warnings.is_empty()).collect();
+        for r in warned {
+            for w in &r.warnings {
+                let _ = writeln!(s, "\n- warning, {}: {w}", r.scene);
+            }
+        }
+        s.push('\n');
+    }
+    let scenes: Vec<&str> = {
+        let mut v: Vec<&str> = Vec::new();
+        for r in rows {
+            if !v.contains(&r.scene.as_str()) {
+                v.push(&r.scene);
+            }
+        }
+        v
+    };
+    let papers: Vec<&PaperRow> = scenes.iter().filter_map(|s| paper_row(s)).collect();
+    if !papers.is_empty() {
+        let _ = writeln!(
+            s,
+            "### The paper's Table 1 (Havran & Purgathofer 2000: a kd-tree, Pentium II 466 MHz)\n"
+        );
+        md_table(
+            &mut s,
+            &HEAD,
+            &papers.iter().map(|p| paper_cells(p)).collect::<Vec<_>>(),
+        );
+        let _ = writeln!(
+            s,
+            "\n### Θ_IT + Θ_TS: how many times slower than the ideal RSA, ours over the paper's\n"
+        );
+        let accels = accels_of(rows);
+        let mut head: Vec<String> = vec!["Scene".into(), "paper".into()];
+        for a in &accels {
+            let short = rows
+                .iter()
+                .find(|r| &r.accel == a)
+                .map(|r| r.accel_name().to_string())
+                .unwrap_or_default();
+            head.push(short.clone());
+            head.push(format!("{short} / paper"));
+        }
+        let head_ref: Vec<&str> = head.iter().map(|s| s.as_str()).collect();
+        let body: Vec<Vec<String>> = papers
+            .iter()
+            .map(|p| {
+                let paper = p.theta_it + p.theta_ts;
+                let mut row = vec![p.scene.to_string(), f2(paper)];
+                for a in &accels {
+                    match rows.iter().find(|r| &r.accel == a && r.scene == p.scene) {
+                        Some(r) => {
+                            row.push(f2(r.theta_rsa()));
+                            row.push(f3(r.theta_rsa() / paper));
+                        }
+                        None => {
+                            row.push("".into());
+                            row.push("".into());
+                        }
+                    }
+                }
+                row
+            })
+            .collect();
+        md_table(&mut s, &head_ref, &body);
+    }
+    let costs: Vec<&Row> = {
+        let mut seen = Vec::new();
+        let mut v = Vec::new();
+        for r in rows {
+            if r.replay.is_some() && !seen.contains(&r.scene) {
+                seen.push(r.scene.clone());
+                v.push(r);
+            }
+        }
+        v
+    };
+    if !costs.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n### The replay machinery, measured directly (ns per query: the ideal RSA over the procedure's queries in a loop, less the bare tests of the recorded objects)\n"
+        );
+        let head = [
+            "Scene",
+            "queries",
+            "bare tests",
+            "replay",
+            "machinery",
+            "of which clock reads",
+            "keyed replay",
+            "keyed extra",
+        ];
+        let body: Vec<Vec<String>> = costs
+            .iter()
+            .map(|r| {
+                let c = r.replay.unwrap();
+                vec![
+                    r.scene.clone(),
+                    c.queries.to_string(),
+                    format!("{:.1}", c.bare_ns),
+                    format!("{:.1}", c.replay_ns),
+                    format!("{:.1}", c.machinery_ns()),
+                    format!("{:.1}", c.clock_ns),
+                    format!("{:.1}", c.keyed_ns),
+                    format!("{:.1}", c.keyed_extra_ns()),
+                ]
+            })
+            .collect();
+        md_table(&mut s, &head, &body);
+    }
+    s
+}
+
+/// The rows as CSV (the JSON keys, spreads as lo and hi columns).
+pub fn csv(rows: &[Row]) -> Result<String> {
+    let mut w = ::csv::Writer::from_writer(Vec::new());
+    let head = [
+        "scene",
+        "accel",
+        "n_obj",
+        "n_g",
+        "n_e",
+        "n_ee",
+        "n_er",
+        "r_itm",
+        "n_ts",
+        "n_ets",
+        "n_eets",
+        "theta_a",
+        "theta_it",
+        "theta_ts",
+        "t_b",
+        "t_r",
+        "t_rsa_min",
+        "t_app",
+        "t_app_inside",
+        "c_succ",
+        "c_fail",
+        "c_ts",
+        "predict_error",
+        "theta_rsa_lo",
+        "theta_rsa_hi",
+        "t_r_lo",
+        "t_r_hi",
+        "replay_cost_per_query",
+    ];
+    let bad = |e: ::csv::Error| Error::new(Status::ErrIo, format!("CSV: {e}"));
+    w.write_record(head).map_err(bad)?;
+    for r in rows {
+        let num = |x: f64| {
+            if x.is_nan() {
+                String::new()
+            } else {
+                format!("{x}")
+            }
+        };
+        let rec = vec![
+            r.scene.clone(),
+            r.accel.clone(),
+            r.n_obj.to_string(),
+            r.n_g.to_string(),
+            r.n_e.to_string(),
+            r.n_ee.to_string(),
+            r.n_er.to_string(),
+            num(r.r_itm),
+            num(r.n_ts),
+            num(r.n_ets),
+            num(r.n_eets),
+            num(r.theta_a),
+            num(r.theta_it),
+            num(r.theta_ts),
+            num(r.t_b),
+            num(r.t_r),
+            num(r.t_rsa_min),
+            num(r.t_app),
+            num(r.t_app_inside),
+            num(r.c_succ),
+            num(r.c_fail),
+            num(r.c_ts),
+            num(r.predict_error),
+            num(r.theta_rsa_spread.0),
+            num(r.theta_rsa_spread.1),
+            num(r.t_r_spread.0),
+            num(r.t_r_spread.1),
+            num(r.replay_cost_per_query),
+        ];
+        w.write_record(rec).map_err(bad)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| Error::new(Status::ErrIo, format!("CSV: {e}")))?;
+    Ok(String::from_utf8(bytes).expect("CSV of UTF-8 fields"))
+}
+
+/// The tables as LaTeX `tabular`s, one per accel, in the paper's layout.
+pub fn latex(rows: &[Row]) -> String {
+    let mut s = String::new();
+    for accel in accels_of(rows) {
+        let _ = writeln!(s, "% {accel}");
+        let _ = writeln!(s, "\\begin{{tabular}}{{l|rrrrr|rrrr|rrrrr}}");
+        let _ = writeln!(
+            s,
+            "Scene & \\multicolumn{{5}}{{c|}}{{$\\Sigma$}} & \\multicolumn{{4}}{{c|}}{{$\\Delta$}} & \\multicolumn{{5}}{{c}}{{$\\Theta$}} \\\\"
+        );
+        let _ = writeln!(
+            s,
+            " & $N_{{OBJ}}$ & $N_G$ & $N_E$ & $N_{{EE}}$ & $N_{{ER}}$ & $r_{{ITM}}$ & $\\tilde N_{{TS}}$ & $\\tilde N_{{ETS}}$ & $\\tilde N_{{EETS}}$ & $\\Theta_A$ & $\\Theta_{{IT}}$ & $\\Theta_{{TS}}$ & $T_B$ & $T_R$ \\\\ \\hline"
+        );
+        for r in rows.iter().filter(|r| r.accel == accel) {
+            let _ = writeln!(s, "{} \\\\", cells(r).join(" & "));
+        }
+        let _ = writeln!(s, "\\end{{tabular}}\n");
+    }
+    s
+}
+
+/// The rows as a JSON array.
+pub fn json(rows: &[Row]) -> String {
+    serde_json::to_string_pretty(rows).expect("rows serialise")
+}
+
+/// An SVG chart of the Theta split: per scene one bar per accel, Theta_A,
+/// Theta_IT and Theta_TS stacked.
+pub fn chart_svg(rows: &[Row]) -> Result<String> {
+    use plotters::prelude::*;
+    let accels = accels_of(rows);
+    let mut scenes: Vec<String> = Vec::new();
+    for r in rows {
+        if !scenes.contains(&r.scene) {
+            scenes.push(r.scene.clone());
+        }
+    }
+    let top = rows
+        .iter()
+        .map(|r| r.theta_a + r.theta_it + r.theta_ts)
+        .filter(|x| x.is_finite())
+        .fold(1.0f64, f64::max)
+        * 1.1;
+    let mut svg = String::new();
+    let err = |e: String| Error::new(Status::ErrInternal, format!("the chart: {e}"));
+    {
+        let width = (120 + 90 * scenes.len() as u32).max(640);
+        let root = SVGBackend::with_string(&mut svg, (width, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let names: Vec<String> = accels
+            .iter()
+            .map(|a| a.split([':', ';']).next().unwrap_or(a).to_string())
+            .collect();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("Θ split per scene ({})", names.join(", ")),
+                ("sans-serif", 20),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0f64..scenes.len() as f64, 0f64..top)
+            .map_err(|e| err(e.to_string()))?;
+        let labels = scenes.clone();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(scenes.len() * 2 + 1)
+            .x_label_formatter(&|x| {
+                let i = x.floor() as usize;
+                if (x - i as f64 - 0.5).abs() < 0.26 && i < labels.len() {
+                    labels[i].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc("Θ (× T_RSA_MIN)")
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        let colours = [
+            RGBColor(180, 180, 180),
+            RGBColor(220, 90, 60),
+            RGBColor(60, 110, 200),
+        ];
+        let parts = ["Θ_A", "Θ_IT", "Θ_TS"];
+        let nb = accels.len().max(1) as f64;
+        let bar = 0.8 / nb;
+        for (pi, part) in parts.iter().enumerate() {
+            let mut rects = Vec::new();
+            for (si, scene) in scenes.iter().enumerate() {
+                for (ai, accel) in accels.iter().enumerate() {
+                    let Some(r) = rows.iter().find(|r| &r.scene == scene && &r.accel == accel)
+                    else {
+                        continue;
+                    };
+                    let v = [r.theta_a, r.theta_it, r.theta_ts].map(|x| {
+                        if x.is_finite() {
+                            x.max(0.0)
+                        } else {
+                            0.0
+                        }
+                    });
+                    let lo: f64 = v[..pi].iter().sum();
+                    let x0 = si as f64 + 0.1 + ai as f64 * bar;
+                    rects.push(Rectangle::new(
+                        [(x0, lo), (x0 + bar * 0.92, lo + v[pi])],
+                        colours[pi].filled(),
+                    ));
+                }
+            }
+            let c = colours[pi];
+            chart
+                .draw_series(rects)
+                .map_err(|e| err(e.to_string()))?
+                .label(*part)
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], c.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        if accels.len() > 1 {
+            root.draw(&Text::new(
+                format!("bars left to right: {}", names.join(", ")),
+                (60, 462),
+                ("sans-serif", 13),
+            ))
+            .map_err(|e| err(e.to_string()))?;
+        }
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    Ok(svg)
+}

@@ -1,0 +1,237 @@
+//! The text of `rayshoot profile`, and the progress bar of both commands.
+
+use std::fmt::Write as _;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use super::driver::{Profile, Progress, Range};
+use super::table::{Row, TableProgress};
+
+fn f(x: f64) -> String {
+    if x.is_nan() {
+        "n/a".into()
+    } else {
+        format!("{x:.4}")
+    }
+}
+
+fn ns(x: f64) -> String {
+    if x.is_nan() {
+        "n/a".into()
+    } else {
+        format!("{:.2} ns", x * 1e9)
+    }
+}
+
+fn nsr(r: Range) -> String {
+    format!("[{} – {}]", ns(r.0), ns(r.1))
+}
+
+fn fr(r: Range) -> String {
+    format!("[{} – {}]", f(r.0), f(r.1))
+}
+
+fn sr(r: Range) -> String {
+    format!("[{:.4} – {:.4} s]", r.0, r.1)
+}
+
+/// The result of one profile as an aligned text block: the thirteen
+/// parameters, the solved costs, both estimates of T_app, T_RSA_MIN, the
+/// spreads (min–max over rounds), the prediction check and the warnings.
+pub fn profile_text(p: &Profile, what: &str) -> String {
+    let r = &p.record;
+    let s = &p.solution;
+    let sp = &p.spread;
+    let c = &p.config;
+    let mut o = String::new();
+    let _ = writeln!(o, "profile of {what}");
+    let _ = writeln!(o, "  accel        {}", p.accel);
+    let _ = writeln!(
+        o,
+        "  runs         record, {} rounds of T_R, T_R({k}), T_R({k2}), T_R_MIN, T_R_MIN({k}), T_R_MIN({k2}) (fastest of a kind in a round, medians over rounds){}",
+        c.rounds,
+        if c.corrections.is_plain() {
+            String::new()
+        } else {
+            format!(
+                "; corrected: r_corr_rep {}, r_corr_hit {}, r_corr_fail {}",
+                c.corrections.rep, c.corrections.hit, c.corrections.fail
+            )
+        },
+        k = c.k,
+        k2 = c.check_k
+    );
+    let _ = writeln!(
+        o,
+        "  N_OBJ        {}   N_rays {}   r_SI {}   tests/query succ {} fail {}",
+        r.n_obj,
+        r.n_rays,
+        f(p.counts.r_si),
+        f(p.counts.it_succ),
+        f(p.counts.it_fail)
+    );
+    let _ = writeln!(
+        o,
+        "  Sigma        N_G {}  N_E {}  N_EE {}  N_ER {}",
+        r.n_g, r.n_e, r.n_ee, r.n_er
+    );
+    let _ = writeln!(
+        o,
+        "  Delta        r_ITM {}  N_TS {}  N_ETS {}  N_EETS {}",
+        f(r.r_itm),
+        f(r.n_ts),
+        f(r.n_ets),
+        f(r.n_eets)
+    );
+    let _ = writeln!(o, "  Theta_A      {}  {}", f(s.theta_a), fr(sp.theta_a));
+    let _ = writeln!(o, "  Theta_IT     {}  {}", f(s.theta_it), fr(sp.theta_it));
+    let _ = writeln!(o, "  Theta_TS     {}  {}", f(s.theta_ts), fr(sp.theta_ts));
+    let _ = writeln!(
+        o,
+        "  Theta_IT+TS  {}  {}   (times slower than the ideal RSA)",
+        f(s.theta_it + s.theta_ts),
+        fr(sp.theta_rsa)
+    );
+    let _ = writeln!(o, "  T_B          {:.6} s", p.t_b);
+    let _ = writeln!(o, "  T_R          {:.6} s  {}", p.times.t_r, sr(sp.t_r));
+    let _ = writeln!(
+        o,
+        "  T_R({})       {:.6} s  {}",
+        c.k,
+        p.times.t_r_k,
+        sr(sp.t_r_k)
+    );
+    let _ = writeln!(
+        o,
+        "  T_R_MIN      {:.6} s  {}",
+        p.times.t_rmin,
+        sr(sp.t_rmin)
+    );
+    let _ = writeln!(
+        o,
+        "  T_R_MIN({})   {:.6} s  {}",
+        c.k,
+        p.times.t_rmin_k,
+        sr(sp.t_rmin_k)
+    );
+    let _ = writeln!(o, "  C_succ       {}  {}", ns(s.c_succ), nsr(sp.c_succ));
+    let _ = writeln!(o, "  C_fail       {}  {}", ns(s.c_fail), nsr(sp.c_fail));
+    let _ = writeln!(o, "  C_TS         {}  {}", ns(s.c_ts), nsr(sp.c_ts));
+    let _ = writeln!(
+        o,
+        "  T_RSA_MIN    {:.6} s  {}",
+        s.t_rsa_min,
+        sr(sp.t_rsa_min)
+    );
+    let _ = writeln!(
+        o,
+        "  T_app        {:.6} s  {}   (eq. 10)",
+        s.t_app,
+        sr(sp.t_app)
+    );
+    let _ = writeln!(
+        o,
+        "  T_app        {:.6} s  {}   (in-library clock: T_R - t_inside, t_inside {:.6} s)",
+        p.t_app_inside,
+        sr(sp.t_app_inside),
+        p.t_inside
+    );
+    let _ = writeln!(
+        o,
+        "  replay cost  {} per query (the replay runs' time in the library less r_SI * C_succ)",
+        ns(p.replay_cost_per_query)
+    );
+    let ck = &p.check;
+    let _ = writeln!(
+        o,
+        "  predict_error {:.2} %   (T_R({k}) measured {:.6} s, predicted {:.6} s; T_R_MIN({k}) measured {:.6} s, predicted {:.6} s)",
+        ck.predict_error * 100.0,
+        ck.t_r_measured,
+        ck.t_r_predicted,
+        ck.t_rmin_measured,
+        ck.t_rmin_predicted,
+        k = ck.k
+    );
+    for w in &p.warnings {
+        let _ = writeln!(o, "  WARNING      {w}");
+    }
+    o
+}
+
+/// A progress bar naming the run under way (on standard error; when that
+/// is not a terminal, one line per finished profile instead).
+pub struct Bar {
+    pb: ProgressBar,
+    started: Instant,
+    tty: bool,
+}
+
+impl Bar {
+    pub fn new(total: u64) -> Bar {
+        let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+        let pb = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+        pb.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} runs, eta {eta}  {msg}",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        Bar {
+            pb,
+            started: Instant::now(),
+            tty,
+        }
+    }
+
+    pub fn finish(&self) {
+        self.pb.finish_and_clear();
+    }
+
+    fn line(&self, text: &str) {
+        if self.tty {
+            self.pb.println(text);
+        } else {
+            eprintln!("{text}");
+        }
+    }
+}
+
+impl Progress for Bar {
+    fn begin(&mut self, what: &str) {
+        self.pb.set_message(what.to_string());
+    }
+    fn end(&mut self) {
+        self.pb.inc(1);
+    }
+    fn more(&mut self, n: u64) {
+        self.pb.inc_length(n);
+    }
+}
+
+impl TableProgress for Bar {
+    fn run_begins(&mut self, what: &str) {
+        self.pb.set_message(what.to_string());
+    }
+    fn run_ends(&mut self) {
+        self.pb.inc(1);
+    }
+    fn more_runs(&mut self, n: u64) {
+        self.pb.inc_length(n);
+    }
+    fn note(&mut self, what: &str) {
+        self.pb.set_message(what.to_string());
+    }
+    fn row_done(&mut self, r: &Row) {
+        self.line(&format!(
+            "[{:>6.1} s] {} {}: Theta_IT+Theta_TS {:.2}, predict_error {:.1} %, T_R {:.3} s",
+            self.started.elapsed().as_secs_f64(),
+            r.scene,
+            r.accel_name(),
+            r.theta_rsa(),
+            r.predict_error * 100.0,
+            r.t_r
+        ));
+    }
+}

@@ -1,0 +1,326 @@
+//! Multiple run profiling end to end: `rayshoot profile -- COMMAND` on an
+//! external program (the probe example `c-examples/probe_grid.c`, built
+//! here with the system C compiler against this build's `librsa.so`),
+//! `rayshoot table` in every format at a small size, and the refusals of
+//! a replay whose program changed.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn rayshoot() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_rayshoot"));
+    for (k, _) in std::env::vars() {
+        if k.starts_with("RSA_") {
+            c.env_remove(k);
+        }
+    }
+    c
+}
+
+fn work() -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("profile");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn text(out: &Output) -> String {
+    format!(
+        "status {:?}\n--- stdout\n{}\n--- stderr\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+/// This profile's `librsa.so` (as `tests/c_examples.rs` finds it).
+fn lib_dir() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    if deps.join("librsa.so").is_file() {
+        return deps.to_path_buf();
+    }
+    deps.parent().unwrap().to_path_buf()
+}
+
+/// `probe_grid` built once, with a `librsa.so.0` beside it (rpath
+/// `$ORIGIN`), so that it runs under `rayshoot profile` without
+/// LD_LIBRARY_PATH.
+fn probe_grid() -> &'static PathBuf {
+    static BUILT: OnceLock<PathBuf> = OnceLock::new();
+    BUILT.get_or_init(|| {
+        let dir = work().join("bin");
+        std::fs::create_dir_all(&dir).unwrap();
+        let link = dir.join("librsa.so.0");
+        let _ = std::fs::remove_file(&link);
+        std::os::unix::fs::symlink(lib_dir().join("librsa.so"), &link).unwrap();
+        let exe = dir.join("probe_grid");
+        let out = Command::new("cc")
+            .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-I"])
+            .arg(root().join("include"))
+            .arg(root().join("c-examples/probe_grid.c"))
+            .arg("-o")
+            .arg(&exe)
+            .arg("-L")
+            .arg(lib_dir())
+            .args(["-lrsa", "-lm", "-Wl,-rpath,$ORIGIN"])
+            .output()
+            .expect("run the system C compiler cc");
+        assert!(
+            out.status.success(),
+            "probe_grid.c does not build:\n{}",
+            text(&out)
+        );
+        exe
+    })
+}
+
+/// An SPD scene written as NFF by `rayshoot spd`.
+fn nff(kind: &str, size: u32) -> PathBuf {
+    let p = work().join(format!("{kind}{size}.nff"));
+    if !p.exists() {
+        let out = rayshoot()
+            .args(["spd", kind, &size.to_string(), "-o"])
+            .arg(&p)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", text(&out));
+    }
+    p
+}
+
+#[test]
+fn the_probe_example_records_and_replays_the_same_image() {
+    let scene = nff("balls", 1);
+    let trace = work().join("probe-balls1.rsat");
+    let run = |mode: &str| {
+        let report = work().join(format!("probe-{mode}.json"));
+        let out = Command::new(probe_grid())
+            .arg(&scene)
+            .arg("24")
+            .env("RSA_MODE", mode)
+            .env("RSA_TRACE", &trace)
+            .env("RSA_REPORT", &report)
+            .env("RSA_K", "2")
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{mode}: {}", text(&out));
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        let checksum = stdout
+            .split("checksum ")
+            .nth(1)
+            .and_then(|s| s.split_whitespace().next())
+            .unwrap()
+            .to_string();
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+        (checksum, json)
+    };
+    let (c1, rec) = run("record");
+    let (c2, rep) = run("replay");
+    let (c3, ver) = run("verify");
+    assert_eq!(c1, c2, "the ideal RSA draws the same image");
+    assert_eq!(c1, c3);
+    assert_eq!(rec["n_rays"], rep["n_rays"]);
+    assert_eq!(rec["k"], 2);
+    assert!(rec["n_e"].as_u64().unwrap() > 1 && rec["n_g"] == 1);
+    assert!(rec["n_ts"].as_f64().unwrap() > 1.0);
+    assert_eq!(rep["n_e"], 0, "{rep:#}");
+    assert_eq!(rep["n_it_fail"], 0);
+    assert_eq!(rep["n_it_succ"], rep["n_hits"]);
+    assert_eq!(rep["diverged_at"], serde_json::Value::Null);
+    assert_eq!(ver["differences"], 0, "{ver:#}");
+    assert_eq!(ver["mode"], 3);
+}
+
+#[test]
+fn rayshoot_profile_measures_an_external_program() {
+    let scene = nff("balls", 1);
+    let json = work().join("profile.json");
+    let out = rayshoot()
+        .args(["profile", "--runs", "2", "--json"])
+        .arg(&json)
+        .arg("--")
+        .arg(probe_grid())
+        .arg(&scene)
+        .arg("32")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    for want in [
+        "accel        probe_grid",
+        "Sigma        N_G 1  N_E ",
+        "Delta        r_ITM ",
+        "Theta_A ",
+        "Theta_IT ",
+        "Theta_TS ",
+        "T_B ",
+        "T_R ",
+        "C_succ ",
+        "C_fail ",
+        "C_TS ",
+        "T_RSA_MIN ",
+        "(eq. 10)",
+        "(in-library clock",
+        "predict_error ",
+        "replay cost ",
+    ] {
+        assert!(stdout.contains(want), "no {want:?}:\n{}", text(&out));
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let p = &v[0];
+    for key in [
+        "c_succ",
+        "c_fail",
+        "c_ts",
+        "t_app",
+        "t_rsa_min",
+        "theta_a",
+        "theta_it",
+        "theta_ts",
+    ] {
+        assert!(p["solution"][key].is_number(), "{key}: {p:#}");
+    }
+    assert_eq!(p["runs"].as_array().unwrap().len(), 2 * 6);
+    assert!(p["check"]["predict_error"].is_number());
+}
+
+#[test]
+fn rayshoot_profile_stops_when_the_program_asks_other_queries_in_replay() {
+    let scene = nff("balls", 1);
+    // The same program, another image size when replaying: the testing
+    // procedure changed.
+    let script = format!(
+        "if [ \"$RSA_MODE\" = replay ]; then exec '{0}' '{1}' 20; else exec '{0}' '{1}' 24; fi",
+        probe_grid().display(),
+        scene.display()
+    );
+    let out = rayshoot()
+        .args(["profile", "--runs", "1", "--", "sh", "-c", &script])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("diverged at query "), "{}", text(&out));
+}
+
+#[test]
+fn rayshoot_profile_refuses_bad_arguments() {
+    let out = rayshoot()
+        .args(["profile", "--r-corr", "1,2", "--", "true"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let out = rayshoot().args(["profile", "--", "true"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("wrote no report"));
+}
+
+#[test]
+fn rayshoot_table_in_every_format() {
+    let dir = work().join("table");
+    std::fs::create_dir_all(&dir).unwrap();
+    let svg = dir.join("chart.svg");
+    let base = |fmt: &str, o: &Path| {
+        let out = rayshoot()
+            .args([
+                "table",
+                "--scenes",
+                "balls1,tetra1",
+                "--accel",
+                "kdtree,grid",
+                "--runs",
+                "1",
+                "--replays",
+                "1",
+                "--size",
+                "16",
+                "--no-replay-cost",
+                "--format",
+                fmt,
+                "--svg",
+            ])
+            .arg(&svg)
+            .arg("-o")
+            .arg(o)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{fmt}: {}", text(&out));
+        std::fs::read_to_string(o).unwrap()
+    };
+    let json = base("json", &dir.join("t.json"));
+    let rows: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for key in [
+        "scene",
+        "accel",
+        "n_obj",
+        "n_g",
+        "n_e",
+        "n_ee",
+        "n_er",
+        "r_itm",
+        "n_ts",
+        "n_ets",
+        "n_eets",
+        "theta_a",
+        "theta_it",
+        "theta_ts",
+        "t_b",
+        "t_r",
+        "t_rsa_min",
+        "t_app",
+        "c_succ",
+        "c_fail",
+        "c_ts",
+        "predict_error",
+        "theta_rsa_spread",
+        "t_r_spread",
+    ] {
+        assert!(rows[0].get(key).is_some(), "no {key} in {:#}", rows[0]);
+    }
+    assert_eq!(rows[0]["scene"], "balls1");
+    assert_eq!(rows[1]["accel"], "grid");
+    let md = base("md", &dir.join("t.md"));
+    assert!(md.contains("### Table 1 for `kdtree`"), "{md}");
+    assert!(md.contains("| Scene | N_OBJ | N_G | N_E | N_EE | N_ER | r_ITM | N_TS | N_ETS | N_EETS | Θ_A | Θ_IT | Θ_TS | T_B | T_R |"));
+    let csv = base("csv", &dir.join("t.csv"));
+    assert!(csv.starts_with("scene,accel,n_obj,"), "{csv}");
+    assert_eq!(csv.lines().count(), 5);
+    let tex = base("latex", &dir.join("t.tex"));
+    assert!(tex.contains("\\begin{tabular}"));
+    let chart = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        chart.contains("<svg") && chart.contains("tetra1"),
+        "{chart}"
+    );
+}
+
+/// The project's main job at full size: both default accels on the ten
+/// scenes, in under 10 minutes on 2 cores.
+#[test]
+#[ignore]
+fn rayshoot_table_full_size() {
+    let dir = work().join("full");
+    std::fs::create_dir_all(&dir).unwrap();
+    let t = std::time::Instant::now();
+    let out = rayshoot()
+        .args(["table", "--format", "json", "-o"])
+        .arg(dir.join("table.json"))
+        .arg("--svg")
+        .arg(dir.join("table.svg"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(t.elapsed().as_secs() < 600, "took {:?}", t.elapsed());
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("table.json")).unwrap()).unwrap();
+    assert_eq!(rows.as_array().unwrap().len(), 20);
+}
