@@ -617,7 +617,7 @@ struct TableArgs {
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     replays: u32,
     /// Repeat the replay triples of a round until they took this long (0: exactly --replays)
-    #[arg(long, value_name = "SECONDS", default_value_t = 0.8)]
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.5)]
     replay_seconds: f64,
     /// At least this many replay triples per round (the fastest of each kind is the round's)
     #[arg(long, value_name = "M", default_value_t = 2,
@@ -630,6 +630,10 @@ struct TableArgs {
     #[arg(long, value_name = "R", default_value_t = 4,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     repeats: u32,
+    /// At least this many runs of each of T_R, T_R(K), T_R(K2) per round (the fastest is the round's)
+    #[arg(long, value_name = "R", default_value_t = 2,
+          value_parser = clap::value_parser!(u32).range(1..=1000))]
+    repeats_min: u32,
     /// T_R as wall-clock time (default: the CPU time of the tracing thread)
     #[arg(long)]
     wall: bool,
@@ -742,6 +746,7 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
         replays_min: 1,
         repeat_seconds: 0.0,
         repeats: 1,
+        repeats_min: 1,
     };
     if let Some(p) = &a.json {
         check_writable(p)?;
@@ -817,6 +822,7 @@ fn table(a: TableArgs) -> Result<(), Fail> {
             replays_min: a.replays_min as usize,
             repeat_seconds: a.repeat_seconds,
             repeats: a.repeats as usize,
+            repeats_min: a.repeats_min as usize,
         },
         tracer: tracer::Options::with_size(a.size),
         cpu_time: !a.wall,
@@ -832,13 +838,14 @@ fn table(a: TableArgs) -> Result<(), Fail> {
     let rows = rows.map_err(|e| Fail::failure(e.message))?;
     let cmd = std::env::args().collect::<Vec<_>>().join(" ");
     let line = format!(
-        "`{cmd}`: {} scenes x {} RSAs, SPD procedure at {s} x {s} pixels on 1 thread, T_R as {}; record + {} rounds of T_R, T_R(K), T_R(K2) (each repeated for {} s, at most {} times) and {} to {} triples of T_R_MIN, T_R_MIN(K), T_R_MIN(K2) (for {} s), the fastest of each kind in a round, medians over rounds (K = {}, K2 = {}); {:.0} s; load average {} before, {} after",
+        "`{cmd}`: {} scenes x {} RSAs, SPD procedure at {s} x {s} pixels on 1 thread, T_R as {}; record + {} rounds of T_R, T_R(K), T_R(K2) (each run {} to {} times, for {} s) and {} to {} triples of T_R_MIN, T_R_MIN(K), T_R_MIN(K2) (for {} s), the fastest of each kind in a round, medians over rounds (K = {}, K2 = {}); {:.0} s; load average {} before, {} after",
         cfg.scenes.len(),
         cfg.accels.len(),
         if a.wall { "wall-clock time" } else { "CPU time of the tracing thread" },
         cfg.profile.rounds,
-        cfg.profile.repeat_seconds,
+        cfg.profile.repeats_min.min(cfg.profile.repeats),
         cfg.profile.repeats,
+        cfg.profile.repeat_seconds,
         cfg.profile.replays_min.min(cfg.profile.replays),
         cfg.profile.replays,
         cfg.profile.replay_seconds,

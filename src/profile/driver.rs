@@ -242,6 +242,11 @@ pub struct Config {
     /// to `repeats` times, until this many seconds of its block are spent.
     pub repeat_seconds: f64,
     pub repeats: usize,
+    /// At least this many runs of each of `T_R`, `T_R(K)`, `T_R(K2)` a
+    /// round (with `repeat_seconds`): on a shared machine a run is now and
+    /// then 20-50 % slower for the whole of it (a neighbour on the same
+    /// core), and only the fastest of two sees through that.
+    pub repeats_min: usize,
 }
 
 impl Default for Config {
@@ -256,6 +261,7 @@ impl Default for Config {
             replays_min: 1,
             repeat_seconds: 0.0,
             repeats: 1,
+            repeats_min: 1,
         }
     }
 }
@@ -268,7 +274,12 @@ impl Config {
         } else {
             self.replays.max(1)
         };
-        1 + (3 + 3 * triples) * self.rounds
+        let repeats = if self.repeat_seconds > 0.0 {
+            self.repeats_min.clamp(1, self.repeats.max(1))
+        } else {
+            1
+        };
+        1 + (3 * repeats + 3 * triples) * self.rounds
     }
 }
 
@@ -509,7 +520,9 @@ pub fn profile(
                             || cfg.replay_seconds <= 0.0
                             || elapsed < cfg.replay_seconds)
                 } else {
-                    triples < cfg.repeats.max(1) && elapsed < cfg.repeat_seconds
+                    triples < cfg.repeats.max(1)
+                        && cfg.repeat_seconds > 0.0
+                        && (triples < cfg.repeats_min || elapsed < cfg.repeat_seconds)
                 };
                 if !more {
                     break;
@@ -517,7 +530,7 @@ pub fn profile(
                 let announced = if block == 3 {
                     cfg.replay_seconds <= 0.0 || triples < cfg.replays_min.max(1)
                 } else {
-                    false
+                    cfg.repeat_seconds > 0.0 && triples < cfg.repeats_min.min(cfg.repeats)
                 };
                 if !announced {
                     progress.more(todo.len() as u64);
