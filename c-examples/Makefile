@@ -1,7 +1,7 @@
-# The C examples, built against the header in ../include and the librsa.so
-# that cargo built.
+# The C and C++ examples, built against the header in ../include and the
+# librsa.so that cargo built.
 #
-#   cargo build --release && make && make run ARGS=grid
+#   cargo build --release && make -C c-examples && make -C c-examples run ARGS=grid
 #   make LIBDIR=../target/debug            # against a debug build
 #
 # The programs and a librsa.so.0 link (the soname they record) go to
@@ -9,13 +9,23 @@
 # beside themselves ($ORIGIN), so they run without LD_LIBRARY_PATH.
 
 CC       ?= cc
-CFLAGS   ?= -std=c99 -Wall -Wextra -Werror -O2 -g
+CXX      ?= c++
+WARN     := -Wall -Wextra -Werror -pedantic
+CFLAGS   ?= -std=c99 $(WARN) -O2 -g
+CXXFLAGS ?= -std=c++17 $(WARN) -O2 -g
+# The SPD tracers compute their rays bit for bit as the Rust procedure
+# does: no fused multiply-add contraction.
+SPDFLAGS := -ffp-contract=off
 INCDIR   ?= ../include
 LIBDIR   ?= ../target/release
 BUILD    ?= $(LIBDIR)/c-examples
 ARGS     ?=
+LDLIBS   := -L$(LIBDIR) -lrsa -lm -Wl,-rpath,'$$ORIGIN'
 
-EXAMPLES := $(BUILD)/minimal $(BUILD)/probe_grid
+SPD_SRC  := spd/nff.c spd/prims.c spd/whitted.c spd/render.c spd/ppm.c spd/cli.c
+SPD_HDR  := $(wildcard spd/*.h)
+
+EXAMPLES := $(BUILD)/minimal $(BUILD)/probe_grid $(BUILD)/spdtrace
 
 .PHONY: all run clean
 
@@ -27,8 +37,11 @@ $(BUILD):
 $(BUILD)/librsa.so.0: $(LIBDIR)/librsa.so | $(BUILD)
 	ln -sf $(abspath $(LIBDIR))/librsa.so $@
 
+$(BUILD)/spdtrace: spdtrace.c $(SPD_SRC) $(SPD_HDR) $(INCDIR)/rsa.h $(LIBDIR)/librsa.so | $(BUILD)
+	$(CC) $(CFLAGS) $(SPDFLAGS) -pthread -I$(INCDIR) -o $@ spdtrace.c $(SPD_SRC) $(LDLIBS)
+
 $(BUILD)/%: %.c $(INCDIR)/rsa.h $(LIBDIR)/librsa.so | $(BUILD)
-	$(CC) $(CFLAGS) -I$(INCDIR) -o $@ $< -L$(LIBDIR) -lrsa -lm -Wl,-rpath,'$$ORIGIN'
+	$(CC) $(CFLAGS) -I$(INCDIR) -o $@ $< $(LDLIBS)
 
 run: all
 	$(BUILD)/minimal $(ARGS)
