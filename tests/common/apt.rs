@@ -81,6 +81,20 @@ pub fn ensure(tool: &str, package: &str) -> Result<(), String> {
     r
 }
 
+/// Makes `present()` true by installing `package` when it is not (for
+/// what is not a command, such as headers).
+pub fn ensure_files(present: fn() -> bool, package: &str) -> Result<(), String> {
+    if present() {
+        return Ok(());
+    }
+    install(package)?;
+    if present() {
+        Ok(())
+    } else {
+        Err(format!("still missing after installing {package}"))
+    }
+}
+
 /// Whether `test` can go on with `tool`. Without it: panics in CI (`CI`
 /// set), else prints `SKIPPED: ...` and returns false.
 pub fn require(test: &str, tool: &str, package: &str) -> bool {
