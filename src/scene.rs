@@ -134,6 +134,29 @@ impl Scene {
         Ok(id)
     }
 
+    /// As [`Scene::add_polygon`], but a polygon of zero area (collinear
+    /// vertices: the SPD's own teapot at size 1 has four) becomes a
+    /// placeholder that keeps its id and is never hit: the triangle of its
+    /// first three vertices, which the watertight test always misses (its
+    /// determinant is zero, as it is in Embree's test). For scene files,
+    /// whose object numbering must survive loading; the API's add
+    /// functions refuse such polygons. Returns the id and whether the
+    /// polygon was a placeholder.
+    pub fn add_polygon_or_placeholder(&mut self, xyz: &[[f32; 3]]) -> Result<(u32, bool)> {
+        match self.add_polygon(xyz) {
+            Ok(id) => Ok((id, false)),
+            Err(e) if e.message.contains("degenerate (zero area)") => {
+                let id = self.next_id(1)?;
+                let v = |i: usize| Vec3::from(xyz[i]);
+                self.prims.push(Primitive::Triangle(Triangle {
+                    v: [v(0), v(1), v(2)],
+                }));
+                Ok((id, true))
+            }
+            Err(e) => Err(e),
+        }
+    }
+
     /// Open cones as (base xyz, base radius, apex xyz, apex radius).
     pub fn add_cones(&mut self, cones: &[[f32; 8]]) -> Result<u32> {
         let first = self.next_id(cones.len())?;

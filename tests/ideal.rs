@@ -610,11 +610,18 @@ fn probe_abi_misuse_is_safe() {
             rsa_probe_report_json(p, std::ptr::null_mut(), 0, &mut need),
             rsa_status::RSA_ERR_INVALID_ARGUMENT
         );
+        // The report holds times that go on growing (T_R runs to now), so
+        // its length may change between the two calls: a caller grows the
+        // buffer and asks again, as with snprintf.
         let mut buf = vec![0 as std::os::raw::c_char; need];
-        assert_eq!(
-            rsa_probe_report_json(p, buf.as_mut_ptr(), need, std::ptr::null_mut()),
-            rsa_status::RSA_OK
-        );
+        let mut tries = 0;
+        while rsa_probe_report_json(p, buf.as_mut_ptr(), buf.len(), &mut need)
+            == rsa_status::RSA_ERR_INVALID_ARGUMENT
+        {
+            tries += 1;
+            assert!(tries < 10, "the needed size keeps growing: {need}");
+            buf = vec![0; need + 16];
+        }
         let json = std::ffi::CStr::from_ptr(buf.as_ptr()).to_string_lossy();
         assert!(json.contains("\"t_inside\""), "{json}");
         rsa_probe_free(p);

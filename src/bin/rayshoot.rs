@@ -11,6 +11,7 @@
 //! Errors print `rayshoot: <message>` on stderr and exit with 2 for bad
 //! usage, 1 for a failure.
 
+use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -260,16 +261,22 @@ fn trace(a: TraceArgs) -> Result<(), Fail> {
         epsilon: a.epsilon,
     };
     let run = tracer::render(&nff, &accel, &opts)?;
+    // A record run's trace is whole before anything is reported.
+    accel.close_trace()?;
     let out = accel.output();
+    let facts = accel.mode_facts();
+    // RSA_REPORT (or `report=`) as a C program gets it.
+    accel.write_report()?;
 
     if let Some(p) = &a.output {
         run.image.write_ppm(p)?;
     }
     if let Some(p) = &a.json {
-        let json = report_json(&name, &nff, &opts, &run, &out);
+        let json = report_json(&name, &nff, &opts, &run, &out, facts.clone());
         rsa::report::write_whole(p, json.as_bytes())?;
     }
-    let text = report_text(&name, &nff, &opts, &run, &out);
+    let mut text = report_text(&name, &nff, &opts, &run, &out);
+    text.push_str(&mode_text(&facts));
     let mut stdout = std::io::stdout().lock();
     stdout
         .write_all(text.as_bytes())
@@ -395,15 +402,40 @@ fn report_text(
     s
 }
 
+/// The facts of a record, replay or verify run, a line each (nothing in
+/// the normal mode).
+fn mode_text(facts: &serde_json::Map<String, serde_json::Value>) -> String {
+    let mut o = String::new();
+    for key in [
+        "trace",
+        "trace_accel",
+        "trace_queries",
+        "replay_answered",
+        "compared",
+        "differences",
+        "ties",
+        "unmatched",
+        "diverged_at",
+        "error",
+    ] {
+        if let Some(v) = facts.get(key) {
+            let _ = writeln!(o, "{key:<13}{v}");
+        }
+    }
+    o
+}
+
 fn report_json(
     name: &str,
     nff: &NffScene,
     opts: &tracer::Options,
     run: &tracer::Render,
     out: &Output,
+    facts: serde_json::Map<String, serde_json::Value>,
 ) -> String {
     let mut v = serde_json::to_value(out).unwrap_or(serde_json::Value::Null);
     if let serde_json::Value::Object(m) = &mut v {
+        m.extend(facts);
         m.insert("scene".into(), name.into());
         m.insert(
             "procedure".into(),

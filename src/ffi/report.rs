@@ -96,6 +96,8 @@ pub unsafe extern "C" fn rsa_report(accel: *mut rsa_accel, out: *mut rsa_output)
 /// (when not NULL) its length without the NUL. When it does not fit in
 /// `capacity` bytes nothing is written to `buf`, `*written` is the size
 /// needed (NUL included) and the status is RSA_ERR_INVALID_ARGUMENT.
+/// Outside an `rsa_tp_begin` / `rsa_tp_end` bracket T_R runs to now, so
+/// the length may grow between two calls: grow the buffer and call again.
 ///
 /// # Safety
 /// `accel` is NULL or an accel handle; `buf` is NULL or holds `capacity`
