@@ -1,0 +1,94 @@
+//! Devices: the per-thread error code, the error callback and the memory
+//! monitor. The configuration string is kept but has no effect: librsa
+//! builds and traverses on the caller's threads.
+
+use std::cell::Cell;
+use std::ffi::c_void;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+
+use thread_local::ThreadLocal;
+
+use crate::abi::*;
+use crate::boundary::{c_message, Tagged, DEAD, DEVICE_TAG};
+
+#[repr(C)]
+pub struct Device {
+    magic: AtomicU64,
+    errors: ThreadLocal<Cell<RTCError>>,
+    callback: Mutex<(RTCErrorFunction, usize)>,
+    memory: Mutex<(RTCMemoryMonitorFunction, usize)>,
+    pub config: String,
+}
+
+impl Tagged for Device {
+    const TAG: u64 = DEVICE_TAG;
+    const WHAT: &'static str = "device";
+    fn tag(&self) -> &AtomicU64 {
+        &self.magic
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        self.magic.store(DEAD, Ordering::Relaxed);
+    }
+}
+
+impl Device {
+    pub fn new(config: String) -> Device {
+        Device {
+            magic: AtomicU64::new(DEVICE_TAG),
+            errors: ThreadLocal::new(),
+            callback: Mutex::new((None, 0)),
+            memory: Mutex::new((None, 0)),
+            config,
+        }
+    }
+
+    /// Store the error for this thread (the first one stays until read)
+    /// and call the error callback; returns whether there was one.
+    pub fn error(&self, code: RTCError, msg: &str) -> bool {
+        let cell = self.errors.get_or_default();
+        if cell.get() == RTC_ERROR_NONE {
+            cell.set(code);
+        }
+        let (cb, user) = *self.callback.lock().unwrap_or_else(|e| e.into_inner());
+        match cb {
+            Some(f) => {
+                let text = c_message(msg);
+                // SAFETY: the application registered `f` with `user` for
+                // this device; Embree's contract is a NUL-terminated
+                // message valid during the call.
+                unsafe { f(user as *mut c_void, code, text.as_ptr()) };
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// `rtcGetDeviceError`: this thread's code, cleared.
+    pub fn take_error(&self) -> RTCError {
+        self.errors.get_or_default().replace(RTC_ERROR_NONE)
+    }
+
+    pub fn set_error_function(&self, f: RTCErrorFunction, user: *mut c_void) {
+        *self.callback.lock().unwrap_or_else(|e| e.into_inner()) = (f, user as usize);
+    }
+
+    pub fn set_memory_monitor(&self, f: RTCMemoryMonitorFunction, user: *mut c_void) {
+        *self.memory.lock().unwrap_or_else(|e| e.into_inner()) = (f, user as usize);
+    }
+
+    /// Tell the memory monitor about `bytes` allocated (negative: freed),
+    /// after the fact (`post` true). Its answer cannot cancel a build that
+    /// is done, so it is ignored.
+    pub fn memory_changed(&self, bytes: isize) {
+        let (f, user) = *self.memory.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(f) = f {
+            // SAFETY: the application registered `f` with `user` for this
+            // device.
+            let _ = unsafe { f(user as *mut c_void, bytes, true) };
+        }
+    }
+}

@@ -1,0 +1,317 @@
+//! Geometries: triangle and quad meshes with their index and vertex
+//! buffers (shared with the application or owned here), mask, user data
+//! and filter functions. Nothing is read from the buffers until the scene
+//! is committed, as in Embree.
+
+use std::ffi::c_void;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use crate::abi::*;
+use crate::boundary::{Fail, Res, Tagged, DEAD, GEOMETRY_TAG};
+use crate::device::Device;
+
+/// One buffer: where its items are and how they are laid out.
+pub struct Buffer {
+    /// First item (after the byte offset).
+    ptr: *const u8,
+    pub stride: usize,
+    pub count: usize,
+    pub format: RTCFormat,
+    /// The memory of a buffer from `rtcSetNewGeometryBuffer` (16-byte
+    /// words, so 16-byte aligned, with room to read a last FLOAT3 as 16
+    /// bytes as Embree allows).
+    _owned: Option<Box<[u128]>>,
+}
+
+// SAFETY: the buffer only holds an address; the application promises (the
+// Embree contract) that shared memory stays valid and is not written while
+// a commit reads it; owned memory is only written by the application
+// through the pointer it was given.
+unsafe impl Send for Buffer {}
+
+impl Buffer {
+    /// Read item `i` as `N` values of 4 bytes.
+    ///
+    /// # Safety
+    /// `i < count`, and the memory is valid as the Embree contract requires
+    /// (shared buffers alive and at least `offset + count * stride` long).
+    pub unsafe fn read<T: Copy, const N: usize>(&self, i: usize) -> [T; N] {
+        // SAFETY: the caller's contract; unaligned reads allow any offset.
+        unsafe { (self.ptr.add(i * self.stride) as *const [T; N]).read_unaligned() }
+    }
+
+    pub fn data(&self) -> *mut c_void {
+        self.ptr as *mut c_void
+    }
+}
+
+pub struct GeomState {
+    pub index: Option<Buffer>,
+    pub vertex: Option<Buffer>,
+    /// Vertex attribute buffers (only stored: `rtcInterpolate` is not
+    /// supported).
+    pub attributes: Vec<Option<Buffer>>,
+    pub mask: u32,
+    pub user: usize,
+    pub intersect_filter: RTCFilterFunctionN,
+    pub occluded_filter: RTCFilterFunctionN,
+    pub enabled: bool,
+    /// Bumped by every `rtcCommitGeometry` (and enable/disable): the scene
+    /// rebuilds when one of its geometries has a new version.
+    pub version: u64,
+}
+
+#[repr(C)]
+pub struct Geometry {
+    magic: AtomicU64,
+    pub device: Arc<Device>,
+    pub kind: RTCGeometryType,
+    state: Mutex<GeomState>,
+}
+
+impl Tagged for Geometry {
+    const TAG: u64 = GEOMETRY_TAG;
+    const WHAT: &'static str = "geometry";
+    fn tag(&self) -> &AtomicU64 {
+        &self.magic
+    }
+}
+
+impl Drop for Geometry {
+    fn drop(&mut self) {
+        self.magic.store(DEAD, Ordering::Relaxed);
+    }
+}
+
+pub fn kind_name(kind: RTCGeometryType) -> &'static str {
+    match kind {
+        RTC_GEOMETRY_TYPE_TRIANGLE => "RTC_GEOMETRY_TYPE_TRIANGLE",
+        RTC_GEOMETRY_TYPE_QUAD => "RTC_GEOMETRY_TYPE_QUAD",
+        2 => "RTC_GEOMETRY_TYPE_GRID",
+        8 => "RTC_GEOMETRY_TYPE_SUBDIVISION",
+        15..=58 => "a curve type",
+        60..=62 => "a point type",
+        120 => "RTC_GEOMETRY_TYPE_USER",
+        121 => "RTC_GEOMETRY_TYPE_INSTANCE",
+        _ => "an unknown type",
+    }
+}
+
+impl Geometry {
+    pub fn new(device: Arc<Device>, kind: RTCGeometryType) -> Res<Geometry> {
+        if kind != RTC_GEOMETRY_TYPE_TRIANGLE && kind != RTC_GEOMETRY_TYPE_QUAD {
+            return Err(Fail::operation(format!(
+                "geometry type {kind} ({}) is not supported by rsa_embree3 in swap mode \
+                 (only RTC_GEOMETRY_TYPE_TRIANGLE and RTC_GEOMETRY_TYPE_QUAD; \
+                 RSA_ACCEL=embree forwards everything to Embree)",
+                kind_name(kind)
+            ))
+            .on(&device));
+        }
+        Ok(Geometry {
+            magic: AtomicU64::new(GEOMETRY_TAG),
+            device,
+            kind,
+            state: Mutex::new(GeomState {
+                index: None,
+                vertex: None,
+                attributes: Vec::new(),
+                mask: u32::MAX,
+                user: 0,
+                intersect_filter: None,
+                occluded_filter: None,
+                enabled: true,
+                version: 0,
+            }),
+        })
+    }
+
+    pub fn state(&self) -> MutexGuard<'_, GeomState> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn fail(&self, f: Fail) -> Fail {
+        f.on(&self.device)
+    }
+
+    /// The format each buffer of this geometry must have.
+    fn check_format(
+        &self,
+        ty: RTCBufferType,
+        slot: u32,
+        format: RTCFormat,
+        stride: usize,
+    ) -> Res<()> {
+        let (want, name, min) = match ty {
+            RTC_BUFFER_TYPE_INDEX if self.kind == RTC_GEOMETRY_TYPE_TRIANGLE => {
+                (&[RTC_FORMAT_UINT3][..], "RTC_FORMAT_UINT3", 12)
+            }
+            RTC_BUFFER_TYPE_INDEX => (&[RTC_FORMAT_UINT4][..], "RTC_FORMAT_UINT4", 16),
+            RTC_BUFFER_TYPE_VERTEX => (&[RTC_FORMAT_FLOAT3][..], "RTC_FORMAT_FLOAT3", 12),
+            RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE => (
+                &[
+                    RTC_FORMAT_FLOAT,
+                    RTC_FORMAT_FLOAT2,
+                    RTC_FORMAT_FLOAT3,
+                    RTC_FORMAT_FLOAT4,
+                ][..],
+                "RTC_FORMAT_FLOAT..FLOAT4",
+                4,
+            ),
+            _ => {
+                return Err(self.fail(Fail::operation(format!(
+                    "buffer type {ty} is not supported by rsa_embree3 for {} in swap mode",
+                    kind_name(self.kind)
+                ))))
+            }
+        };
+        if ty == RTC_BUFFER_TYPE_VERTEX && slot != 0 {
+            return Err(self.fail(Fail::operation(format!(
+                "vertex buffer slot {slot}: motion blur (more than one time step) is not \
+                 supported by rsa_embree3 in swap mode"
+            ))));
+        }
+        if !want.contains(&format) {
+            return Err(self.fail(Fail::invalid(format!(
+                "buffer format {format:#x} for buffer type {ty} of {}: expected {name}",
+                kind_name(self.kind)
+            ))));
+        }
+        if stride < min || !stride.is_multiple_of(4) {
+            return Err(self.fail(Fail::invalid(format!(
+                "byte stride {stride} (at least {min}, a multiple of 4)"
+            ))));
+        }
+        Ok(())
+    }
+
+    fn put(&self, ty: RTCBufferType, slot: u32, buf: Buffer) {
+        let mut s = self.state();
+        match ty {
+            RTC_BUFFER_TYPE_INDEX => s.index = Some(buf),
+            RTC_BUFFER_TYPE_VERTEX => s.vertex = Some(buf),
+            _ => {
+                let slot = slot as usize;
+                if s.attributes.len() <= slot {
+                    s.attributes.resize_with(slot + 1, || None);
+                }
+                s.attributes[slot] = Some(buf);
+            }
+        }
+    }
+
+    /// `rtcSetNewGeometryBuffer`.
+    pub fn new_buffer(
+        &self,
+        ty: RTCBufferType,
+        slot: u32,
+        format: RTCFormat,
+        stride: usize,
+        count: usize,
+    ) -> Res<*mut c_void> {
+        self.check_format(ty, slot, format, stride)?;
+        let bytes = stride
+            .checked_mul(count)
+            .and_then(|b| b.checked_add(16))
+            .ok_or_else(|| self.fail(Fail::invalid(format!("{count} items of {stride} bytes"))))?;
+        let words = bytes.div_ceil(16);
+        let mut mem = Vec::new();
+        mem.try_reserve_exact(words)
+            .map_err(|_| self.fail(Fail::new(RTC_ERROR_OUT_OF_MEMORY, format!("{bytes} bytes"))))?;
+        mem.resize(words, 0u128);
+        let mut mem = mem.into_boxed_slice();
+        let ptr = mem.as_mut_ptr() as *const u8;
+        self.put(
+            ty,
+            slot,
+            Buffer {
+                ptr,
+                stride,
+                count,
+                format,
+                _owned: Some(mem),
+            },
+        );
+        Ok(ptr as *mut c_void)
+    }
+
+    /// `rtcSetSharedGeometryBuffer`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn shared_buffer(
+        &self,
+        ty: RTCBufferType,
+        slot: u32,
+        format: RTCFormat,
+        ptr: *const c_void,
+        offset: usize,
+        stride: usize,
+        count: usize,
+    ) -> Res<()> {
+        self.check_format(ty, slot, format, stride)?;
+        if ptr.is_null() {
+            return Err(self.fail(Fail::invalid("shared buffer pointer is NULL")));
+        }
+        if !offset.is_multiple_of(4) {
+            return Err(self.fail(Fail::invalid(format!(
+                "byte offset {offset} is not a multiple of 4"
+            ))));
+        }
+        let first = (ptr as *const u8).wrapping_add(offset);
+        self.put(
+            ty,
+            slot,
+            Buffer {
+                ptr: first,
+                stride,
+                count,
+                format,
+                _owned: None,
+            },
+        );
+        Ok(())
+    }
+
+    /// `rtcGetGeometryBufferData`.
+    pub fn buffer_data(&self, ty: RTCBufferType, slot: u32) -> Res<*mut c_void> {
+        let s = self.state();
+        let b = match ty {
+            RTC_BUFFER_TYPE_INDEX => s.index.as_ref(),
+            RTC_BUFFER_TYPE_VERTEX if slot == 0 => s.vertex.as_ref(),
+            RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE => {
+                s.attributes.get(slot as usize).and_then(|b| b.as_ref())
+            }
+            _ => None,
+        };
+        match b {
+            Some(b) => Ok(b.data()),
+            None => Err(self.fail(Fail::invalid(format!(
+                "no buffer of type {ty} in slot {slot}"
+            )))),
+        }
+    }
+
+    /// `rtcUpdateGeometryBuffer`: the buffer exists; its change is picked up
+    /// at the next commit of the geometry and the scene.
+    pub fn update_buffer(&self, ty: RTCBufferType, slot: u32) -> Res<()> {
+        self.buffer_data(ty, slot).map(|_| ())
+    }
+
+    pub fn commit(&self) -> Res<()> {
+        let mut s = self.state();
+        if s.index.is_none() || s.vertex.is_none() {
+            return Err(self.fail(Fail::operation(format!(
+                "{} needs an index buffer and a vertex buffer before it is committed",
+                kind_name(self.kind)
+            ))));
+        }
+        s.version += 1;
+        Ok(())
+    }
+
+    pub fn set_enabled(&self, on: bool) {
+        let mut s = self.state();
+        s.enabled = on;
+        s.version += 1;
+    }
+}

@@ -1,0 +1,33 @@
+//! `librsa_embree3.so`: the Embree 3 API over librsa, for programs written
+//! against Embree that are to be measured, and their accelerator swapped,
+//! without touching their code:
+//!
+//! ```text
+//! LD_PRELOAD=target/release/librsa_embree3.so RSA_ACCEL=kdtree triangle_geometry -o x.ppm
+//! ```
+//!
+//! - swap mode (`RSA_ACCEL` names a librsa accel, or is unset): devices,
+//!   scenes and triangle and quad geometries are this library's own; at
+//!   `rtcCommitScene` the scene becomes one librsa [`rsa::accel::Accel`],
+//!   built through the Rust API with the environment (modes, K, reports
+//!   as in librsa), which answers `rtcIntersect1`, `rtcOccluded1` and their
+//!   `1M` streams with Embree's hit semantics ([`query`]);
+//! - passthrough mode (`RSA_ACCEL=embree`): every call goes to the real
+//!   `libembree3.so.3`, the queries counted per thread ([`real`]).
+//!
+//! The exports are in [`exports`]; the ABI types, checked against the real
+//! header by `tests/layout.rs`, in [`abi`]; errors and handles in
+//! [`boundary`].
+
+// `!(a <= b)` is how this crate says "not ordered, or NaN", as in librsa.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod abi;
+pub mod boundary;
+pub mod device;
+pub mod exports;
+pub mod geometry;
+pub mod query;
+pub mod real;
+pub mod report;
+pub mod scene;

@@ -1,0 +1,204 @@
+//! `rtcIntersect1` / `rtcOccluded1` (and their `1M` streams) answered by
+//! librsa with Embree's semantics.
+//!
+//! The common case is one librsa query. When a ray mask or a filter
+//! function may reject a hit, the hits are visited front to back: the
+//! closest hit is found, and if its geometry's mask fails or a filter
+//! rejects it, the query goes on from just beyond it (`tmin = t`). Every
+//! such continuation is one more librsa query in the counts.
+
+use rsa::geometry::{Hit, Ray, Vec3};
+
+use crate::abi::*;
+use crate::scene::{Built, Part};
+
+/// Whether ray masks apply: `RSA_EMBREE_MASKS=ignore` ignores them (which
+/// makes Debian's Open3D, sending mask 0, usable).
+pub fn masks_apply() -> bool {
+    static APPLY: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *APPLY.get_or_init(|| std::env::var("RSA_EMBREE_MASKS").map_or(true, |v| v != "ignore"))
+}
+
+fn ray_of(r: &RTCRay) -> Ray {
+    Ray::new(
+        Vec3::new(r.org_x, r.org_y, r.org_z),
+        Vec3::new(r.dir_x, r.dir_y, r.dir_z),
+        r.tnear,
+        r.tfar,
+    )
+}
+
+/// Embree's hit record for librsa's hit `h`.
+fn embree_hit(b: &Built, h: &Hit, ctx: &RTCIntersectContext) -> RTCHit {
+    let r = b.refs[h.id as usize];
+    let (u, v) = match r.part {
+        Part::Triangle | Part::QuadFirst => (h.u, h.v),
+        // Triangle (v2, v3, v1): Embree's quad coordinates run from v2 back.
+        Part::QuadSecond => (1.0 - h.u, 1.0 - h.v),
+    };
+    RTCHit {
+        ng_x: h.normal.x,
+        ng_y: h.normal.y,
+        ng_z: h.normal.z,
+        // No negative zeros (Embree gives +0 on an edge).
+        u: u + 0.0,
+        v: v + 0.0,
+        prim_id: r.prim,
+        geom_id: r.geom,
+        inst_id: ctx.inst_id,
+    }
+}
+
+const DEFAULT_CONTEXT: RTCIntersectContext = RTCIntersectContext {
+    flags: 0,
+    filter: None,
+    inst_id: [RTC_INVALID_GEOMETRY_ID],
+};
+
+/// What the filter functions decide about one candidate hit; the ray's
+/// `tfar` holds the hit distance while they run, as in Embree.
+///
+/// # Safety
+/// `ray` is the application's ray of the query, `ctx` its context.
+unsafe fn accepted(
+    filter: RTCFilterFunctionN,
+    context_filter: RTCFilterFunctionN,
+    user: usize,
+    ctx: *mut RTCIntersectContext,
+    ray: *mut RTCRay,
+    hit: &mut RTCHit,
+    t: f32,
+) -> bool {
+    let mut valid: i32 = -1;
+    // SAFETY: the caller's contract.
+    let old = unsafe { (*ray).tfar };
+    unsafe { (*ray).tfar = t };
+    let args = RTCFilterFunctionNArguments {
+        valid: &mut valid,
+        geometry_user_ptr: user as *mut std::ffi::c_void,
+        context: ctx,
+        ray: ray.cast(),
+        hit: (hit as *mut RTCHit).cast(),
+        n: 1,
+    };
+    for f in [filter, context_filter].into_iter().flatten() {
+        if valid == 0 {
+            break;
+        }
+        // SAFETY: the application set `f` for this geometry or context;
+        // the arguments are valid for the call (N = 1).
+        unsafe { f(&args) };
+    }
+    if valid == 0 {
+        // SAFETY: as above.
+        unsafe { (*ray).tfar = old };
+    }
+    valid != 0
+}
+
+/// `rtcIntersect1` on a committed scene.
+///
+/// # Safety
+/// `rayhit` is a valid `RTCRayHit`; `ctx` NULL or a valid context.
+pub unsafe fn intersect1(b: &Built, ctx: *mut RTCIntersectContext, rayhit: *mut RTCRayHit) {
+    // SAFETY: the caller's contract.
+    let rh = unsafe { &mut *rayhit };
+    let c = if ctx.is_null() {
+        &DEFAULT_CONTEXT
+    } else {
+        // SAFETY: as above.
+        unsafe { &*ctx }
+    };
+    let Some(accel) = &b.accel else { return };
+    // Inactive rays (tnear > tfar, or NaN) are left alone.
+    if !(rh.ray.tnear <= rh.ray.tfar) {
+        return;
+    }
+    let mask = if masks_apply() { rh.ray.mask } else { u32::MAX };
+    if mask & b.mask_or == 0 {
+        return;
+    }
+    let context_filter = if b.context_filter { c.filter } else { None };
+    let mut ray = ray_of(&rh.ray);
+    let simple = mask & b.mask_and != 0 && !b.any_intersect_filter && context_filter.is_none();
+    loop {
+        let Ok(Some(h)) = accel.closest(&ray) else {
+            return;
+        };
+        let mut hit = embree_hit(b, &h, c);
+        if !simple {
+            let g = b.geoms[hit.geom_id as usize].expect("a hit geometry is in the snapshot");
+            let rejected = mask & g.mask == 0
+                || ((g.intersect_filter.is_some() || context_filter.is_some())
+                    // SAFETY: the ray and context of this query.
+                    && !unsafe {
+                        accepted(
+                            g.intersect_filter,
+                            context_filter,
+                            g.user,
+                            ctx,
+                            &mut rh.ray,
+                            &mut hit,
+                            h.t,
+                        )
+                    });
+            if rejected {
+                ray.tmin = h.t;
+                continue;
+            }
+        }
+        rh.ray.tfar = h.t;
+        rh.hit = hit;
+        return;
+    }
+}
+
+/// `rtcOccluded1` on a committed scene: `tfar` becomes -inf when blocked.
+///
+/// # Safety
+/// `ray` is a valid `RTCRay`; `ctx` NULL or a valid context.
+pub unsafe fn occluded1(b: &Built, ctx: *mut RTCIntersectContext, ray_p: *mut RTCRay) {
+    // SAFETY: the caller's contract.
+    let r = unsafe { &mut *ray_p };
+    let c = if ctx.is_null() {
+        &DEFAULT_CONTEXT
+    } else {
+        // SAFETY: as above.
+        unsafe { &*ctx }
+    };
+    let Some(accel) = &b.accel else { return };
+    if !(r.tnear <= r.tfar) {
+        return;
+    }
+    let mask = if masks_apply() { r.mask } else { u32::MAX };
+    if mask & b.mask_or == 0 {
+        return;
+    }
+    let context_filter = if b.context_filter { c.filter } else { None };
+    let mut ray = ray_of(r);
+    if mask & b.mask_and != 0 && !b.any_occluded_filter && context_filter.is_none() {
+        if let Ok(true) = accel.occluded(&ray) {
+            r.tfar = f32::NEG_INFINITY;
+        }
+        return;
+    }
+    // Any accepted hit blocks: visit them front to back.
+    loop {
+        let Ok(Some(h)) = accel.closest(&ray) else {
+            return;
+        };
+        let mut hit = embree_hit(b, &h, c);
+        let g = b.geoms[hit.geom_id as usize].expect("a hit geometry is in the snapshot");
+        let ok = mask & g.mask != 0
+            && (g.occluded_filter.is_none() && context_filter.is_none()
+                // SAFETY: the ray and context of this query.
+                || unsafe {
+                    accepted(g.occluded_filter, context_filter, g.user, ctx, r, &mut hit, h.t)
+                });
+        if ok {
+            r.tfar = f32::NEG_INFINITY;
+            return;
+        }
+        ray.tmin = h.t;
+    }
+}

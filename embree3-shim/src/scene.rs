@@ -1,0 +1,332 @@
+//! Scenes: the attached geometries by id, and what `rtcCommitScene` makes
+//! of them: one librsa [`Accel`] (built through the Rust API with the
+//! environment, so `RSA_ACCEL`, `RSA_MODE`, `RSA_REPORT` ... apply) over
+//! the triangles of every enabled geometry, quads cut into two triangles,
+//! and the table from librsa's ids back to Embree's geomID and primID.
+
+use std::sync::atomic::{AtomicPtr, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use rsa::accel::Accel;
+use rsa::geometry::triangle::Triangle;
+use rsa::geometry::{Aabb, Vec3};
+use rsa::scene::Scene as RsaScene;
+
+use crate::abi::*;
+use crate::boundary::{Fail, Res, Tagged, DEAD, SCENE_TAG};
+use crate::device::Device;
+use crate::geometry::Geometry;
+use crate::report;
+
+/// Which part of an Embree primitive a librsa triangle is.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Part {
+    Triangle,
+    /// Triangle (v0, v1, v3) of a quad.
+    QuadFirst,
+    /// Triangle (v2, v3, v1) of a quad.
+    QuadSecond,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct PrimRef {
+    pub geom: u32,
+    pub prim: u32,
+    pub part: Part,
+}
+
+/// What a query needs of a geometry, as it was at the scene's commit.
+#[derive(Clone, Copy)]
+pub struct GeomSnap {
+    pub mask: u32,
+    pub user: usize,
+    pub intersect_filter: RTCFilterFunctionN,
+    pub occluded_filter: RTCFilterFunctionN,
+}
+
+/// A committed scene.
+pub struct Built {
+    /// None for a scene without a triangle.
+    pub accel: Option<Arc<Accel>>,
+    report_key: u64,
+    pub refs: Vec<PrimRef>,
+    pub geoms: Vec<Option<GeomSnap>>,
+    /// AND and OR of the masks of the geometries with triangles.
+    pub mask_and: u32,
+    pub mask_or: u32,
+    pub any_intersect_filter: bool,
+    pub any_occluded_filter: bool,
+    pub context_filter: bool,
+    pub bounds: Aabb,
+    versions: Vec<(u32, u64)>,
+    flags: RTCSceneFlags,
+    memory: isize,
+}
+
+impl Drop for Built {
+    fn drop(&mut self) {
+        // The trace is closed and the report written when the build goes
+        // (a rebuild or the release of the scene); at exit for the rest.
+        report::finish(self.report_key);
+    }
+}
+
+pub struct SceneState {
+    pub geoms: Vec<Option<Arc<Geometry>>>,
+    pub flags: RTCSceneFlags,
+    /// Attach or detach since the last commit.
+    pub changed: bool,
+    pub progress: (RTCProgressMonitorFunction, usize),
+}
+
+#[repr(C)]
+pub struct Scene {
+    magic: AtomicU64,
+    pub device: Arc<Device>,
+    state: Mutex<SceneState>,
+    /// The committed scene; replaced only by a commit, which Embree's
+    /// contract forbids while queries run on the scene.
+    built: AtomicPtr<Built>,
+}
+
+impl Tagged for Scene {
+    const TAG: u64 = SCENE_TAG;
+    const WHAT: &'static str = "scene";
+    fn tag(&self) -> &AtomicU64 {
+        &self.magic
+    }
+}
+
+impl Drop for Scene {
+    fn drop(&mut self) {
+        self.magic.store(DEAD, Ordering::Relaxed);
+        let old = self.built.swap(std::ptr::null_mut(), Ordering::AcqRel);
+        if !old.is_null() {
+            // SAFETY: `built` only ever holds pointers from Box::into_raw,
+            // and the last reference to the scene is going: no query runs.
+            let b = unsafe { Box::from_raw(old) };
+            self.device.memory_changed(-b.memory);
+        }
+    }
+}
+
+impl Scene {
+    pub fn new(device: Arc<Device>) -> Scene {
+        Scene {
+            magic: AtomicU64::new(SCENE_TAG),
+            device,
+            state: Mutex::new(SceneState {
+                geoms: Vec::new(),
+                flags: 0,
+                changed: true,
+                progress: (None, 0),
+            }),
+            built: AtomicPtr::new(std::ptr::null_mut()),
+        }
+    }
+
+    pub fn state(&self) -> MutexGuard<'_, SceneState> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The committed scene, for a query.
+    pub fn built(&self) -> Res<&Built> {
+        let p = self.built.load(Ordering::Acquire);
+        if p.is_null() {
+            return Err(Fail::operation("scene not committed").on(&self.device));
+        }
+        // SAFETY: a non-null `built` is a live Box, replaced only by a
+        // commit, which may not run concurrently with queries (Embree's
+        // contract for rtcCommitScene), so it outlives this query.
+        Ok(unsafe { &*p })
+    }
+
+    pub fn attach(&self, g: Arc<Geometry>, id: Option<u32>) -> Res<u32> {
+        if !Arc::ptr_eq(&g.device, &self.device) {
+            return Err(
+                Fail::invalid("geometry and scene belong to different devices").on(&self.device),
+            );
+        }
+        let mut s = self.state();
+        let id = match id {
+            Some(id) if id == RTC_INVALID_GEOMETRY_ID => {
+                return Err(Fail::invalid("invalid geometry ID").on(&self.device))
+            }
+            Some(id) => {
+                if s.geoms.get(id as usize).is_some_and(|x| x.is_some()) {
+                    return Err(
+                        Fail::invalid(format!("geometry ID {id} already in use")).on(&self.device)
+                    );
+                }
+                id as usize
+            }
+            None => s
+                .geoms
+                .iter()
+                .position(|x| x.is_none())
+                .unwrap_or(s.geoms.len()),
+        };
+        if s.geoms.len() <= id {
+            s.geoms.resize_with(id + 1, || None);
+        }
+        s.geoms[id] = Some(g);
+        s.changed = true;
+        Ok(id as u32)
+    }
+
+    pub fn detach(&self, id: u32) -> Res<()> {
+        let mut s = self.state();
+        match s.geoms.get_mut(id as usize) {
+            Some(slot @ Some(_)) => {
+                *slot = None;
+                s.changed = true;
+                Ok(())
+            }
+            _ => Err(Fail::invalid(format!("invalid geometry ID {id}")).on(&self.device)),
+        }
+    }
+
+    pub fn geometry(&self, id: u32) -> Option<Arc<Geometry>> {
+        self.state().geoms.get(id as usize).cloned().flatten()
+    }
+
+    /// `rtcCommitScene`: rebuild when a geometry was attached, detached or
+    /// committed (or the flags changed) since the last commit.
+    pub fn commit(&self) -> Res<()> {
+        let mut s = self.state();
+        let versions: Vec<(u32, u64)> = s
+            .geoms
+            .iter()
+            .enumerate()
+            .filter_map(|(i, g)| g.as_ref().map(|g| (i as u32, g.state().version)))
+            .collect();
+        let old = self.built.load(Ordering::Acquire);
+        if !old.is_null() && !s.changed {
+            // SAFETY: as in `built`; the state lock serialises commits.
+            let b = unsafe { &*old };
+            if b.versions == versions && b.flags == s.flags {
+                return Ok(());
+            }
+        }
+        if let (Some(f), user) = s.progress {
+            // SAFETY: the application registered `f` with `user`.
+            let _ = unsafe { f(user as *mut std::ffi::c_void, 0.0) };
+        }
+        let built = self.build(&s, versions)?;
+        self.device.memory_changed(built.memory);
+        let new = Box::into_raw(Box::new(built));
+        let old = self.built.swap(new, Ordering::AcqRel);
+        if !old.is_null() {
+            // SAFETY: from Box::into_raw; no query runs during a commit.
+            let b = unsafe { Box::from_raw(old) };
+            self.device.memory_changed(-b.memory);
+        }
+        s.changed = false;
+        if let (Some(f), user) = s.progress {
+            // SAFETY: as above.
+            let _ = unsafe { f(user as *mut std::ffi::c_void, 1.0) };
+        }
+        Ok(())
+    }
+
+    fn build(&self, s: &SceneState, versions: Vec<(u32, u64)>) -> Res<Built> {
+        let mut scene = RsaScene::new();
+        let mut refs = Vec::new();
+        let mut geoms = vec![None; s.geoms.len()];
+        let (mut mask_and, mut mask_or) = (u32::MAX, 0u32);
+        let (mut any_if, mut any_of) = (false, false);
+        for (gid, g) in s.geoms.iter().enumerate() {
+            let Some(g) = g else { continue };
+            let st = g.state();
+            if !st.enabled {
+                continue;
+            }
+            let (Some(index), Some(vertex)) = (&st.index, &st.vertex) else {
+                continue;
+            };
+            let mut xyz: Vec<[f32; 3]> = Vec::with_capacity(vertex.count);
+            for i in 0..vertex.count {
+                // SAFETY: i < count; the application keeps shared buffers
+                // valid while a commit reads them (Embree's contract).
+                xyz.push(unsafe { vertex.read::<f32, 3>(i) });
+            }
+            let mut tris: Vec<[u32; 3]> = Vec::new();
+            let mut push = |t: [u32; 3], prim: usize, part: Part, refs: &mut Vec<PrimRef>| {
+                // Embree skips primitives with an index out of range or a
+                // vertex that is not finite; zero-area triangles can never
+                // be hit, and librsa refuses them.
+                if t.iter().any(|&i| i as usize >= xyz.len()) {
+                    return;
+                }
+                let v = t.map(|i| Vec3::from(xyz[i as usize]));
+                if !v.iter().all(|p| p.is_finite()) || (Triangle { v }).is_degenerate() {
+                    return;
+                }
+                tris.push(t);
+                refs.push(PrimRef {
+                    geom: gid as u32,
+                    prim: prim as u32,
+                    part,
+                });
+            };
+            let start = refs.len();
+            for p in 0..index.count {
+                if g.kind == RTC_GEOMETRY_TYPE_QUAD {
+                    // SAFETY: p < count, as above.
+                    let q: [u32; 4] = unsafe { index.read::<u32, 4>(p) };
+                    push([q[0], q[1], q[3]], p, Part::QuadFirst, &mut refs);
+                    push([q[2], q[3], q[1]], p, Part::QuadSecond, &mut refs);
+                } else {
+                    // SAFETY: p < count, as above.
+                    let t: [u32; 3] = unsafe { index.read::<u32, 3>(p) };
+                    push(t, p, Part::Triangle, &mut refs);
+                }
+            }
+            if refs.len() > start {
+                scene
+                    .add_triangles(&xyz, &tris)
+                    .map_err(|e| Fail::invalid(e.message).on(&self.device))?;
+                mask_and &= st.mask;
+                mask_or |= st.mask;
+            }
+            any_if |= st.intersect_filter.is_some();
+            any_of |= st.occluded_filter.is_some();
+            geoms[gid] = Some(GeomSnap {
+                mask: st.mask,
+                user: st.user,
+                intersect_filter: st.intersect_filter,
+                occluded_filter: st.occluded_filter,
+            });
+        }
+        let bounds = scene.bounds();
+        let (accel, key, memory) = if scene.is_empty() {
+            (None, 0, 0)
+        } else {
+            let a = Accel::build(&scene, None).map_err(|e| {
+                Fail::new(
+                    RTC_ERROR_INVALID_OPERATION,
+                    format!("librsa could not build the scene: {}", e.message),
+                )
+                .on(&self.device)
+            })?;
+            let memory = a.memory_bytes().unwrap_or(0) + refs.len() * 48;
+            let a = Arc::new(a);
+            (Some(a.clone()), report::register(a), memory as isize)
+        };
+        Ok(Built {
+            accel,
+            report_key: key,
+            refs,
+            geoms,
+            mask_and,
+            mask_or,
+            any_intersect_filter: any_if,
+            any_occluded_filter: any_of,
+            context_filter: s.flags & RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION != 0,
+            bounds,
+            versions,
+            flags: s.flags,
+            memory,
+        })
+    }
+}

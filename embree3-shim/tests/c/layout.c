@@ -1,0 +1,42 @@
+/* The layouts of src/abi.rs against the real header: compiled (never
+ * run) by tests/layout.rs. */
+#include <embree3/rtcore.h>
+#include <stddef.h>
+
+#define SAME(a, b) _Static_assert((a) == (b), #a " == " #b)
+SAME(sizeof(struct RTCRay), 48);
+SAME(_Alignof(struct RTCRay), 16);
+SAME(offsetof(struct RTCRay, tnear), 12);
+SAME(offsetof(struct RTCRay, time), 28);
+SAME(offsetof(struct RTCRay, tfar), 32);
+SAME(offsetof(struct RTCRay, mask), 36);
+SAME(offsetof(struct RTCRay, flags), 44);
+SAME(sizeof(struct RTCHit), 32);
+SAME(_Alignof(struct RTCHit), 16);
+SAME(offsetof(struct RTCHit, u), 12);
+SAME(offsetof(struct RTCHit, primID), 20);
+SAME(offsetof(struct RTCHit, geomID), 24);
+SAME(offsetof(struct RTCHit, instID), 28);
+SAME(sizeof(struct RTCRayHit), 80);
+SAME(offsetof(struct RTCRayHit, hit), 48);
+SAME(sizeof(struct RTCBounds), 32);
+SAME(sizeof(struct RTCIntersectContext), 24);
+SAME(offsetof(struct RTCIntersectContext, filter), 8);
+SAME(offsetof(struct RTCIntersectContext, instID), 16);
+SAME(sizeof(struct RTCFilterFunctionNArguments), 48);
+SAME(offsetof(struct RTCFilterFunctionNArguments, N), 40);
+SAME(sizeof(enum RTCError), 4);
+SAME(RTC_ERROR_INVALID_OPERATION, 3);
+SAME(RTC_GEOMETRY_TYPE_QUAD, 1);
+SAME(RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE, 2);
+SAME(RTC_FORMAT_UINT3, 0x5003);
+SAME(RTC_FORMAT_UINT4, 0x5004);
+SAME(RTC_FORMAT_FLOAT, 0x9001);
+SAME(RTC_FORMAT_FLOAT3, 0x9003);
+SAME(RTC_FORMAT_FLOAT4, 0x9004);
+SAME(RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION, 8);
+SAME(RTC_INVALID_GEOMETRY_ID, 0xffffffffu);
+SAME(RTC_MAX_INSTANCE_LEVEL_COUNT, 1);
+SAME(RTC_DEVICE_PROPERTY_RAY_MASK_SUPPORTED, 64);
+SAME(RTC_DEVICE_PROPERTY_QUAD_GEOMETRY_SUPPORTED, 97);
+SAME(RTC_DEVICE_PROPERTY_TASKING_SYSTEM, 128);
