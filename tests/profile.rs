@@ -220,6 +220,12 @@ fn rayshoot_profile_refuses_bad_arguments() {
     let out = rayshoot().args(["profile", "--", "true"]).output().unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     assert!(String::from_utf8_lossy(&out.stderr).contains("wrote no report"));
+    let out = rayshoot()
+        .args(["profile", "--preload", "/nonexistent/lib.so", "--", "true"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--preload /nonexistent/lib.so"));
 }
 
 #[test]
@@ -323,4 +329,50 @@ fn rayshoot_table_full_size() {
     let rows: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("table.json")).unwrap()).unwrap();
     assert_eq!(rows.as_array().unwrap().len(), 20);
+}
+
+/// `--preload embree3`: an unmodified Embree program (the embree-tools
+/// tutorial `triangle_geometry`) profiled through the Embree 3 shim.
+#[test]
+fn rayshoot_profile_preloads_the_embree_shim_into_an_embree_program() {
+    let shim = Path::new(env!("CARGO_BIN_EXE_rayshoot"))
+        .parent()
+        .unwrap()
+        .join("librsa_embree3.so");
+    let tutorial = Path::new("/usr/bin/triangle_geometry");
+    if !shim.is_file() || !tutorial.is_file() {
+        println!(
+            "SKIPPED: needs {} (cargo build -p rsa_embree3) and {} (embree-tools)",
+            shim.display(),
+            tutorial.display()
+        );
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI builds the shim and installs embree-tools"
+        );
+        return;
+    }
+    let image = work().join("preload.ppm");
+    let out = rayshoot()
+        .args([
+            "profile",
+            "--preload",
+            "embree3",
+            "--accel",
+            "bvh",
+            "--runs",
+            "1",
+            "--keyed",
+            "--",
+        ])
+        .arg(tutorial)
+        .args(["--size", "64", "64", "-o"])
+        .arg(&image)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    for want in ["accel        bvh", "N_rays ", "Theta_IT ", "predict_error"] {
+        assert!(stdout.contains(want), "no {want:?} in:\n{stdout}");
+    }
 }

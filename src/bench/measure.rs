@@ -23,7 +23,7 @@ use crate::scene::Scene;
 use super::check::{self, Answer, Check};
 use super::rays::RayList;
 use super::shoot::Target;
-use super::timing::{interleave, ratios, seconds, Spread};
+use super::timing::{interleave, ratios, timed, Spread};
 
 /// The label of the straight Embree row.
 pub const DIRECT: &str = "embree (direct)";
@@ -100,8 +100,14 @@ pub struct Plan {
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct Samples {
     pub build: Vec<f64>,
+    /// The shooting thread's CPU time: what another process does on the
+    /// shared machine only counts when it slows the thread down, not when
+    /// it takes the core away.
     pub count_off: Vec<f64>,
     pub count_on: Vec<f64>,
+    /// Wall-clock time of the same runs as `count_off`, for the ratio
+    /// with the two-thread runs, which only wall-clock time can measure.
+    pub count_off_wall: Vec<f64>,
     pub two_threads: Vec<f64>,
 }
 
@@ -360,17 +366,20 @@ pub fn measure(
         for k in super::timing::order(runs.len(), round) {
             let (i, run) = runs[k];
             let s = &mut slots[i];
-            let (t, hits) = match run {
-                Run::Off => seconds(|| s.off.as_ref().map_or(0, |t| t.shoot(&list.queries))),
-                Run::On => seconds(|| s.on.as_ref().map_or(0, |t| t.shoot(&list.queries))),
-                Run::Two => seconds(|| s.off.as_ref().map_or(0, |t| t.shoot_parallel(&halves))),
+            let ((t, cpu), hits) = match run {
+                Run::Off => timed(|| s.off.as_ref().map_or(0, |t| t.shoot(&list.queries))),
+                Run::On => timed(|| s.on.as_ref().map_or(0, |t| t.shoot(&list.queries))),
+                Run::Two => timed(|| s.off.as_ref().map_or(0, |t| t.shoot_parallel(&halves))),
             };
             if s.hits.is_some_and(|h| h != hits) {
                 s.unstable += 1;
             }
             match run {
-                Run::Off => s.samples.count_off.push(t),
-                Run::On => s.samples.count_on.push(t),
+                Run::Off => {
+                    s.samples.count_off.push(cpu);
+                    s.samples.count_off_wall.push(t);
+                }
+                Run::On => s.samples.count_on.push(cpu),
                 Run::Two => s.samples.two_threads.push(t),
             }
         }
@@ -408,7 +417,7 @@ pub fn measure(
                 vs_embree: Spread::of(&ratios(&s.samples.count_off, &ref_off)),
                 build_vs_embree: Spread::of(&ratios(&s.samples.build, &ref_build)),
                 counting_ratio: Spread::of(&ratios(&s.samples.count_on, &s.samples.count_off)),
-                two_threads: Spread::of(&ratios(&s.samples.count_off, &s.samples.two_threads)),
+                two_threads: Spread::of(&ratios(&s.samples.count_off_wall, &s.samples.two_threads)),
                 memory_bytes: memory,
                 bytes_per_prim: memory.map(|m| m as f64 / n_obj.max(1) as f64),
                 check: s.check,

@@ -62,9 +62,9 @@ pub fn render(rep: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "columns: T_B build ms; T_RSA ms to shoot the whole list (closest for eye/secondary, occluded for shadow), counting off; \
-         xEmbree = T_RSA / Embree's T_RSA; build xE = T_B / Embree's T_B; on/off = T_RSA counting on / off; \
-         2T/1T = throughput from 2 threads at once / 1 thread; B/prim = memory_bytes() / N_OBJ"
+        "columns: T_B build ms; T_RSA ms to shoot the whole list (closest for eye/secondary, occluded for shadow), counting off, \
+         as the shooting thread's CPU time; xEmbree = T_RSA / Embree's T_RSA; build xE = T_B / Embree's T_B; on/off = T_RSA counting on / off; \
+         2T/1T = throughput from 2 threads at once / 1 thread, in wall-clock time; B/prim = memory_bytes() / N_OBJ"
     );
     let _ = writeln!(
         s,

@@ -82,6 +82,17 @@ pub fn seconds<R>(f: impl FnOnce() -> R) -> (f64, R) {
     (start.elapsed().as_secs_f64(), r)
 }
 
+/// Wall-clock seconds and the calling thread's CPU seconds taken by `f`,
+/// and what it returned.
+#[inline(never)]
+pub fn timed<R>(f: impl FnOnce() -> R) -> ((f64, f64), R) {
+    let cpu = cpu_time::ThreadTime::now();
+    let start = Instant::now();
+    let r = std::hint::black_box(f());
+    let wall = start.elapsed().as_secs_f64();
+    ((wall, cpu.elapsed().as_secs_f64()), r)
+}
+
 /// The order in which `n` things are run in round `round`: 0..n rotated
 /// left by `round`, so that each goes first in turn.
 pub fn order(n: usize, round: usize) -> impl Iterator<Item = usize> {

@@ -285,6 +285,33 @@ fn trace(a: TraceArgs) -> Result<(), Fail> {
     Ok(())
 }
 
+/// The library `--preload` names: `embree3` is the Embree 3 shim built
+/// beside this executable (`cargo build --release -p rsa_embree3`).
+fn preload_library(name: &str) -> Result<PathBuf, Fail> {
+    let path = if name == "embree3" {
+        std::env::current_exe()
+            .ok()
+            .and_then(|e| e.parent().map(|d| d.join("librsa_embree3.so")))
+            .unwrap_or_else(|| PathBuf::from("librsa_embree3.so"))
+    } else {
+        PathBuf::from(name)
+    };
+    if !path.is_file() {
+        return Err(Fail::usage(format!(
+            "--preload {name}: there is no '{}'{}",
+            path.display(),
+            if name == "embree3" {
+                " (build it with `cargo build --release -p rsa_embree3`)"
+            } else {
+                ""
+            }
+        )));
+    }
+    // The dynamic loader wants an absolute path once the program changes
+    // its directory.
+    Ok(std::fs::canonicalize(&path).unwrap_or(path))
+}
+
 /// Fails early, before a long run, when `path` cannot be created because
 /// its folder does not exist.
 fn check_writable(path: &Path) -> Result<(), Fail> {
@@ -588,6 +615,9 @@ struct ProfileArgs {
     #[arg(long, value_name = "M", default_value_t = 1,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     replays: u32,
+    /// Preload a library into the program: `embree3` (librsa_embree3.so beside this rayshoot, which answers an unmodified Embree 3 program with librsa) or a path
+    #[arg(long, value_name = "embree3|LIB.so")]
+    preload: Option<String>,
     /// Replay by the queries' fingerprints (RSA_REPLAY=keyed), for multithreaded programs
     #[arg(long)]
     keyed: bool,
@@ -790,6 +820,7 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
     let dir = WorkDir::new(a.keep.as_deref(), "profile")?;
     let mut runner = CommandRunner::new(&a.command, &dir.path)?;
     runner.keyed = a.keyed;
+    runner.preload = a.preload.as_deref().map(preload_library).transpose()?;
     runner.cpu_time = !a.wall;
     let what = a.command.join(" ");
     let mut bar = text::Bar::new((cfg.runs() * accels.len()) as u64);

@@ -29,6 +29,9 @@ pub struct CommandRunner {
     /// T_R as the program's CPU time (`t_r_cpu` of its report: the
     /// process's, all threads) instead of wall-clock time.
     pub cpu_time: bool,
+    /// A library put first in `LD_PRELOAD` for every run (the Embree 3
+    /// shim, so that an unmodified Embree program is answered by librsa).
+    pub preload: Option<PathBuf>,
     runs: usize,
 }
 
@@ -63,6 +66,7 @@ impl CommandRunner {
             dir: dir.to_path_buf(),
             keyed: false,
             cpu_time: true,
+            preload: None,
             runs: 0,
         })
     }
@@ -111,6 +115,14 @@ impl Runner for CommandRunner {
         }
         if !accel.is_empty() {
             cmd.env("RSA_ACCEL", accel);
+        }
+        if let Some(lib) = &self.preload {
+            let mut v = lib.as_os_str().to_os_string();
+            if let Some(old) = std::env::var_os("LD_PRELOAD").filter(|o| !o.is_empty()) {
+                v.push(" ");
+                v.push(old);
+            }
+            cmd.env("LD_PRELOAD", v);
         }
         let status = cmd.status().map_err(|e| {
             Error::new(Status::ErrIo, format!("cannot run '{}': {e}", self.program))
