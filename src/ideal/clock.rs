@@ -26,6 +26,7 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering::Relaxed};
 use std::sync::OnceLock;
 
+use crossbeam_utils::CachePadded;
 use thread_local::ThreadLocal;
 
 /// One call in `RATE` is timed by default: every call
@@ -139,7 +140,8 @@ struct Slot {
 /// reported.
 #[derive(Default)]
 pub struct InsideClock {
-    slots: ThreadLocal<Slot>,
+    /// Padded to cache lines of their own, as the counters' slots are.
+    slots: ThreadLocal<CachePadded<Slot>>,
 }
 
 /// The start of a timed call, or `None` for a call not drawn.

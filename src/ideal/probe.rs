@@ -19,6 +19,7 @@ use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 use std::sync::Mutex;
 use std::time::Instant;
 
+use crossbeam_utils::CachePadded;
 use serde_json::{Map, Value};
 use thread_local::ThreadLocal;
 
@@ -80,7 +81,8 @@ pub struct Probe {
     report_path: Option<String>,
     counters: ThreadCounters,
     inside: InsideClock,
-    current: ThreadLocal<RefCell<Current>>,
+    /// One per thread, each on cache lines of its own.
+    current: ThreadLocal<CachePadded<RefCell<Current>>>,
     sigma: Mutex<Sigma>,
     t_b: Mutex<f64>,
     n_obj: AtomicU64,
@@ -161,7 +163,8 @@ impl Probe {
     }
 
     fn current(&self) -> &RefCell<Current> {
-        self.current.get_or(|| RefCell::new(Current::default()))
+        self.current
+            .get_or(|| CachePadded::new(RefCell::new(Current::default())))
     }
 
     /// Sigma of the application's data structure.

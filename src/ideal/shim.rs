@@ -23,6 +23,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::Relaxed};
 use std::sync::Mutex;
 
+use crossbeam_utils::CachePadded;
 use serde_json::{json, Map, Value};
 use thread_local::ThreadLocal;
 
@@ -89,7 +90,8 @@ fn id_json(id: u32) -> Value {
 pub struct Recorder {
     path: PathBuf,
     writer: Mutex<Option<TraceWriter>>,
-    buffers: ThreadLocal<Mutex<Vec<Entry>>>,
+    /// One per thread, each on cache lines of its own.
+    buffers: ThreadLocal<CachePadded<Mutex<Vec<Entry>>>>,
     recorded: AtomicU64,
     closed: AtomicBool,
     /// Queries asked after the trace was closed (not recorded).
@@ -157,7 +159,7 @@ impl Recorder {
         };
         let buf = self
             .buffers
-            .get_or(|| Mutex::new(Vec::with_capacity(BLOCK_ENTRIES as usize)));
+            .get_or(|| CachePadded::new(Mutex::new(Vec::with_capacity(BLOCK_ENTRIES as usize))));
         let mut b = lock(buf);
         b.push(entry);
         self.recorded.fetch_add(1, Relaxed);

@@ -1,5 +1,6 @@
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 
+use crossbeam_utils::CachePadded;
 use thread_local::ThreadLocal;
 
 use super::Counting;
@@ -37,10 +38,13 @@ fn bump(a: &AtomicU64, by: u64) {
     a.store(a.load(Relaxed) + by, Relaxed);
 }
 
-/// Per-thread counters of one accel, merged when reported.
+/// Per-thread counters of one accel, merged when reported. Each slot has
+/// cache lines of its own: `ThreadLocal` keeps the slots of neighbouring
+/// threads side by side, and two threads storing to one line on every
+/// query took the throughput from two threads below that of one.
 #[derive(Default)]
 pub struct ThreadCounters {
-    slots: ThreadLocal<Slot>,
+    slots: ThreadLocal<CachePadded<Slot>>,
 }
 
 impl ThreadCounters {
