@@ -6,10 +6,10 @@
 //! to exit; the counts go to `RSA_REPORT` at exit.
 
 use std::cell::Cell;
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock};
 use std::time::Instant;
 
-use thread_local::ThreadLocal;
+use crossbeam_utils::CachePadded;
 
 pub use crate::exports::Real;
 
@@ -69,15 +69,32 @@ pub struct Counts {
 }
 
 // SAFETY: each thread's `Counts` is written only by that thread (through
-// `ThreadLocal::get_or_default`); other threads read them only at exit,
-// when the counting threads have finished their queries.
+// `counts`); other threads read them only at exit, when the counting
+// threads have finished their queries.
 unsafe impl Sync for Counts {}
 
-static COUNTS: OnceLock<ThreadLocal<Counts>> = OnceLock::new();
+/// Every thread's counts, for the report at exit. Each is leaked (a few
+/// cache lines per thread the program ever made), so that it outlives its
+/// thread, and padded to cache lines of its own.
+static ALL: Mutex<Vec<&'static CachePadded<Counts>>> = Mutex::new(Vec::new());
+
+thread_local! {
+    /// This thread's counts: a plain thread-local reference, one TLS read
+    /// a query. Under `viewer --threads 1 --benchmark` passthrough kept
+    /// about 0.91 of Embree's throughput with the `thread_local` crate's
+    /// lookup and 0.95 with this (medians of 6 and 8 interleaved runs). It
+    /// has no destructor, so it stays readable while the thread's other
+    /// thread-locals are destroyed.
+    static MINE: &'static CachePadded<Counts> = {
+        let c: &'static CachePadded<Counts> = Box::leak(Box::default());
+        ALL.lock().unwrap_or_else(|e| e.into_inner()).push(c);
+        c
+    };
+}
 
 #[inline]
 pub fn counts() -> &'static Counts {
-    COUNTS.get_or_init(ThreadLocal::new).get_or_default()
+    MINE.with(|c| -> &'static Counts { c })
 }
 
 #[inline]
@@ -96,13 +113,11 @@ pub fn write_report() {
     };
     let t_r = run.start.elapsed().as_secs_f64();
     let (mut c, mut ch, mut a, mut ah) = (0, 0, 0, 0);
-    if let Some(tl) = COUNTS.get() {
-        for t in tl.iter() {
-            c += t.closest.get();
-            ch += t.closest_hits.get();
-            a += t.any.get();
-            ah += t.any_hits.get();
-        }
+    for t in ALL.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+        c += t.closest.get();
+        ch += t.closest_hits.get();
+        a += t.any.get();
+        ah += t.any_hits.get();
     }
     let json = serde_json::json!({
         "accel": "embree (passthrough to libembree3.so.3)",
