@@ -8,6 +8,11 @@
 
 use std::ffi::{c_char, c_void};
 
+/// The value types librsa's own Embree binding shares.
+pub use rsa::ffi::embree::abi::{
+    RTCBounds, RTCHit, RTCRay, RTCRayHit, RTC_INVALID_GEOMETRY_ID, RTC_MAX_INSTANCE_LEVEL_COUNT,
+};
+
 pub type RTCDevice = *mut c_void;
 pub type RTCScene = *mut c_void;
 pub type RTCGeometry = *mut c_void;
@@ -42,63 +47,6 @@ pub const RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION: RTCSceneFlags = 1 << 3;
 pub type RTCBuildQuality = u32;
 pub type RTCDeviceProperty = u32;
 pub type RTCSubdivisionMode = u32;
-
-pub const RTC_INVALID_GEOMETRY_ID: u32 = u32::MAX;
-pub const RTC_MAX_INSTANCE_LEVEL_COUNT: usize = 1;
-
-/// `struct RTCRay`.
-#[repr(C, align(16))]
-#[derive(Debug, Clone, Copy, Default)]
-pub struct RTCRay {
-    pub org_x: f32,
-    pub org_y: f32,
-    pub org_z: f32,
-    pub tnear: f32,
-    pub dir_x: f32,
-    pub dir_y: f32,
-    pub dir_z: f32,
-    pub time: f32,
-    pub tfar: f32,
-    pub mask: u32,
-    pub id: u32,
-    pub flags: u32,
-}
-
-/// `struct RTCHit`.
-#[repr(C, align(16))]
-#[derive(Debug, Clone, Copy, Default)]
-pub struct RTCHit {
-    pub ng_x: f32,
-    pub ng_y: f32,
-    pub ng_z: f32,
-    pub u: f32,
-    pub v: f32,
-    pub prim_id: u32,
-    pub geom_id: u32,
-    pub inst_id: [u32; RTC_MAX_INSTANCE_LEVEL_COUNT],
-}
-
-/// `struct RTCRayHit`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Default)]
-pub struct RTCRayHit {
-    pub ray: RTCRay,
-    pub hit: RTCHit,
-}
-
-/// `struct RTCBounds`.
-#[repr(C, align(16))]
-#[derive(Debug, Clone, Copy, Default)]
-pub struct RTCBounds {
-    pub lower_x: f32,
-    pub lower_y: f32,
-    pub lower_z: f32,
-    pub align0: f32,
-    pub upper_x: f32,
-    pub upper_y: f32,
-    pub upper_z: f32,
-    pub align1: f32,
-}
 
 /// `struct RTCFilterFunctionNArguments`; `ray` and `hit` point to an
 /// `RTCRayN` and an `RTCHitN` of `n` lanes (for N = 1, an `RTCRay` and an
@@ -136,16 +84,9 @@ pub type RTCProgressMonitorFunction =
 pub type RTCPointQueryFunction = *mut c_void;
 
 const _: () = {
-    use std::mem::{align_of, offset_of, size_of};
-    assert!(size_of::<RTCRay>() == 48 && align_of::<RTCRay>() == 16);
-    assert!(offset_of!(RTCRay, tnear) == 12 && offset_of!(RTCRay, time) == 28);
-    assert!(offset_of!(RTCRay, tfar) == 32 && offset_of!(RTCRay, mask) == 36);
-    assert!(offset_of!(RTCRay, flags) == 44);
-    assert!(size_of::<RTCHit>() == 32 && align_of::<RTCHit>() == 16);
-    assert!(offset_of!(RTCHit, u) == 12 && offset_of!(RTCHit, prim_id) == 20);
-    assert!(offset_of!(RTCHit, geom_id) == 24 && offset_of!(RTCHit, inst_id) == 28);
-    assert!(size_of::<RTCRayHit>() == 80 && offset_of!(RTCRayHit, hit) == 48);
-    assert!(size_of::<RTCBounds>() == 32);
+    // (RTCRay, RTCHit, RTCRayHit and RTCBounds are checked where they are
+    // defined, in librsa's `ffi::embree::abi`.)
+    use std::mem::{offset_of, size_of};
     assert!(size_of::<RTCIntersectContext>() == 24);
     assert!(offset_of!(RTCIntersectContext, filter) == 8);
     assert!(offset_of!(RTCIntersectContext, inst_id) == 16);

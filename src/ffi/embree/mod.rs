@@ -27,6 +27,7 @@
 //! a callback, which is resumed once Embree has returned: no unwinding ever
 //! crosses Embree's C++ frames.
 
+pub mod abi;
 mod sys;
 
 use std::any::Any;
