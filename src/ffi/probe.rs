@@ -20,7 +20,6 @@ use std::sync::Arc;
 use crate::error::{Error, Result};
 use crate::geometry::{Ray, NO_HIT};
 use crate::ideal::Probe;
-use crate::report::Output;
 use crate::stats::{NodeKind, QueryKind, Sigma};
 
 use super::boundary::{entry, FailValue};
@@ -368,41 +367,6 @@ pub unsafe extern "C" fn rsa_probe_tp_end(probe: *mut rsa_probe) {
     })
 }
 
-/// `c` filled with `o`, and `size` as the caller set it (as `rsa_report`
-/// fills it).
-fn fill(c: &mut rsa_output, o: &Output, size: u32) {
-    c.size = size;
-    let mut end = o.accel.len().min(c.accel.len() - 1);
-    while !o.accel.is_char_boundary(end) {
-        end -= 1;
-    }
-    for (dst, &src) in c.accel.iter_mut().zip(&o.accel.as_bytes()[..end]) {
-        *dst = src as c_char;
-    }
-    c.n_obj = o.n_obj;
-    c.n_g = o.n_g;
-    c.n_e = o.n_e;
-    c.n_ee = o.n_ee;
-    c.n_er = o.n_er;
-    c.r_itm = o.r_itm;
-    c.n_ts = o.n_ts;
-    c.n_ets = o.n_ets;
-    c.n_eets = o.n_eets;
-    c.theta_a = o.theta_a;
-    c.theta_it = o.theta_it;
-    c.theta_ts = o.theta_ts;
-    c.t_b = o.t_b;
-    c.t_r = o.t_r;
-    c.n_rays = o.n_rays;
-    c.n_hits = o.n_hits;
-    c.n_it_succ = o.n_it_succ;
-    c.n_it_fail = o.n_it_fail;
-    c.n_invalid = o.n_invalid;
-    c.r_si = o.r_si;
-    c.mode = o.mode;
-    c.k = o.k;
-}
-
 /// The figures so far into `*out` (when not NULL), writing no more than
 /// `out->size` bytes (a size of 0 is RSA_ERR_INVALID_ARGUMENT); and the
 /// JSON report to RSA_REPORT (or `report=`) when set. As `rsa_report`.
@@ -418,34 +382,13 @@ pub unsafe extern "C" fn rsa_probe_report(
     entry!("rsa_probe_report", {
         // SAFETY: the caller passes NULL or a probe handle.
         let p = unsafe { probe_ref(probe) }?;
-        let size = if out.is_null() {
-            None
-        } else {
-            // SAFETY: non-NULL; `size` is the first field of any version
-            // of the struct; read unaligned (only 4-byte alignment can be
-            // assumed of an older struct).
-            let size = unsafe { out.cast::<u32>().read_unaligned() };
-            if size == 0 {
-                return Err(Error::invalid(format!(
-                    "out->size is 0 (set it to sizeof(rsa_output), {})",
-                    std::mem::size_of::<rsa_output>()
-                )));
-            }
-            Some(size)
-        };
+        // SAFETY: the caller passes NULL or a writable `rsa_output` of
+        // `out->size` bytes.
+        let size = unsafe { super::report::caller_size(out) }?;
         p.write_report()?;
         if let Some(size) = size {
-            let mut local = std::mem::MaybeUninit::<rsa_output>::zeroed();
-            // SAFETY: all-zero bytes are a valid `rsa_output` (integers,
-            // floats and chars only).
-            fill(unsafe { local.assume_init_mut() }, &p.output(), size);
-            let n = (size as usize).min(std::mem::size_of::<rsa_output>());
-            // SAFETY: `local` has `size_of::<rsa_output>() >= n`
-            // initialised bytes; the caller guarantees `out->size >= n`
-            // writable bytes at `out`, which cannot overlap this local.
-            unsafe {
-                std::ptr::copy_nonoverlapping(local.as_ptr().cast::<u8>(), out.cast::<u8>(), n)
-            };
+            // SAFETY: as above.
+            unsafe { super::report::copy_out(out, &p.output(), size) };
         }
         Ok(rsa_status::RSA_OK)
     })
@@ -467,20 +410,8 @@ pub unsafe extern "C" fn rsa_probe_report_json(
     entry!("rsa_probe_report_json", {
         // SAFETY: the caller passes NULL or a probe handle.
         let json = unsafe { probe_ref(probe) }?.report_json();
-        let needed = json.len() + 1;
-        if needed > capacity {
-            // SAFETY: the caller passes NULL or a writable `size_t`.
-            unsafe { handle::write_opt(written, needed) };
-            return Err(Error::invalid(format!(
-                "capacity {capacity} is too small: the report needs {needed} bytes, NUL included"
-            )));
-        }
-        // SAFETY: the caller guarantees `capacity` writable bytes or NULL.
-        let out = unsafe { handle::slice_mut(buf.cast::<u8>(), capacity, "buf", "capacity") }?;
-        out[..json.len()].copy_from_slice(json.as_bytes());
-        out[json.len()] = 0;
-        // SAFETY: the caller passes NULL or a writable `size_t`.
-        unsafe { handle::write_opt(written, json.len()) };
-        Ok(rsa_status::RSA_OK)
+        // SAFETY: the caller passes NULL or `capacity` writable bytes, and
+        // NULL or a writable `size_t`.
+        unsafe { super::report::json_out(&json, buf, capacity, written) }
     })
 }

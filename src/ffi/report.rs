@@ -3,7 +3,7 @@
 
 use std::os::raw::c_char;
 
-use crate::error::Error;
+use crate::error::{Error, Result};
 use crate::report::Output;
 
 use super::accel::accel_ref;
@@ -45,6 +45,77 @@ fn fill(c: &mut rsa_output, o: &Output, size: u32) {
     c.k = o.k;
 }
 
+/// The caller's `out->size`, `None` for a NULL `out`; a size of 0 is an
+/// error (the caller forgot to set it).
+///
+/// # Safety
+/// `out` is NULL or points to at least the 4 bytes of `size`.
+pub(crate) unsafe fn caller_size(out: *const rsa_output) -> Result<Option<u32>> {
+    if out.is_null() {
+        return Ok(None);
+    }
+    // SAFETY: non-NULL; `size` is the first field, which even the smallest
+    // struct a caller may have has. Read unaligned, since only 4-byte
+    // alignment can be assumed of an older struct.
+    let size = unsafe { out.cast::<u32>().read_unaligned() };
+    if size == 0 {
+        return Err(Error::invalid(format!(
+            "out->size is 0 (set it to sizeof(rsa_output), {})",
+            std::mem::size_of::<rsa_output>()
+        )));
+    }
+    Ok(Some(size))
+}
+
+/// `o` into `*out`, no more than `size` bytes of it (an older, smaller
+/// struct gets its own fields only).
+///
+/// # Safety
+/// `out` points to `size` writable bytes.
+pub(crate) unsafe fn copy_out(out: *mut rsa_output, o: &Output, size: u32) {
+    // Zeroed in place and never moved, so that its padding bytes are
+    // initialised too when copied out as bytes.
+    let mut local = std::mem::MaybeUninit::<rsa_output>::zeroed();
+    // SAFETY: all-zero bytes are a valid `rsa_output` (integers, floats and
+    // chars only).
+    fill(unsafe { local.assume_init_mut() }, o, size);
+    let n = (size as usize).min(std::mem::size_of::<rsa_output>());
+    // SAFETY: `local` has `size_of::<rsa_output>() >= n` initialised bytes;
+    // the caller guarantees `size >= n` writable bytes at `out`, which
+    // cannot overlap this local.
+    unsafe { std::ptr::copy_nonoverlapping(local.as_ptr().cast::<u8>(), out.cast::<u8>(), n) };
+}
+
+/// `json` with its NUL into `buf` when it fits in `capacity` bytes, its
+/// length to `*written`; otherwise nothing in `buf`, the size needed to
+/// `*written` and an error.
+///
+/// # Safety
+/// `buf` is NULL or holds `capacity` writable bytes; `written` is NULL or
+/// writable.
+pub(crate) unsafe fn json_out(
+    json: &str,
+    buf: *mut c_char,
+    capacity: usize,
+    written: *mut usize,
+) -> Result<rsa_status> {
+    let needed = json.len() + 1;
+    if needed > capacity {
+        // SAFETY: the caller passes NULL or a writable `size_t`.
+        unsafe { handle::write_opt(written, needed) };
+        return Err(Error::invalid(format!(
+            "capacity {capacity} is too small: the report needs {needed} bytes, NUL included"
+        )));
+    }
+    // SAFETY: the caller guarantees `capacity` writable bytes or NULL.
+    let out = unsafe { handle::slice_mut(buf.cast::<u8>(), capacity, "buf", "capacity") }?;
+    out[..json.len()].copy_from_slice(json.as_bytes());
+    out[json.len()] = 0;
+    // SAFETY: the caller passes NULL or a writable `size_t`.
+    unsafe { handle::write_opt(written, json.len()) };
+    Ok(rsa_status::RSA_OK)
+}
+
 /// The figures so far into `*out` (when not NULL), writing no more than
 /// `out->size` bytes (a size of 0 is RSA_ERR_INVALID_ARGUMENT); and the
 /// JSON report to RSA_REPORT (or `report=`) when set.
@@ -57,36 +128,13 @@ pub unsafe extern "C" fn rsa_report(accel: *mut rsa_accel, out: *mut rsa_output)
     entry!("rsa_report", {
         // SAFETY: the caller passes NULL or an accel handle.
         let accel = unsafe { accel_ref(accel) }?;
-        let size = if out.is_null() {
-            None
-        } else {
-            // SAFETY: non-NULL; `size` is the first field, which even the
-            // smallest struct a caller may have has. Read unaligned, since
-            // only 4-byte alignment can be assumed of an older struct.
-            let size = unsafe { out.cast::<u32>().read_unaligned() };
-            if size == 0 {
-                return Err(Error::invalid(format!(
-                    "out->size is 0 (set it to sizeof(rsa_output), {})",
-                    std::mem::size_of::<rsa_output>()
-                )));
-            }
-            Some(size)
-        };
+        // SAFETY: the caller passes NULL or a writable `rsa_output` of
+        // `out->size` bytes.
+        let size = unsafe { caller_size(out) }?;
         accel.write_report()?;
         if let Some(size) = size {
-            // Zeroed in place and never moved, so that its padding bytes
-            // are initialised too when copied out as bytes.
-            let mut local = std::mem::MaybeUninit::<rsa_output>::zeroed();
-            // SAFETY: all-zero bytes are a valid `rsa_output` (integers,
-            // floats and chars only).
-            fill(unsafe { local.assume_init_mut() }, &accel.output(), size);
-            let n = (size as usize).min(std::mem::size_of::<rsa_output>());
-            // SAFETY: `local` has `size_of::<rsa_output>() >= n` initialised
-            // bytes; the caller guarantees `out->size >= n` writable bytes
-            // at `out`, which cannot overlap this local.
-            unsafe {
-                std::ptr::copy_nonoverlapping(local.as_ptr().cast::<u8>(), out.cast::<u8>(), n)
-            };
+            // SAFETY: as above.
+            unsafe { copy_out(out, &accel.output(), size) };
         }
         Ok(rsa_status::RSA_OK)
     })
@@ -112,22 +160,9 @@ pub unsafe extern "C" fn rsa_report_json(
     entry!("rsa_report_json", {
         // SAFETY: the caller passes NULL or an accel handle.
         let accel = unsafe { accel_ref(accel) }?;
-        let json = accel.report_json();
-        let needed = json.len() + 1;
-        if needed > capacity {
-            // SAFETY: the caller passes NULL or a writable `size_t`.
-            unsafe { handle::write_opt(written, needed) };
-            return Err(Error::invalid(format!(
-                "capacity {capacity} is too small: the report needs {needed} bytes, NUL included"
-            )));
-        }
-        // SAFETY: the caller guarantees `capacity` writable bytes or NULL.
-        let out = unsafe { handle::slice_mut(buf.cast::<u8>(), capacity, "buf", "capacity") }?;
-        out[..json.len()].copy_from_slice(json.as_bytes());
-        out[json.len()] = 0;
-        // SAFETY: the caller passes NULL or a writable `size_t`.
-        unsafe { handle::write_opt(written, json.len()) };
-        Ok(rsa_status::RSA_OK)
+        // SAFETY: the caller passes NULL or `capacity` writable bytes, and
+        // NULL or a writable `size_t`.
+        unsafe { json_out(&accel.report_json(), buf, capacity, written) }
     })
 }
 
