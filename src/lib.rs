@@ -13,16 +13,29 @@
 // comparison is the point, so clippy's preference for `partial_cmp` is off.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+// Every module but `ffi` is kept out of `include/rsa.h` when cbindgen reads
+// the whole crate (`cbindgen --crate rayshoot`), so that the header it makes
+// is the one `tests/header.rs` makes from `ffi` alone.
+/// cbindgen:ignore
 pub mod accel;
+/// cbindgen:ignore
 pub mod bench;
+/// cbindgen:ignore
 pub mod error;
 pub mod ffi;
+/// cbindgen:ignore
 pub mod geometry;
+/// cbindgen:ignore
+pub mod ideal;
+/// cbindgen:ignore
+pub mod profile;
+/// cbindgen:ignore
 pub mod report;
+/// cbindgen:ignore
 pub mod scene;
+/// cbindgen:ignore
 pub mod spd;
+/// cbindgen:ignore
 pub mod stats;
 
 pub use error::{Error, Status};
-pub mod ideal;
-pub mod profile;
