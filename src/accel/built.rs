@@ -155,6 +155,19 @@ impl Accel {
         })
     }
 
+    /// Switch a normal-mode accel between the counting and the fast
+    /// instantiation of its traversal, on the same built structure; whether
+    /// it could (record, replay and verify keep theirs). For measuring what
+    /// counting costs without two builds whose memory lies differently.
+    pub fn set_counting(&mut self, on: bool) -> bool {
+        if self.path == Path::Shim {
+            return false;
+        }
+        self.run.count = on;
+        self.path = if on { Path::Counted } else { Path::Fast };
+        true
+    }
+
     pub fn primitives(&self) -> &[Primitive] {
         &self.prims
     }

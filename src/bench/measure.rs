@@ -165,7 +165,11 @@ struct Slot {
     spec: Option<String>,
     reference: bool,
     off: Option<Target>,
-    on: Option<Target>,
+    /// Whether `off` is also timed with counting on: the same built
+    /// structure switched to its counting instantiation, so that the
+    /// on / off ratio compares code paths and not two builds' memory
+    /// layouts.
+    counting: bool,
     error: Option<String>,
     check: Option<Check>,
     hits: Option<u64>,
@@ -180,7 +184,7 @@ impl Slot {
             spec,
             reference,
             off: None,
-            on: None,
+            counting: false,
             error: None,
             check: None,
             hits: None,
@@ -192,7 +196,7 @@ impl Slot {
     fn fail(&mut self, why: String) {
         self.error.get_or_insert(why);
         self.off = None;
-        self.on = None;
+        self.counting = false;
     }
 }
 
@@ -273,11 +277,7 @@ pub fn measure(
     // 2. Counting on, and straight Embree.
     if plan.counting {
         for s in slots.iter_mut().filter(|s| s.error.is_none()) {
-            let spec = s.spec.clone().unwrap_or_default();
-            match build(scene, &format!("{spec};count=on")) {
-                Ok(a) => s.on = Some(Target::Accel(Box::new(a))),
-                Err(e) => s.fail(format!("build (counting on) failed: {e}")),
-            }
+            s.counting = s.off.as_mut().is_some_and(|t| t.set_counting(false));
         }
     }
     if plan.direct {
@@ -303,8 +303,13 @@ pub fn measure(
         .map_err(|e| Error::new(Status::ErrInternal, format!("embree: {e}")))?;
     for s in slots.iter_mut() {
         let mut worst: Option<Check> = None;
-        for t in [s.off.as_ref(), s.on.as_ref()].into_iter().flatten() {
-            match answers(t, list) {
+        let sides: &[bool] = if s.counting { &[false, true] } else { &[false] };
+        for &on in sides {
+            let Some(t) = s.off.as_mut() else { break };
+            t.set_counting(on);
+            let got = answers(t, list);
+            t.set_counting(false);
+            match got {
                 Ok(got) => {
                     let c = check::compare(&list.queries, &got, &want, scale);
                     if worst.as_ref().is_none_or(|w| c.differ > w.differ) {
@@ -350,25 +355,55 @@ pub fn measure(
     } else {
         Vec::new()
     };
-    let mut runs: Vec<(usize, Run)> = Vec::new();
-    for (i, s) in slots.iter().enumerate() {
-        if s.off.is_some() {
-            runs.push((i, Run::Off));
-        }
-        if s.on.is_some() {
-            runs.push((i, Run::On));
-        }
-        if plan.two_threads && s.off.is_some() {
-            runs.push((i, Run::Two));
-        }
-    }
+    // The runs of one subject are kept together, as one block a round,
+    // with the one-thread, counting-off run in the middle: each ratio
+    // (counting on / off, two threads / one) comes from two runs a moment
+    // apart, so that a slow spell of the shared machine falls on both
+    // sides of it rather than on one. The blocks rotate from round to
+    // round, and each block's order reverses (on, off, two; two, off, on).
+    let blocks: Vec<(usize, Vec<Run>)> = slots
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.off.is_some())
+        .map(|(i, s)| {
+            let mut b = Vec::new();
+            if s.counting {
+                b.push(Run::On);
+            }
+            b.push(Run::Off);
+            if plan.two_threads {
+                b.push(Run::Two);
+            }
+            (i, b)
+        })
+        .collect();
     for round in 0..plan.rounds {
-        for k in super::timing::order(runs.len(), round) {
-            let (i, run) = runs[k];
+        let mut runs: Vec<(usize, Run)> = Vec::new();
+        for b in super::timing::order(blocks.len(), round) {
+            let (i, inner) = &blocks[b];
+            let at = runs.len();
+            runs.extend(inner.iter().map(|&run| (*i, run)));
+            if round % 2 == 1 {
+                runs[at..].reverse();
+            }
+        }
+        for (i, run) in runs {
             let s = &mut slots[i];
             let ((t, cpu), hits) = match run {
                 Run::Off => timed(|| s.off.as_ref().map_or(0, |t| t.shoot(&list.queries))),
-                Run::On => timed(|| s.on.as_ref().map_or(0, |t| t.shoot(&list.queries))),
+                Run::On => {
+                    let on = s.off.as_mut().is_some_and(|t| t.set_counting(true));
+                    let r = timed(|| {
+                        s.off
+                            .as_ref()
+                            .filter(|_| on)
+                            .map_or(0, |t| t.shoot(&list.queries))
+                    });
+                    if let Some(t) = s.off.as_mut() {
+                        t.set_counting(false);
+                    }
+                    r
+                }
                 Run::Two => timed(|| s.off.as_ref().map_or(0, |t| t.shoot_parallel(&halves))),
             };
             if s.hits.is_some_and(|h| h != hits) {

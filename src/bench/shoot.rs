@@ -20,6 +20,15 @@ pub enum Target {
 }
 
 impl Target {
+    /// Switch an accel between its counting and its fast instantiation;
+    /// whether it can (Embree called directly counts nothing).
+    pub fn set_counting(&mut self, on: bool) -> bool {
+        match self {
+            Target::Accel(a) => a.set_counting(on),
+            Target::Direct(_) => false,
+        }
+    }
+
     pub fn accel(&self) -> Option<&Accel> {
         match self {
             Target::Accel(a) => Some(a),
