@@ -455,8 +455,13 @@ pub unsafe extern "C" fn rtcIntersect1(
     rayhit: *mut RTCRayHit,
 ) {
     if let Some(real) = real::get() {
-        // SAFETY: the real function with the caller's arguments.
-        unsafe { (real.rtcIntersect1)(scene, context, rayhit) };
+        // SAFETY: the real function with the caller's arguments; `rayhit`
+        // is one RTCRayHit (or NULL) by the contract.
+        unsafe {
+            real::masks_open(rayhit.cast(), 1, 0, || {
+                (real.rtcIntersect1)(scene, context, rayhit)
+            })
+        };
         let c = real::counts();
         real::add(&c.closest, 1);
         // SAFETY: a valid RTCRayHit by the contract.
@@ -481,8 +486,9 @@ pub unsafe extern "C" fn rtcOccluded1(
     ray: *mut RTCRay,
 ) {
     if let Some(real) = real::get() {
-        // SAFETY: the real function with the caller's arguments.
-        unsafe { (real.rtcOccluded1)(scene, context, ray) };
+        // SAFETY: the real function with the caller's arguments; `ray` is
+        // one RTCRay (or NULL) by the contract.
+        unsafe { real::masks_open(ray, 1, 0, || (real.rtcOccluded1)(scene, context, ray)) };
         let c = real::counts();
         real::add(&c.any, 1);
         // SAFETY: a valid RTCRay by the contract.
@@ -510,8 +516,13 @@ pub unsafe extern "C" fn rtcIntersect1M(
 ) {
     let at = |i: u32| (rayhit as *mut u8).wrapping_add(i as usize * byte_stride) as *mut RTCRayHit;
     if let Some(real) = real::get() {
-        // SAFETY: the real function with the caller's arguments.
-        unsafe { (real.rtcIntersect1M)(scene, context, rayhit, m, byte_stride) };
+        // SAFETY: the real function with the caller's arguments; `m`
+        // RTCRayHits at `byte_stride` by the contract.
+        unsafe {
+            real::masks_open(rayhit.cast(), m as usize, byte_stride, || {
+                (real.rtcIntersect1M)(scene, context, rayhit, m, byte_stride)
+            })
+        };
         let c = real::counts();
         real::add(&c.closest, m as u64);
         let mut hits = 0;
@@ -550,8 +561,13 @@ pub unsafe extern "C" fn rtcOccluded1M(
 ) {
     let at = |i: u32| (ray as *mut u8).wrapping_add(i as usize * byte_stride) as *mut RTCRay;
     if let Some(real) = real::get() {
-        // SAFETY: the real function with the caller's arguments.
-        unsafe { (real.rtcOccluded1M)(scene, context, ray, m, byte_stride) };
+        // SAFETY: the real function with the caller's arguments; `m`
+        // RTCRays at `byte_stride` by the contract.
+        unsafe {
+            real::masks_open(ray, m as usize, byte_stride, || {
+                (real.rtcOccluded1M)(scene, context, ray, m, byte_stride)
+            })
+        };
         let c = real::counts();
         real::add(&c.any, m as u64);
         let mut hits = 0;

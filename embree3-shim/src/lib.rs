@@ -13,7 +13,9 @@
 //!   as in librsa), which answers `rtcIntersect1`, `rtcOccluded1` and their
 //!   `1M` streams with Embree's hit semantics ([`query`]);
 //! - passthrough mode (`RSA_ACCEL=embree`): every call goes to the real
-//!   `libembree3.so.3`, the queries counted per thread ([`real`]).
+//!   `libembree3.so.3`, the queries counted per thread ([`real`]); with
+//!   `RSA_EMBREE_MASKS=ignore` the rays go with every mask bit set, which
+//!   is the reference for swap mode with masks ignored.
 //!
 //! The exports are in [`exports`]; the ABI types, checked against the real
 //! header by `tests/layout.rs`, in [`abi`]; errors and handles in
