@@ -231,10 +231,12 @@ fn verify_counts_differences_and_ties_apart() {
             n_obj: 10,
             queries: 4,
             accel: "hand".into(),
+            extra: 0,
         },
         fps: (0..4).map(|i| fingerprint(&rays[i], kinds[i])).collect(),
         ids: vec![1, 3, NO_HIT, 7],
         ts: vec![2.0, 5.0, f32::NAN, 1.0],
+        extra: Vec::new(),
     };
     let v = Verifier::new("hand", trace);
     v.check(&rays[0], kinds[0], 2, 2.0000001); // another object, same distance

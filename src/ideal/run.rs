@@ -31,7 +31,7 @@ pub(crate) fn numbered(path: &str, nth: usize) -> String {
 }
 
 /// The process's CPU time so far (all threads).
-pub(crate) fn process_cpu() -> Duration {
+pub fn process_cpu() -> Duration {
     cpu_time::ProcessTime::try_now()
         .map(|t| t.as_duration())
         .unwrap_or_default()
@@ -84,7 +84,7 @@ impl Tp {
 }
 
 /// Everything a report is made of, for an accel and for a probe alike.
-pub(crate) struct OutputParts {
+pub struct OutputParts {
     pub accel: String,
     pub n_obj: u64,
     pub sigma: Sigma,
@@ -101,7 +101,7 @@ pub(crate) struct OutputParts {
 }
 
 /// The minimum testing output of one run from its parts.
-pub(crate) fn make_output(p: OutputParts) -> Output {
+pub fn make_output(p: OutputParts) -> Output {
     let t = p.totals;
     let all = t.all();
     let n = all.queries as f64;
@@ -171,7 +171,7 @@ pub(crate) fn make_output(p: OutputParts) -> Output {
 /// The JSON report: the output's fields, then the facts of the mode
 /// (`differences` and `ties` in verify mode, `diverged_at` in replay mode,
 /// ...) at the top level.
-pub(crate) fn output_json(out: &Output, facts: Map<String, Value>) -> String {
+pub fn output_json(out: &Output, facts: Map<String, Value>) -> String {
     let mut v = serde_json::to_value(out).unwrap_or(Value::Null);
     if let Value::Object(m) = &mut v {
         for (k, x) in facts {

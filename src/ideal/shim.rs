@@ -86,12 +86,18 @@ fn id_json(id: u32) -> Value {
 // ---------------------------------------------------------------------------
 // record
 
+/// A thread's entries not yet written, and their extra bytes.
+type Buffered = (Vec<Entry>, Vec<u8>);
+
 /// The writing side of record mode.
 pub struct Recorder {
     path: PathBuf,
     writer: Mutex<Option<TraceWriter>>,
-    /// One per thread, each on cache lines of its own.
-    buffers: ThreadLocal<CachePadded<Mutex<Vec<Entry>>>>,
+    /// One per thread, each on cache lines of its own: the entries and
+    /// their extra bytes.
+    buffers: ThreadLocal<CachePadded<Mutex<Buffered>>>,
+    /// Extra bytes per entry.
+    extra: usize,
     recorded: AtomicU64,
     closed: AtomicBool,
     /// Queries asked after the trace was closed (not recorded).
@@ -106,18 +112,32 @@ impl Recorder {
     /// Start recording to `path` answers of the RSA `accel` over the scene
     /// named by `scene_hash`.
     pub fn create(path: &Path, scene_hash: u64, n_obj: u64, accel: &str) -> Result<Recorder> {
+        Self::create_extra(path, scene_hash, n_obj, accel, 0)
+    }
+
+    /// As [`Recorder::create`], each entry followed by `extra` bytes of
+    /// the answer ([`Recorder::push_extra`]).
+    pub fn create_extra(
+        path: &Path,
+        scene_hash: u64,
+        n_obj: u64,
+        accel: &str,
+        extra: u32,
+    ) -> Result<Recorder> {
         let header = Header {
             version: FORMAT_VERSION,
             scene_hash,
             n_obj,
             queries: 0,
             accel: accel.to_string(),
+            extra,
         };
         let writer = TraceWriter::create(path, header)?;
         Ok(Recorder {
             path: path.to_path_buf(),
             writer: Mutex::new(Some(writer)),
             buffers: ThreadLocal::new(),
+            extra: extra as usize,
             recorded: AtomicU64::new(0),
             closed: AtomicBool::new(false),
             late: AtomicU64::new(0),
@@ -130,26 +150,45 @@ impl Recorder {
         lock(&self.error).get_or_insert(e);
     }
 
-    fn flush(&self, entries: &mut Vec<Entry>) {
+    fn flush(&self, buf: &mut Buffered) {
+        let (entries, extra) = buf;
         if entries.is_empty() {
             return;
         }
         let mut w = lock(&self.writer);
         if let Some(writer) = w.as_mut() {
-            if let Err(e) = writer.write_block(entries) {
+            if let Err(e) = writer.write_block_extra(entries, extra) {
                 self.fail(e);
                 // Nothing more can be written: drop the temporary file.
                 *w = None;
             }
         }
         entries.clear();
+        extra.clear();
     }
 
     /// Record one answer: `id` (or `NO_HIT`) at distance `t` for the query
     /// `ray` of kind `kind`.
     pub fn push(&self, ray: &Ray, kind: QueryKind, id: u32, t: f32) {
+        self.push_extra(ray, kind, id, t, &[])
+    }
+
+    /// Record one answer with its extra bytes (as many as the trace was
+    /// created with; other lengths fail the recording).
+    pub fn push_extra(&self, ray: &Ray, kind: QueryKind, id: u32, t: f32, extra: &[u8]) {
         if self.closed.load(Relaxed) {
             self.late.fetch_add(1, Relaxed);
+            return;
+        }
+        if extra.len() != self.extra {
+            self.fail(Error::new(
+                Status::ErrState,
+                format!(
+                    "an answer of {} extra bytes for a trace of {}",
+                    extra.len(),
+                    self.extra
+                ),
+            ));
             return;
         }
         let entry = Entry {
@@ -157,13 +196,19 @@ impl Recorder {
             id,
             t,
         };
-        let buf = self
-            .buffers
-            .get_or(|| CachePadded::new(Mutex::new(Vec::with_capacity(BLOCK_ENTRIES as usize))));
+        let n = BLOCK_ENTRIES as usize;
+        let x = self.extra;
+        let buf = self.buffers.get_or(|| {
+            CachePadded::new(Mutex::new((
+                Vec::with_capacity(n),
+                Vec::with_capacity(n * x),
+            )))
+        });
         let mut b = lock(buf);
-        b.push(entry);
+        b.0.push(entry);
+        b.1.extend_from_slice(extra);
         self.recorded.fetch_add(1, Relaxed);
-        if b.len() >= BLOCK_ENTRIES as usize {
+        if b.0.len() >= n {
             self.flush(&mut b);
         }
     }
@@ -236,10 +281,11 @@ impl Drop for Recorder {
 // ---------------------------------------------------------------------------
 // replay
 
-/// Replay by query order, or by the query's fingerprint.
+/// Replay by query order, or by the query's fingerprint (the table gives
+/// the index of the entry first recorded for it).
 enum Lookup {
     Sequence,
-    Keyed(Table<u32>),
+    Keyed(Table<usize>),
 }
 
 /// The reading side of replay mode: the recorded answers, in memory.
@@ -248,6 +294,9 @@ pub struct Replayer {
     recorded_accel: String,
     fps: Box<[u64]>,
     ids: Box<[u32]>,
+    /// The extra bytes of each entry (`extra_bytes` each).
+    extra: Box<[u8]>,
+    extra_bytes: usize,
     lookup: Lookup,
     /// The next query's index in the sequence (or, keyed, the count of
     /// queries answered). Only the shooting thread of a sequence replay
@@ -267,14 +316,14 @@ impl Replayer {
     pub fn new(path: &str, trace: Trace, keyed: bool) -> Replayer {
         let mut conflicts = 0;
         let lookup = if keyed {
-            let mut t: Table<u32> = Table::default();
+            let mut t: Table<usize> = Table::default();
             t.reserve(trace.len());
-            for (&fp, &id) in trace.fps.iter().zip(&trace.ids) {
-                if let Some(old) = t.insert(fp, id) {
-                    if old != id {
+            for (i, &fp) in trace.fps.iter().enumerate() {
+                if let Some(old) = t.insert(fp, i) {
+                    if trace.ids[old] != trace.ids[i] {
                         conflicts += 1;
-                        t.insert(fp, old);
                     }
+                    t.insert(fp, old);
                 }
             }
             Lookup::Keyed(t)
@@ -286,6 +335,8 @@ impl Replayer {
             recorded_accel: trace.header.accel,
             fps: trace.fps.into_boxed_slice(),
             ids: trace.ids.into_boxed_slice(),
+            extra: trace.extra.into_boxed_slice(),
+            extra_bytes: trace.header.extra as usize,
             lookup,
             next: AtomicUsize::new(0),
             stopped: AtomicBool::new(false),
@@ -308,20 +359,63 @@ impl Replayer {
     /// error that stops the replay.
     #[inline]
     pub fn next(&self, ray: &Ray, kind: QueryKind) -> Result<u32> {
+        self.next_entry(ray, kind).map(|e| self.ids[e])
+    }
+
+    /// The index of this query's recorded entry (for [`Replayer::id`] and
+    /// [`Replayer::extra`]), or the error that stops the replay.
+    #[inline]
+    pub fn next_entry(&self, ray: &Ray, kind: QueryKind) -> Result<usize> {
         let i = self.next.load(Relaxed);
         self.next.store(i + 1, Relaxed);
         let fp = fingerprint(ray, kind);
         let found = match &self.lookup {
             Lookup::Sequence => match self.fps.get(i) {
-                Some(&rec) if rec == fp => Some(self.ids[i]),
+                Some(&rec) if rec == fp => Some(i),
                 _ => None,
             },
             Lookup::Keyed(t) => t.get(&fp).copied(),
         };
         match found {
-            Some(id) if !self.stopped.load(Relaxed) => Ok(id),
+            Some(e) if !self.stopped.load(Relaxed) => Ok(e),
             _ => Err(self.diverge(i, fp, ray, kind)),
         }
+    }
+
+    /// The object id recorded in entry `e`.
+    #[inline]
+    pub fn id(&self, e: usize) -> u32 {
+        self.ids[e]
+    }
+
+    /// The extra bytes recorded in entry `e` (empty for a version 1 trace).
+    #[inline]
+    pub fn extra(&self, e: usize) -> &[u8] {
+        &self.extra[e * self.extra_bytes..(e + 1) * self.extra_bytes]
+    }
+
+    /// Extra bytes per entry of the trace.
+    pub fn extra_bytes(&self) -> usize {
+        self.extra_bytes
+    }
+
+    /// Stop the replay at the query just asked, with `why` (an answer the
+    /// caller cannot give back from the trace): the run is invalid.
+    pub fn stop(&self, why: &str) -> Error {
+        self.refused.fetch_add(1, Relaxed);
+        let i = self.next.load(Relaxed).saturating_sub(1);
+        let mut d = lock(&self.diverged);
+        if d.is_none() {
+            *d = Some((
+                i as u64,
+                format!(
+                    "replay of '{}' stopped at query {i} (counting from 0): {why}; the trace answers no further query and the run is invalid",
+                    self.path
+                ),
+            ));
+            self.stopped.store(true, Relaxed);
+        }
+        Error::new(Status::ErrTraceMismatch, d.as_ref().unwrap().1.clone())
     }
 
     #[cold]

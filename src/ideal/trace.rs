@@ -12,6 +12,14 @@
 //! trailer  "END1"  queries u64  chain u64
 //! ```
 //!
+//! Format version 2 is version 1 with `extra u32` after `block_entries`
+//! in the header and `extra` more bytes after each entry's `t`: the
+//! answer as the RSA gave it when an id and a distance are not enough to
+//! give it back (the Embree 3 shim's passthrough mode records Embree's
+//! whole hit record, so that a replayed program sees the same bits). A
+//! trace without extra bytes is written as version 1, so that the traces
+//! of librsa's own accels are unchanged; both versions are read.
+//!
 //! `header_sum` is the XXH3 of the header bytes before it, `block_sum` the
 //! XXH3 of the block's count and entries, and `chain` the XXH3 of all the
 //! block sums in order: a truncated or corrupted file is detected wherever
@@ -34,8 +42,13 @@ use xxhash_rust::xxh3::{xxh3_64, Xxh3};
 use crate::error::{Error, Result, Status};
 use crate::geometry::NO_HIT;
 
-/// The version of the format this library writes and reads.
+/// The version of the format this library writes for a trace without
+/// extra bytes per entry (and reads).
 pub const FORMAT_VERSION: u32 = 1;
+/// The version of a trace with extra bytes per entry.
+pub const FORMAT_VERSION_EXTRA: u32 = 2;
+/// At most this many extra bytes per entry.
+pub const MAX_EXTRA: u32 = 256;
 
 const MAGIC: &[u8; 8] = b"RSATRACE";
 const BLOCK: &[u8; 4] = b"BLK1";
@@ -69,13 +82,20 @@ pub struct Header {
     pub queries: u64,
     /// The RSA that answered, with its options.
     pub accel: String,
+    /// Extra bytes after each entry (0 in a version 1 trace).
+    pub extra: u32,
 }
 
 impl Header {
     fn encode(&self, complete: bool, blocks: u32) -> Vec<u8> {
         let mut b = Vec::with_capacity(64 + self.accel.len());
         b.extend_from_slice(MAGIC);
-        b.extend_from_slice(&self.version.to_le_bytes());
+        let version = if self.extra > 0 {
+            FORMAT_VERSION_EXTRA
+        } else {
+            FORMAT_VERSION
+        };
+        b.extend_from_slice(&version.to_le_bytes());
         let flags = if complete { FLAG_COMPLETE } else { 0 };
         b.extend_from_slice(&flags.to_le_bytes());
         b.extend_from_slice(&self.scene_hash.to_le_bytes());
@@ -83,6 +103,9 @@ impl Header {
         b.extend_from_slice(&self.queries.to_le_bytes());
         b.extend_from_slice(&blocks.to_le_bytes());
         b.extend_from_slice(&BLOCK_ENTRIES.to_le_bytes());
+        if self.extra > 0 {
+            b.extend_from_slice(&self.extra.to_le_bytes());
+        }
         b.extend_from_slice(&(self.accel.len() as u32).to_le_bytes());
         b.extend_from_slice(self.accel.as_bytes());
         let sum = xxh3_64(&b);
@@ -113,6 +136,13 @@ pub struct TraceWriter {
 impl TraceWriter {
     /// Start a trace at `path` (written to a temporary name beside it).
     pub fn create(path: &Path, header: Header) -> Result<TraceWriter> {
+        if header.extra > MAX_EXTRA {
+            return Err(Error::invalid(format!(
+                "trace '{}': {} extra bytes per entry (at most {MAX_EXTRA})",
+                path.display(),
+                header.extra
+            )));
+        }
         let name = path.file_name().ok_or_else(|| {
             Error::new(
                 Status::ErrIo,
@@ -163,15 +193,35 @@ impl TraceWriter {
     }
 
     /// Append a block of entries (at most [`BLOCK_ENTRIES`]; longer slices
-    /// are split).
+    /// are split), in a trace without extra bytes.
     pub fn write_block(&mut self, entries: &[Entry]) -> Result<()> {
-        for chunk in entries.chunks(BLOCK_ENTRIES as usize) {
-            let mut body = Vec::with_capacity(4 + chunk.len() * ENTRY_BYTES);
+        self.write_block_extra(entries, &[])
+    }
+
+    /// Append a block of entries with their extra bytes (`extra` holds
+    /// the header's `extra` bytes for each entry, in order).
+    pub fn write_block_extra(&mut self, entries: &[Entry], extra: &[u8]) -> Result<()> {
+        let x = self.header.extra as usize;
+        if extra.len() != entries.len() * x {
+            return Err(Error::new(
+                Status::ErrState,
+                format!(
+                    "trace '{}': {} extra bytes for {} entries of {x}",
+                    self.path.display(),
+                    extra.len(),
+                    entries.len()
+                ),
+            ));
+        }
+        for (n, chunk) in entries.chunks(BLOCK_ENTRIES as usize).enumerate() {
+            let first = n * BLOCK_ENTRIES as usize;
+            let mut body = Vec::with_capacity(4 + chunk.len() * (ENTRY_BYTES + x));
             body.extend_from_slice(&(chunk.len() as u32).to_le_bytes());
-            for e in chunk {
+            for (i, e) in chunk.iter().enumerate() {
                 body.extend_from_slice(&e.fp.to_le_bytes());
                 body.extend_from_slice(&e.id.to_le_bytes());
                 body.extend_from_slice(&e.t.to_bits().to_le_bytes());
+                body.extend_from_slice(&extra[(first + i) * x..(first + i + 1) * x]);
             }
             let sum = xxh3_64(&body);
             self.write(BLOCK)?;
@@ -223,6 +273,9 @@ pub struct Trace {
     pub fps: Vec<u64>,
     pub ids: Vec<u32>,
     pub ts: Vec<f32>,
+    /// `header.extra` bytes for each entry, in order (empty in a version 1
+    /// trace).
+    pub extra: Vec<u8>,
 }
 
 /// Reads little-endian fields off a byte slice, with the file's name for
@@ -282,11 +335,11 @@ impl Trace {
             ));
         }
         let version = r.u32("the header")?;
-        if version != FORMAT_VERSION {
+        if version != FORMAT_VERSION && version != FORMAT_VERSION_EXTRA {
             return Err(Error::new(
                 Status::ErrParse,
                 format!(
-                    "trace '{path}' has format version {version}; this library reads version {FORMAT_VERSION}"
+                    "trace '{path}' has format version {version}; this library reads versions {FORMAT_VERSION} and {FORMAT_VERSION_EXTRA}"
                 ),
             ));
         }
@@ -296,6 +349,11 @@ impl Trace {
         let queries = r.u64("the header")?;
         let blocks = r.u32("the header")?;
         let block_entries = r.u32("the header")?;
+        let extra = if version == FORMAT_VERSION_EXTRA {
+            r.u32("the header")?
+        } else {
+            0
+        };
         let accel_len = r.u32("the header")? as usize;
         if accel_len > 1 << 16 {
             return Err(corrupt(path, format!("accel name of {accel_len} bytes")));
@@ -314,16 +372,22 @@ impl Trace {
         }
         let accel = String::from_utf8(accel.to_vec())
             .map_err(|_| corrupt(path, "the accel name is not UTF-8".into()))?;
+        if extra > MAX_EXTRA || (version == FORMAT_VERSION_EXTRA && extra == 0) {
+            return Err(corrupt(path, format!("{extra} extra bytes per entry")));
+        }
         let header = Header {
             version,
             scene_hash,
             n_obj,
             queries,
             accel,
+            extra,
         };
+        let x = extra as usize;
+        let entry_bytes = ENTRY_BYTES + x;
         // The header's counts are checksummed, but a lie in a consistent
         // header must not allocate without bound: the file's size decides.
-        let room = (bytes.len() - r.at) / ENTRY_BYTES;
+        let room = (bytes.len() - r.at) / entry_bytes;
         if queries as usize > room {
             return Err(Error::new(
                 Status::ErrParse,
@@ -338,6 +402,7 @@ impl Trace {
             Vec::with_capacity(n),
             Vec::with_capacity(n),
         );
+        let mut extras = Vec::with_capacity(n * x);
         let mut chain = Xxh3::new();
         for b in 0..blocks {
             let what = format!("block {b} of {blocks}");
@@ -353,7 +418,7 @@ impl Trace {
                     format!("{what} claims {count} entries (at most {block_entries} a block, {n} in all)"),
                 ));
             }
-            let body = r.take(count as usize * ENTRY_BYTES, &what)?;
+            let body = r.take(count as usize * entry_bytes, &what)?;
             let sum = r.u64(&what)?;
             if xxh3_64(&bytes[start..start + 4 + body.len()]) != sum {
                 return Err(corrupt(
@@ -362,12 +427,13 @@ impl Trace {
                 ));
             }
             chain.update(&sum.to_le_bytes());
-            for e in body.chunks_exact(ENTRY_BYTES) {
+            for e in body.chunks_exact(entry_bytes) {
                 fps.push(u64::from_le_bytes(e[0..8].try_into().unwrap()));
                 ids.push(u32::from_le_bytes(e[8..12].try_into().unwrap()));
                 ts.push(f32::from_bits(u32::from_le_bytes(
                     e[12..16].try_into().unwrap(),
                 )));
+                extras.extend_from_slice(&e[ENTRY_BYTES..]);
             }
         }
         let tag = r.take(4, "the trailer")?;
@@ -412,7 +478,14 @@ impl Trace {
             fps,
             ids,
             ts,
+            extra: extras,
         })
+    }
+
+    /// The extra bytes of entry `i`.
+    pub fn extra_of(&self, i: usize) -> &[u8] {
+        let x = self.header.extra as usize;
+        &self.extra[i * x..(i + 1) * x]
     }
 
     pub fn len(&self) -> usize {
@@ -435,6 +508,7 @@ mod tests {
             n_obj: 10,
             queries: 0,
             accel: "grid:resolution=1".into(),
+            extra: 0,
         }
     }
 
@@ -511,5 +585,39 @@ mod tests {
         let mut longer = bytes.clone();
         longer.push(0);
         assert!(Trace::parse(&longer, "long").is_err());
+    }
+
+    #[test]
+    fn extra_bytes_round_trip_as_version_2_and_are_checked() {
+        let e = entries(300);
+        let extra: Vec<u8> = (0..e.len() * 5).map(|i| (i * 7) as u8).collect();
+        let p = tmp().join("extra.trace");
+        let mut w = TraceWriter::create(
+            &p,
+            Header {
+                extra: 5,
+                ..header()
+            },
+        )
+        .unwrap();
+        assert!(w.write_block_extra(&e, &extra[1..]).is_err());
+        w.write_block_extra(&e[..100], &extra[..500]).unwrap();
+        w.write_block_extra(&e[100..], &extra[500..]).unwrap();
+        w.finish().unwrap();
+        let t = Trace::read(&p).unwrap();
+        assert_eq!(t.header.version, FORMAT_VERSION_EXTRA);
+        assert_eq!(t.header.extra, 5);
+        assert_eq!(t.ids.len(), 300);
+        assert_eq!(t.extra, extra);
+        assert_eq!(t.extra_of(7), &extra[35..40]);
+        let bytes = std::fs::read(&p).unwrap();
+        for i in (0..bytes.len()).step_by(3) {
+            let mut b = bytes.clone();
+            b[i] ^= 0x04;
+            assert!(Trace::parse(&b, "flip").is_err(), "flipped byte {i}");
+        }
+        // A trace without extra bytes stays version 1.
+        let p1 = write(&tmp(), "v1.trace", &entries(3));
+        assert_eq!(Trace::read(&p1).unwrap().header.version, FORMAT_VERSION);
     }
 }
