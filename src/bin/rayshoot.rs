@@ -842,6 +842,9 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
         out.push_str(&text::profile_text(p, &what));
         out.push('\n');
     }
+    if profiles.len() > 1 {
+        out.push_str(&text::comparison_text(&profiles, &what));
+    }
     if let Some(p) = &a.json {
         let json = serde_json::to_string_pretty(&profiles)
             .map_err(|e| Fail::failure(format!("cannot write the JSON: {e}")))?;

@@ -126,6 +126,12 @@ fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<f64, D::E
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
+/// A count the RSA does not know (`null`: Embree's tests) reads as 0;
+/// `tests_repeatable` says whether it is a count at all.
+fn zero_if_null<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<u64, D::Error> {
+    Ok(Option::<u64>::deserialize(d)?.unwrap_or(0))
+}
+
 /// What the driver reads of a run's JSON report (the keys of
 /// `rsa_output` and a few more); NaN is written as `null`.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -164,9 +170,9 @@ pub struct RunReport {
     pub n_rays: u64,
     #[serde(default)]
     pub n_hits: u64,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "zero_if_null")]
     pub n_it_succ: u64,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "zero_if_null")]
     pub n_it_fail: u64,
     #[serde(default)]
     pub n_invalid: u64,
@@ -184,6 +190,12 @@ pub struct RunReport {
     pub counting: bool,
     #[serde(default)]
     pub error: Option<String>,
+    /// Whether the RSA's intersection tests are the library's, counted and
+    /// repeated K times: not for Embree in the shim's passthrough mode
+    /// (`tests_repeatable: false` in its report), whose `T_R(K)` runs are
+    /// then not made. Absent (librsa's reports): they are.
+    #[serde(default)]
+    pub tests_repeatable: Option<bool>,
 }
 
 fn yes() -> bool {
@@ -354,22 +366,35 @@ pub struct Profile {
     pub spread: Spread,
     pub check: Check,
     pub warnings: Vec<String>,
+    /// What cannot be known of this RSA, and why (printed as "unknown").
+    pub unknown: Vec<String>,
     pub runs: Vec<RunRecord>,
 }
 
 impl Profile {
     /// `Theta_IT + Theta_TS`: how many times slower than the ideal RSA.
     pub fn theta_rsa(&self) -> f64 {
-        self.solution.theta_it + self.solution.theta_ts
+        self.solution.theta_rsa
     }
 }
 
-/// The run of least `t_r` of several of the same kind.
+/// The run of least `t_r` of several of the same kind; a report of NaN
+/// times for a kind not run.
 fn fastest_report(v: Vec<RunReport>) -> RunReport {
     v.into_iter()
         .min_by(|a, b| a.t_r.total_cmp(&b.t_r))
-        .expect("at least one run")
+        .unwrap_or(RunReport {
+            t_r: f64::NAN,
+            t_b: f64::NAN,
+            t_inside: f64::NAN,
+            ..Default::default()
+        })
 }
+
+/// Why the parts of an RSA whose tests are its own are unknown.
+pub const UNKNOWN_TESTS: &str = "the RSA's intersection tests are its own (Embree through the shim's passthrough): they are neither counted (N_IT) nor repeated by K, so T_R(K) is not run and C_fail, C_TS, Theta_IT and Theta_TS apart cannot be solved; only their sum Theta_IT + Theta_TS = (T_R - T_app) / T_RSA_MIN can";
+/// Why `N_TS` is unknown.
+pub const UNKNOWN_STEPS: &str = "the RSA does not expose its traversal steps: N_TS is unknown (eq. 12 gives only the product N_TS * C_TS)";
 
 fn check_run(rec: &RunReport, r: &RunReport, label: &str) -> Result<()> {
     if !r.valid {
@@ -462,13 +487,30 @@ pub fn profile(
         ));
     }
     let n = rec.n_rays as f64;
+    let tests_known = rec.tests_repeatable != Some(false);
     let counts = Counts {
         n_rays: n,
         r_si: rec.n_hits as f64 / n,
-        it_succ: rec.n_it_succ as f64 / n,
-        it_fail: rec.n_it_fail as f64 / n,
+        it_succ: if tests_known {
+            rec.n_it_succ as f64 / n
+        } else {
+            f64::NAN
+        },
+        it_fail: if tests_known {
+            rec.n_it_fail as f64 / n
+        } else {
+            f64::NAN
+        },
         n_ts: rec.n_ts.is_finite().then_some(rec.n_ts),
+        tests_known,
     };
+    let mut unknown = Vec::new();
+    if !tests_known {
+        unknown.push(UNKNOWN_TESTS.to_string());
+    }
+    if counts.n_ts.is_none() {
+        unknown.push(UNKNOWN_STEPS.to_string());
+    }
 
     // The six timed runs: the four of the fit and the two of the check.
     let six = [
@@ -491,6 +533,10 @@ pub fn profile(
         let mut got: [Vec<RunReport>; 6] = Default::default();
         for b in 0..4 {
             let block = (round + b) % 4;
+            if !tests_known && (block == 1 || block == 2) {
+                // T_R(K) and T_R(K2) would repeat nothing.
+                continue;
+            }
             let started = std::time::Instant::now();
             let mut triples = 0;
             loop {
@@ -583,7 +629,7 @@ pub fn profile(
         theta_a: sp(|s| s.theta_a),
         theta_it: sp(|s| s.theta_it),
         theta_ts: sp(|s| s.theta_ts),
-        theta_rsa: sp(|s| s.theta_it + s.theta_ts),
+        theta_rsa: sp(|s| s.theta_rsa),
         t_r: tp(|t| t.t_r),
         t_r_k: tp(|t| t.t_r_k),
         t_rmin: tp(|t| t.t_rmin),
@@ -636,6 +682,7 @@ pub fn profile(
         spread,
         check,
         warnings,
+        unknown,
         runs,
     })
 }
@@ -705,6 +752,58 @@ mod tests {
         assert!((p.t_app_inside - 1e-3).abs() < 1e-12);
         assert!(p.warnings.is_empty(), "{:?}", p.warnings);
         assert!(p.replay_cost_per_query.abs() < 1e-15);
+    }
+
+    #[test]
+    fn an_rsa_whose_tests_are_its_own_skips_the_k_runs_of_t_r() {
+        // The model's times, the RSA's tests not repeatable (Embree in
+        // passthrough): T_R(K) and T_R(K2) are not run, eqs. 9 and 10
+        // solve, the split is unknown and Theta_IT + Theta_TS is
+        // (T_R - T_app) / T_RSA_MIN = (1.8 - 1.0) / 0.05 = 16.
+        struct Own(Model);
+        impl Runner for Own {
+            fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
+                assert!(
+                    spec.kind != RunKind::Normal || spec.k == 1,
+                    "{} was run",
+                    spec.label()
+                );
+                let mut r = self.0.run(accel, spec)?;
+                r.tests_repeatable = Some(false);
+                r.n_it_succ = 0;
+                r.n_it_fail = 0;
+                r.n_ts = f64::NAN;
+                Ok(r)
+            }
+        }
+        let mut m = Own(Model {
+            round_noise: vec![0.0],
+            calls: 0,
+        });
+        let cfg = Config {
+            rounds: 2,
+            ..Config::default()
+        };
+        let mut labels = Vec::new();
+        let p = profile(&mut m, "", &cfg, &mut |s: &str| labels.push(s.to_string())).unwrap();
+        assert_eq!(labels.len(), 1 + 2 * 4, "{labels:?}");
+        assert!(
+            (p.solution.c_succ - 100e-9).abs() < 1e-15,
+            "{:?}",
+            p.solution
+        );
+        assert!((p.solution.t_app - 1e-3).abs() < 1e-12);
+        assert!((p.theta_rsa() - 16.0).abs() < 1e-9, "{}", p.theta_rsa());
+        assert!(p.solution.theta_it.is_nan() && p.solution.theta_ts.is_nan());
+        assert!(p.solution.c_fail.is_nan() && p.solution.c_ts.is_nan());
+        assert!(p.times.t_r_k.is_nan());
+        assert_eq!(p.unknown.len(), 2, "{:?}", p.unknown);
+        assert!(p.check.predict_error < 1e-9, "{:?}", p.check);
+        assert!(p.warnings.is_empty(), "{:?}", p.warnings);
+        let text = super::super::text::profile_text(&p, "model");
+        assert!(text.contains("Theta_IT     unknown"), "{text}");
+        assert!(text.contains("Theta_IT+TS  16.0000"), "{text}");
+        assert!(text.contains("T_R(2)       not run"), "{text}");
     }
 
     #[test]

@@ -50,6 +50,12 @@ pub struct Counts {
     pub it_fail: f64,
     /// `N_TS`: traversal steps per query, when the RSA counts them.
     pub n_ts: Option<f64>,
+    /// Whether `N_IT_succ` and `N_IT_fail` are the RSA's tests and the
+    /// `T_R(K)` runs repeat them. Not for an RSA whose tests are its own
+    /// (Embree in the shim's passthrough mode): then only eqs. 9 and 10
+    /// solve, and the split of `T_R - T_app` into tests and traversal is
+    /// unknown.
+    pub tests_known: bool,
 }
 
 /// The four timed runs.
@@ -85,6 +91,10 @@ pub struct Solution {
     pub theta_a: f64,
     pub theta_it: f64,
     pub theta_ts: f64,
+    /// `Theta_IT + Theta_TS = (T_R - T_app) / T_RSA_MIN`: how many times
+    /// slower the RSA's ray shooting is than the ideal RSA's; known even
+    /// when its split is not.
+    pub theta_rsa: f64,
 }
 
 /// A product that is 0 when the count is 0, whatever the cost (a cost
@@ -98,7 +108,11 @@ fn term(count: f64, cost: f64) -> f64 {
 }
 
 /// Solve eqs. 9-12 (corrected as `corr` says) for the repetition factor
-/// `k` (> 1) of the `T_R(K)` and `T_R_MIN(K)` runs.
+/// `k` (> 1) of the `T_R(K)` and `T_R_MIN(K)` runs. Without known tests
+/// (`c.tests_known` false; `t.t_r_k` is then not used), eqs. 9 and 10
+/// only: `C_fail`, `C_TS`, the test and traversal times and their Thetas
+/// are NaN (unknown), never a made-up split, and `theta_rsa` is
+/// `(T_R - T_app) / T_RSA_MIN`.
 pub fn solve(c: &Counts, t: &Times, k: u32, corr: &Corrections) -> Solution {
     let n = c.n_rays;
     let km1 = k as f64 - 1.0;
@@ -106,6 +120,25 @@ pub fn solve(c: &Counts, t: &Times, k: u32, corr: &Corrections) -> Solution {
     let c_succ = (t.t_rmin_k - t.t_rmin) / (n * c.r_si * corr.rep * km1 * corr.hit);
     // eq. 10
     let t_app = t.t_rmin - n * c.r_si * corr.rep * c_succ;
+    // eq. 4 (with the correction: the ideal run's own time)
+    let t_rsa_min = t.t_rmin - t_app;
+    let theta_rsa = (t.t_r - t_app) / t_rsa_min;
+    if !c.tests_known {
+        let nan = f64::NAN;
+        return Solution {
+            c_succ,
+            c_fail: nan,
+            c_ts: nan,
+            t_ts: nan,
+            t_it: nan,
+            t_app,
+            t_rsa_min,
+            theta_a: t_app / t_rsa_min,
+            theta_it: nan,
+            theta_ts: nan,
+            theta_rsa,
+        };
+    }
     // eq. 11, divided by N_IT_fail
     let c_fail = if c.it_fail == 0.0 {
         f64::NAN
@@ -121,8 +154,6 @@ pub fn solve(c: &Counts, t: &Times, k: u32, corr: &Corrections) -> Solution {
     };
     let t_ts = n * ts_per_query;
     let t_it = n * per_query_it;
-    // eq. 4 (with the correction: the ideal run's own time)
-    let t_rsa_min = t.t_rmin - t_app;
     Solution {
         c_succ,
         c_fail,
@@ -134,6 +165,7 @@ pub fn solve(c: &Counts, t: &Times, k: u32, corr: &Corrections) -> Solution {
         theta_a: t_app / t_rsa_min,
         theta_it: t_it / t_rsa_min,
         theta_ts: t_ts / t_rsa_min,
+        theta_rsa,
     }
 }
 
@@ -145,6 +177,7 @@ pub fn predict(c: &Counts, s: &Solution, k: u32, corr: &Corrections) -> (f64, f6
     let km1 = k as f64 - 1.0;
     let succ = term(c.it_succ, s.c_succ) * (1.0 + km1 * corr.hit);
     let fail = term(c.it_fail, s.c_fail) * (1.0 + km1 * corr.fail);
+    // Unknown tests: T_R(K) cannot be predicted (NaN).
     let t_r = n * (succ + fail) + s.t_ts + s.t_app;
     let t_rmin = n * c.r_si * corr.rep * s.c_succ * (1.0 + km1 * corr.hit) + s.t_app;
     (t_r, t_rmin)
@@ -152,8 +185,15 @@ pub fn predict(c: &Counts, s: &Solution, k: u32, corr: &Corrections) -> (f64, f6
 
 /// The larger of the two relative errors of a prediction.
 pub fn predict_error(predicted: (f64, f64), measured: (f64, f64)) -> f64 {
+    // NaN for a prediction that cannot be made (T_R(K) of an RSA whose
+    // tests are unknown): the other one decides.
     let e = |p: f64, m: f64| ((p - m) / m).abs();
-    e(predicted.0, measured.0).max(e(predicted.1, measured.1))
+    let (a, b) = (e(predicted.0, measured.0), e(predicted.1, measured.1));
+    if a.is_nan() {
+        b
+    } else {
+        a.max(b)
+    }
 }
 
 /// What looks wrong in a solution: negative or non-finite costs and
@@ -173,8 +213,12 @@ pub fn warnings(s: &Solution, c: &Counts, t: &Times) -> Vec<String> {
         }
     };
     check("C_succ", s.c_succ, true);
-    check("C_fail", s.c_fail, c.it_fail > 0.0);
-    check("C_TS", s.c_ts, c.n_ts.is_some_and(|x| x > 0.0));
+    check("C_fail", s.c_fail, c.tests_known && c.it_fail > 0.0);
+    check(
+        "C_TS",
+        s.c_ts,
+        c.tests_known && c.n_ts.is_some_and(|x| x > 0.0),
+    );
     check("T_app", s.t_app, true);
     check("T_RSA_MIN", s.t_rsa_min, true);
     if s.t_app > t.t_r {
@@ -241,6 +285,7 @@ mod tests {
                 it_succ: 2.0,
                 it_fail: 8.0,
                 n_ts: Some(20.0),
+                tests_known: true,
             },
             Times {
                 t_r: 1.8e-3,
@@ -329,6 +374,39 @@ mod tests {
     }
 
     #[test]
+    fn unknown_tests_solve_eqs_9_and_10_and_leave_the_split_unknown() {
+        // The example's runs, the RSA's tests unknown (no counts, no
+        // T_R(K)): C_succ 100 ns, T_app 1 ms, T_RSA_MIN 0.05 ms as before,
+        // Theta_IT + Theta_TS = (1.8 - 1.0) / 0.05 = 16 (= 12 + 4).
+        let (mut c, mut t) = example();
+        c.tests_known = false;
+        c.it_succ = 0.0;
+        c.it_fail = 0.0;
+        c.n_ts = None;
+        t.t_r_k = f64::NAN;
+        let s = solve(&c, &t, 2, &Corrections::default());
+        assert!(close(s.c_succ, 100e-9) && close(s.t_app, 1e-3), "{s:?}");
+        assert!(close(s.theta_a, 20.0));
+        assert!(close(s.theta_rsa, 16.0), "{s:?}");
+        for x in [s.c_fail, s.c_ts, s.t_it, s.t_ts, s.theta_it, s.theta_ts] {
+            assert!(x.is_nan(), "{s:?}");
+        }
+        assert!(
+            warnings(&s, &c, &t).is_empty(),
+            "{:?}",
+            warnings(&s, &c, &t)
+        );
+        // Only T_R_MIN(K2) can be predicted: 1.15 ms at K2 = 3.
+        let p = predict(&c, &s, 3, &Corrections::default());
+        assert!(p.0.is_nan() && close(p.1, 1.15e-3), "{p:?}");
+        assert!(close(predict_error(p, (3.0e-3, 1.15e-3 * 1.1)), 0.1 / 1.1));
+        // With known tests theta_rsa is the sum of the two.
+        let (c, t) = example();
+        let s = solve(&c, &t, 2, &Corrections::default());
+        assert!(close(s.theta_rsa, s.theta_it + s.theta_ts));
+    }
+
+    #[test]
     fn no_failed_test_leaves_c_fail_unknown_and_harmless() {
         // 1 successful test, 0 failed, 5 steps; C_succ 100 ns, C_TS 10 ns,
         // T_app 1 ms: T_R = 1000 * (100 + 50) ns + 1 ms = 1.15 ms,
@@ -339,6 +417,7 @@ mod tests {
             it_succ: 1.0,
             it_fail: 0.0,
             n_ts: Some(5.0),
+            tests_known: true,
         };
         let t = Times {
             t_r: 1.15e-3,

@@ -47,10 +47,16 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "profile of {what}");
     let _ = writeln!(o, "  accel        {}", p.accel);
+    let tests = p.counts.tests_known;
     let _ = writeln!(
         o,
-        "  runs         record, {} rounds of T_R, T_R({k}), T_R({k2}), T_R_MIN, T_R_MIN({k}), T_R_MIN({k2}) (fastest of a kind in a round, medians over rounds){}",
+        "  runs         record, {} rounds of {}T_R_MIN, T_R_MIN({k}), T_R_MIN({k2}) (fastest of a kind in a round, medians over rounds){}",
         c.rounds,
+        if tests {
+            format!("T_R, T_R({k}), T_R({k2}), ", k = c.k, k2 = c.check_k)
+        } else {
+            "T_R, ".to_string()
+        },
         if c.corrections.is_plain() {
             String::new()
         } else {
@@ -62,14 +68,17 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
         k = c.k,
         k2 = c.check_k
     );
+    // What cannot be known is printed as such, never as a number.
+    let unk = |known: bool, x: String| if known { x } else { "unknown".to_string() };
+    let steps = p.counts.n_ts.is_some();
     let _ = writeln!(
         o,
         "  N_OBJ        {}   N_rays {}   r_SI {}   tests/query succ {} fail {}",
         r.n_obj,
         r.n_rays,
         f(p.counts.r_si),
-        f(p.counts.it_succ),
-        f(p.counts.it_fail)
+        unk(tests, f(p.counts.it_succ)),
+        unk(tests, f(p.counts.it_fail))
     );
     let _ = writeln!(
         o,
@@ -79,29 +88,44 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     let _ = writeln!(
         o,
         "  Delta        r_ITM {}  N_TS {}  N_ETS {}  N_EETS {}",
-        f(r.r_itm),
-        f(r.n_ts),
-        f(r.n_ets),
-        f(r.n_eets)
+        unk(tests, f(r.r_itm)),
+        unk(steps, f(r.n_ts)),
+        unk(steps, f(r.n_ets)),
+        unk(steps, f(r.n_eets))
     );
     let _ = writeln!(o, "  Theta_A      {}  {}", f(s.theta_a), fr(sp.theta_a));
-    let _ = writeln!(o, "  Theta_IT     {}  {}", f(s.theta_it), fr(sp.theta_it));
-    let _ = writeln!(o, "  Theta_TS     {}  {}", f(s.theta_ts), fr(sp.theta_ts));
+    let split = |x: f64, r: Range| {
+        if tests {
+            format!("{}  {}", f(x), fr(r))
+        } else {
+            "unknown (see below)".to_string()
+        }
+    };
+    let _ = writeln!(o, "  Theta_IT     {}", split(s.theta_it, sp.theta_it));
+    let _ = writeln!(o, "  Theta_TS     {}", split(s.theta_ts, sp.theta_ts));
     let _ = writeln!(
         o,
         "  Theta_IT+TS  {}  {}   (times slower than the ideal RSA)",
-        f(s.theta_it + s.theta_ts),
+        f(s.theta_rsa),
         fr(sp.theta_rsa)
     );
     let _ = writeln!(o, "  T_B          {:.6} s", p.t_b);
     let _ = writeln!(o, "  T_R          {:.6} s  {}", p.times.t_r, sr(sp.t_r));
-    let _ = writeln!(
-        o,
-        "  T_R({})       {:.6} s  {}",
-        c.k,
-        p.times.t_r_k,
-        sr(sp.t_r_k)
-    );
+    if tests {
+        let _ = writeln!(
+            o,
+            "  T_R({})       {:.6} s  {}",
+            c.k,
+            p.times.t_r_k,
+            sr(sp.t_r_k)
+        );
+    } else {
+        let _ = writeln!(
+            o,
+            "  T_R({})       not run (the tests are not repeatable)",
+            c.k
+        );
+    }
     let _ = writeln!(
         o,
         "  T_R_MIN      {:.6} s  {}",
@@ -116,8 +140,19 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
         sr(sp.t_rmin_k)
     );
     let _ = writeln!(o, "  C_succ       {}  {}", ns(s.c_succ), nsr(sp.c_succ));
-    let _ = writeln!(o, "  C_fail       {}  {}", ns(s.c_fail), nsr(sp.c_fail));
-    let _ = writeln!(o, "  C_TS         {}  {}", ns(s.c_ts), nsr(sp.c_ts));
+    let cost = |x: f64, r: Range, known: bool| {
+        if known {
+            format!("{}  {}", ns(x), nsr(r))
+        } else {
+            "unknown (see below)".to_string()
+        }
+    };
+    let _ = writeln!(o, "  C_fail       {}", cost(s.c_fail, sp.c_fail, tests));
+    let _ = writeln!(
+        o,
+        "  C_TS         {}",
+        cost(s.c_ts, sp.c_ts, tests && steps)
+    );
     let _ = writeln!(
         o,
         "  T_RSA_MIN    {:.6} s  {}",
@@ -143,18 +178,62 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
         ns(p.replay_cost_per_query)
     );
     let ck = &p.check;
+    let t_r_check = if tests {
+        format!(
+            "T_R({k}) measured {:.6} s, predicted {:.6} s; ",
+            ck.t_r_measured,
+            ck.t_r_predicted,
+            k = ck.k
+        )
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         o,
-        "  predict_error {:.2} %   (T_R({k}) measured {:.6} s, predicted {:.6} s; T_R_MIN({k}) measured {:.6} s, predicted {:.6} s)",
+        "  predict_error {:.2} %   ({t_r_check}T_R_MIN({k}) measured {:.6} s, predicted {:.6} s)",
         ck.predict_error * 100.0,
-        ck.t_r_measured,
-        ck.t_r_predicted,
         ck.t_rmin_measured,
         ck.t_rmin_predicted,
         k = ck.k
     );
+    for u in &p.unknown {
+        let _ = writeln!(o, "  UNKNOWN      {u}");
+    }
     for w in &p.warnings {
         let _ = writeln!(o, "  WARNING      {w}");
+    }
+    o
+}
+
+/// Several profiles of one program side by side: the Thetas of each RSA
+/// (Theta_IT and Theta_TS "unknown" where only their sum is known).
+pub fn comparison_text(profiles: &[Profile], what: &str) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "Theta of each RSA on {what}");
+    let _ = writeln!(
+        o,
+        "  {:<44} {:>10} {:>10} {:>10} {:>12} {:>11}",
+        "accel", "Theta_A", "Theta_IT", "Theta_TS", "Theta_IT+TS", "T_R"
+    );
+    for p in profiles {
+        let s = &p.solution;
+        let split = |x: f64| {
+            if p.counts.tests_known {
+                f(x)
+            } else {
+                "unknown".into()
+            }
+        };
+        let _ = writeln!(
+            o,
+            "  {:<44} {:>10} {:>10} {:>10} {:>12} {:>9.4} s",
+            p.accel,
+            f(s.theta_a),
+            split(s.theta_it),
+            split(s.theta_ts),
+            f(s.theta_rsa),
+            p.times.t_r
+        );
     }
     o
 }
