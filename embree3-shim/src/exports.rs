@@ -26,11 +26,13 @@ use crate::scene::Scene;
 macro_rules! exports {
     (
         forward { $( fn $name:ident ( $($a:ident : $t:ty),* ) $(-> $r:ty)? $body:block )* }
+        tracked { $( fn $tname:ident ( $($ta:ident : $tt:ty),* ) $(-> $tr:ty)? $tbody:block )* }
         counted { $( fn $qname:ident ( $($qa:ident : $qt:ty),* ); )* }
     ) => {
         /// The real library's functions, for passthrough mode.
         pub struct Real {
             $( pub $name: unsafe extern "C" fn($($t),*) $(-> $r)?, )*
+            $( pub $tname: unsafe extern "C" fn($($tt),*) $(-> $tr)?, )*
             $( pub $qname: unsafe extern "C" fn($($qt),*), )*
             _lib: Library,
         }
@@ -52,6 +54,7 @@ macro_rules! exports {
                 }
                 Ok(Real {
                     $( $name: sym!($name), )*
+                    $( $tname: sym!($tname), )*
                     $( $qname: sym!($qname), )*
                     _lib: lib,
                 })
@@ -69,7 +72,189 @@ macro_rules! exports {
                 run(stringify!($name), move || $body)
             }
         )*
+
+        $(
+            #[no_mangle]
+            pub unsafe extern "C" fn $tname($($ta: $tt),*) $(-> $tr)? {
+                if let Some(p) = real::pass() {
+                    // SAFETY: forwarded to the real function with the
+                    // caller's arguments, and what it did noted by
+                    // `tracked` for the passthrough modes.
+                    return unsafe { tracked::$tname(p, $($ta),*) };
+                }
+                run(stringify!($tname), move || $tbody)
+            }
+        )*
     };
+}
+
+/// The passthrough side of the calls whose effect the passthrough modes
+/// must know (geometry types, buffers, attachments, commits): each
+/// forwards to the real function, then tells [`crate::pass::Pass`]. The
+/// noting never unwinds into C: it runs inside `catch_unwind`.
+#[allow(clippy::too_many_arguments)]
+mod tracked {
+    use std::ffi::c_void;
+    use std::panic::{catch_unwind, AssertUnwindSafe};
+
+    use crate::abi::*;
+    use crate::pass::Pass;
+
+    fn note(f: impl FnOnce()) {
+        if catch_unwind(AssertUnwindSafe(f)).is_err() {
+            eprintln!("rsa_embree3: internal error while noting a call in passthrough mode");
+        }
+    }
+
+    pub unsafe fn rtcNewGeometry(p: &Pass, device: RTCDevice, ty: RTCGeometryType) -> RTCGeometry {
+        // SAFETY: the caller's arguments (the same for all below).
+        let g = unsafe { (p.real.rtcNewGeometry)(device, ty) };
+        note(|| p.new_geometry(g, ty));
+        g
+    }
+
+    pub unsafe fn rtcSetNewGeometryBuffer(
+        p: &Pass,
+        geometry: RTCGeometry,
+        ty: RTCBufferType,
+        slot: u32,
+        format: RTCFormat,
+        byte_stride: usize,
+        item_count: usize,
+    ) -> *mut c_void {
+        // SAFETY: as above.
+        let b = unsafe {
+            (p.real.rtcSetNewGeometryBuffer)(geometry, ty, slot, format, byte_stride, item_count)
+        };
+        note(|| {
+            p.set_buffer(
+                geometry,
+                ty,
+                slot,
+                format,
+                b as *const u8,
+                byte_stride,
+                item_count,
+                false,
+            )
+        });
+        b
+    }
+
+    pub unsafe fn rtcSetSharedGeometryBuffer(
+        p: &Pass,
+        geometry: RTCGeometry,
+        ty: RTCBufferType,
+        slot: u32,
+        format: RTCFormat,
+        ptr: *const c_void,
+        byte_offset: usize,
+        byte_stride: usize,
+        item_count: usize,
+    ) {
+        // SAFETY: as above.
+        unsafe {
+            (p.real.rtcSetSharedGeometryBuffer)(
+                geometry,
+                ty,
+                slot,
+                format,
+                ptr,
+                byte_offset,
+                byte_stride,
+                item_count,
+            )
+        };
+        let first = (ptr as *const u8).wrapping_add(byte_offset);
+        note(|| {
+            p.set_buffer(
+                geometry,
+                ty,
+                slot,
+                format,
+                first,
+                byte_stride,
+                item_count,
+                false,
+            )
+        });
+    }
+
+    pub unsafe fn rtcSetGeometryBuffer(
+        p: &Pass,
+        geometry: RTCGeometry,
+        ty: RTCBufferType,
+        slot: u32,
+        format: RTCFormat,
+        buffer: *mut c_void,
+        byte_offset: usize,
+        byte_stride: usize,
+        item_count: usize,
+    ) {
+        // SAFETY: as above.
+        unsafe {
+            (p.real.rtcSetGeometryBuffer)(
+                geometry,
+                ty,
+                slot,
+                format,
+                buffer,
+                byte_offset,
+                byte_stride,
+                item_count,
+            )
+        };
+        note(|| {
+            p.set_buffer(
+                geometry,
+                ty,
+                slot,
+                format,
+                std::ptr::null(),
+                byte_stride,
+                item_count,
+                true,
+            )
+        });
+    }
+
+    pub unsafe fn rtcAttachGeometry(p: &Pass, scene: RTCScene, geometry: RTCGeometry) -> u32 {
+        // SAFETY: as above.
+        let id = unsafe { (p.real.rtcAttachGeometry)(scene, geometry) };
+        note(|| p.attach(scene, geometry, id));
+        id
+    }
+
+    pub unsafe fn rtcAttachGeometryByID(
+        p: &Pass,
+        scene: RTCScene,
+        geometry: RTCGeometry,
+        geom_id: u32,
+    ) {
+        // SAFETY: as above.
+        unsafe { (p.real.rtcAttachGeometryByID)(scene, geometry, geom_id) };
+        note(|| p.attach(scene, geometry, geom_id));
+    }
+
+    pub unsafe fn rtcDetachGeometry(p: &Pass, scene: RTCScene, geom_id: u32) {
+        // SAFETY: as above.
+        unsafe { (p.real.rtcDetachGeometry)(scene, geom_id) };
+        note(|| p.detach(scene, geom_id));
+    }
+
+    pub unsafe fn rtcCommitScene(p: &Pass, scene: RTCScene) {
+        let began = std::time::Instant::now();
+        // SAFETY: as above.
+        unsafe { (p.real.rtcCommitScene)(scene) };
+        note(|| p.committed(scene, began));
+    }
+
+    pub unsafe fn rtcJoinCommitScene(p: &Pass, scene: RTCScene) {
+        let began = std::time::Instant::now();
+        // SAFETY: as above.
+        unsafe { (p.real.rtcJoinCommitScene)(scene) };
+        note(|| p.committed(scene, began));
+    }
 }
 
 /// The error of a function that swap mode does not provide.
@@ -188,24 +373,6 @@ exports! {
             // SAFETY: the contract.
             unsafe { b::release::<Scene>(scene) }
         }
-        fn rtcAttachGeometry(scene: RTCScene, geometry: RTCGeometry) -> u32 {
-            // SAFETY: the contract.
-            let s = unsafe { scn(scene) }?;
-            // SAFETY: the contract.
-            let g = unsafe { b::arc::<Geometry>(geometry) }.map_err(|e| e.on(&s.device))?;
-            s.attach(g, None)
-        }
-        fn rtcAttachGeometryByID(scene: RTCScene, geometry: RTCGeometry, geom_id: u32) {
-            // SAFETY: the contract.
-            let s = unsafe { scn(scene) }?;
-            // SAFETY: the contract.
-            let g = unsafe { b::arc::<Geometry>(geometry) }.map_err(|e| e.on(&s.device))?;
-            s.attach(g, Some(geom_id)).map(|_| ())
-        }
-        fn rtcDetachGeometry(scene: RTCScene, geom_id: u32) {
-            // SAFETY: the contract.
-            unsafe { scn(scene) }?.detach(geom_id)
-        }
         fn rtcGetGeometry(scene: RTCScene, geom_id: u32) -> RTCGeometry {
             // SAFETY: the contract.
             let s = unsafe { scn(scene) }?;
@@ -214,16 +381,6 @@ exports! {
                 Some(g) => Ok(Arc::as_ptr(&g) as RTCGeometry),
                 None => Err(Fail::invalid(format!("invalid geometry ID {geom_id}")).on(&s.device)),
             }
-        }
-        fn rtcCommitScene(scene: RTCScene) {
-            // SAFETY: the contract.
-            unsafe { scn(scene) }?.commit()
-        }
-        fn rtcJoinCommitScene(scene: RTCScene) {
-            // Commits are serialised by the scene: a joining thread waits
-            // for the build and finds it done.
-            // SAFETY: the contract.
-            unsafe { scn(scene) }?.commit()
         }
         fn rtcSetSceneProgressMonitorFunction(scene: RTCScene, progress: RTCProgressMonitorFunction, ptr: *mut c_void) {
             // SAFETY: the contract.
@@ -272,11 +429,6 @@ exports! {
             let s = unsafe { scn(scene) }?;
             Err(unsupported(&s.device, "rtcPointQuery"))
         }
-        fn rtcNewGeometry(device: RTCDevice, ty: RTCGeometryType) -> RTCGeometry {
-            // SAFETY: the contract.
-            let d = unsafe { dev(device) }?;
-            Ok(b::into_raw(Arc::new(Geometry::new(d, ty)?)))
-        }
         fn rtcRetainGeometry(geometry: RTCGeometry) {
             // SAFETY: the contract.
             unsafe { b::retain::<Geometry>(geometry) }
@@ -298,14 +450,6 @@ exports! {
             // SAFETY: the contract.
             unsafe { geo(geometry) }?.set_enabled(false);
             Ok(())
-        }
-        fn rtcSetNewGeometryBuffer(geometry: RTCGeometry, ty: RTCBufferType, slot: u32, format: RTCFormat, byte_stride: usize, item_count: usize) -> *mut c_void {
-            // SAFETY: the contract.
-            unsafe { geo(geometry) }?.new_buffer(ty, slot, format, byte_stride, item_count)
-        }
-        fn rtcSetSharedGeometryBuffer(geometry: RTCGeometry, ty: RTCBufferType, slot: u32, format: RTCFormat, ptr: *const c_void, byte_offset: usize, byte_stride: usize, item_count: usize) {
-            // SAFETY: the contract.
-            unsafe { geo(geometry) }?.shared_buffer(ty, slot, format, ptr, byte_offset, byte_stride, item_count)
         }
         fn rtcGetGeometryBufferData(geometry: RTCGeometry, ty: RTCBufferType, slot: u32) -> *mut c_void {
             // SAFETY: the contract.
@@ -432,6 +576,61 @@ exports! {
             Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcGetGeometryOppositeHalfEdge"))
         }
     }
+    tracked {
+        fn rtcAttachGeometry(scene: RTCScene, geometry: RTCGeometry) -> u32 {
+            // SAFETY: the contract.
+            let s = unsafe { scn(scene) }?;
+            // SAFETY: the contract.
+            let g = unsafe { b::arc::<Geometry>(geometry) }.map_err(|e| e.on(&s.device))?;
+            s.attach(g, None)
+        }
+
+        fn rtcAttachGeometryByID(scene: RTCScene, geometry: RTCGeometry, geom_id: u32) {
+            // SAFETY: the contract.
+            let s = unsafe { scn(scene) }?;
+            // SAFETY: the contract.
+            let g = unsafe { b::arc::<Geometry>(geometry) }.map_err(|e| e.on(&s.device))?;
+            s.attach(g, Some(geom_id)).map(|_| ())
+        }
+
+        fn rtcDetachGeometry(scene: RTCScene, geom_id: u32) {
+            // SAFETY: the contract.
+            unsafe { scn(scene) }?.detach(geom_id)
+        }
+
+        fn rtcCommitScene(scene: RTCScene) {
+            // SAFETY: the contract.
+            unsafe { scn(scene) }?.commit()
+        }
+
+        fn rtcJoinCommitScene(scene: RTCScene) {
+            // Commits are serialised by the scene: a joining thread waits
+            // for the build and finds it done.
+            // SAFETY: the contract.
+            unsafe { scn(scene) }?.commit()
+        }
+
+        fn rtcNewGeometry(device: RTCDevice, ty: RTCGeometryType) -> RTCGeometry {
+            // SAFETY: the contract.
+            let d = unsafe { dev(device) }?;
+            Ok(b::into_raw(Arc::new(Geometry::new(d, ty)?)))
+        }
+
+        fn rtcSetNewGeometryBuffer(geometry: RTCGeometry, ty: RTCBufferType, slot: u32, format: RTCFormat, byte_stride: usize, item_count: usize) -> *mut c_void {
+            // SAFETY: the contract.
+            unsafe { geo(geometry) }?.new_buffer(ty, slot, format, byte_stride, item_count)
+        }
+
+        fn rtcSetSharedGeometryBuffer(geometry: RTCGeometry, ty: RTCBufferType, slot: u32, format: RTCFormat, ptr: *const c_void, byte_offset: usize, byte_stride: usize, item_count: usize) {
+            // SAFETY: the contract.
+            unsafe { geo(geometry) }?.shared_buffer(ty, slot, format, ptr, byte_offset, byte_stride, item_count)
+        }
+        fn rtcSetGeometryBuffer(geometry: RTCGeometry, ty: RTCBufferType, slot: u32, format: RTCFormat, buffer: *mut c_void, byte_offset: usize, byte_stride: usize, item_count: usize) {
+            let _ = (ty, slot, format, buffer, byte_offset, byte_stride, item_count);
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryBuffer (RTCBuffer objects)"))
+        }
+    }
     counted {
         fn rtcIntersect1(scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *mut RTCRayHit);
         fn rtcOccluded1(scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay);
@@ -454,14 +653,9 @@ pub unsafe extern "C" fn rtcIntersect1(
     context: *mut RTCIntersectContext,
     rayhit: *mut RTCRayHit,
 ) {
-    if let Some(real) = real::get() {
-        // SAFETY: the real function with the caller's arguments.
-        unsafe { (real.rtcIntersect1)(scene, context, rayhit) };
-        let c = real::counts();
-        real::add(&c.closest, 1);
-        // SAFETY: a valid RTCRayHit by the contract.
-        let hit = !rayhit.is_null() && unsafe { (*rayhit).hit.geom_id } != RTC_INVALID_GEOMETRY_ID;
-        real::add(&c.closest_hits, hit as u64);
+    if let Some(p) = real::pass() {
+        // SAFETY: the caller's arguments, whose contract is Embree's.
+        unsafe { p.intersect1(scene, context, rayhit) };
         return;
     }
     run("rtcIntersect1", move || {
@@ -480,14 +674,9 @@ pub unsafe extern "C" fn rtcOccluded1(
     context: *mut RTCIntersectContext,
     ray: *mut RTCRay,
 ) {
-    if let Some(real) = real::get() {
-        // SAFETY: the real function with the caller's arguments.
-        unsafe { (real.rtcOccluded1)(scene, context, ray) };
-        let c = real::counts();
-        real::add(&c.any, 1);
-        // SAFETY: a valid RTCRay by the contract.
-        let hit = !ray.is_null() && unsafe { (*ray).tfar } == f32::NEG_INFINITY;
-        real::add(&c.any_hits, hit as u64);
+    if let Some(p) = real::pass() {
+        // SAFETY: the caller's arguments, whose contract is Embree's.
+        unsafe { p.occluded1(scene, context, ray) };
         return;
     }
     run("rtcOccluded1", move || {
@@ -509,17 +698,9 @@ pub unsafe extern "C" fn rtcIntersect1M(
     byte_stride: usize,
 ) {
     let at = |i: u32| (rayhit as *mut u8).wrapping_add(i as usize * byte_stride) as *mut RTCRayHit;
-    if let Some(real) = real::get() {
-        // SAFETY: the real function with the caller's arguments.
-        unsafe { (real.rtcIntersect1M)(scene, context, rayhit, m, byte_stride) };
-        let c = real::counts();
-        real::add(&c.closest, m as u64);
-        let mut hits = 0;
-        for i in 0..m {
-            // SAFETY: `m` RTCRayHits at `byte_stride` by the contract.
-            hits += (unsafe { (*at(i)).hit.geom_id } != RTC_INVALID_GEOMETRY_ID) as u64;
-        }
-        real::add(&c.closest_hits, hits);
+    if let Some(p) = real::pass() {
+        // SAFETY: the caller's arguments, whose contract is Embree's.
+        unsafe { p.intersect1m(scene, context, rayhit, m, byte_stride) };
         return;
     }
     run("rtcIntersect1M", move || {
@@ -549,17 +730,9 @@ pub unsafe extern "C" fn rtcOccluded1M(
     byte_stride: usize,
 ) {
     let at = |i: u32| (ray as *mut u8).wrapping_add(i as usize * byte_stride) as *mut RTCRay;
-    if let Some(real) = real::get() {
-        // SAFETY: the real function with the caller's arguments.
-        unsafe { (real.rtcOccluded1M)(scene, context, ray, m, byte_stride) };
-        let c = real::counts();
-        real::add(&c.any, m as u64);
-        let mut hits = 0;
-        for i in 0..m {
-            // SAFETY: `m` RTCRays at `byte_stride` by the contract.
-            hits += (unsafe { (*at(i)).tfar } == f32::NEG_INFINITY) as u64;
-        }
-        real::add(&c.any_hits, hits);
+    if let Some(p) = real::pass() {
+        // SAFETY: the caller's arguments, whose contract is Embree's.
+        unsafe { p.occluded1m(scene, context, ray, m, byte_stride) };
         return;
     }
     run("rtcOccluded1M", move || {

@@ -13,7 +13,10 @@
 //!   as in librsa), which answers `rtcIntersect1`, `rtcOccluded1` and their
 //!   `1M` streams with Embree's hit semantics ([`query`]);
 //! - passthrough mode (`RSA_ACCEL=embree`): every call goes to the real
-//!   `libembree3.so.3`, the queries counted per thread ([`real`]).
+//!   `libembree3.so.3`, the queries counted per thread ([`real`]); with
+//!   the modes of librsa (record, replay as the ideal RSA, verify; K; the
+//!   report) so that multiple run profiling measures Embree itself
+//!   ([`pass`]).
 //!
 //! The exports are in [`exports`]; the ABI types, checked against the real
 //! header by `tests/layout.rs`, in [`abi`]; errors and handles in
@@ -27,6 +30,7 @@ pub mod boundary;
 pub mod device;
 pub mod exports;
 pub mod geometry;
+pub mod pass;
 pub mod query;
 pub mod real;
 pub mod report;

@@ -56,7 +56,7 @@ extern "C" fn at_exit() {
         for a in drained.values() {
             finish_one(a);
         }
-        crate::real::write_report();
+        crate::real::finish();
     }));
 }
 

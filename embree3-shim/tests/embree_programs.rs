@@ -342,3 +342,128 @@ fn viewer_and_viewer_stream_render_a_mesh_as_under_stock_embree() {
     same_images(test, &dir, "viewer", &args);
     same_images(test, &dir, "viewer_stream", &args);
 }
+
+fn report(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Passthrough record, replay (the ideal RSA: no Embree query, one test
+/// per hit in librsa's triangle test, Embree's recorded answers given
+/// back bit for bit) and verify, on the single-ray tutorial
+/// (multithreaded: keyed replay) and on the stream one.
+#[test]
+fn passthrough_records_and_replays_embree_bit_for_bit() {
+    let test = "passthrough_records_and_replays_embree_bit_for_bit";
+    if !require(test) {
+        return;
+    }
+    let dir = work("passthrough");
+    let obj = mesh(&dir);
+    let viewer_args = [
+        "-i",
+        obj.to_str().unwrap(),
+        "--vp",
+        "0",
+        "0",
+        "3",
+        "--vi",
+        "0",
+        "0",
+        "0",
+        "--size",
+        "128",
+        "128",
+    ];
+    for (program, args) in [
+        ("triangle_geometry", &["--size", "128", "128"][..]),
+        ("viewer_stream", &viewer_args[..]),
+    ] {
+        let trace = dir.join(format!("{program}.rsat"));
+        let image = |name: &str| dir.join(format!("{program}-{name}.ppm"));
+        let go = |mode: Option<&str>, name: &str, extra: &[(&str, &str)]| {
+            let json = dir.join(format!("{program}-{name}.json"));
+            let out = image(name);
+            let mut a: Vec<&str> = args.to_vec();
+            a.extend(["-o", out.to_str().unwrap()]);
+            let mut env = vec![
+                ("RSA_TRACE", trace.to_str().unwrap()),
+                ("RSA_REPORT", json.to_str().unwrap()),
+                ("RSA_REPLAY", "keyed"),
+            ];
+            if let Some(m) = mode {
+                env.push(("RSA_MODE", m));
+            }
+            env.extend_from_slice(extra);
+            run(&dir, program, &a, mode.map(|_| "embree"), &env);
+            if mode.is_some() {
+                report(&json)
+            } else {
+                serde_json::Value::Null
+            }
+        };
+        go(None, "stock", &[]);
+        let rec = go(Some("record"), "record", &[]);
+        let rep = go(
+            Some("replay"),
+            "replay",
+            &[("RSA_COUNT", "on"), ("RSA_K", "2")],
+        );
+        let ver = go(Some("verify"), "verify", &[]);
+        let bytes = |n: &str| std::fs::read(image(n)).unwrap();
+        assert!(bytes("record") == bytes("stock"), "{program}: record");
+        assert!(bytes("replay") == bytes("stock"), "{program}: replay");
+        assert!(bytes("verify") == bytes("stock"), "{program}: verify");
+        for r in [&rec, &rep, &ver] {
+            assert_eq!(r["valid"], true, "{program}: {r:#}");
+        }
+        assert!(rec["n_rays"].as_u64().unwrap() > 10_000, "{rec:#}");
+        assert_eq!(rep["n_rays"], rec["n_rays"]);
+        assert_eq!(rep["n_hits"], rec["n_hits"]);
+        assert_eq!(rec["tests_repeatable"], false);
+        assert!(
+            rec["n_ts"].is_null() && rec["n_it_succ"].is_null(),
+            "{rec:#}"
+        );
+        assert_eq!(rec["trace_complete"], true);
+        // The ideal RSA: no Embree query, one test per hit. librsa's
+        // watertight test gives a ray through an edge to one neighbour,
+        // Embree's may give it to the other: a failed test (the mesh's
+        // meridian at x = 0 lies in the plane of a column of camera rays).
+        assert_eq!(rep["embree_query_calls"], 0, "{rep:#}");
+        assert!(rec["embree_query_calls"].as_u64().unwrap() > 0);
+        let tests = rep["n_it_succ"].as_u64().unwrap() + rep["n_it_fail"].as_u64().unwrap();
+        assert_eq!(tests, rep["n_hits"].as_u64().unwrap(), "{rep:#}");
+        assert!(
+            rep["n_it_fail"].as_u64().unwrap() * 100 <= 3 * tests,
+            "{program}: {rep:#}"
+        );
+        assert_eq!(rep["n_ts"], 0.0);
+        assert_eq!(rep["k"], 2);
+        assert_eq!(rep["diverged_at"], serde_json::Value::Null);
+        assert_eq!(ver["differences"], 0, "{ver:#}");
+        assert!(rep["t_r"].as_f64().unwrap() > 0.0 && rep["t_r_cpu"].as_f64().is_some());
+    }
+    // A trace of another scene is refused, and the run is invalid.
+    let json = dir.join("other.json");
+    let out = dir.join("other.ppm");
+    let trace = dir.join("triangle_geometry.rsat");
+    let mut a: Vec<&str> = viewer_args.to_vec();
+    a.extend(["-o", out.to_str().unwrap()]);
+    let o = run(
+        &dir,
+        "viewer",
+        &a,
+        Some("embree"),
+        &[
+            ("RSA_MODE", "replay"),
+            ("RSA_TRACE", trace.to_str().unwrap()),
+            ("RSA_REPORT", json.to_str().unwrap()),
+        ],
+    );
+    let r = report(&json);
+    assert_eq!(r["valid"], false, "{r:#}");
+    let msg = r["error"].as_str().unwrap();
+    assert!(msg.contains("recorded on another scene"), "{msg}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("recorded on another scene"));
+    assert_eq!(r["embree_query_calls"], 0);
+}

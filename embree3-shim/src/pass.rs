@@ -1,0 +1,1163 @@
+//! The modes of a passthrough run (`RSA_ACCEL=embree`), driven by the
+//! environment as librsa's accels are (`RSA_MODE`, `RSA_TRACE`, `RSA_K`,
+//! `RSA_COUNT`, `RSA_REPLAY=keyed`, `RSA_REPORT`), so that multiple run
+//! profiling (`rayshoot profile --preload embree3 --accel embree`) gives
+//! Θ for Embree itself:
+//!
+//! - normal: every call forwarded, the queries counted per thread; with
+//!   `RSA_REPORT` each query call is also timed by the in-library clock
+//!   (`t_inside`), as librsa's accels time theirs.
+//! - record: Embree answers, and every answer goes to the trace with its
+//!   query's fingerprint and, in the entry's extra bytes (trace format
+//!   version 2), Embree's whole answer: `tfar`, `u`, `v`, `Ng`, `geomID`,
+//!   `primID`, `instID` as bits ([`Answer`]). A replayed program must see
+//!   bit-identical hits, or its shadow and reflection rays differ and the
+//!   replay diverges. For an occluded ray, the object recorded is the
+//!   closest blocker, found by one more (untimed) `rtcIntersect1` on a copy
+//!   of the ray.
+//! - replay: the ideal RSA. No Embree query is made: each query takes its
+//!   recorded answer, performs exactly one intersection test (K times with
+//!   `RSA_K`, counted once, through librsa's [`Ctx::test`]) with the
+//!   recorded triangle in librsa's own triangle test (a quad's triangle
+//!   is the one its recorded `u + v` falls in; a recorded miss tests
+//!   nothing), and writes the recorded answer into the caller's ray and
+//!   hit. For that the shim keeps, beside forwarding, the geometry types,
+//!   buffers and attachments it sees, and reads the triangles of a scene
+//!   at its `rtcCommitScene` ([`Table`]). A scene with geometry other than
+//!   triangles and quads (user geometry, instances, curves, ...) or with a
+//!   buffer set through `rtcSetGeometryBuffer` is refused at its commit
+//!   in replay and verify mode: the ideal RSA cannot test its primitives
+//!   (an application's user-geometry callback expects Embree's internal
+//!   context, which a replay does not have), and the run is invalid with a
+//!   message that says why.
+//! - verify: Embree answers and each answer is compared with the trace's
+//!   (librsa's [`Verifier`]: differences, ties).
+//!
+//! The trace and the run are the process's: the trace is opened (record)
+//! or read (replay, verify) at the first `rtcCommitScene`, with the hash
+//! of that scene's triangles in its header; `T_B` is the time of that
+//! commit and `T_R` runs from its end to exit, in wall-clock and process
+//! CPU time, as librsa measures an accel from its build. Embree does not
+//! expose its data structure nor its traversal: Sigma and `N_TS` are
+//! reported unknown, and so are Embree's intersection tests (`N_IT`),
+//! which the `T_R(K)` runs cannot repeat either; the report says so
+//! (`tests_repeatable: false`), and the profile driver solves only what
+//! the equations then give.
+
+use std::collections::{BTreeMap, HashMap};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
+use std::time::{Duration, Instant};
+
+use rsa::accel::spec::{self, Mode, Replay, RunOptions};
+use rsa::geometry::triangle::Triangle;
+use rsa::geometry::{Primitive, Ray, Vec3, NO_HIT};
+use rsa::ideal::clock;
+use rsa::ideal::run::{make_output, output_json, process_cpu, OutputParts};
+use rsa::ideal::shim::{self as ideal, Recorder, Replayer, Verifier};
+use rsa::stats::{Counting, Ctx, KindTotals, NoCount, QueryKind, Sigma, Totals};
+use serde_json::{json, Map, Value};
+use xxhash_rust::xxh3::Xxh3;
+
+use crate::abi::*;
+use crate::real::{add, counts, Real, LIBRARY};
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// What a query does, decided once.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum PMode {
+    /// Forward and count: the benchmark's path.
+    Normal,
+    /// Forward, count and time each call (a report is asked for).
+    Timed,
+    Record,
+    Replay,
+    Verify,
+}
+
+/// What the passthrough trace's extra bytes hold: Embree's answer.
+#[derive(Clone, Copy, Debug)]
+pub struct Answer {
+    /// A hit (closest) or a blocked ray (occluded).
+    pub hit: bool,
+    pub tfar: f32,
+    pub hit_record: RTCHit,
+}
+
+/// Extra bytes per trace entry.
+pub const ANSWER_BYTES: u32 = 40;
+
+impl Answer {
+    fn encode(&self) -> [u8; ANSWER_BYTES as usize] {
+        let h = &self.hit_record;
+        let words = [
+            self.hit as u32,
+            self.tfar.to_bits(),
+            h.u.to_bits(),
+            h.v.to_bits(),
+            h.ng_x.to_bits(),
+            h.ng_y.to_bits(),
+            h.ng_z.to_bits(),
+            h.geom_id,
+            h.prim_id,
+            h.inst_id[0],
+        ];
+        let mut b = [0u8; ANSWER_BYTES as usize];
+        for (c, w) in b.chunks_exact_mut(4).zip(words) {
+            c.copy_from_slice(&w.to_le_bytes());
+        }
+        b
+    }
+
+    fn decode(b: &[u8]) -> Answer {
+        let w = |i: usize| u32::from_le_bytes([b[4 * i], b[4 * i + 1], b[4 * i + 2], b[4 * i + 3]]);
+        let f = |i: usize| f32::from_bits(w(i));
+        Answer {
+            hit: w(0) != 0,
+            tfar: f(1),
+            hit_record: RTCHit {
+                u: f(2),
+                v: f(3),
+                ng_x: f(4),
+                ng_y: f(5),
+                ng_z: f(6),
+                geom_id: w(7),
+                prim_id: w(8),
+                inst_id: [w(9)],
+            },
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// what the shim keeps of the application's geometry
+
+#[derive(Clone, Copy, Debug)]
+struct Buf {
+    ptr: usize,
+    stride: usize,
+    count: usize,
+    format: RTCFormat,
+}
+
+#[derive(Debug)]
+struct GeomInfo {
+    kind: RTCGeometryType,
+    vertex: Option<Buf>,
+    index: Option<Buf>,
+    /// A buffer of slot 0 was set through `rtcSetGeometryBuffer`, which
+    /// the shim does not see.
+    opaque_buffer: bool,
+}
+
+type GeomRef = Arc<Mutex<GeomInfo>>;
+
+#[derive(Default)]
+struct Track {
+    geoms: HashMap<usize, GeomRef>,
+    scenes: HashMap<usize, BTreeMap<u32, GeomRef>>,
+}
+
+/// One geometry's place in a scene's [`Table`].
+#[derive(Clone, Copy, Debug)]
+struct Place {
+    first: u32,
+    prims: u32,
+    quads: bool,
+}
+
+/// A committed scene's triangles in librsa's primitives, indexed by a flat
+/// id: `first` of the geometry plus the primID (times two plus the half,
+/// for quads). The trace's object ids are these.
+pub struct Table {
+    prims: Vec<Primitive>,
+    places: Vec<Option<Place>>,
+    hash: u64,
+    /// Why the ideal RSA cannot answer this scene (empty when it can).
+    unsupported: Vec<String>,
+}
+
+impl Table {
+    /// The flat id of a hit, or `NO_HIT` when it is not a triangle the
+    /// table holds.
+    fn id_of(&self, h: &RTCHit) -> u32 {
+        let Some(Some(p)) = self.places.get(h.geom_id as usize) else {
+            return NO_HIT;
+        };
+        if h.prim_id >= p.prims {
+            return NO_HIT;
+        }
+        if p.quads {
+            // Embree's quad (v0, v1, v2, v3) is the triangles (v0, v1, v3)
+            // and (v2, v3, v1); its u, v run from v2 back in the second.
+            p.first + 2 * h.prim_id + (h.u + h.v > 1.0) as u32
+        } else {
+            p.first + h.prim_id
+        }
+    }
+}
+
+fn kind_name(kind: RTCGeometryType) -> String {
+    crate::geometry::kind_name(kind).to_string()
+}
+
+/// Read the triangles of the geometries attached to a scene.
+///
+/// # Safety
+/// The buffers are valid as Embree's contract for `rtcCommitScene` says.
+unsafe fn table_of(geoms: &BTreeMap<u32, GeomRef>) -> Table {
+    let mut prims = Vec::new();
+    let mut places = Vec::new();
+    let mut unsupported = Vec::new();
+    let mut h = Xxh3::new();
+    for (&gid, g) in geoms {
+        let g = lock(g);
+        let quads = g.kind == RTC_GEOMETRY_TYPE_QUAD;
+        if g.kind != RTC_GEOMETRY_TYPE_TRIANGLE && !quads {
+            unsupported.push(format!(
+                "geometry {gid} is {} (the ideal RSA tests only triangles and quads)",
+                kind_name(g.kind)
+            ));
+            continue;
+        }
+        let (Some(vb), Some(ib)) = (g.vertex, g.index) else {
+            unsupported.push(format!(
+                "geometry {gid} has {} (buffers set through rtcSetGeometryBuffer are not seen by rsa_embree3)",
+                if g.opaque_buffer {
+                    "an RTCBuffer"
+                } else {
+                    "no vertex or index buffer"
+                }
+            ));
+            continue;
+        };
+        if vb.format != RTC_FORMAT_FLOAT3
+            || ib.format
+                != if quads {
+                    RTC_FORMAT_UINT4
+                } else {
+                    RTC_FORMAT_UINT3
+                }
+        {
+            unsupported.push(format!(
+                "geometry {gid}: buffer formats {:#x} and {:#x}",
+                vb.format, ib.format
+            ));
+            continue;
+        }
+        let vertex = |i: u32| -> Vec3 {
+            if i as usize >= vb.count {
+                return Vec3::splat(f32::NAN);
+            }
+            // SAFETY: i < count, the buffer valid by the caller's contract.
+            let p =
+                unsafe { ((vb.ptr + i as usize * vb.stride) as *const [f32; 3]).read_unaligned() };
+            Vec3::from(p)
+        };
+        let first = prims.len() as u32;
+        h.update(&gid.to_le_bytes());
+        h.update(&g.kind.to_le_bytes());
+        let mut push = |v: [Vec3; 3], h: &mut Xxh3| {
+            for p in v {
+                for x in p.to_array() {
+                    h.update(&x.to_bits().to_le_bytes());
+                }
+            }
+            // A triangle Embree skips (an index out of range, a vertex not
+            // finite) is never recorded as hit: its test just fails.
+            prims.push(Primitive::Triangle(Triangle { v }));
+        };
+        for p in 0..ib.count {
+            let at = ib.ptr + p * ib.stride;
+            if quads {
+                // SAFETY: p < count, as above.
+                let q = unsafe { (at as *const [u32; 4]).read_unaligned() }.map(vertex);
+                push([q[0], q[1], q[3]], &mut h);
+                push([q[2], q[3], q[1]], &mut h);
+            } else {
+                // SAFETY: as above.
+                let t = unsafe { (at as *const [u32; 3]).read_unaligned() }.map(vertex);
+                push(t, &mut h);
+            }
+        }
+        if places.len() <= gid as usize {
+            places.resize(gid as usize + 1, None);
+        }
+        places[gid as usize] = Some(Place {
+            first,
+            prims: ib.count as u32,
+            quads,
+        });
+    }
+    Table {
+        prims,
+        places,
+        hash: h.digest(),
+        unsupported,
+    }
+}
+
+/// Bumped by every commit: a thread's cached table is then looked up again.
+static GENERATION: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    /// The table of the scene this thread queried last: (scene, generation, table).
+    static LAST: std::cell::Cell<(usize, u64, *const Table)> =
+        const { std::cell::Cell::new((0, u64::MAX, std::ptr::null())) };
+}
+
+// ---------------------------------------------------------------------------
+// the run
+
+enum Shim {
+    None,
+    Record(Box<Recorder>),
+    Replay(Replayer),
+    Verify(Verifier),
+}
+
+/// When the run started: the end of the first commit.
+struct Started {
+    at: Instant,
+    cpu: Duration,
+    t_b: f64,
+    n_obj: u64,
+}
+
+/// The passthrough run of the process.
+pub struct Pass {
+    pub real: Real,
+    pub mode: PMode,
+    run: RunOptions,
+    loaded: (Instant, Duration),
+    track: Mutex<Track>,
+    /// Tables of committed scenes, leaked (a recommit makes a new one, and
+    /// threads may hold the old one's address in their cache).
+    tables: Mutex<HashMap<usize, &'static Table>>,
+    shim: OnceLock<Shim>,
+    started: OnceLock<Started>,
+    /// What makes the run invalid besides the shim's own state.
+    error: Mutex<Option<String>>,
+    refused: AtomicBool,
+    finished: AtomicBool,
+}
+
+fn env(k: &str) -> Option<String> {
+    std::env::var(k).ok()
+}
+
+impl Pass {
+    pub fn new(real: Real) -> Result<Pass, String> {
+        let spec = spec::parse(Some("embree"), "embree", &env).map_err(|e| e.message)?;
+        let run = spec.run;
+        let mode = match run.mode {
+            Mode::Normal if run.report.is_some() => PMode::Timed,
+            Mode::Normal => PMode::Normal,
+            Mode::Record => PMode::Record,
+            Mode::Replay => PMode::Replay,
+            Mode::Verify => PMode::Verify,
+        };
+        if mode != PMode::Normal {
+            // Calibrated before anything is timed.
+            clock::clock();
+        }
+        if matches!(mode, PMode::Record | PMode::Replay | PMode::Verify) && run.trace.is_none() {
+            return Err(format!(
+                "mode '{}' needs a trace file (RSA_TRACE)",
+                run.mode.name()
+            ));
+        }
+        Ok(Pass {
+            real,
+            mode,
+            run,
+            loaded: (Instant::now(), process_cpu()),
+            track: Mutex::new(Track::default()),
+            tables: Mutex::new(HashMap::new()),
+            shim: OnceLock::new(),
+            started: OnceLock::new(),
+            error: Mutex::new(None),
+            refused: AtomicBool::new(false),
+            finished: AtomicBool::new(false),
+        })
+    }
+
+    fn tracks(&self) -> bool {
+        matches!(self.mode, PMode::Record | PMode::Replay | PMode::Verify)
+    }
+
+    fn fail(&self, msg: String) {
+        let mut e = lock(&self.error);
+        if e.is_none() {
+            eprintln!("rsa_embree3: {msg}");
+            *e = Some(msg);
+        }
+    }
+
+    // -- the tracked calls -------------------------------------------------
+
+    pub fn new_geometry(&self, g: RTCGeometry, kind: RTCGeometryType) {
+        if !self.tracks() || g.is_null() {
+            return;
+        }
+        let info = GeomInfo {
+            kind,
+            vertex: None,
+            index: None,
+            opaque_buffer: false,
+        };
+        lock(&self.track)
+            .geoms
+            .insert(g as usize, Arc::new(Mutex::new(info)));
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn set_buffer(
+        &self,
+        g: RTCGeometry,
+        ty: RTCBufferType,
+        slot: u32,
+        format: RTCFormat,
+        ptr: *const u8,
+        stride: usize,
+        count: usize,
+        opaque: bool,
+    ) {
+        if !self.tracks() || slot != 0 {
+            return;
+        }
+        let Some(info) = lock(&self.track).geoms.get(&(g as usize)).cloned() else {
+            return;
+        };
+        let mut info = lock(&info);
+        let buf = (!ptr.is_null() && !opaque).then_some(Buf {
+            ptr: ptr as usize,
+            stride,
+            count,
+            format,
+        });
+        match ty {
+            RTC_BUFFER_TYPE_INDEX => info.index = buf,
+            RTC_BUFFER_TYPE_VERTEX => info.vertex = buf,
+            _ => return,
+        }
+        info.opaque_buffer |= opaque;
+    }
+
+    pub fn attach(&self, scene: RTCScene, g: RTCGeometry, id: u32) {
+        if !self.tracks() || id == RTC_INVALID_GEOMETRY_ID {
+            return;
+        }
+        let mut t = lock(&self.track);
+        if let Some(info) = t.geoms.get(&(g as usize)).cloned() {
+            t.scenes.entry(scene as usize).or_default().insert(id, info);
+        }
+    }
+
+    pub fn detach(&self, scene: RTCScene, id: u32) {
+        if !self.tracks() {
+            return;
+        }
+        if let Some(s) = lock(&self.track).scenes.get_mut(&(scene as usize)) {
+            s.remove(&id);
+        }
+    }
+
+    /// After the real `rtcCommitScene`: the scene's table, and at the
+    /// first commit the trace and the start of `T_R`.
+    pub fn committed(&self, scene: RTCScene, began: Instant) {
+        if self.tracks() {
+            let geoms = lock(&self.track)
+                .scenes
+                .get(&(scene as usize))
+                .cloned()
+                .unwrap_or_default();
+            // SAFETY: right after the application's rtcCommitScene, whose
+            // contract keeps the buffers valid.
+            let table: &'static Table = Box::leak(Box::new(unsafe { table_of(&geoms) }));
+            if self.mode != PMode::Record && !table.unsupported.is_empty() {
+                self.refused.store(true, Ordering::Relaxed);
+                self.fail(format!(
+                    "RSA_MODE={} cannot answer this scene without Embree: {}",
+                    self.run.mode.name(),
+                    table.unsupported.join("; ")
+                ));
+            }
+            lock(&self.tables).insert(scene as usize, table);
+            GENERATION.fetch_add(1, Ordering::Release);
+            self.shim.get_or_init(|| self.open(table));
+        }
+        self.started.get_or_init(|| Started {
+            at: Instant::now(),
+            cpu: process_cpu(),
+            t_b: began.elapsed().as_secs_f64(),
+            n_obj: lock(&self.tables)
+                .get(&(scene as usize))
+                .map_or(0, |t| t.prims.len() as u64),
+        });
+    }
+
+    /// The trace of the run, opened or read at the first commit.
+    fn open(&self, first: &Table) -> Shim {
+        let path = self.run.trace.clone().unwrap_or_default();
+        let accel = format!("embree (passthrough to {LIBRARY})");
+        let load = || -> Result<rsa::ideal::Trace, String> {
+            let t = ideal::load(&path, first.hash, 0).map_err(|e| e.message)?;
+            if t.header.extra != ANSWER_BYTES {
+                return Err(format!(
+                    "trace '{path}' was not recorded by rsa_embree3's passthrough mode (it holds {} bytes of answer per query, not {ANSWER_BYTES}; recorded by {})",
+                    t.header.extra, t.header.accel
+                ));
+            }
+            Ok(t)
+        };
+        let made = match self.mode {
+            PMode::Record => {
+                Recorder::create_extra(Path::new(&path), first.hash, 0, &accel, ANSWER_BYTES)
+                    .map(|r| Shim::Record(Box::new(r)))
+                    .map_err(|e| e.message)
+            }
+            PMode::Replay => load()
+                .map(|t| Shim::Replay(Replayer::new(&path, t, self.run.replay == Replay::Keyed))),
+            PMode::Verify => load().map(|t| Shim::Verify(Verifier::new(&path, t))),
+            _ => Ok(Shim::None),
+        };
+        made.unwrap_or_else(|e| {
+            self.refused.store(true, Ordering::Relaxed);
+            self.fail(e);
+            Shim::None
+        })
+    }
+
+    /// The table of `scene` (committed), from the thread's cache when it
+    /// is still current.
+    #[inline]
+    fn table(&self, scene: RTCScene) -> Option<&'static Table> {
+        let gen = GENERATION.load(Ordering::Acquire);
+        let (s, g, t) = LAST.with(|c| c.get());
+        if s == scene as usize && g == gen && !t.is_null() {
+            // SAFETY: tables are leaked: a cached address stays valid.
+            return Some(unsafe { &*t });
+        }
+        let t = lock(&self.tables).get(&(scene as usize)).copied()?;
+        LAST.with(|c| c.set((scene as usize, gen, t as *const Table)));
+        Some(t)
+    }
+
+    // -- the queries -------------------------------------------------------
+
+    /// `rtcIntersect1`.
+    ///
+    /// # Safety
+    /// The arguments of `rtcIntersect1` under Embree's contract.
+    #[inline(always)]
+    pub unsafe fn intersect1(
+        &self,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        rh: *mut RTCRayHit,
+    ) {
+        if self.mode == PMode::Normal {
+            // SAFETY: the real function with the caller's arguments.
+            unsafe { (self.real.rtcIntersect1)(scene, ctx, rh) };
+            let c = counts();
+            add(&c.closest, 1);
+            add(&c.forwarded, 1);
+            // SAFETY: a valid RTCRayHit by the contract.
+            let hit = !rh.is_null() && unsafe { (*rh).hit.geom_id } != RTC_INVALID_GEOMETRY_ID;
+            add(&c.closest_hits, hit as u64);
+            return;
+        }
+        // SAFETY: as above.
+        self.guarded(|| unsafe { self.stream_closest(scene, ctx, rh, 1, None) });
+    }
+
+    /// `rtcOccluded1`.
+    ///
+    /// # Safety
+    /// The arguments of `rtcOccluded1` under Embree's contract.
+    #[inline(always)]
+    pub unsafe fn occluded1(
+        &self,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        ray: *mut RTCRay,
+    ) {
+        if self.mode == PMode::Normal {
+            // SAFETY: the real function with the caller's arguments.
+            unsafe { (self.real.rtcOccluded1)(scene, ctx, ray) };
+            let c = counts();
+            add(&c.any, 1);
+            add(&c.forwarded, 1);
+            // SAFETY: a valid RTCRay by the contract.
+            let hit = !ray.is_null() && unsafe { (*ray).tfar } == f32::NEG_INFINITY;
+            add(&c.any_hits, hit as u64);
+            return;
+        }
+        // SAFETY: as above.
+        self.guarded(|| unsafe { self.stream_any(scene, ctx, ray, 1, None) });
+    }
+
+    /// `rtcIntersect1M`.
+    ///
+    /// # Safety
+    /// The arguments of `rtcIntersect1M` under Embree's contract.
+    pub unsafe fn intersect1m(
+        &self,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        rh: *mut RTCRayHit,
+        m: u32,
+        stride: usize,
+    ) {
+        // SAFETY: the caller's contract.
+        self.guarded(|| unsafe { self.stream_closest(scene, ctx, rh, m, Some(stride)) });
+    }
+
+    /// `rtcOccluded1M`.
+    ///
+    /// # Safety
+    /// The arguments of `rtcOccluded1M` under Embree's contract.
+    pub unsafe fn occluded1m(
+        &self,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        ray: *mut RTCRay,
+        m: u32,
+        stride: usize,
+    ) {
+        // SAFETY: the caller's contract.
+        self.guarded(|| unsafe { self.stream_any(scene, ctx, ray, m, Some(stride)) });
+    }
+
+    /// Run `f` inside a panic boundary: a panic never crosses the C ABI,
+    /// it makes the run invalid.
+    #[cold]
+    #[inline(never)]
+    fn guarded(&self, f: impl FnOnce()) {
+        if let Err(p) = catch_unwind(AssertUnwindSafe(f)) {
+            let what = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                self.fail(format!(
+                    "internal error in a query (panic: {what}); please report it"
+                ))
+            }));
+        }
+    }
+
+    fn start_clock(&self) -> u64 {
+        clock::now()
+    }
+
+    fn stop_clock(&self, t0: u64) {
+        let ns = clock::since(t0).saturating_sub(clock::overhead_ns());
+        add(&counts().inside_ns, ns);
+    }
+
+    /// `m` closest-hit queries at `stride` (`m` = 1: `rtcIntersect1`).
+    ///
+    /// # Safety
+    /// As for `rtcIntersect1M`.
+    unsafe fn stream_closest(
+        &self,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        rh: *mut RTCRayHit,
+        m: u32,
+        stride: Option<usize>,
+    ) {
+        let step = stride.unwrap_or(0);
+        let at = |i: u32| (rh as *mut u8).wrapping_add(i as usize * step) as *mut RTCRayHit;
+        let c = counts();
+        let t0 = self.start_clock();
+        match self.mode {
+            PMode::Replay => {
+                for i in 0..m {
+                    // SAFETY: `m` RTCRayHits at `stride` by the contract.
+                    unsafe { self.replay_closest(scene, &mut *at(i)) };
+                }
+            }
+            PMode::Record | PMode::Verify => {
+                // The queries as asked, before Embree writes the answers.
+                // SAFETY: as above.
+                let rays: Vec<Ray> = (0..m).map(|i| ray_of(unsafe { &(*at(i)).ray })).collect();
+                // SAFETY: the real function with the caller's arguments.
+                unsafe { self.forward_closest(scene, ctx, rh, m, stride) };
+                let table = self.table(scene);
+                for (i, ray) in rays.iter().enumerate() {
+                    // SAFETY: as above.
+                    let r = unsafe { &*at(i as u32) };
+                    self.answered_closest(table, ray, r);
+                }
+            }
+            _ => {
+                // SAFETY: as above.
+                unsafe { self.forward_closest(scene, ctx, rh, m, stride) };
+            }
+        }
+        add(&c.closest, m as u64);
+        if self.mode != PMode::Replay {
+            let mut hits = 0;
+            for i in 0..m {
+                // SAFETY: as above.
+                hits += (unsafe { (*at(i)).hit.geom_id } != RTC_INVALID_GEOMETRY_ID) as u64;
+            }
+            add(&c.closest_hits, hits);
+        }
+        self.stop_clock(t0);
+    }
+
+    /// # Safety
+    /// As for `rtcIntersect1M`.
+    unsafe fn forward_closest(
+        &self,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        rh: *mut RTCRayHit,
+        m: u32,
+        stride: Option<usize>,
+    ) {
+        add(&counts().forwarded, 1);
+        // SAFETY: the real functions with the caller's arguments.
+        unsafe {
+            match stride {
+                None => (self.real.rtcIntersect1)(scene, ctx, rh),
+                Some(stride) => (self.real.rtcIntersect1M)(scene, ctx, rh, m, stride),
+            }
+        }
+    }
+
+    /// Record or verify Embree's answer `r` to the query `ray`.
+    fn answered_closest(&self, table: Option<&Table>, ray: &Ray, r: &RTCRayHit) {
+        let hit = r.hit.geom_id != RTC_INVALID_GEOMETRY_ID;
+        let id = match table {
+            Some(t) if hit => t.id_of(&r.hit),
+            _ => NO_HIT,
+        };
+        let t = if hit { r.ray.tfar } else { f32::NAN };
+        match self.shim.get() {
+            Some(Shim::Record(rec)) => {
+                let a = Answer {
+                    hit,
+                    tfar: r.ray.tfar,
+                    hit_record: r.hit,
+                };
+                rec.push_extra(ray, QueryKind::Closest, id, t, &a.encode());
+            }
+            Some(Shim::Verify(v)) => {
+                v.check(ray, QueryKind::Closest, if hit { id } else { NO_HIT }, t)
+            }
+            _ => {}
+        }
+    }
+
+    /// The ideal RSA's answer to one closest-hit query.
+    fn replay_closest(&self, scene: RTCScene, r: &mut RTCRayHit) {
+        let c = counts();
+        let Some(Shim::Replay(rep)) = self.shim.get() else {
+            self.not_replayable();
+            return;
+        };
+        if self.refused.load(Ordering::Relaxed) {
+            return;
+        }
+        let ray = ray_of(&r.ray);
+        let Ok(e) = rep.next_entry(&ray, QueryKind::Closest) else {
+            return;
+        };
+        let a = Answer::decode(rep.extra(e));
+        let id = rep.id(e);
+        if id != NO_HIT && !self.test(rep, scene, id, &ray, &c.closest_succ, &c.closest_fail) {
+            return;
+        }
+        if a.hit {
+            r.ray.tfar = a.tfar;
+            r.hit = a.hit_record;
+            add(&c.closest_hits, 1);
+        }
+    }
+
+    /// One intersection test of object `id` of `scene`'s table, K times,
+    /// counted once when the run counts. False when the replay stops.
+    fn test(
+        &self,
+        rep: &Replayer,
+        scene: RTCScene,
+        id: u32,
+        ray: &Ray,
+        succ: &std::cell::Cell<u64>,
+        fail: &std::cell::Cell<u64>,
+    ) -> bool {
+        let Some(table) = self.table(scene) else {
+            rep.stop("a query on a scene that was never committed");
+            return false;
+        };
+        if id as usize >= table.prims.len() {
+            rep.stop(&format!(
+                "the trace answers object {id} of a scene of {} triangles",
+                table.prims.len()
+            ));
+            return false;
+        }
+        if self.run.count {
+            let mut ctx = Ctx::<Counting>::new(&table.prims, self.run.k);
+            let hit = ctx.test(id, ray).is_some();
+            add(if hit { succ } else { fail }, 1);
+        } else {
+            let mut ctx = Ctx::<NoCount>::new(&table.prims, self.run.k);
+            std::hint::black_box(ctx.test(id, ray));
+        }
+        true
+    }
+
+    #[cold]
+    fn not_replayable(&self) {
+        // The run is already invalid (the trace could not be read, or the
+        // scene was refused): the query is answered "miss" without Embree.
+        if lock(&self.error).is_none() {
+            self.fail("a query before any rtcCommitScene in replay mode".into());
+        }
+    }
+
+    /// `m` any-hit queries at `stride` (`m` = 1: `rtcOccluded1`).
+    ///
+    /// # Safety
+    /// As for `rtcOccluded1M`.
+    unsafe fn stream_any(
+        &self,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        ray: *mut RTCRay,
+        m: u32,
+        stride: Option<usize>,
+    ) {
+        let step = stride.unwrap_or(0);
+        let at = |i: u32| (ray as *mut u8).wrapping_add(i as usize * step) as *mut RTCRay;
+        let c = counts();
+        let t0 = self.start_clock();
+        match self.mode {
+            PMode::Replay => {
+                for i in 0..m {
+                    // SAFETY: `m` RTCRays at `stride` by the contract.
+                    unsafe { self.replay_any(scene, &mut *at(i)) };
+                }
+            }
+            PMode::Record | PMode::Verify => {
+                // SAFETY: as above.
+                let rays: Vec<RTCRay> = (0..m).map(|i| unsafe { *at(i) }).collect();
+                // SAFETY: the real function with the caller's arguments.
+                unsafe { self.forward_any(scene, ctx, ray, m, stride) };
+                let table = self.table(scene);
+                for (i, before) in rays.iter().enumerate() {
+                    // SAFETY: as above.
+                    let blocked = unsafe { (*at(i as u32)).tfar } == f32::NEG_INFINITY;
+                    // SAFETY: the caller's scene and context.
+                    unsafe { self.answered_any(table, scene, ctx, before, blocked) };
+                }
+            }
+            _ => {
+                // SAFETY: as above.
+                unsafe { self.forward_any(scene, ctx, ray, m, stride) };
+            }
+        }
+        add(&c.any, m as u64);
+        if self.mode != PMode::Replay {
+            let mut hits = 0;
+            for i in 0..m {
+                // SAFETY: as above.
+                hits += (unsafe { (*at(i)).tfar } == f32::NEG_INFINITY) as u64;
+            }
+            add(&c.any_hits, hits);
+        }
+        self.stop_clock(t0);
+    }
+
+    /// # Safety
+    /// As for `rtcOccluded1M`.
+    unsafe fn forward_any(
+        &self,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        ray: *mut RTCRay,
+        m: u32,
+        stride: Option<usize>,
+    ) {
+        add(&counts().forwarded, 1);
+        // SAFETY: the real functions with the caller's arguments.
+        unsafe {
+            match stride {
+                None => (self.real.rtcOccluded1)(scene, ctx, ray),
+                Some(stride) => (self.real.rtcOccluded1M)(scene, ctx, ray, m, stride),
+            }
+        }
+    }
+
+    /// Record or verify Embree's answer to the any-hit query `before`. A
+    /// blocked ray's recorded object is its closest blocker (one more
+    /// Embree query, on a copy), so that the ideal RSA has a triangle to
+    /// test.
+    ///
+    /// # Safety
+    /// `scene` and `ctx` are the query's.
+    unsafe fn answered_any(
+        &self,
+        table: Option<&Table>,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        before: &RTCRay,
+        blocked: bool,
+    ) {
+        let ray = ray_of(before);
+        match self.shim.get() {
+            Some(Shim::Record(rec)) => {
+                let mut rh = RTCRayHit {
+                    ray: *before,
+                    hit: RTCHit {
+                        geom_id: RTC_INVALID_GEOMETRY_ID,
+                        inst_id: [RTC_INVALID_GEOMETRY_ID],
+                        ..Default::default()
+                    },
+                };
+                if blocked {
+                    // SAFETY: the query's scene and context, a local ray.
+                    unsafe { self.forward_closest(scene, ctx, &mut rh, 1, None) };
+                }
+                let found = blocked && rh.hit.geom_id != RTC_INVALID_GEOMETRY_ID;
+                let id = match table {
+                    Some(t) if found => t.id_of(&rh.hit),
+                    _ => NO_HIT,
+                };
+                let a = Answer {
+                    hit: blocked,
+                    tfar: if blocked {
+                        f32::NEG_INFINITY
+                    } else {
+                        before.tfar
+                    },
+                    hit_record: rh.hit,
+                };
+                let t = if found { rh.ray.tfar } else { f32::NAN };
+                rec.push_extra(&ray, QueryKind::Any, id, t, &a.encode());
+            }
+            Some(Shim::Verify(v)) => v.check(
+                &ray,
+                QueryKind::Any,
+                if blocked { 0 } else { NO_HIT },
+                f32::NAN,
+            ),
+            _ => {}
+        }
+    }
+
+    /// The ideal RSA's answer to one any-hit query.
+    fn replay_any(&self, scene: RTCScene, r: &mut RTCRay) {
+        let c = counts();
+        let Some(Shim::Replay(rep)) = self.shim.get() else {
+            self.not_replayable();
+            return;
+        };
+        if self.refused.load(Ordering::Relaxed) {
+            return;
+        }
+        let ray = ray_of(r);
+        let Ok(e) = rep.next_entry(&ray, QueryKind::Any) else {
+            return;
+        };
+        let a = Answer::decode(rep.extra(e));
+        let id = rep.id(e);
+        if id != NO_HIT && !self.test(rep, scene, id, &ray, &c.any_succ, &c.any_fail) {
+            return;
+        }
+        if a.hit {
+            r.tfar = f32::NEG_INFINITY;
+            add(&c.any_hits, 1);
+        }
+    }
+
+    // -- the report --------------------------------------------------------
+
+    fn valid(&self) -> bool {
+        lock(&self.error).is_none()
+            && match self.shim.get() {
+                Some(Shim::Record(r)) => r.valid(),
+                Some(Shim::Replay(r)) => r.valid(),
+                _ => true,
+            }
+    }
+
+    /// The JSON report, in librsa's form (`RunReport::from_json` reads it).
+    pub fn report_json(&self) -> String {
+        let s = crate::real::totals();
+        let [c, ch, a, ah, forwarded, cs, cf, as_, af, inside_ns] = s;
+        let counting = self.mode == PMode::Replay && self.run.count;
+        let kind = |queries, hits, succ, fail| KindTotals {
+            queries,
+            hits,
+            succ,
+            fail,
+            ..Default::default()
+        };
+        let totals = Totals {
+            by_kind: [kind(c, ch, cs, cf), kind(a, ah, as_, af)],
+            ..Default::default()
+        };
+        let (t_r, t_r_cpu, t_b, n_obj) = match self.started.get() {
+            Some(st) => (
+                st.at.elapsed().as_secs_f64(),
+                process_cpu().saturating_sub(st.cpu).as_secs_f64(),
+                st.t_b,
+                st.n_obj,
+            ),
+            None => (
+                self.loaded.0.elapsed().as_secs_f64(),
+                process_cpu().saturating_sub(self.loaded.1).as_secs_f64(),
+                0.0,
+                0,
+            ),
+        };
+        let accel = format!("embree (passthrough to {LIBRARY})");
+        let accel = if self.mode == PMode::Replay {
+            format!("ideal({accel})")
+        } else {
+            accel
+        };
+        let unknown = "unknown: Embree does not expose its data structure, its traversal steps \
+                       nor its intersection tests";
+        let mut out = make_output(OutputParts {
+            accel: accel.clone(),
+            n_obj,
+            sigma: Sigma::default(),
+            totals,
+            t_inside: if self.mode == PMode::Normal {
+                f64::NAN
+            } else {
+                inside_ns as f64 * 1e-9
+            },
+            counting,
+            t_b,
+            t_r,
+            mode: self.run.mode,
+            k: self.run.k,
+            valid: self.valid(),
+            details: json!({
+                "passthrough": LIBRARY,
+                "sigma": if self.mode == PMode::Replay {
+                    "the ideal RSA: no data structure".to_string()
+                } else {
+                    unknown.to_string()
+                },
+            }),
+        });
+        // The name without librsa's ";count=off": Embree's counting is
+        // never on.
+        out.accel = if self.run.k == 1 {
+            accel
+        } else {
+            format!("{accel};k={}", self.run.k)
+        };
+        if self.mode == PMode::Replay {
+            // The ideal RSA has no traversal.
+            out.n_ts = 0.0;
+        }
+        let mut facts = match self.shim.get() {
+            Some(Shim::Record(r)) => r.facts(),
+            Some(Shim::Replay(r)) => r.facts(),
+            Some(Shim::Verify(v)) => v.facts(),
+            _ => Map::new(),
+        };
+        facts.insert("t_r_cpu".into(), t_r_cpu.into());
+        facts.insert("embree_query_calls".into(), forwarded.into());
+        facts.insert(
+            "tests_repeatable".into(),
+            (self.mode == PMode::Replay).into(),
+        );
+        if self.mode != PMode::Replay {
+            facts.insert("n_ts_note".into(), unknown.into());
+            facts.insert("n_it_succ".into(), Value::Null);
+            facts.insert("n_it_fail".into(), Value::Null);
+        }
+        if self.mode != PMode::Normal {
+            facts.insert("clock_overhead_ns".into(), clock::overhead_ns().into());
+        }
+        if let Some(e) = lock(&self.error).as_ref() {
+            facts.insert("error".into(), e.clone().into());
+        }
+        output_json(&out, facts)
+    }
+
+    /// At exit: close the trace, write the report.
+    pub fn finish(&self) {
+        if self.finished.swap(true, Ordering::AcqRel) {
+            return;
+        }
+        if let Some(Shim::Record(r)) = self.shim.get() {
+            if let Err(e) = r.close() {
+                eprintln!("rsa_embree3: closing the trace: {}", e.message);
+            }
+        }
+        let Some(path) = self.run.report.as_deref() else {
+            return;
+        };
+        if let Err(e) = rsa::report::write_whole(Path::new(path), self.report_json().as_bytes()) {
+            eprintln!("rsa_embree3: writing the report: {}", e.message);
+        }
+    }
+}
+
+fn ray_of(r: &RTCRay) -> Ray {
+    Ray::new(
+        Vec3::new(r.org_x, r.org_y, r.org_z),
+        Vec3::new(r.dir_x, r.dir_y, r.dir_z),
+        r.tnear,
+        r.tfar,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_answer_survives_its_bytes_bit_for_bit() {
+        let a = Answer {
+            hit: true,
+            tfar: 1.5,
+            hit_record: RTCHit {
+                ng_x: -0.0,
+                ng_y: f32::from_bits(0x7fc0_1234),
+                ng_z: 3.25,
+                u: 0.125,
+                v: 1e-30,
+                prim_id: 77,
+                geom_id: 3,
+                inst_id: [RTC_INVALID_GEOMETRY_ID],
+            },
+        };
+        let b = Answer::decode(&a.encode());
+        assert_eq!(b.hit, a.hit);
+        assert_eq!(b.tfar.to_bits(), a.tfar.to_bits());
+        let bits = |h: &RTCHit| {
+            [
+                h.ng_x.to_bits(),
+                h.ng_y.to_bits(),
+                h.ng_z.to_bits(),
+                h.u.to_bits(),
+                h.v.to_bits(),
+                h.prim_id,
+                h.geom_id,
+                h.inst_id[0],
+            ]
+        };
+        assert_eq!(bits(&b.hit_record), bits(&a.hit_record));
+        assert!(!Answer::decode(&[0; 40]).hit);
+    }
+}
