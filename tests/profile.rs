@@ -4,6 +4,11 @@
 //! `rayshoot table` in every format at a small size, and the refusals of
 //! a replay whose program changed.
 
+#[path = "common/apt.rs"]
+mod apt;
+#[path = "common/cbuild.rs"]
+mod cbuild;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -375,4 +380,145 @@ fn rayshoot_profile_preloads_the_embree_shim_into_an_embree_program() {
     for want in ["accel        bvh", "N_rays ", "Theta_IT ", "predict_error"] {
         assert!(stdout.contains(want), "no {want:?} in:\n{stdout}");
     }
+}
+
+/// `--preload embree3 --accel embree,kdtree,bvh` on `c-examples/embree_trace`
+/// (the SPD tracer written against Embree 3 directly) on a triangle-only
+/// SPD scene: Embree itself profiled through the shim's passthrough modes
+/// beside librsa's accels in swap mode, on the same program and scene.
+#[test]
+fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
+    let test = "rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels";
+    let shim = Path::new(env!("CARGO_BIN_EXE_rayshoot"))
+        .parent()
+        .unwrap()
+        .join("librsa_embree3.so");
+    let headers = apt::ensure_files(
+        || Path::new("/usr/include/embree3/rtcore.h").is_file(),
+        "libembree-dev",
+    );
+    if !shim.is_file() || headers.is_err() {
+        println!(
+            "SKIPPED: {test}: needs {} (cargo build -p rsa_embree3) and Embree 3's headers ({headers:?})",
+            shim.display()
+        );
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI builds the shim and installs libembree-dev"
+        );
+        return;
+    }
+    let dir = work().join("embree-theta");
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = dir.join("embree_trace");
+    let mut sources = vec![root().join("c-examples/embree_trace.c")];
+    sources.extend(cbuild::spd_sources());
+    let mut flags = cbuild::C_FLAGS.to_vec();
+    flags.extend(["-ffp-contract=off", "-pthread"]);
+    cbuild::compile("cc", &flags, &sources, &exe, &["-lembree3", "-lm"]);
+    let scene = nff("tetra", 5);
+    let keep = dir.join("runs");
+    let _ = std::fs::remove_dir_all(&keep);
+    let json = dir.join("profiles.json");
+    // K = 6: the ideal RSA's share of T_R_MIN is small on 1024 triangles,
+    // and six tests a hit stand well out of the noise.
+    let out = rayshoot()
+        .args([
+            "profile",
+            "--preload",
+            "embree3",
+            "--accel",
+            "embree,kdtree,bvh",
+            "--runs",
+            "3",
+            "--replays",
+            "3",
+            "--k",
+            "6",
+            "--check-k",
+            "9",
+            "--json",
+        ])
+        .arg(&json)
+        .arg("--keep")
+        .arg(&keep)
+        .arg("--")
+        .arg(&exe)
+        .arg(&scene)
+        .args(["--size", "160", "--threads", "1"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    for want in [
+        "accel        embree (passthrough to libembree3.so.3)",
+        "Theta_IT     unknown",
+        "T_R(6)       not run",
+        "UNKNOWN      the RSA does not expose its traversal steps",
+        "Theta of each RSA on",
+    ] {
+        assert!(stdout.contains(want), "no {want:?} in:\n{stdout}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let ps = v.as_array().unwrap();
+    assert_eq!(ps.len(), 3);
+    let e = &ps[0];
+    let s = &e["solution"];
+    assert!(
+        e["accel"]
+            .as_str()
+            .unwrap()
+            .starts_with("embree (passthrough"),
+        "{e:#}"
+    );
+    assert!(s["theta_rsa"].as_f64().unwrap() > 0.0, "{s:#}\n{stdout}");
+    assert!(s["t_app"].as_f64().unwrap() > 0.0, "{s:#}");
+    assert!(s["c_succ"].as_f64().unwrap() > 0.0, "{s:#}");
+    for unknown in ["theta_it", "theta_ts", "c_fail", "c_ts"] {
+        assert!(s[unknown].is_null(), "{unknown} is unknown: {s:#}");
+    }
+    assert!(e["record"]["n_ts"].is_null(), "{:#}", e["record"]);
+    assert_eq!(e["counts"]["tests_known"], false);
+    assert!(e["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|r| !r["label"].as_str().unwrap().starts_with("T_R(")));
+    for p in &ps[1..] {
+        let s = &p["solution"];
+        assert!(
+            s["theta_it"].is_number() && s["theta_ts"].is_number(),
+            "{p:#}"
+        );
+        assert!(s["theta_rsa"].as_f64().unwrap() > 0.0, "{s:#}");
+    }
+    assert!(ps[1]["accel"].as_str().unwrap().starts_with("kdtree"));
+    // The ideal RSA over Embree's trace, counting: one test per hit and
+    // no Embree query.
+    let report = dir.join("replay.json");
+    let out = Command::new(&exe)
+        .arg(&scene)
+        .args(["--size", "160", "--threads", "1"])
+        .env("LD_PRELOAD", &shim)
+        .env("RSA_ACCEL", "embree")
+        .env("RSA_MODE", "replay")
+        .env("RSA_COUNT", "on")
+        .env("RSA_TRACE", keep.join("trace-embree.rsat"))
+        .env("RSA_REPORT", &report)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(r["valid"], true, "{r:#}");
+    assert_eq!(r["embree_query_calls"], 0, "{r:#}");
+    let hits = r["n_hits"].as_u64().unwrap();
+    assert!(hits > 1000, "{r:#}");
+    assert_eq!(
+        r["n_it_succ"].as_u64().unwrap() + r["n_it_fail"].as_u64().unwrap(),
+        hits,
+        "{r:#}"
+    );
+    assert_eq!(r["n_ts"], 0.0);
 }
