@@ -655,9 +655,20 @@ pub unsafe extern "C" fn rtcIntersect1(
 ) {
     if let Some(p) = real::pass() {
         // SAFETY: the caller's arguments, whose contract is Embree's.
-        unsafe { p.intersect1(scene, context, rayhit) };
-        return;
+        return unsafe { p.intersect1(scene, context, rayhit) };
     }
+    // SAFETY: the caller's arguments.
+    unsafe { swap_intersect1(scene, context, rayhit) }
+}
+
+/// Out of line, so that passthrough's path through `rtcIntersect1` needs no
+/// stack frame (a tail call into Embree).
+#[inline(never)]
+unsafe fn swap_intersect1(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    rayhit: *mut RTCRayHit,
+) {
     run("rtcIntersect1", move || {
         // SAFETY: the contract.
         let s = unsafe { scn(scene) }?;
@@ -676,9 +687,15 @@ pub unsafe extern "C" fn rtcOccluded1(
 ) {
     if let Some(p) = real::pass() {
         // SAFETY: the caller's arguments, whose contract is Embree's.
-        unsafe { p.occluded1(scene, context, ray) };
-        return;
+        return unsafe { p.occluded1(scene, context, ray) };
     }
+    // SAFETY: the caller's arguments.
+    unsafe { swap_occluded1(scene, context, ray) }
+}
+
+/// Out of line, as [`swap_intersect1`].
+#[inline(never)]
+unsafe fn swap_occluded1(scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay) {
     run("rtcOccluded1", move || {
         // SAFETY: the contract.
         let s = unsafe { scn(scene) }?;

@@ -4,9 +4,11 @@
 //! profiling (`rayshoot profile --preload embree3 --accel embree`) gives
 //! Θ for Embree itself:
 //!
-//! - normal: every call forwarded, the queries counted per thread; with
-//!   `RSA_REPORT` each query call is also timed by the in-library clock
-//!   (`t_inside`), as librsa's accels time theirs.
+//! - normal: every call forwarded. With `RSA_REPORT` the queries and hits
+//!   are counted per thread and each query call timed by the in-library
+//!   clock (`t_inside`), as librsa's accels time theirs; without it
+//!   nothing would read the counts, and nothing is added to Embree's
+//!   calls but the forwarding.
 //! - record: Embree answers, and every answer goes to the trace with its
 //!   query's fingerprint and, in the entry's extra bytes (trace format
 //!   version 2), Embree's whole answer: `tfar`, `u`, `v`, `Ng`, `geomID`,
@@ -68,12 +70,23 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// One query call in this many is timed by the in-library clock
+/// (`RSA_CLOCK_SAMPLE`, a power of two, sets another rate). Embree answers
+/// a camera ray in some 40 ns here, and timing every call (two reads of
+/// the time-stamp counter) halved its throughput under `viewer
+/// --benchmark` (0.49 of stock); one in 32 keeps the sampling error of
+/// `t_inside` small over the 10^5 and more queries of a run.
+pub const CLOCK_SAMPLE: u32 = 32;
+
 /// What a query does, decided once.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum PMode {
-    /// Forward and count: the benchmark's path.
+    /// Forward only: normal mode without `RSA_REPORT`, where no count
+    /// would ever be read (the benchmark's path: 0.98 of stock Embree's
+    /// throughput, where counting costs another 1.5-2 %; README).
     Normal,
-    /// Forward, count and time each call (a report is asked for).
+    /// Forward, count per thread and time each call: normal mode with a
+    /// report asked for (the profile's `T_R` runs).
     Timed,
     Record,
     Replay,
@@ -334,6 +347,8 @@ pub struct Pass {
     pub real: Real,
     pub mode: PMode,
     run: RunOptions,
+    /// One query call in `clock_mask + 1` is timed.
+    clock_mask: u32,
     loaded: (Instant, Duration),
     track: Mutex<Track>,
     /// Tables of committed scenes, leaked (a recommit makes a new one, and
@@ -372,10 +387,16 @@ impl Pass {
                 run.mode.name()
             ));
         }
+        let rate = std::env::var("RSA_CLOCK_SAMPLE")
+            .ok()
+            .and_then(|v| v.trim().parse::<u32>().ok())
+            .filter(|r| r.is_power_of_two())
+            .unwrap_or(CLOCK_SAMPLE);
         Ok(Pass {
             real,
             mode,
             run,
+            clock_mask: rate - 1,
             loaded: (Instant::now(), process_cpu()),
             track: Mutex::new(Track::default()),
             tables: Mutex::new(HashMap::new()),
@@ -564,8 +585,30 @@ impl Pass {
     ) {
         if self.mode == PMode::Normal {
             // SAFETY: the real function with the caller's arguments.
-            unsafe { (self.real.rtcIntersect1)(scene, ctx, rh) };
+            return unsafe { (self.real.rtcIntersect1)(scene, ctx, rh) };
+        }
+        // SAFETY: as above.
+        unsafe { self.intersect1_modes(scene, ctx, rh) }
+    }
+
+    /// Out of line: the normal path is then a tail call into Embree.
+    ///
+    /// # Safety
+    /// As [`Pass::intersect1`].
+    #[inline(never)]
+    unsafe fn intersect1_modes(
+        &self,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        rh: *mut RTCRayHit,
+    ) {
+        if self.mode == PMode::Timed {
+            // Nothing here can panic: no boundary needed.
             let c = counts();
+            // SAFETY: the real function with the caller's arguments.
+            self.timed(c, 1, || unsafe {
+                (self.real.rtcIntersect1)(scene, ctx, rh)
+            });
             add(&c.closest, 1);
             add(&c.forwarded, 1);
             // SAFETY: a valid RTCRayHit by the contract.
@@ -590,8 +633,29 @@ impl Pass {
     ) {
         if self.mode == PMode::Normal {
             // SAFETY: the real function with the caller's arguments.
-            unsafe { (self.real.rtcOccluded1)(scene, ctx, ray) };
+            return unsafe { (self.real.rtcOccluded1)(scene, ctx, ray) };
+        }
+        // SAFETY: as above.
+        unsafe { self.occluded1_modes(scene, ctx, ray) }
+    }
+
+    /// Out of line, as [`Pass::intersect1_modes`].
+    ///
+    /// # Safety
+    /// As [`Pass::occluded1`].
+    #[inline(never)]
+    unsafe fn occluded1_modes(
+        &self,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        ray: *mut RTCRay,
+    ) {
+        if self.mode == PMode::Timed {
             let c = counts();
+            // SAFETY: the real function with the caller's arguments.
+            self.timed(c, 1, || unsafe {
+                (self.real.rtcOccluded1)(scene, ctx, ray)
+            });
             add(&c.any, 1);
             add(&c.forwarded, 1);
             // SAFETY: a valid RTCRay by the contract.
@@ -615,6 +679,11 @@ impl Pass {
         m: u32,
         stride: usize,
     ) {
+        if self.mode == PMode::Normal {
+            // SAFETY: the real function with the caller's arguments.
+            unsafe { (self.real.rtcIntersect1M)(scene, ctx, rh, m, stride) };
+            return;
+        }
         // SAFETY: the caller's contract.
         self.guarded(|| unsafe { self.stream_closest(scene, ctx, rh, m, Some(stride)) });
     }
@@ -631,6 +700,11 @@ impl Pass {
         m: u32,
         stride: usize,
     ) {
+        if self.mode == PMode::Normal {
+            // SAFETY: the real function with the caller's arguments.
+            unsafe { (self.real.rtcOccluded1M)(scene, ctx, ray, m, stride) };
+            return;
+        }
         // SAFETY: the caller's contract.
         self.guarded(|| unsafe { self.stream_any(scene, ctx, ray, m, Some(stride)) });
     }
@@ -654,13 +728,29 @@ impl Pass {
         }
     }
 
-    fn start_clock(&self) -> u64 {
-        clock::now()
-    }
-
-    fn stop_clock(&self, t0: u64) {
+    /// Run `f`, a call answering `queries` queries, timed by the
+    /// in-library clock when drawn: one call in `clock_mask + 1`, by a
+    /// per-thread xorshift step independent of the queries, the same in
+    /// every mode, so that the clock costs the `T_R` and the `T_R_MIN` runs
+    /// alike and cancels in `T_R - T_app`.
+    #[inline(always)]
+    fn timed(&self, c: &crate::real::Counts, queries: u64, f: impl FnOnce()) {
+        let mut x = c.draw.get();
+        if x == 0 {
+            x = 0x9E37_79B9;
+        }
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        c.draw.set(x);
+        if x & self.clock_mask != 0 {
+            return f();
+        }
+        let t0 = clock::now();
+        f();
         let ns = clock::since(t0).saturating_sub(clock::overhead_ns());
-        add(&counts().inside_ns, ns);
+        add(&c.inside_ns, ns);
+        add(&c.sampled, queries);
     }
 
     /// `m` closest-hit queries at `stride` (`m` = 1: `rtcIntersect1`).
@@ -678,8 +768,7 @@ impl Pass {
         let step = stride.unwrap_or(0);
         let at = |i: u32| (rh as *mut u8).wrapping_add(i as usize * step) as *mut RTCRayHit;
         let c = counts();
-        let t0 = self.start_clock();
-        match self.mode {
+        self.timed(c, m as u64, || match self.mode {
             PMode::Replay => {
                 for i in 0..m {
                     // SAFETY: `m` RTCRayHits at `stride` by the contract.
@@ -703,7 +792,7 @@ impl Pass {
                 // SAFETY: as above.
                 unsafe { self.forward_closest(scene, ctx, rh, m, stride) };
             }
-        }
+        });
         add(&c.closest, m as u64);
         if self.mode != PMode::Replay {
             let mut hits = 0;
@@ -713,7 +802,6 @@ impl Pass {
             }
             add(&c.closest_hits, hits);
         }
-        self.stop_clock(t0);
     }
 
     /// # Safety
@@ -843,8 +931,7 @@ impl Pass {
         let step = stride.unwrap_or(0);
         let at = |i: u32| (ray as *mut u8).wrapping_add(i as usize * step) as *mut RTCRay;
         let c = counts();
-        let t0 = self.start_clock();
-        match self.mode {
+        self.timed(c, m as u64, || match self.mode {
             PMode::Replay => {
                 for i in 0..m {
                     // SAFETY: `m` RTCRays at `stride` by the contract.
@@ -868,7 +955,7 @@ impl Pass {
                 // SAFETY: as above.
                 unsafe { self.forward_any(scene, ctx, ray, m, stride) };
             }
-        }
+        });
         add(&c.any, m as u64);
         if self.mode != PMode::Replay {
             let mut hits = 0;
@@ -878,7 +965,6 @@ impl Pass {
             }
             add(&c.any_hits, hits);
         }
-        self.stop_clock(t0);
     }
 
     /// # Safety
@@ -997,7 +1083,7 @@ impl Pass {
     /// The JSON report, in librsa's form (`RunReport::from_json` reads it).
     pub fn report_json(&self) -> String {
         let s = crate::real::totals();
-        let [c, ch, a, ah, forwarded, cs, cf, as_, af, inside_ns] = s;
+        let [c, ch, a, ah, forwarded, cs, cf, as_, af, inside_ns, sampled] = s;
         let counting = self.mode == PMode::Replay && self.run.count;
         let kind = |queries, hits, succ, fail| KindTotals {
             queries,
@@ -1037,10 +1123,11 @@ impl Pass {
             n_obj,
             sigma: Sigma::default(),
             totals,
-            t_inside: if self.mode == PMode::Normal {
+            t_inside: if self.mode == PMode::Normal || sampled == 0 {
                 f64::NAN
             } else {
-                inside_ns as f64 * 1e-9
+                // Scaled from the calls timed to all.
+                inside_ns as f64 * 1e-9 * (c + a) as f64 / sampled as f64
             },
             counting,
             t_b,
@@ -1087,6 +1174,8 @@ impl Pass {
         }
         if self.mode != PMode::Normal {
             facts.insert("clock_overhead_ns".into(), clock::overhead_ns().into());
+            facts.insert("clock_sample".into(), (self.clock_mask + 1).into());
+            facts.insert("t_inside_timed_queries".into(), sampled.into());
         }
         if let Some(e) = lock(&self.error).as_ref() {
             facts.insert("error".into(), e.clone().into());

@@ -8,9 +8,9 @@
 //! verify, the report) are in [`crate::pass`].
 //!
 //! The ray queries are counted per thread (one shared atomic would cost
-//! ~11 % of Embree's throughput) through a `const`-initialised
-//! thread-local pointer: a plain TLS load a query, with the allocation of
-//! the thread's slot on a cold path the first time.
+//! ~11 % of Embree's throughput), each thread finding its counts from its
+//! thread pointer without a call ([`counts`]), the allocation of a
+//! thread's counts on a cold path the first time.
 
 use std::cell::Cell;
 use std::sync::{Mutex, OnceLock};
@@ -91,8 +91,12 @@ pub struct Counts {
     pub closest_fail: Cell<u64>,
     pub any_succ: Cell<u64>,
     pub any_fail: Cell<u64>,
-    /// Nanoseconds inside the query calls, when timed.
+    /// Nanoseconds inside the query calls that were timed, and the
+    /// queries they answered.
     pub inside_ns: Cell<u64>,
+    pub sampled: Cell<u64>,
+    /// The thread's xorshift state, drawing the calls to time.
+    pub draw: Cell<u32>,
 }
 
 // SAFETY: each thread's `Counts` is written only by that thread (through
@@ -106,33 +110,129 @@ unsafe impl Sync for Counts {}
 static ALL: Mutex<Vec<&'static CachePadded<Counts>>> = Mutex::new(Vec::new());
 
 thread_local! {
-    /// This thread's counts, null until its first query. `const` and
-    /// without a destructor: no lazy-initialisation check on access, and
-    /// readable while the thread's other thread-locals are destroyed.
-    /// Under `viewer --threads 1 --benchmark` passthrough kept about 0.91
-    /// of Embree's throughput with the `thread_local` crate's lookup, 0.95
-    /// with a lazily initialised `thread_local!` reference.
+    /// This thread's counts where the thread pointer cannot be read, or
+    /// the table of [`SLOTS`] is full: null until its first query,
+    /// `const` and without a destructor (readable while the thread's other
+    /// thread-locals are destroyed).
     static MINE: Cell<*const Counts> = const { Cell::new(std::ptr::null()) };
+}
+
+fn leak_counts() -> &'static Counts {
+    let c: &'static CachePadded<Counts> = Box::leak(Box::default());
+    ALL.lock().unwrap_or_else(|e| e.into_inner()).push(c);
+    c
+}
+
+/// Threads seen, by thread pointer: on x86-64 Linux a thread finds its
+/// counts from `%fs:0` (the thread pointer, which the x86-64 TLS ABI
+/// keeps there) through this open-addressing table, with no call. A
+/// Rust `thread_local!` in a shared library goes through
+/// `__tls_get_addr` on every access (the general-dynamic TLS model; the
+/// initial-exec model needs a nightly compiler), a call per query that
+/// cost ~2 % of Embree's throughput under `viewer --threads 1
+/// --benchmark` (0.955 of stock with it, 0.983 without any counting).
+/// A thread pointer reused by a new thread after another's exit shares
+/// the dead thread's counts, which are only ever summed.
+const SLOTS: usize = 1024;
+
+struct Slots {
+    keys: [std::sync::atomic::AtomicUsize; SLOTS],
+    counts: [std::sync::atomic::AtomicPtr<Counts>; SLOTS],
+}
+
+static TABLE: Slots = Slots {
+    keys: [const { std::sync::atomic::AtomicUsize::new(0) }; SLOTS],
+    counts: [const { std::sync::atomic::AtomicPtr::new(std::ptr::null_mut()) }; SLOTS],
+};
+
+#[inline(always)]
+fn thread_pointer() -> usize {
+    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+    {
+        let tp: usize;
+        // SAFETY: on x86-64 Linux `%fs:0` holds the thread pointer (the
+        // TCB's pointer to itself, as the x86-64 TLS ABI requires): a
+        // readable word in every thread.
+        unsafe {
+            std::arch::asm!("mov {}, fs:0", out(reg) tp, options(nostack, readonly, preserves_flags, pure));
+        }
+        tp
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
+    {
+        0
+    }
+}
+
+#[inline(always)]
+fn home(tp: usize) -> usize {
+    (tp.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 54) & (SLOTS - 1)
+}
+
+/// Where `tp`'s counts are in the table, looking at up to `SLOTS` places
+/// from its home (none: a free place, or the table is full).
+#[inline(always)]
+fn probe(tp: usize, places: usize) -> Result<&'static Counts, Option<usize>> {
+    use std::sync::atomic::Ordering::Acquire;
+    let h = home(tp);
+    for k in 0..places {
+        let i = (h + k) & (SLOTS - 1);
+        let key = TABLE.keys[i].load(Acquire);
+        if key == tp {
+            // SAFETY: the counts were published before the key, and are
+            // leaked: never freed.
+            return Ok(unsafe { &*TABLE.counts[i].load(Acquire) });
+        }
+        if key == 0 {
+            return Err(Some(i));
+        }
+    }
+    Err(None)
 }
 
 #[cold]
 #[inline(never)]
-fn new_counts() -> &'static Counts {
-    let c: &'static CachePadded<Counts> = Box::leak(Box::default());
-    ALL.lock().unwrap_or_else(|e| e.into_inner()).push(c);
-    let _ = MINE.try_with(|m| m.set(&**c as *const Counts));
+fn counts_slow(tp: usize) -> &'static Counts {
+    use std::sync::atomic::Ordering::Release;
+    if tp != 0 {
+        let fresh: &'static CachePadded<Counts> = Box::leak(Box::default());
+        // Inserted under the lock of `ALL`, so that two new threads do
+        // not take one free place.
+        let mut all = ALL.lock().unwrap_or_else(|e| e.into_inner());
+        match probe(tp, SLOTS) {
+            // (Another thread cannot have inserted this thread's pointer:
+            // only a miss of the fast path comes here.)
+            Ok(c) => return c,
+            Err(Some(i)) => {
+                all.push(fresh);
+                TABLE.counts[i].store(&**fresh as *const Counts as *mut Counts, Release);
+                TABLE.keys[i].store(tp, Release);
+                return fresh;
+            }
+            Err(None) => {}
+        }
+    }
+    // No thread pointer, or a full table: the thread-local.
+    let p = MINE.with(|m| m.get());
+    if !p.is_null() {
+        // SAFETY: a non-null `MINE` points to leaked `Counts`.
+        return unsafe { &*p };
+    }
+    let c = leak_counts();
+    let _ = MINE.try_with(|m| m.set(c as *const Counts));
     c
 }
 
+/// The calling thread's counts.
 #[inline(always)]
 pub fn counts() -> &'static Counts {
-    let p = MINE.with(|m| m.get());
-    if p.is_null() {
-        new_counts()
-    } else {
-        // SAFETY: a non-null `MINE` points to a leaked `Counts`.
-        unsafe { &*p }
+    let tp = thread_pointer();
+    if tp != 0 {
+        if let Ok(c) = probe(tp, 4) {
+            return c;
+        }
     }
+    counts_slow(tp)
 }
 
 #[inline(always)]
@@ -141,8 +241,8 @@ pub fn add(c: &Cell<u64>, n: u64) {
 }
 
 /// The sums over all threads, in the order of [`Counts`]' fields.
-pub fn totals() -> [u64; 10] {
-    let mut s = [0u64; 10];
+pub fn totals() -> [u64; 11] {
+    let mut s = [0u64; 11];
     for t in ALL.lock().unwrap_or_else(|e| e.into_inner()).iter() {
         let v = [
             &t.closest,
@@ -155,6 +255,7 @@ pub fn totals() -> [u64; 10] {
             &t.any_succ,
             &t.any_fail,
             &t.inside_ns,
+            &t.sampled,
         ];
         for (a, c) in s.iter_mut().zip(v) {
             *a += c.get();
