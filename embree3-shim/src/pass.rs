@@ -82,8 +82,9 @@ pub const CLOCK_SAMPLE: u32 = 32;
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum PMode {
     /// Forward only: normal mode without `RSA_REPORT`, where no count
-    /// would ever be read (the benchmark's path: 0.98 of stock Embree's
-    /// throughput, where counting costs another 1.5-2 %; README).
+    /// would ever be read (the benchmark's path: 0.99 of stock Embree's
+    /// throughput under `viewer --benchmark`, 0.89 with the counts and
+    /// the sampled clock of a report; README).
     Normal,
     /// Forward, count per thread and time each call: normal mode with a
     /// report asked for (the profile's `T_R` runs).
