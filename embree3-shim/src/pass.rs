@@ -369,7 +369,9 @@ fn env(k: &str) -> Option<String> {
 
 impl Pass {
     pub fn new(real: Real) -> Result<Pass, String> {
-        let spec = spec::parse(Some("embree"), "embree", &env).map_err(|e| e.message)?;
+        // RSA_ACCEL is "embree", with run options after `;` as librsa
+        // takes them ("embree;mode=replay;trace=t.rsat").
+        let spec = spec::parse(None, "embree", &env).map_err(|e| e.message)?;
         let run = spec.run;
         let mode = match run.mode {
             Mode::Normal if run.report.is_some() => PMode::Timed,

@@ -114,6 +114,9 @@ pub trait Progress {
     fn end(&mut self) {}
     /// `n` more runs than announced (replays repeated for a time budget).
     fn more(&mut self, _n: u64) {}
+    /// `n` fewer runs than announced (the `T_R(K)` runs of an RSA whose
+    /// tests are its own).
+    fn fewer(&mut self, _n: u64) {}
 }
 
 impl<F: FnMut(&str)> Progress for F {
@@ -535,6 +538,12 @@ pub fn profile(
             let block = (round + b) % 4;
             if !tests_known && (block == 1 || block == 2) {
                 // T_R(K) and T_R(K2) would repeat nothing.
+                let announced = if cfg.repeat_seconds > 0.0 {
+                    cfg.repeats_min.clamp(1, cfg.repeats.max(1))
+                } else {
+                    1
+                };
+                progress.fewer(announced as u64);
                 continue;
             }
             let started = std::time::Instant::now();

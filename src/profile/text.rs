@@ -287,6 +287,10 @@ impl Progress for Bar {
     fn more(&mut self, n: u64) {
         self.pb.inc_length(n);
     }
+    fn fewer(&mut self, n: u64) {
+        let len = self.pb.length().unwrap_or(0);
+        self.pb.set_length(len.saturating_sub(n));
+    }
 }
 
 impl TableProgress for Bar {
