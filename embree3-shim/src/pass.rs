@@ -35,6 +35,16 @@
 //! - verify: Embree answers and each answer is compared with the trace's
 //!   (librsa's [`Verifier`]: differences, ties).
 //!
+//! A replay does not call the application's filter functions: the
+//! recorded answer is the one they let through, but a filter with side
+//! effects (the conformance program's counter of rejections) sees none.
+//! Fingerprints are those of librsa, of the ray and the query kind only:
+//! a program that shoots the same ray at two scenes, or with two masks,
+//! is told apart by a sequence replay (by order) but not by keyed replay
+//! (`replay_conflicts`) nor by verify, which reports such answers as
+//! differences (8 of the conformance program's 30 queries; 0 for the
+//! tutorials).
+//!
 //! The trace and the run are the process's: the trace is opened (record)
 //! or read (replay, verify) at the first `rtcCommitScene`, with the hash
 //! of that scene's triangles in its header; `T_B` is the time of that
