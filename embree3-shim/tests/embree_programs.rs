@@ -443,6 +443,43 @@ fn passthrough_records_and_replays_embree_bit_for_bit() {
         assert_eq!(ver["differences"], 0, "{ver:#}");
         assert!(rep["t_r"].as_f64().unwrap() > 0.0 && rep["t_r_cpu"].as_f64().is_some());
     }
+    // The conformance program (triangles and a quad, masks, filters,
+    // streams) replayed in sequence: the same answers as stock Embree; only
+    // its filter function, which a replay does not call, sees no
+    // rejection.
+    let exe = compile(&dir, "conformance.c", "conformance");
+    let exe = exe.to_str().unwrap();
+    let stock = String::from_utf8(run(&dir, exe, &[], None, &[]).stdout).unwrap();
+    let trace = dir.join("conformance.rsat");
+    let json = dir.join("conformance.json");
+    let mut outs = Vec::new();
+    for mode in ["record", "replay"] {
+        let o = run(
+            &dir,
+            exe,
+            &[],
+            Some("embree"),
+            &[
+                ("RSA_MODE", mode),
+                ("RSA_TRACE", trace.to_str().unwrap()),
+                ("RSA_REPORT", json.to_str().unwrap()),
+                ("RSA_COUNT", "on"),
+            ],
+        );
+        assert_eq!(report(&json)["valid"], true, "{mode}: {:#}", report(&json));
+        outs.push(String::from_utf8(o.stdout).unwrap());
+    }
+    assert_eq!(outs[0], stock, "record");
+    let differ: Vec<(&str, &str)> = stock
+        .lines()
+        .zip(outs[1].lines())
+        .filter(|(a, b)| a != b)
+        .collect();
+    assert_eq!(differ, [("rejected 1", "rejected 0")], "replay");
+    let r = report(&json);
+    assert_eq!(r["embree_query_calls"], 0, "{r:#}");
+    assert_eq!(r["n_it_succ"], r["n_hits"], "{r:#}");
+
     // A trace of another scene is refused, and the run is invalid.
     let json = dir.join("other.json");
     let out = dir.join("other.ppm");
