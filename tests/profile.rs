@@ -416,12 +416,16 @@ fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
     let mut flags = cbuild::C_FLAGS.to_vec();
     flags.extend(["-ffp-contract=off", "-pthread"]);
     cbuild::compile("cc", &flags, &sources, &exe, &["-lembree3", "-lm"]);
-    let scene = nff("tetra", 5);
+    // teapot6: 2,292 triangles that fill the view. On a sparser scene
+    // (tetra5: four rays in five miss) Embree answers a query in little
+    // more than the replay machinery's ~30 ns, and T_R - T_app is lost in
+    // the noise of a loaded machine.
+    let scene = nff("teapot", 6);
     let keep = dir.join("runs");
     let _ = std::fs::remove_dir_all(&keep);
     let json = dir.join("profiles.json");
-    // K = 6: the ideal RSA's share of T_R_MIN is small on 1024 triangles,
-    // and six tests a hit stand well out of the noise.
+    // K = 6: the ideal RSA's share of T_R_MIN is small, and six tests a
+    // hit stand well out of the noise.
     let out = rayshoot()
         .args([
             "profile",

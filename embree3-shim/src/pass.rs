@@ -329,12 +329,6 @@ unsafe fn table_of(geoms: &BTreeMap<u32, GeomRef>) -> Table {
 /// Bumped by every commit: a thread's cached table is then looked up again.
 static GENERATION: AtomicU64 = AtomicU64::new(0);
 
-thread_local! {
-    /// The table of the scene this thread queried last: (scene, generation, table).
-    static LAST: std::cell::Cell<(usize, u64, *const Table)> =
-        const { std::cell::Cell::new((0, u64::MAX, std::ptr::null())) };
-}
-
 // ---------------------------------------------------------------------------
 // the run
 
@@ -573,13 +567,17 @@ impl Pass {
     #[inline]
     fn table(&self, scene: RTCScene) -> Option<&'static Table> {
         let gen = GENERATION.load(Ordering::Acquire);
-        let (s, g, t) = LAST.with(|c| c.get());
+        // The thread's cache is in its counts (no thread-local: that is a
+        // call to `__tls_get_addr` in a shared library).
+        let c = counts();
+        let (s, g, t) = c.last_table.get();
         if s == scene as usize && g == gen && !t.is_null() {
             // SAFETY: tables are leaked: a cached address stays valid.
-            return Some(unsafe { &*t });
+            return Some(unsafe { &*(t as *const Table) });
         }
         let t = lock(&self.tables).get(&(scene as usize)).copied()?;
-        LAST.with(|c| c.set((scene as usize, gen, t as *const Table)));
+        c.last_table
+            .set((scene as usize, gen, t as *const Table as *const ()));
         Some(t)
     }
 

@@ -77,7 +77,6 @@ pub fn get() -> Option<&'static Real> {
 }
 
 /// One thread's counts. Only the owning thread writes them.
-#[derive(Default)]
 pub struct Counts {
     pub closest: Cell<u64>,
     pub closest_hits: Cell<u64>,
@@ -97,6 +96,29 @@ pub struct Counts {
     pub sampled: Cell<u64>,
     /// The thread's xorshift state, drawing the calls to time.
     pub draw: Cell<u32>,
+    /// The replay's table of the scene this thread queried last: (scene,
+    /// generation of the tables, table).
+    pub last_table: Cell<(usize, u64, *const ())>,
+}
+
+impl Default for Counts {
+    fn default() -> Self {
+        Counts {
+            closest: Cell::new(0),
+            closest_hits: Cell::new(0),
+            any: Cell::new(0),
+            any_hits: Cell::new(0),
+            forwarded: Cell::new(0),
+            closest_succ: Cell::new(0),
+            closest_fail: Cell::new(0),
+            any_succ: Cell::new(0),
+            any_fail: Cell::new(0),
+            inside_ns: Cell::new(0),
+            sampled: Cell::new(0),
+            draw: Cell::new(0),
+            last_table: Cell::new((0, u64::MAX, std::ptr::null())),
+        }
+    }
 }
 
 // SAFETY: each thread's `Counts` is written only by that thread (through
