@@ -14,8 +14,10 @@
 //!   `1M` streams with Embree's hit semantics ([`query`]);
 //! - passthrough mode (`RSA_ACCEL=embree`): every call goes to the real
 //!   `libembree3.so.3`, the queries counted per thread ([`real`]); with
-//!   `RSA_EMBREE_MASKS=ignore` the rays go with every mask bit set, which
-//!   is the reference for swap mode with masks ignored.
+//!   the modes of librsa (record, replay as the ideal RSA, verify; K; the
+//!   report) so that multiple run profiling measures Embree itself
+//!   ([`pass`]); with `RSA_EMBREE_MASKS=ignore` the rays go with every
+//!   mask bit set, which is the reference for swap mode with masks ignored.
 //!
 //! The exports are in [`exports`]; the ABI types, checked against the real
 //! header by `tests/layout.rs`, in [`abi`]; errors and handles in
@@ -29,6 +31,7 @@ pub mod boundary;
 pub mod device;
 pub mod exports;
 pub mod geometry;
+pub mod pass;
 pub mod query;
 pub mod real;
 pub mod report;

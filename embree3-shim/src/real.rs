@@ -1,28 +1,31 @@
 //! Passthrough mode (`RSA_ACCEL=embree`): every call goes to the real
 //! `libembree3.so.3`, opened with `dlopen` (the preloaded shim's symbols
-//! do not hide the real ones from `dlsym` on that library's handle). The
-//! ray queries are counted per thread (one shared atomic would cost
-//! ~11 % of Embree's throughput) and the run is timed from the first call
-//! to exit; the counts go to `RSA_REPORT` at exit.
+//! do not hide the real ones from `dlsym` on that library's handle).
+//!
+//! This module is the part every call pays for: whether the process is in
+//! passthrough mode (decided once, at the first call) and the calling
+//! thread's counters. The modes of a passthrough run (record, replay,
+//! verify, the report) are in [`crate::pass`].
+//!
+//! The ray queries are counted per thread (one shared atomic would cost
+//! ~11 % of Embree's throughput), each thread finding its counts from its
+//! thread pointer without a call ([`counts`]), the allocation of a
+//! thread's counts on a cold path the first time.
 
 use std::cell::Cell;
 use std::sync::{Mutex, OnceLock};
-use std::time::Instant;
 
 use crossbeam_utils::CachePadded;
 
 use crate::abi::RTCRay;
 
 pub use crate::exports::Real;
+use crate::pass::Pass;
 
 pub const LIBRARY: &str = "libembree3.so.3";
 
-struct Run {
-    real: Option<Real>,
-    start: Instant,
-}
-
-static RUN: OnceLock<Run> = OnceLock::new();
+/// `Some` in passthrough mode.
+static PASS: OnceLock<Option<Pass>> = OnceLock::new();
 
 /// The accelerator name of `RSA_ACCEL` (before any `:` or `;`).
 pub fn accel_name() -> String {
@@ -30,28 +33,32 @@ pub fn accel_name() -> String {
     v.split([':', ';']).next().unwrap_or("").trim().to_string()
 }
 
-fn run() -> &'static Run {
-    RUN.get_or_init(|| {
-        let real = if accel_name() == "embree" {
-            match Real::load(LIBRARY) {
-                Ok(r) => Some(r),
-                Err(e) => {
-                    eprintln!(
-                        "rsa_embree3: RSA_ACCEL=embree forwards every call to {LIBRARY}, which \
-                         could not be loaded: {e}"
-                    );
-                    std::process::exit(2);
-                }
-            }
-        } else {
-            None
-        };
-        if real.is_some() {
-            crate::report::at_exit_once();
+#[cold]
+#[inline(never)]
+fn init() -> &'static Option<Pass> {
+    PASS.get_or_init(|| {
+        if accel_name() != "embree" {
+            return None;
         }
-        Run {
-            real,
-            start: Instant::now(),
+        let real = match Real::load(LIBRARY) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!(
+                    "rsa_embree3: RSA_ACCEL=embree forwards every call to {LIBRARY}, which \
+                     could not be loaded: {e}"
+                );
+                std::process::exit(2);
+            }
+        };
+        match Pass::new(real) {
+            Ok(p) => {
+                crate::report::at_exit_once();
+                Some(p)
+            }
+            Err(e) => {
+                eprintln!("rsa_embree3: RSA_ACCEL=embree: {e}");
+                std::process::exit(2);
+            }
         }
     })
 }
@@ -121,18 +128,64 @@ unsafe fn with_masks_open<R>(
     r
 }
 
-/// The real library when in passthrough mode.
-#[inline]
-pub fn get() -> Option<&'static Real> {
-    run().real.as_ref()
+/// The passthrough run, when in passthrough mode.
+#[inline(always)]
+pub fn pass() -> Option<&'static Pass> {
+    match PASS.get() {
+        Some(p) => p.as_ref(),
+        None => init().as_ref(),
+    }
 }
 
-#[derive(Default)]
+/// The real library when in passthrough mode.
+#[inline(always)]
+pub fn get() -> Option<&'static Real> {
+    pass().map(|p| &p.real)
+}
+
+/// One thread's counts. Only the owning thread writes them.
 pub struct Counts {
     pub closest: Cell<u64>,
     pub closest_hits: Cell<u64>,
     pub any: Cell<u64>,
     pub any_hits: Cell<u64>,
+    /// Query calls forwarded to Embree (none in replay).
+    pub forwarded: Cell<u64>,
+    /// Intersection tests of the ideal RSA (replay), counted when the run
+    /// counts, by query kind.
+    pub closest_succ: Cell<u64>,
+    pub closest_fail: Cell<u64>,
+    pub any_succ: Cell<u64>,
+    pub any_fail: Cell<u64>,
+    /// Nanoseconds inside the query calls that were timed, and the
+    /// queries they answered.
+    pub inside_ns: Cell<u64>,
+    pub sampled: Cell<u64>,
+    /// The thread's xorshift state, drawing the calls to time.
+    pub draw: Cell<u32>,
+    /// The replay's table of the scene this thread queried last: (scene,
+    /// generation of the tables, table).
+    pub last_table: Cell<(usize, u64, *const ())>,
+}
+
+impl Default for Counts {
+    fn default() -> Self {
+        Counts {
+            closest: Cell::new(0),
+            closest_hits: Cell::new(0),
+            any: Cell::new(0),
+            any_hits: Cell::new(0),
+            forwarded: Cell::new(0),
+            closest_succ: Cell::new(0),
+            closest_fail: Cell::new(0),
+            any_succ: Cell::new(0),
+            any_fail: Cell::new(0),
+            inside_ns: Cell::new(0),
+            sampled: Cell::new(0),
+            draw: Cell::new(0),
+            last_table: Cell::new((0, u64::MAX, std::ptr::null())),
+        }
+    }
 }
 
 // SAFETY: each thread's `Counts` is written only by that thread (through
@@ -146,63 +199,164 @@ unsafe impl Sync for Counts {}
 static ALL: Mutex<Vec<&'static CachePadded<Counts>>> = Mutex::new(Vec::new());
 
 thread_local! {
-    /// This thread's counts: a plain thread-local reference, one TLS read
-    /// a query. Under `viewer --threads 1 --benchmark` passthrough kept
-    /// about 0.91 of Embree's throughput with the `thread_local` crate's
-    /// lookup and 0.95 with this (medians of 6 and 8 interleaved runs). It
-    /// has no destructor, so it stays readable while the thread's other
-    /// thread-locals are destroyed.
-    static MINE: &'static CachePadded<Counts> = {
-        let c: &'static CachePadded<Counts> = Box::leak(Box::default());
-        ALL.lock().unwrap_or_else(|e| e.into_inner()).push(c);
-        c
-    };
+    /// This thread's counts where the thread pointer cannot be read, or
+    /// the table of [`SLOTS`] is full: null until its first query,
+    /// `const` and without a destructor (readable while the thread's other
+    /// thread-locals are destroyed).
+    static MINE: Cell<*const Counts> = const { Cell::new(std::ptr::null()) };
 }
 
-#[inline]
+fn leak_counts() -> &'static Counts {
+    let c: &'static CachePadded<Counts> = Box::leak(Box::default());
+    ALL.lock().unwrap_or_else(|e| e.into_inner()).push(c);
+    c
+}
+
+/// Threads seen, by thread pointer: on x86-64 Linux a thread finds its
+/// counts from `%fs:0` (the thread pointer, which the x86-64 TLS ABI
+/// keeps there) through this open-addressing table, with no call. A
+/// Rust `thread_local!` in a shared library goes through
+/// `__tls_get_addr` on every access (the general-dynamic TLS model; the
+/// initial-exec model needs a nightly compiler), a call per query that
+/// cost ~2 % of Embree's throughput under `viewer --threads 1
+/// --benchmark` (0.955 of stock with it, 0.983 without any counting).
+/// A thread pointer reused by a new thread after another's exit shares
+/// the dead thread's counts, which are only ever summed.
+const SLOTS: usize = 1024;
+
+struct Slots {
+    keys: [std::sync::atomic::AtomicUsize; SLOTS],
+    counts: [std::sync::atomic::AtomicPtr<Counts>; SLOTS],
+}
+
+static TABLE: Slots = Slots {
+    keys: [const { std::sync::atomic::AtomicUsize::new(0) }; SLOTS],
+    counts: [const { std::sync::atomic::AtomicPtr::new(std::ptr::null_mut()) }; SLOTS],
+};
+
+#[inline(always)]
+fn thread_pointer() -> usize {
+    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+    {
+        let tp: usize;
+        // SAFETY: on x86-64 Linux `%fs:0` holds the thread pointer (the
+        // TCB's pointer to itself, as the x86-64 TLS ABI requires): a
+        // readable word in every thread.
+        unsafe {
+            std::arch::asm!("mov {}, fs:0", out(reg) tp, options(nostack, readonly, preserves_flags, pure));
+        }
+        tp
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
+    {
+        0
+    }
+}
+
+#[inline(always)]
+fn home(tp: usize) -> usize {
+    (tp.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 54) & (SLOTS - 1)
+}
+
+/// Where `tp`'s counts are in the table, looking at up to `SLOTS` places
+/// from its home (none: a free place, or the table is full).
+#[inline(always)]
+fn probe(tp: usize, places: usize) -> Result<&'static Counts, Option<usize>> {
+    use std::sync::atomic::Ordering::Acquire;
+    let h = home(tp);
+    for k in 0..places {
+        let i = (h + k) & (SLOTS - 1);
+        let key = TABLE.keys[i].load(Acquire);
+        if key == tp {
+            // SAFETY: the counts were published before the key, and are
+            // leaked: never freed.
+            return Ok(unsafe { &*TABLE.counts[i].load(Acquire) });
+        }
+        if key == 0 {
+            return Err(Some(i));
+        }
+    }
+    Err(None)
+}
+
+#[cold]
+#[inline(never)]
+fn counts_slow(tp: usize) -> &'static Counts {
+    use std::sync::atomic::Ordering::Release;
+    if tp != 0 {
+        let fresh: &'static CachePadded<Counts> = Box::leak(Box::default());
+        // Inserted under the lock of `ALL`, so that two new threads do
+        // not take one free place.
+        let mut all = ALL.lock().unwrap_or_else(|e| e.into_inner());
+        match probe(tp, SLOTS) {
+            // (Another thread cannot have inserted this thread's pointer:
+            // only a miss of the fast path comes here.)
+            Ok(c) => return c,
+            Err(Some(i)) => {
+                all.push(fresh);
+                TABLE.counts[i].store(&**fresh as *const Counts as *mut Counts, Release);
+                TABLE.keys[i].store(tp, Release);
+                return fresh;
+            }
+            Err(None) => {}
+        }
+    }
+    // No thread pointer, or a full table: the thread-local.
+    let p = MINE.with(|m| m.get());
+    if !p.is_null() {
+        // SAFETY: a non-null `MINE` points to leaked `Counts`.
+        return unsafe { &*p };
+    }
+    let c = leak_counts();
+    let _ = MINE.try_with(|m| m.set(c as *const Counts));
+    c
+}
+
+/// The calling thread's counts.
+#[inline(always)]
 pub fn counts() -> &'static Counts {
-    MINE.with(|c| -> &'static Counts { c })
+    let tp = thread_pointer();
+    if tp != 0 {
+        if let Ok(c) = probe(tp, 4) {
+            return c;
+        }
+    }
+    counts_slow(tp)
 }
 
-#[inline]
+#[inline(always)]
 pub fn add(c: &Cell<u64>, n: u64) {
     c.set(c.get() + n);
 }
 
-/// The passthrough run's report, when `RSA_REPORT` is set.
-pub fn write_report() {
-    let Some(run) = RUN.get() else { return };
-    if run.real.is_none() {
-        return;
-    }
-    let Ok(path) = std::env::var("RSA_REPORT") else {
-        return;
-    };
-    let t_r = run.start.elapsed().as_secs_f64();
-    let (mut c, mut ch, mut a, mut ah) = (0, 0, 0, 0);
+/// The sums over all threads, in the order of [`Counts`]' fields.
+pub fn totals() -> [u64; 11] {
+    let mut s = [0u64; 11];
     for t in ALL.lock().unwrap_or_else(|e| e.into_inner()).iter() {
-        c += t.closest.get();
-        ch += t.closest_hits.get();
-        a += t.any.get();
-        ah += t.any_hits.get();
+        let v = [
+            &t.closest,
+            &t.closest_hits,
+            &t.any,
+            &t.any_hits,
+            &t.forwarded,
+            &t.closest_succ,
+            &t.closest_fail,
+            &t.any_succ,
+            &t.any_fail,
+            &t.inside_ns,
+            &t.sampled,
+        ];
+        for (a, c) in s.iter_mut().zip(v) {
+            *a += c.get();
+        }
     }
-    let json = serde_json::json!({
-        "accel": "embree (passthrough to libembree3.so.3)",
-        "mode": "normal",
-        "queries": {
-            "closest": { "queries": c, "hits": ch },
-            "any": { "queries": a, "hits": ah },
-            "all": { "queries": c + a, "hits": ch + ah },
-        },
-        "n_ts": null,
-        "n_it": null,
-        "n_ts_note": "Embree does not expose its traversal steps: N_TS is unknown",
-        "t_r": t_r,
-        "valid": true,
-    });
-    let text = serde_json::to_string_pretty(&json).unwrap_or_default();
-    if let Err(e) = std::fs::write(&path, text + "\n") {
-        eprintln!("rsa_embree3: writing the report {path}: {e}");
+    s
+}
+
+/// The passthrough run's report and trace, at exit.
+pub fn finish() {
+    if let Some(Some(p)) = PASS.get() {
+        p.finish();
     }
 }
 
