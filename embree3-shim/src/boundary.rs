@@ -181,6 +181,8 @@ pub const DEAD: u64 = 0xdead_dead_dead_dead;
 pub const DEVICE_TAG: u64 = 0x5253_4145_4445_5631; // "RSAEDEV1"
 pub const SCENE_TAG: u64 = 0x5253_4145_5343_4e31; // "RSAESCN1"
 pub const GEOMETRY_TAG: u64 = 0x5253_4145_4745_4f31; // "RSAEGEO1"
+pub const BUFFER_TAG: u64 = 0x5253_4145_4255_4631; // "RSAEBUF1"
+pub const BVH_TAG: u64 = 0x5253_4145_4256_4831; // "RSAEBVH1"
 
 /// A new handle holding one reference.
 pub fn into_raw<T>(obj: Arc<T>) -> *mut c_void {

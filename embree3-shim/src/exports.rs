@@ -18,8 +18,10 @@ use libloading::Library;
 
 use crate::abi::*;
 use crate::boundary::{self as b, run, Fail, Res};
+use crate::buffer::{BufferObject, Bvh};
 use crate::device::Device;
 use crate::geometry::Geometry;
+use crate::packet::{self, Lanes};
 use crate::real;
 use crate::scene::Scene;
 
@@ -80,6 +82,31 @@ fn unsupported(device: &Arc<Device>, what: &str) -> Fail {
         real::accel_name()
     ))
     .on(device)
+}
+
+/// The error of a function that swap mode does not provide and that has
+/// no handle of this library's to find a device by.
+fn no_device_message(name: &str, feature: &str) -> String {
+    format!(
+        "{name} is not supported by rsa_embree3 in swap mode (RSA_ACCEL={}): it belongs to \
+         {feature}, which swap mode does not provide; RSA_ACCEL=embree forwards every call to Embree",
+        real::accel_name()
+    )
+}
+
+/// The committed scene's bounds, as Embree gives them.
+fn scene_bounds(s: &Scene) -> Res<RTCBounds> {
+    let bb = s.built()?.bounds;
+    Ok(RTCBounds {
+        lower_x: bb.lo.x,
+        lower_y: bb.lo.y,
+        lower_z: bb.lo.z,
+        align0: 0.0,
+        upper_x: bb.hi.x,
+        upper_y: bb.hi.y,
+        upper_z: bb.hi.z,
+        align1: 0.0,
+    })
 }
 
 unsafe fn dev(p: RTCDevice) -> Res<Arc<Device>> {
@@ -248,20 +275,10 @@ exports! {
         fn rtcGetSceneBounds(scene: RTCScene, bounds_o: *mut RTCBounds) {
             // SAFETY: the contract.
             let s = unsafe { scn(scene) }?;
-            let bb = s.built()?.bounds;
+            let out = scene_bounds(s)?;
             if bounds_o.is_null() {
                 return Err(Fail::invalid("bounds_o is NULL").on(&s.device));
             }
-            let out = RTCBounds {
-                lower_x: bb.lo.x,
-                lower_y: bb.lo.y,
-                lower_z: bb.lo.z,
-                align0: 0.0,
-                upper_x: bb.hi.x,
-                upper_y: bb.hi.y,
-                upper_z: bb.hi.z,
-                align1: 0.0,
-            };
             // SAFETY: a writable RTCBounds by the contract.
             unsafe { bounds_o.write_unaligned(out) };
             Ok(())
@@ -431,12 +448,197 @@ exports! {
             // SAFETY: the contract.
             Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcGetGeometryOppositeHalfEdge"))
         }
+        fn rtcGetSceneDevice(scene: RTCScene) -> RTCDevice {
+            // SAFETY: the contract.
+            let s = unsafe { scn(scene) }?;
+            // The returned handle owns a reference (Embree's contract).
+            Ok(b::into_raw(s.device.clone()))
+        }
+        fn rtcGetGeometryThreadSafe(scene: RTCScene, geom_id: u32) -> RTCGeometry {
+            // The scene's table is behind a mutex: every lookup is safe.
+            // SAFETY: the contract.
+            let s = unsafe { scn(scene) }?;
+            match s.geometry(geom_id) {
+                Some(g) => Ok(Arc::as_ptr(&g) as RTCGeometry),
+                None => Err(Fail::invalid(format!("invalid geometry ID {geom_id}")).on(&s.device)),
+            }
+        }
+        fn rtcGetSceneLinearBounds(scene: RTCScene, bounds_o: *mut RTCLinearBounds) {
+            // SAFETY: the contract.
+            let s = unsafe { scn(scene) }?;
+            if bounds_o.is_null() {
+                return Err(Fail::invalid("bounds_o is NULL").on(&s.device));
+            }
+            let b = scene_bounds(s)?;
+            // Without motion blur the bounds are the same at both ends.
+            // SAFETY: a writable RTCLinearBounds by the contract.
+            unsafe { bounds_o.write_unaligned(RTCLinearBounds { bounds0: b, bounds1: b }) };
+            Ok(())
+        }
+        fn rtcPointQuery4(valid: *const i32, scene: RTCScene, query: *mut c_void, context: *mut c_void, query_func: RTCPointQueryFunction, user_ptr: *mut *mut c_void) -> bool {
+            let _ = (valid, query, context, query_func, user_ptr);
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { scn(scene) }?.device, "rtcPointQuery4"))
+        }
+        fn rtcPointQuery8(valid: *const i32, scene: RTCScene, query: *mut c_void, context: *mut c_void, query_func: RTCPointQueryFunction, user_ptr: *mut *mut c_void) -> bool {
+            let _ = (valid, query, context, query_func, user_ptr);
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { scn(scene) }?.device, "rtcPointQuery8"))
+        }
+        fn rtcPointQuery16(valid: *const i32, scene: RTCScene, query: *mut c_void, context: *mut c_void, query_func: RTCPointQueryFunction, user_ptr: *mut *mut c_void) -> bool {
+            let _ = (valid, query, context, query_func, user_ptr);
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { scn(scene) }?.device, "rtcPointQuery16"))
+        }
+        fn rtcCollide(scene0: RTCScene, scene1: RTCScene, callback: RTCCollideFunc, user_ptr: *mut c_void) {
+            let _ = (scene1, callback, user_ptr);
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { scn(scene0) }?.device, "rtcCollide"))
+        }
+        fn rtcNewBuffer(device: RTCDevice, byte_size: usize) -> RTCBuffer {
+            // SAFETY: the contract.
+            let d = unsafe { dev(device) }?;
+            Ok(b::into_raw(Arc::new(BufferObject::new(d, byte_size)?)))
+        }
+        fn rtcNewSharedBuffer(device: RTCDevice, ptr: *mut c_void, byte_size: usize) -> RTCBuffer {
+            // SAFETY: the contract.
+            let d = unsafe { dev(device) }?;
+            Ok(b::into_raw(Arc::new(BufferObject::shared(d, ptr, byte_size)?)))
+        }
+        fn rtcGetBufferData(buffer: RTCBuffer) -> *mut c_void {
+            // SAFETY: the contract.
+            Ok(unsafe { b::borrow::<BufferObject>(buffer) }?.data())
+        }
+        fn rtcRetainBuffer(buffer: RTCBuffer) {
+            // SAFETY: the contract.
+            unsafe { b::retain::<BufferObject>(buffer) }
+        }
+        fn rtcReleaseBuffer(buffer: RTCBuffer) {
+            // SAFETY: the contract.
+            unsafe { b::release::<BufferObject>(buffer) }
+        }
+        fn rtcSetGeometryBuffer(geometry: RTCGeometry, ty: RTCBufferType, slot: u32, format: RTCFormat, buffer: RTCBuffer, byte_offset: usize, byte_stride: usize, item_count: usize) {
+            // SAFETY: the contract.
+            let g = unsafe { geo(geometry) }?;
+            // SAFETY: the contract.
+            let buf = unsafe { b::arc::<BufferObject>(buffer) }.map_err(|e| e.on(&g.device))?;
+            g.set_buffer(ty, slot, format, buf, byte_offset, byte_stride, item_count)
+        }
+        fn rtcSetGeometryMaxRadiusScale(geometry: RTCGeometry, max_radius_scale: f32) {
+            let _ = max_radius_scale;
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryMaxRadiusScale (curves)"))
+        }
+        fn rtcSetGeometryPointQueryFunction(geometry: RTCGeometry, point_query: RTCPointQueryFunction) {
+            let _ = point_query;
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryPointQueryFunction"))
+        }
+        fn rtcSetGeometryUserPrimitiveCount(geometry: RTCGeometry, count: u32) {
+            let _ = count;
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryUserPrimitiveCount (user geometries)"))
+        }
+        fn rtcSetGeometryBoundsFunction(geometry: RTCGeometry, bounds: RTCBoundsFunction, user_ptr: *mut c_void) {
+            let _ = (bounds, user_ptr);
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryBoundsFunction (user geometries)"))
+        }
+        fn rtcSetGeometryIntersectFunction(geometry: RTCGeometry, intersect: RTCIntersectFunctionN) {
+            let _ = intersect;
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryIntersectFunction (user geometries)"))
+        }
+        fn rtcSetGeometryOccludedFunction(geometry: RTCGeometry, occluded: RTCOccludedFunctionN) {
+            let _ = occluded;
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryOccludedFunction (user geometries)"))
+        }
+        fn rtcSetGeometryDisplacementFunction(geometry: RTCGeometry, displacement: RTCDisplacementFunctionN) {
+            let _ = displacement;
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryDisplacementFunction (subdivision surfaces)"))
+        }
+        fn rtcGetGeometryTransform(geometry: RTCGeometry, time: f32, format: RTCFormat, xfm: *mut c_void) {
+            let _ = (time, format, xfm);
+            // SAFETY: the contract.
+            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcGetGeometryTransform (instances)"))
+        }
+        fn rtcInterpolateN(args: *const c_void) {
+            if args.is_null() {
+                return Err(Fail::invalid("args is NULL"));
+            }
+            // SAFETY: `args` points to an RTCInterpolateNArguments, whose
+            // first field is the geometry.
+            let g = unsafe { geo(*(args as *const RTCGeometry)) }?;
+            Err(unsupported(&g.device, "rtcInterpolateN"))
+        }
+        fn rtcFilterIntersection(args: *const c_void, filter_args: *const RTCFilterFunctionNArguments) {
+            let _ = (args, filter_args);
+            // Only a user geometry's intersect callback may call it, and
+            // swap mode has no user geometries, so there is no device to
+            // report to: the thread's error (rtcGetDeviceError(NULL)).
+            Err(Fail::operation(no_device_message("rtcFilterIntersection", "user geometries")))
+        }
+        fn rtcFilterOcclusion(args: *const c_void, filter_args: *const RTCFilterFunctionNArguments) {
+            let _ = (args, filter_args);
+            Err(Fail::operation(no_device_message("rtcFilterOcclusion", "user geometries")))
+        }
+        fn rtcNewBVH(device: RTCDevice) -> RTCBVH {
+            // A handle, so that rtcBuildBVH can report to the device.
+            // SAFETY: the contract.
+            let d = unsafe { dev(device) }?;
+            Ok(b::into_raw(Arc::new(Bvh::new(d))))
+        }
+        fn rtcBuildBVH(args: *const RTCBuildArguments) -> *mut c_void {
+            if args.is_null() {
+                return Err(Fail::invalid("args is NULL"));
+            }
+            // SAFETY: a valid RTCBuildArguments by the contract.
+            let bvh = unsafe { (*args).bvh };
+            // SAFETY: the contract (args->bvh from rtcNewBVH).
+            let h = unsafe { b::borrow::<Bvh>(bvh) }.map_err(|e| Fail {
+                msg: format!("{} (args->bvh); {}", e.msg, no_device_message("rtcBuildBVH", "the BVH builder")),
+                ..e
+            })?;
+            Err(unsupported(&h.device, "rtcBuildBVH (the BVH builder)"))
+        }
+        fn rtcThreadLocalAlloc(allocator: RTCThreadLocalAllocator, bytes: usize, align: usize) -> *mut c_void {
+            let _ = (allocator, bytes, align);
+            // The allocator only exists inside rtcBuildBVH's callbacks.
+            Err(Fail::invalid(no_device_message("rtcThreadLocalAlloc", "the BVH builder")))
+        }
+        fn rtcRetainBVH(bvh: RTCBVH) {
+            // SAFETY: the contract.
+            unsafe { b::retain::<Bvh>(bvh) }
+        }
+        fn rtcReleaseBVH(bvh: RTCBVH) {
+            // SAFETY: the contract.
+            unsafe { b::release::<Bvh>(bvh) }
+        }
+        fn rtcMakeStaticBVH(bvh: RTCBVH) {
+            // Nothing was built, so there are no build data to free.
+            // SAFETY: the contract.
+            unsafe { b::borrow::<Bvh>(bvh) }.map(|_| ())
+        }
     }
     counted {
         fn rtcIntersect1(scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *mut RTCRayHit);
         fn rtcOccluded1(scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay);
         fn rtcIntersect1M(scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *mut RTCRayHit, m: u32, byte_stride: usize);
         fn rtcOccluded1M(scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay, m: u32, byte_stride: usize);
+        fn rtcIntersect1Mp(scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *mut *mut RTCRayHit, m: u32);
+        fn rtcOccluded1Mp(scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut *mut RTCRay, m: u32);
+        fn rtcIntersect4(valid: *const i32, scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *mut RTCRayHit4);
+        fn rtcIntersect8(valid: *const i32, scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *mut RTCRayHit8);
+        fn rtcIntersect16(valid: *const i32, scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *mut RTCRayHit16);
+        fn rtcOccluded4(valid: *const i32, scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay4);
+        fn rtcOccluded8(valid: *const i32, scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay8);
+        fn rtcOccluded16(valid: *const i32, scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay16);
+        fn rtcIntersectNM(scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *mut c_void, n: u32, m: u32, byte_stride: usize);
+        fn rtcOccludedNM(scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut c_void, n: u32, m: u32, byte_stride: usize);
+        fn rtcIntersectNp(scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *const RTCRayHitNp, n: u32);
+        fn rtcOccludedNp(scene: RTCScene, context: *mut RTCIntersectContext, ray: *const RTCRayNp, n: u32);
     }
 }
 
@@ -578,4 +780,357 @@ pub unsafe extern "C" fn rtcOccluded1M(
         }
         Ok(())
     })
+}
+
+/// The 1Mp streams: `m` pointers to single rays.
+#[no_mangle]
+pub unsafe extern "C" fn rtcIntersect1Mp(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    rayhit: *mut *mut RTCRayHit,
+    m: u32,
+) {
+    // SAFETY: `m` pointers by the contract (checked non-NULL where used).
+    let at = |i: u32| unsafe { *rayhit.add(i as usize) };
+    if let Some(real) = real::get() {
+        // SAFETY: the real function with the caller's arguments.
+        unsafe { (real.rtcIntersect1Mp)(scene, context, rayhit, m) };
+        let c = real::counts();
+        real::add(&c.closest, m as u64);
+        let mut hits = 0;
+        for i in 0..m {
+            // SAFETY: each pointer is a valid RTCRayHit by the contract.
+            hits += (unsafe { (*at(i)).hit.geom_id } != RTC_INVALID_GEOMETRY_ID) as u64;
+        }
+        real::add(&c.closest_hits, hits);
+        return;
+    }
+    run("rtcIntersect1Mp", move || {
+        // SAFETY: the contract.
+        let s = unsafe { scn(scene) }?;
+        if m > 0 {
+            null_check(rayhit as *const c_void, "rayhit", s)?;
+        }
+        let built = s.built()?;
+        for i in 0..m {
+            null_check(at(i) as *const c_void, "rayhit[i]", s)?;
+            // SAFETY: a valid RTCRayHit by the contract.
+            unsafe { crate::query::intersect1(built, context, at(i)) };
+        }
+        Ok(())
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn rtcOccluded1Mp(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    ray: *mut *mut RTCRay,
+    m: u32,
+) {
+    // SAFETY: `m` pointers by the contract (checked non-NULL where used).
+    let at = |i: u32| unsafe { *ray.add(i as usize) };
+    if let Some(real) = real::get() {
+        // SAFETY: the real function with the caller's arguments.
+        unsafe { (real.rtcOccluded1Mp)(scene, context, ray, m) };
+        let c = real::counts();
+        real::add(&c.any, m as u64);
+        let mut hits = 0;
+        for i in 0..m {
+            // SAFETY: each pointer is a valid RTCRay by the contract.
+            hits += (unsafe { (*at(i)).tfar } == f32::NEG_INFINITY) as u64;
+        }
+        real::add(&c.any_hits, hits);
+        return;
+    }
+    run("rtcOccluded1Mp", move || {
+        // SAFETY: the contract.
+        let s = unsafe { scn(scene) }?;
+        if m > 0 {
+            null_check(ray as *const c_void, "ray", s)?;
+        }
+        let built = s.built()?;
+        for i in 0..m {
+            null_check(at(i) as *const c_void, "ray[i]", s)?;
+            // SAFETY: a valid RTCRay by the contract.
+            unsafe { crate::query::occluded1(built, context, at(i)) };
+        }
+        Ok(())
+    })
+}
+
+/// The packets of `K` lanes with their `valid` mask: each active lane
+/// answered as by rtcIntersect1 / rtcOccluded1 ([`packet`]).
+macro_rules! packets {
+    ($( $name:ident, $ty:ty, $k:literal, $closest:literal; )*) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(
+            valid: *const i32,
+            scene: RTCScene,
+            context: *mut RTCIntersectContext,
+            ray: *mut $ty,
+        ) {
+            let lanes = Lanes::Soa { base: ray.cast(), n: $k };
+            if let Some(real) = real::get() {
+                // SAFETY: the real function with the caller's arguments.
+                unsafe { (real.$name)(valid, scene, context, ray) };
+                let c = real::counts();
+                let (mut n, mut hits) = (0, 0);
+                for i in 0..$k {
+                    // SAFETY: a `valid` mask and packet of K lanes by the
+                    // contract.
+                    if unsafe { packet::active(valid, i) } {
+                        n += 1;
+                        // SAFETY: as above.
+                        hits += unsafe {
+                            if $closest { packet::was_hit(lanes, i) } else { packet::was_occluded(lanes, i) }
+                        } as u64;
+                    }
+                }
+                if $closest {
+                    real::add(&c.closest, n);
+                    real::add(&c.closest_hits, hits);
+                } else {
+                    real::add(&c.any, n);
+                    real::add(&c.any_hits, hits);
+                }
+                return;
+            }
+            run(stringify!($name), move || {
+                // SAFETY: the contract.
+                let s = unsafe { scn(scene) }?;
+                null_check(valid.cast(), "valid", s)?;
+                null_check(ray as *const c_void, "ray", s)?;
+                let built = s.built()?;
+                for i in 0..$k {
+                    // SAFETY: a `valid` mask and packet of K lanes by the
+                    // contract.
+                    unsafe {
+                        if packet::active(valid, i) {
+                            if $closest {
+                                packet::intersect_lane(built, context, lanes, i)
+                            } else {
+                                packet::occluded_lane(built, context, lanes, i)
+                            }
+                        }
+                    }
+                }
+                Ok(())
+            })
+        }
+    )*};
+}
+
+packets! {
+    rtcIntersect4, RTCRayHit4, 4, true;
+    rtcIntersect8, RTCRayHit8, 8, true;
+    rtcIntersect16, RTCRayHit16, 16, true;
+    rtcOccluded4, RTCRay4, 4, false;
+    rtcOccluded8, RTCRay8, 8, false;
+    rtcOccluded16, RTCRay16, 16, false;
+}
+
+/// `rtcIntersectNM` / `rtcOccludedNM`: `m` SOA packets of `n` lanes at
+/// `byte_stride`, every lane a ray (inactive when tnear > tfar); for
+/// `n` = 1 these are the `1M` streams.
+unsafe fn stream_nm(
+    closest: bool,
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    base: *mut c_void,
+    n: u32,
+    m: u32,
+    byte_stride: usize,
+) {
+    let (n, m) = (n as usize, m as usize);
+    let packet = |j: usize| Lanes::Soa {
+        base: (base as *mut u8).wrapping_add(j * byte_stride),
+        n,
+    };
+    if real::get().is_some() {
+        // Passthrough: the real function has answered; count.
+        let c = real::counts();
+        let mut hits = 0;
+        for j in 0..m {
+            for i in 0..n {
+                // SAFETY: `m` packets of `n` lanes by the contract.
+                hits += unsafe {
+                    if closest {
+                        packet::was_hit(packet(j), i)
+                    } else {
+                        packet::was_occluded(packet(j), i)
+                    }
+                } as u64;
+            }
+        }
+        let (q, h) = if closest {
+            (&c.closest, &c.closest_hits)
+        } else {
+            (&c.any, &c.any_hits)
+        };
+        real::add(q, (n * m) as u64);
+        real::add(h, hits);
+        return;
+    }
+    let name = if closest {
+        "rtcIntersectNM"
+    } else {
+        "rtcOccludedNM"
+    };
+    run(name, move || {
+        // SAFETY: the contract.
+        let s = unsafe { scn(scene) }?;
+        if n == 0 {
+            return Err(Fail::invalid("packet size N is 0").on(&s.device));
+        }
+        if m == 0 {
+            return Ok(());
+        }
+        null_check(base, "ray", s)?;
+        let words = if closest { 20 } else { 12 };
+        if m > 1 && byte_stride < words * 4 * n {
+            return Err(Fail::invalid(format!(
+                "byte stride {byte_stride} < {} (a packet of {n} lanes)",
+                words * 4 * n
+            ))
+            .on(&s.device));
+        }
+        let built = s.built()?;
+        for j in 0..m {
+            for i in 0..n {
+                // SAFETY: `m` packets of `n` lanes by the contract.
+                unsafe {
+                    if closest {
+                        packet::intersect_lane(built, context, packet(j), i)
+                    } else {
+                        packet::occluded_lane(built, context, packet(j), i)
+                    }
+                }
+            }
+        }
+        Ok(())
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn rtcIntersectNM(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    rayhit: *mut c_void,
+    n: u32,
+    m: u32,
+    byte_stride: usize,
+) {
+    if let Some(real) = real::get() {
+        // SAFETY: the real function with the caller's arguments.
+        unsafe { (real.rtcIntersectNM)(scene, context, rayhit, n, m, byte_stride) };
+    }
+    // SAFETY: the caller's arguments, by the contract.
+    unsafe { stream_nm(true, scene, context, rayhit, n, m, byte_stride) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn rtcOccludedNM(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    ray: *mut c_void,
+    n: u32,
+    m: u32,
+    byte_stride: usize,
+) {
+    if let Some(real) = real::get() {
+        // SAFETY: the real function with the caller's arguments.
+        unsafe { (real.rtcOccludedNM)(scene, context, ray, n, m, byte_stride) };
+    }
+    // SAFETY: the caller's arguments, by the contract.
+    unsafe { stream_nm(false, scene, context, ray, n, m, byte_stride) }
+}
+
+/// `rtcIntersectNp` / `rtcOccludedNp`: `n` rays whose fields are arrays
+/// (inactive when tnear > tfar).
+unsafe fn stream_np(
+    name: &'static str,
+    closest: bool,
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    fields: *const c_void,
+    n: u32,
+) {
+    let lanes = Lanes::Np {
+        fields: fields as *const *mut u32,
+    };
+    if real::get().is_some() {
+        // Passthrough: the real function has answered; count.
+        let c = real::counts();
+        let mut hits = 0;
+        for i in 0..n as usize {
+            // SAFETY: `n` rays by the contract.
+            hits += unsafe {
+                if closest {
+                    packet::was_hit(lanes, i)
+                } else {
+                    packet::was_occluded(lanes, i)
+                }
+            } as u64;
+        }
+        let (q, h) = if closest {
+            (&c.closest, &c.closest_hits)
+        } else {
+            (&c.any, &c.any_hits)
+        };
+        real::add(q, n as u64);
+        real::add(h, hits);
+        return;
+    }
+    run(name, move || {
+        // SAFETY: the contract.
+        let s = unsafe { scn(scene) }?;
+        null_check(fields, "ray", s)?;
+        // SAFETY: an RTCRayHitNp (RTCRayNp) by the contract.
+        if let Some(f) = unsafe { lanes.missing(closest) } {
+            return Err(Fail::invalid(format!("the {f} array is NULL")).on(&s.device));
+        }
+        let built = s.built()?;
+        for i in 0..n as usize {
+            // SAFETY: `n` rays by the contract.
+            unsafe {
+                if closest {
+                    packet::intersect_lane(built, context, lanes, i)
+                } else {
+                    packet::occluded_lane(built, context, lanes, i)
+                }
+            }
+        }
+        Ok(())
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn rtcIntersectNp(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    rayhit: *const RTCRayHitNp,
+    n: u32,
+) {
+    if let Some(real) = real::get() {
+        // SAFETY: the real function with the caller's arguments.
+        unsafe { (real.rtcIntersectNp)(scene, context, rayhit, n) };
+    }
+    // SAFETY: the caller's arguments, by the contract.
+    unsafe { stream_np("rtcIntersectNp", true, scene, context, rayhit.cast(), n) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn rtcOccludedNp(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    ray: *const RTCRayNp,
+    n: u32,
+) {
+    if let Some(real) = real::get() {
+        // SAFETY: the real function with the caller's arguments.
+        unsafe { (real.rtcOccludedNp)(scene, context, ray, n) };
+    }
+    // SAFETY: the caller's arguments, by the contract.
+    unsafe { stream_np("rtcOccludedNp", false, scene, context, ray.cast(), n) }
 }

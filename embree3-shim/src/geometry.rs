@@ -9,6 +9,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use crate::abi::*;
 use crate::boundary::{Fail, Res, Tagged, DEAD, GEOMETRY_TAG};
+use crate::buffer::BufferObject;
 use crate::device::Device;
 
 /// One buffer: where its items are and how they are laid out.
@@ -18,16 +19,15 @@ pub struct Buffer {
     pub stride: usize,
     pub count: usize,
     pub format: RTCFormat,
-    /// The memory of a buffer from `rtcSetNewGeometryBuffer` (16-byte
-    /// words, so 16-byte aligned, with room to read a last FLOAT3 as 16
-    /// bytes as Embree allows).
-    _owned: Option<Box<[u128]>>,
+    /// The buffer object the items are in (from `rtcSetGeometryBuffer` or
+    /// `rtcSetNewGeometryBuffer`): one reference, held as long as the view.
+    _keep: Option<Arc<BufferObject>>,
 }
 
-// SAFETY: the buffer only holds an address; the application promises (the
-// Embree contract) that shared memory stays valid and is not written while
-// a commit reads it; owned memory is only written by the application
-// through the pointer it was given.
+// SAFETY: the view only holds an address (and a buffer object, which is
+// Send); the application promises (the Embree contract) that shared memory
+// stays valid and is not written while a commit reads it; owned memory is
+// only written by the application through the pointer it was given.
 unsafe impl Send for Buffer {}
 
 impl Buffer {
@@ -95,6 +95,18 @@ pub fn kind_name(kind: RTCGeometryType) -> &'static str {
         120 => "RTC_GEOMETRY_TYPE_USER",
         121 => "RTC_GEOMETRY_TYPE_INSTANCE",
         _ => "an unknown type",
+    }
+}
+
+/// The bytes of one item of a format this library accepts.
+fn format_bytes(format: RTCFormat) -> usize {
+    match format {
+        RTC_FORMAT_UINT3 => 12,
+        RTC_FORMAT_UINT4 => 16,
+        RTC_FORMAT_FLOAT => 4,
+        RTC_FORMAT_FLOAT2 => 8,
+        RTC_FORMAT_FLOAT3 => 12,
+        _ => 16,
     }
 }
 
@@ -213,27 +225,75 @@ impl Geometry {
         self.check_format(ty, slot, format, stride)?;
         let bytes = stride
             .checked_mul(count)
-            .and_then(|b| b.checked_add(16))
             .ok_or_else(|| self.fail(Fail::invalid(format!("{count} items of {stride} bytes"))))?;
-        let words = bytes.div_ceil(16);
-        let mut mem = Vec::new();
-        mem.try_reserve_exact(words)
-            .map_err(|_| self.fail(Fail::new(RTC_ERROR_OUT_OF_MEMORY, format!("{bytes} bytes"))))?;
-        mem.resize(words, 0u128);
-        let mut mem = mem.into_boxed_slice();
-        let ptr = mem.as_mut_ptr() as *const u8;
+        let obj = Arc::new(BufferObject::new(self.device.clone(), bytes)?);
+        let ptr = obj.data();
         self.put(
             ty,
             slot,
             Buffer {
-                ptr,
+                ptr: ptr as *const u8,
                 stride,
                 count,
                 format,
-                _owned: Some(mem),
+                _keep: Some(obj),
             },
         );
-        Ok(ptr as *mut c_void)
+        Ok(ptr)
+    }
+
+    /// `rtcSetGeometryBuffer`: a view of `count` items at `stride` from
+    /// byte `offset` of a buffer object, which must hold them all.
+    #[allow(clippy::too_many_arguments)]
+    pub fn set_buffer(
+        &self,
+        ty: RTCBufferType,
+        slot: u32,
+        format: RTCFormat,
+        obj: Arc<BufferObject>,
+        offset: usize,
+        stride: usize,
+        count: usize,
+    ) -> Res<()> {
+        self.check_format(ty, slot, format, stride)?;
+        if !Arc::ptr_eq(&obj.device, &self.device) {
+            return Err(self.fail(Fail::invalid(
+                "geometry and buffer belong to different devices",
+            )));
+        }
+        if !offset.is_multiple_of(4) {
+            return Err(self.fail(Fail::invalid(format!(
+                "byte offset {offset} is not a multiple of 4"
+            ))));
+        }
+        let item = format_bytes(format);
+        let end = match count {
+            0 => Some(offset),
+            n => stride
+                .checked_mul(n - 1)
+                .and_then(|b| b.checked_add(offset))
+                .and_then(|b| b.checked_add(item)),
+        };
+        if end.is_none_or(|e| e > obj.bytes) {
+            return Err(self.fail(Fail::invalid(format!(
+                "{count} items of {item} bytes at stride {stride} from byte {offset} do not fit \
+                 in the buffer of {} bytes",
+                obj.bytes
+            ))));
+        }
+        let first = (obj.data() as *const u8).wrapping_add(offset);
+        self.put(
+            ty,
+            slot,
+            Buffer {
+                ptr: first,
+                stride,
+                count,
+                format,
+                _keep: Some(obj),
+            },
+        );
+        Ok(())
     }
 
     /// `rtcSetSharedGeometryBuffer`.
@@ -266,7 +326,7 @@ impl Geometry {
                 stride,
                 count,
                 format,
-                _owned: None,
+                _keep: None,
             },
         );
         Ok(())

@@ -24,9 +24,11 @@
 
 pub mod abi;
 pub mod boundary;
+pub mod buffer;
 pub mod device;
 pub mod exports;
 pub mod geometry;
+pub mod packet;
 pub mod query;
 pub mod real;
 pub mod report;

@@ -1,0 +1,259 @@
+//! The whole Embree 3 export surface of `librsa_embree3.so`: every `rtc*`
+//! function of the real `libembree3.so.3` is defined; the packet and
+//! stream forms answer exactly as `rtcIntersect1` / `rtcOccluded1` (and as
+//! stock Embree does), and are forwarded and counted in passthrough mode;
+//! buffer objects; unsupported functions name themselves through the error
+//! callback and `rtcGetDeviceError`. The C programs are in `tests/c`.
+
+mod shim;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use shim::{compile, require, run, text, work, ACCELS};
+
+/// The `rtc*` functions a shared library defines (`nm -D`).
+fn defined(lib: &Path) -> BTreeSet<String> {
+    let out = Command::new("nm")
+        .args(["-D", "--defined-only"])
+        .arg(lib)
+        .output()
+        .unwrap_or_else(|e| panic!("nm {}: {e}", lib.display()));
+    assert!(out.status.success(), "nm -D {}", lib.display());
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| {
+            let mut f = l.split_whitespace();
+            let (_, kind, name) = (f.next()?, f.next()?, f.next()?);
+            (kind == "T" && name.starts_with("rtc")).then(|| name.to_string())
+        })
+        .collect()
+}
+
+/// The real `libembree3.so.3`, where the linker finds it.
+fn real_embree() -> PathBuf {
+    let out = Command::new("gcc")
+        .arg("-print-file-name=libembree3.so.3")
+        .output()
+        .unwrap();
+    let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
+    assert!(p.is_absolute(), "gcc does not find libembree3.so.3");
+    p.canonicalize().unwrap()
+}
+
+#[test]
+fn every_rtc_function_of_libembree3_is_exported() {
+    if !require("every_rtc_function_of_libembree3_is_exported") {
+        return;
+    }
+    let real = defined(&real_embree());
+    let ours = defined(&shim::shim());
+    assert!(
+        real.contains("rtcIntersect1") && real.contains("rtcNewDevice"),
+        "no rtc* functions read from {}",
+        real_embree().display()
+    );
+    let missing: Vec<&String> = real.difference(&ours).collect();
+    assert!(
+        missing.is_empty(),
+        "librsa_embree3.so lacks {} of the {} rtc* functions of libembree3: {missing:?}",
+        missing.len(),
+        real.len()
+    );
+    println!("all {} rtc* functions of libembree3 exported", real.len());
+}
+
+/// One ray's reference answer: (geomID, primID, t) or None for a miss, and
+/// whether it is occluded.
+type Answer = (Option<(u32, u32, f64)>, bool);
+
+fn answers(out: &str) -> BTreeMap<u32, Answer> {
+    let mut m = BTreeMap::new();
+    for l in out.lines().filter(|l| l.starts_with("ray ")) {
+        let f: Vec<&str> = l.split_whitespace().collect();
+        let i: u32 = f[1].parse().unwrap();
+        let occluded = f.last().unwrap().ends_with("=1");
+        let hit = (f[2] == "hit").then(|| {
+            (
+                f[3][1..].parse().unwrap(),
+                f[4][1..].parse().unwrap(),
+                f[5][2..].parse().unwrap(),
+            )
+        });
+        m.insert(i, (hit, occluded));
+    }
+    m
+}
+
+#[test]
+fn packets_and_streams_answer_as_rtc_intersect1_and_as_stock_embree() {
+    let test = "packets_and_streams_answer_as_rtc_intersect1_and_as_stock_embree";
+    if !require(test) {
+        return;
+    }
+    let dir = work("packets");
+    let exe = compile(&dir, "packets.c");
+    let stock = text(&run(&dir, &exe, None, &[]));
+    let reference = answers(&stock);
+    assert!(reference.len() >= 1000, "{stock}");
+    let hits = reference.values().filter(|a| a.0.is_some()).count();
+    assert!(
+        hits > reference.len() / 4 && hits < reference.len() * 3 / 4,
+        "a scene that some rays miss: {hits} hits"
+    );
+    for accel in ACCELS {
+        let ours = text(&run(&dir, &exe, Some(accel), &[]));
+        // Every form agrees with rtcIntersect1 / rtcOccluded1 bit for bit,
+        // and no invalid lane is touched.
+        let forms: Vec<&str> = ours.lines().filter(|l| l.contains("differ")).collect();
+        assert_eq!(forms.len(), 22, "RSA_ACCEL={accel}: {ours}");
+        for l in &forms {
+            let counts = l.rsplit(": ").next().unwrap();
+            let nonzero = counts
+                .split_whitespace()
+                .filter_map(|w| w.parse::<u64>().ok())
+                .any(|n| n != 0);
+            assert!(!nonzero, "RSA_ACCEL={accel}: {l}");
+        }
+        assert!(ours.contains("device error 0"), "RSA_ACCEL={accel}: {ours}");
+        // And rtcIntersect1 agrees with stock Embree: the same hits, t
+        // within 1e-5 relative, another primitive only at the same t (a
+        // tie).
+        let mine = answers(&ours);
+        assert_eq!(mine.len(), reference.len());
+        let mut worst: f64 = 0.0;
+        for ((i, a), b) in reference.iter().zip(mine.values()) {
+            assert_eq!(a.1, b.1, "RSA_ACCEL={accel}: ray {i} occlusion");
+            match (a.0, b.0) {
+                (None, None) => {}
+                (Some((g, p, t)), Some((g2, p2, t2))) => {
+                    let rel = (t - t2).abs() / t.abs().max(1e-30);
+                    worst = worst.max(rel);
+                    assert!(rel <= 1e-5, "RSA_ACCEL={accel}: ray {i}: t {t} vs {t2}");
+                    if (g, p) != (g2, p2) {
+                        println!(
+                            "RSA_ACCEL={accel}: ray {i}: a tie at t={t}: g{g} p{p} vs g{g2} p{p2}"
+                        );
+                    }
+                }
+                (x, y) => panic!("RSA_ACCEL={accel}: ray {i}: {x:?} under Embree, {y:?} here"),
+            }
+        }
+        println!("RSA_ACCEL={accel}: {} rays, {hits} hits as under stock Embree, worst relative t difference {worst:.2e}", reference.len());
+    }
+}
+
+#[test]
+fn passthrough_forwards_the_packets_and_streams_and_counts_their_lanes() {
+    let test = "passthrough_forwards_the_packets_and_streams_and_counts_their_lanes";
+    if !require(test) {
+        return;
+    }
+    let dir = work("packets-passthrough");
+    let exe = compile(&dir, "packets.c");
+    let stock = text(&run(&dir, &exe, None, &[]));
+    let report = dir.join("report.json");
+    let ours = text(&run(
+        &dir,
+        &exe,
+        Some("embree"),
+        &[("RSA_REPORT", report.to_str().unwrap())],
+    ));
+    assert_eq!(ours, stock, "passthrough answers as Embree itself");
+    // "queries closest Q hits H any A hits B": what the program asked for
+    // and saw.
+    let line = stock.lines().find(|l| l.starts_with("queries ")).unwrap();
+    let n: Vec<u64> = line
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let q = &r["queries"];
+    assert_eq!(q["closest"]["queries"], n[0], "{r}");
+    assert_eq!(q["closest"]["hits"], n[1], "{r}");
+    assert_eq!(q["any"]["queries"], n[2], "{r}");
+    assert_eq!(q["any"]["hits"], n[3], "{r}");
+    println!("passthrough counted {line}");
+}
+
+#[test]
+fn buffer_objects_answer_as_new_geometry_buffers_and_stay_alive_while_used() {
+    let test = "buffer_objects_answer_as_new_geometry_buffers_and_stay_alive_while_used";
+    if !require(test) {
+        return;
+    }
+    let dir = work("buffers");
+    let exe = compile(&dir, "buffers.c");
+    let stock = text(&run(&dir, &exe, None, &[]));
+    assert!(
+        stock.contains("rays answered differently: 0, occlusion: 0"),
+        "{stock}"
+    );
+    // Stock Embree 3.13 accepts a triangle view larger than its buffer
+    // (and would read past it); the shim refuses it.
+    let without = |s: &str| -> String {
+        s.lines()
+            .filter(|l| !l.starts_with("view too large") && *l != "error 2")
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    for accel in ACCELS.iter().copied().chain(["embree"]) {
+        let ours = text(&run(&dir, &exe, Some(accel), &[]));
+        if accel == "embree" {
+            assert_eq!(ours, stock, "passthrough");
+            continue;
+        }
+        assert_eq!(without(&ours), without(&stock), "RSA_ACCEL={accel}");
+        assert!(
+            ours.contains("error 2\nview too large: error 2\nview that fits: error 0"),
+            "RSA_ACCEL={accel}: {ours}"
+        );
+    }
+}
+
+#[test]
+fn unsupported_functions_name_themselves_through_the_error_callback() {
+    let test = "unsupported_functions_name_themselves_through_the_error_callback";
+    if !require(test) {
+        return;
+    }
+    let dir = work("unsupported");
+    let exe = compile(&dir, "unsupported.c");
+    let out = run(&dir, &exe, Some("bvh"), &[]);
+    let t = text(&out);
+    for name in [
+        "rtcSetGeometryTessellationRate",
+        "rtcBuildBVH",
+        "rtcPointQuery",
+        "rtcCollide",
+        "rtcSetGeometryUserPrimitiveCount",
+        "rtcInterpolateN",
+    ] {
+        let said = t
+            .lines()
+            .find(|l| l.starts_with(&format!("error 3: {name}: ")))
+            .unwrap_or_else(|| panic!("no error callback naming {name}: {t}"));
+        assert!(said.contains("not supported"), "{said}");
+        assert!(
+            t.contains(&format!("after {name}: device error 3, thread error 0")),
+            "rtcGetDeviceError after {name}: {t}"
+        );
+    }
+    // A BVH object is made (so that rtcBuildBVH can report to its device).
+    assert!(t.contains("after rtcNewBVH: device error 0"), "{t}");
+    assert!(t.contains("rtcBuildBVH returned NULL"), "{t}");
+    // Without a handle of this library's the error is the thread's, and
+    // the message goes to stderr.
+    assert!(
+        t.contains("after rtcFilterIntersection: device error 0, thread error 3"),
+        "{t}"
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("rtcFilterIntersection is not supported"),
+        "{err}"
+    );
+    assert!(t.contains("still answering: geomID 0 t=1.000"), "{t}");
+}

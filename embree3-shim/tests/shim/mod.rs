@@ -1,0 +1,140 @@
+//! What the shim's tests of C programs share: gcc, `libembree-dev` and
+//! binutils (installed with `apt-get install -y` when missing and root,
+//! else the test prints `SKIPPED:`, and fails in CI), the built
+//! `librsa_embree3.so`, compiling a program of `tests/c` against the real
+//! header and running it under stock Embree or under the shim.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+/// The librsa accelerators every swap-mode answer is checked with.
+pub const ACCELS: [&str; 4] = ["bvh", "kdtree", "grid", "naive"];
+
+fn is_root() -> bool {
+    Command::new("id")
+        .arg("-u")
+        .output()
+        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+}
+
+fn have() -> bool {
+    Path::new("/usr/include/embree3/rtcore.h").exists()
+        && Command::new("gcc").arg("--version").output().is_ok()
+        && Command::new("nm").arg("--version").output().is_ok()
+}
+
+fn ensure() -> Result<(), String> {
+    static STATE: OnceLock<Result<(), String>> = OnceLock::new();
+    STATE
+        .get_or_init(|| {
+            if have() {
+                return Ok(());
+            }
+            if !is_root() {
+                return Err("libembree-dev, gcc or binutils missing, and not root".into());
+            }
+            let install = || {
+                Command::new("apt-get")
+                    .args(["install", "-y", "-qq", "gcc", "libembree-dev", "binutils"])
+                    .env("DEBIAN_FRONTEND", "noninteractive")
+                    .status()
+                    .is_ok_and(|s| s.success())
+            };
+            eprintln!("running apt-get install -y gcc libembree-dev binutils");
+            if !install() {
+                let _ = Command::new("apt-get").args(["update", "-qq"]).status();
+                install();
+            }
+            if have() {
+                Ok(())
+            } else {
+                Err("still missing after apt-get install gcc libembree-dev binutils".into())
+            }
+        })
+        .clone()
+}
+
+/// Whether the test can run; `SKIPPED:` (outside CI) when not.
+pub fn require(test: &str) -> bool {
+    match ensure() {
+        Ok(()) => true,
+        Err(e) if std::env::var_os("CI").is_some() => panic!("{test}: required in CI: {e}"),
+        Err(e) => {
+            eprintln!("SKIPPED: {test}: {e}");
+            false
+        }
+    }
+}
+
+/// This profile's `librsa_embree3.so` (cargo builds the cdylib with the
+/// tests, into `deps/` beside the test executable).
+pub fn shim() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    for d in [deps, deps.parent().unwrap()] {
+        let so = d.join("librsa_embree3.so");
+        if so.is_file() {
+            return so;
+        }
+    }
+    panic!("librsa_embree3.so not found beside {}", exe.display());
+}
+
+pub fn work(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("embree3-shim")
+        .join(name);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Run `program` in `dir`, under the shim with `accel` when given; it must
+/// succeed.
+pub fn run(dir: &Path, program: &Path, accel: Option<&str>, env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(program);
+    c.current_dir(dir)
+        .env_remove("RSA_ACCEL")
+        .env_remove("RSA_REPORT")
+        .env_remove("RSA_EMBREE_MASKS");
+    if let Some(a) = accel {
+        c.env("LD_PRELOAD", shim()).env("RSA_ACCEL", a);
+    }
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    let out = c
+        .output()
+        .unwrap_or_else(|e| panic!("{}: {e}", program.display()));
+    assert!(
+        out.status.success(),
+        "{} under {accel:?} failed: {}\n{}",
+        program.display(),
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Compile `tests/c/SOURCE` against the real header and libembree3.
+pub fn compile(dir: &Path, source: &str) -> PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/c")
+        .join(source);
+    let out = dir.join(source.trim_end_matches(".c"));
+    let st = Command::new("gcc")
+        .args(["-O1", "-std=gnu11"])
+        .arg(&src)
+        .arg("-o")
+        .arg(&out)
+        .args(["-lembree3", "-lm"])
+        .status()
+        .unwrap();
+    assert!(st.success(), "gcc {}", src.display());
+    out
+}
+
+pub fn text(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
