@@ -3,8 +3,12 @@
 //! in passthrough mode it forwards to the real library's function of the
 //! same name; in swap mode the body runs inside the panic boundary
 //! ([`run`]), which turns an error into the device's error code and
-//! callback. The ray queries are written out below (they count in
-//! passthrough mode) and only get their forwarding pointer here.
+//! callback. Every `rtc*` function of `libembree3.so.3` is here: the ones
+//! swap mode cannot provide fail with `unsupported` rather than being
+//! left to resolve to the real library, which would receive this library's
+//! handles. The ray queries, packets and streams are written out below
+//! (they count in passthrough mode) and only get their forwarding pointer
+//! here.
 //!
 //! The contract of every function is Embree's: handles are NULL or ones
 //! the application holds, pointers point to what the header says.

@@ -11,12 +11,16 @@
 //!   `rtcCommitScene` the scene becomes one librsa [`rsa::accel::Accel`],
 //!   built through the Rust API with the environment (modes, K, reports
 //!   as in librsa), which answers `rtcIntersect1`, `rtcOccluded1` and their
-//!   `1M` streams with Embree's hit semantics ([`query`]);
+//!   `1M` streams with Embree's hit semantics ([`query`]), and the packets
+//!   and other streams lane by lane the same way ([`packet`]); buffer
+//!   objects are counted handles ([`buffer`]);
 //! - passthrough mode (`RSA_ACCEL=embree`): every call goes to the real
 //!   `libembree3.so.3`, the queries counted per thread ([`real`]).
 //!
-//! The exports are in [`exports`]; the ABI types, checked against the real
-//! header by `tests/layout.rs`, in [`abi`]; errors and handles in
+//! The exports, all 101 `rtc*` functions of `libembree3.so.3` (so that no
+//! call of a preloaded program reaches the real Embree with one of this
+//! library's handles), are in [`exports`]; the ABI types, checked against
+//! the real header by `tests/c/layout.c`, in [`abi`]; errors and handles in
 //! [`boundary`].
 
 // `!(a <= b)` is how this crate says "not ordered, or NaN", as in librsa.
