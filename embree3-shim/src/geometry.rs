@@ -155,12 +155,12 @@ impl Geometry {
         format: RTCFormat,
         stride: usize,
     ) -> Res<()> {
-        let (want, name, min) = match ty {
+        let (want, name) = match ty {
             RTC_BUFFER_TYPE_INDEX if self.kind == RTC_GEOMETRY_TYPE_TRIANGLE => {
-                (&[RTC_FORMAT_UINT3][..], "RTC_FORMAT_UINT3", 12)
+                (&[RTC_FORMAT_UINT3][..], "RTC_FORMAT_UINT3")
             }
-            RTC_BUFFER_TYPE_INDEX => (&[RTC_FORMAT_UINT4][..], "RTC_FORMAT_UINT4", 16),
-            RTC_BUFFER_TYPE_VERTEX => (&[RTC_FORMAT_FLOAT3][..], "RTC_FORMAT_FLOAT3", 12),
+            RTC_BUFFER_TYPE_INDEX => (&[RTC_FORMAT_UINT4][..], "RTC_FORMAT_UINT4"),
+            RTC_BUFFER_TYPE_VERTEX => (&[RTC_FORMAT_FLOAT3][..], "RTC_FORMAT_FLOAT3"),
             RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE => (
                 &[
                     RTC_FORMAT_FLOAT,
@@ -169,7 +169,6 @@ impl Geometry {
                     RTC_FORMAT_FLOAT4,
                 ][..],
                 "RTC_FORMAT_FLOAT..FLOAT4",
-                4,
             ),
             _ => {
                 return Err(self.fail(Fail::operation(format!(
@@ -184,15 +183,19 @@ impl Geometry {
                  supported by rsa_embree3 in swap mode"
             ))));
         }
+        // Embree's codes: a wrong format or a misaligned stride is an
+        // invalid operation. A stride below the item's size is accepted,
+        // as Embree does (items overlap; a new buffer has the 16 spare
+        // bytes that make the last one readable).
         if !want.contains(&format) {
-            return Err(self.fail(Fail::invalid(format!(
+            return Err(self.fail(Fail::operation(format!(
                 "buffer format {format:#x} for buffer type {ty} of {}: expected {name}",
                 kind_name(self.kind)
             ))));
         }
-        if stride < min || !stride.is_multiple_of(4) {
-            return Err(self.fail(Fail::invalid(format!(
-                "byte stride {stride} (at least {min}, a multiple of 4)"
+        if !stride.is_multiple_of(4) {
+            return Err(self.fail(Fail::operation(format!(
+                "byte stride {stride} is not a multiple of 4"
             ))));
         }
         Ok(())
@@ -261,9 +264,9 @@ impl Geometry {
                 "geometry and buffer belong to different devices",
             )));
         }
-        if !offset.is_multiple_of(4) {
-            return Err(self.fail(Fail::invalid(format!(
-                "byte offset {offset} is not a multiple of 4"
+        if !(obj.data() as usize).wrapping_add(offset).is_multiple_of(4) {
+            return Err(self.fail(Fail::operation(format!(
+                "data at byte offset {offset} are not 4-byte aligned"
             ))));
         }
         let item = format_bytes(format);
@@ -312,9 +315,9 @@ impl Geometry {
         if ptr.is_null() {
             return Err(self.fail(Fail::invalid("shared buffer pointer is NULL")));
         }
-        if !offset.is_multiple_of(4) {
-            return Err(self.fail(Fail::invalid(format!(
-                "byte offset {offset} is not a multiple of 4"
+        if !(ptr as usize).wrapping_add(offset).is_multiple_of(4) {
+            return Err(self.fail(Fail::operation(format!(
+                "data at byte offset {offset} are not 4-byte aligned"
             ))));
         }
         let first = (ptr as *const u8).wrapping_add(offset);

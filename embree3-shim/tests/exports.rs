@@ -257,3 +257,75 @@ fn unsupported_functions_name_themselves_through_the_error_callback() {
     );
     assert!(t.contains("still answering: geomID 0 t=1.000"), "{t}");
 }
+
+/// The `embree_verify` tests (Debian's `embree-tools`) of triangles and
+/// quads without motion blur, through every query form (1, 4, 8, 16, 1M,
+/// 1Mp, NM with N = 1, 3, 4, 8, 16, Np), filters, inactive rays, ray
+/// alignment, buffer strides and bounds. The selection's regular
+/// expressions are `embree_verify`'s own (no groups; one `--run` each).
+/// The SSE2 variants run on any x86-64; under the shim the ISA changes
+/// nothing. Left out: `watertight_*` (they pass, but take 45 s a run),
+/// and naive (minutes); every test that mixes in grids, subdivision
+/// surfaces, curves, instances or motion blur fails with the shim's
+/// "not supported" error, and `ray_masks` fails under stock Debian Embree
+/// too (built without ray masks).
+const VERIFY: [&str; 13] = [
+    r"SSE2\.triangle_hit\..*",
+    r"SSE2\.quad_hit\..*",
+    r"SSE2\.inactive_rays\..*",
+    r"SSE2\.intersection_filter\.triangles\..*",
+    r"SSE2\.buffer_stride\.triangles",
+    r"SSE2\.buffer_stride\.quads",
+    r"SSE2\.ray_alignment_test\..*triangles",
+    r"SSE2\.ray_alignment_test\..*quads",
+    r"SSE2\.get_bounds\.triangles",
+    r"SSE2\.get_bounds\.quads",
+    r"SSE2\.get_linear_bounds\.triangles",
+    r"SSE2\.get_linear_bounds\.quads",
+    r"SSE2\.empty_scene\..*",
+];
+
+/// (passed, failed) of one `embree_verify` run.
+fn verify(dir: &Path, accel: Option<&str>) -> (u64, u64) {
+    let mut c = Command::new("embree_verify");
+    c.arg("--no-colors")
+        .current_dir(dir)
+        .env_remove("RSA_ACCEL")
+        .env_remove("RSA_REPORT");
+    for r in VERIFY {
+        c.args(["--run", r]);
+    }
+    if let Some(a) = accel {
+        c.env("LD_PRELOAD", shim::shim()).env("RSA_ACCEL", a);
+    }
+    let out = c.output().expect("embree_verify");
+    let t = text(&out);
+    let count = |what: &str| -> u64 {
+        t.lines()
+            .find_map(|l| l.trim().strip_prefix(what))
+            .and_then(|n| n.trim().parse().ok())
+            .unwrap_or_else(|| panic!("no '{what}' in embree_verify's output under {accel:?}: {t}"))
+    };
+    (count("Tests passed:"), count("Tests failed:"))
+}
+
+#[test]
+fn embree_verify_passes_its_triangle_and_quad_tests_under_the_shim() {
+    let test = "embree_verify_passes_its_triangle_and_quad_tests_under_the_shim";
+    if !require(test) {
+        return;
+    }
+    let dir = work("embree_verify");
+    let (stock, stock_failed) = verify(&dir, None);
+    assert!(
+        stock > 1000 && stock_failed == 0,
+        "stock Embree: {stock} passed, {stock_failed} failed"
+    );
+    for accel in ["bvh", "kdtree", "grid"] {
+        let (passed, failed) = verify(&dir, Some(accel));
+        println!(
+            "embree_verify RSA_ACCEL={accel}: {passed} passed, {failed} failed (stock: {stock})"
+        );
+        assert_eq!((passed, failed), (stock, 0), "RSA_ACCEL={accel}");
+    }
+}

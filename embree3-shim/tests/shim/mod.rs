@@ -1,7 +1,7 @@
-//! What the shim's tests of C programs share: gcc, `libembree-dev` and
-//! binutils (installed with `apt-get install -y` when missing and root,
-//! else the test prints `SKIPPED:`, and fails in CI), the built
-//! `librsa_embree3.so`, compiling a program of `tests/c` against the real
+//! What the shim's tests of C programs share: gcc, `libembree-dev`,
+//! binutils and `embree-tools` (for `embree_verify`; installed with
+//! `apt-get install -y` when missing and root, else the test prints
+//! `SKIPPED:`, and fails in CI), the built `librsa_embree3.so`, compiling a program of `tests/c` against the real
 //! header and running it under stock Embree or under the shim.
 #![allow(dead_code)]
 
@@ -21,28 +21,34 @@ fn is_root() -> bool {
 
 fn have() -> bool {
     Path::new("/usr/include/embree3/rtcore.h").exists()
+        && Path::new("/usr/bin/embree_verify").exists()
         && Command::new("gcc").arg("--version").output().is_ok()
         && Command::new("nm").arg("--version").output().is_ok()
 }
 
+/// The Debian packages these tests need.
+const PACKAGES: [&str; 4] = ["gcc", "libembree-dev", "binutils", "embree-tools"];
+
 fn ensure() -> Result<(), String> {
     static STATE: OnceLock<Result<(), String>> = OnceLock::new();
+    let list = PACKAGES.join(" ");
     STATE
         .get_or_init(|| {
             if have() {
                 return Ok(());
             }
             if !is_root() {
-                return Err("libembree-dev, gcc or binutils missing, and not root".into());
+                return Err(format!("one of {list} is missing, and not root"));
             }
             let install = || {
                 Command::new("apt-get")
-                    .args(["install", "-y", "-qq", "gcc", "libembree-dev", "binutils"])
+                    .args(["install", "-y", "-qq"])
+                    .args(PACKAGES)
                     .env("DEBIAN_FRONTEND", "noninteractive")
                     .status()
                     .is_ok_and(|s| s.success())
             };
-            eprintln!("running apt-get install -y gcc libembree-dev binutils");
+            eprintln!("running apt-get install -y {list}");
             if !install() {
                 let _ = Command::new("apt-get").args(["update", "-qq"]).status();
                 install();
@@ -50,7 +56,7 @@ fn ensure() -> Result<(), String> {
             if have() {
                 Ok(())
             } else {
-                Err("still missing after apt-get install gcc libembree-dev binutils".into())
+                Err(format!("still missing after apt-get install {list}"))
             }
         })
         .clone()
