@@ -11,7 +11,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use shim::{compile, require, run, text, work, ACCELS};
+use shim::{compile, compile_with, require, run, text, work, ACCELS};
 
 /// The `rtc*` functions a shared library defines (`nm -D`).
 fn defined(lib: &Path) -> BTreeSet<String> {
@@ -328,4 +328,42 @@ fn embree_verify_passes_its_triangle_and_quad_tests_under_the_shim() {
         );
         assert_eq!((passed, failed), (stock, 0), "RSA_ACCEL={accel}");
     }
+}
+
+/// A program linked with `-z now` (every import bound at start, as the
+/// `BIND_NOW` clients of CLIENTS.md are) runs with the shim standing in
+/// for `libembree3.so.3` through `LD_LIBRARY_PATH`, no real Embree loaded.
+#[test]
+fn a_bind_now_program_runs_on_the_shim_in_place_of_libembree3() {
+    let test = "a_bind_now_program_runs_on_the_shim_in_place_of_libembree3";
+    if !require(test) {
+        return;
+    }
+    let dir = work("bind-now");
+    let lib = dir.join("lib");
+    std::fs::create_dir_all(&lib).unwrap();
+    let link = lib.join("libembree3.so.3");
+    let _ = std::fs::remove_file(&link);
+    std::os::unix::fs::symlink(shim::shim(), &link).unwrap();
+    let exe = compile_with(&dir, "packets.c", &["-Wl,-z,now"], "packets-now");
+    let stock = text(&run(&dir, &exe, None, &[]));
+    let out = Command::new(&exe)
+        .current_dir(&dir)
+        .env("LD_LIBRARY_PATH", &lib)
+        .env("LD_BIND_NOW", "1")
+        .env("RSA_ACCEL", "bvh")
+        .env_remove("LD_PRELOAD")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let ours = text(&out);
+    // The shim answered (every form agrees with rtcIntersect1 bit for bit,
+    // which stock Embree's own kernels do not quite), with the same hits.
+    let hits = |s: &str| answers(s).values().filter(|a| a.0.is_some()).count();
+    assert!(ours.contains("rtcIntersect4: 0 lanes differ"), "{ours}");
+    assert_eq!(hits(&ours), hits(&stock));
 }

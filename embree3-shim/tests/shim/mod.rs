@@ -125,12 +125,18 @@ pub fn run(dir: &Path, program: &Path, accel: Option<&str>, env: &[(&str, &str)]
 
 /// Compile `tests/c/SOURCE` against the real header and libembree3.
 pub fn compile(dir: &Path, source: &str) -> PathBuf {
+    compile_with(dir, source, &[], source.trim_end_matches(".c"))
+}
+
+/// As [`compile`], with more gcc flags, into `dir/exe`.
+pub fn compile_with(dir: &Path, source: &str, flags: &[&str], exe: &str) -> PathBuf {
     let src = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/c")
         .join(source);
-    let out = dir.join(source.trim_end_matches(".c"));
+    let out = dir.join(exe);
     let st = Command::new("gcc")
         .args(["-O1", "-std=gnu11"])
+        .args(flags)
         .arg(&src)
         .arg("-o")
         .arg(&out)
