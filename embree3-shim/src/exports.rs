@@ -188,7 +188,8 @@ exports! {
                 1 => 3,
                 2 => 13,
                 3 => 5,
-                // No native packets, but the stream functions exist.
+                // "Native" packets preserve the packet size in callbacks;
+                // the packets here call filters with N = 1 per lane.
                 32..=34 => 0,
                 35 => 1,
                 63 => 0,

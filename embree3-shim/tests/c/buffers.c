@@ -123,6 +123,12 @@ int main(void) {
   RTCScene a = with_new_buffers(dev);
   RTCScene b = with_buffer_objects(dev);
   printf("errors while building %d\n", errors);
+  /* The scene's device, one more reference to it; the geometries by id. */
+  RTCDevice d = rtcGetSceneDevice(b);
+  printf("scene device is the device %d\n", d == dev);
+  rtcReleaseDevice(d);
+  printf("geometry 1 thread-safe lookup agrees %d\n",
+         rtcGetGeometryThreadSafe(b, 1) == rtcGetGeometry(b, 1) && rtcGetGeometry(b, 1) != NULL);
 
   struct RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
