@@ -367,3 +367,71 @@ fn a_bind_now_program_runs_on_the_shim_in_place_of_libembree3() {
     assert!(ours.contains("rtcIntersect4: 0 lanes differ"), "{ours}");
     assert_eq!(hits(&ours), hits(&stock));
 }
+
+/// (% of pixels equal, % off by more than 2/255) of two binary PPMs.
+fn compare_ppm(a: &Path, b: &Path) -> (f64, f64) {
+    let read = |p: &Path| {
+        let d = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        let mut parts = d.splitn(4, |&c| c == b'\n');
+        assert_eq!(parts.next(), Some(&b"P6"[..]), "{}", p.display());
+        let size = parts.next().unwrap().to_vec();
+        parts.next();
+        (size, parts.next().unwrap().to_vec())
+    };
+    let ((sa, pa), (sb, pb)) = (read(a), read(b));
+    assert_eq!(sa, sb, "image sizes");
+    let n = pa.len() / 3;
+    let (mut equal, mut far) = (0, 0);
+    for (x, y) in pa.chunks(3).zip(pb.chunks(3)) {
+        if x == y {
+            equal += 1;
+        } else if x.iter().zip(y).any(|(p, q)| p.abs_diff(*q) > 2) {
+            far += 1;
+        }
+    }
+    (
+        100.0 * equal as f64 / n as f64,
+        100.0 * far as f64 / n as f64,
+    )
+}
+
+/// The `intersection_filter` tutorial (filter functions written for any
+/// N, on a ray structure extended by the application, in normal and
+/// stream mode) renders as under stock Embree.
+#[test]
+fn the_intersection_filter_tutorial_renders_as_under_stock_embree() {
+    let test = "the_intersection_filter_tutorial_renders_as_under_stock_embree";
+    if !require(test) {
+        return;
+    }
+    let dir = work("intersection_filter");
+    let render = |mode: &str, accel: Option<&str>| -> PathBuf {
+        let out = dir.join(format!("{mode}-{}.ppm", accel.unwrap_or("stock")));
+        let mut c = Command::new("intersection_filter");
+        c.args(["--mode", mode, "--size", "128", "128", "-o"])
+            .arg(&out)
+            .current_dir(&dir)
+            .env_remove("RSA_ACCEL");
+        if let Some(a) = accel {
+            c.env("LD_PRELOAD", shim::shim()).env("RSA_ACCEL", a);
+        }
+        let o = c.output().unwrap();
+        assert!(
+            o.status.success(),
+            "intersection_filter --mode {mode} under {accel:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        out
+    };
+    for mode in ["normal", "stream"] {
+        let stock = render(mode, None);
+        for accel in ["bvh", "kdtree"] {
+            let (equal, far) = compare_ppm(&stock, &render(mode, Some(accel)));
+            println!("intersection_filter --mode {mode} RSA_ACCEL={accel}: {equal:.3} % equal, {far:.3} % off by more than 2/255");
+            assert!(
+                equal >= 99.9 && far <= 0.02,
+                "{mode} {accel}: {equal} % equal, {far} % far"
+            );
+        }
+    }
+}
