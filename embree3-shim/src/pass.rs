@@ -420,6 +420,19 @@ impl Pass {
         })
     }
 
+    /// Whether a packet or stream call goes to Embree whole (normal mode:
+    /// the program's own call, whose speed `T_R` measures), or lane by lane
+    /// through the one-ray path (record, replay and verify keep one answer
+    /// per ray; masks opened).
+    pub fn forwards_whole(&self) -> bool {
+        self.fast || (self.mode == PMode::Timed && crate::query::masks_apply())
+    }
+
+    /// Whether the queries are counted (a report was asked for).
+    pub fn counting(&self) -> bool {
+        self.mode != PMode::Normal
+    }
+
     fn tracks(&self) -> bool {
         matches!(self.mode, PMode::Record | PMode::Replay | PMode::Verify)
     }
