@@ -78,7 +78,7 @@ pub struct RTCIntersectContext {
 }
 
 pub type RTCErrorFunction =
-    Option<unsafe extern "C" fn(user_ptr: *mut c_void, code: RTCError, str: *const c_char)>;
+    Option<unsafe extern "C-unwind" fn(user_ptr: *mut c_void, code: RTCError, str: *const c_char)>;
 pub type RTCMemoryMonitorFunction =
     Option<unsafe extern "C" fn(ptr: *mut c_void, bytes: isize, post: bool) -> bool>;
 pub type RTCProgressMonitorFunction =

@@ -14,7 +14,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use crate::abi::*;
-use crate::device::Device;
+use crate::device::{Device, ErrorCall};
 
 /// An error of one call: its Embree code, the message, and the device it
 /// belongs to (none when the handle itself was bad).
@@ -76,15 +76,34 @@ pub fn take_thread_error() -> RTCError {
 /// or, without one, to the thread; without a callback also on stderr,
 /// so that the message is never lost.
 pub fn report(device: Option<&Device>, code: RTCError, msg: &str) {
-    let called = match device {
+    if let Some(call) = record(device, code, msg) {
+        call.call();
+    }
+}
+
+/// The Rust side of [`report`]: store the code, and return the callback's
+/// call (or write the message on stderr when there is no callback).
+fn record(device: Option<&Device>, code: RTCError, msg: &str) -> Option<ErrorCall> {
+    let call = match device {
         Some(d) => d.error(code, msg),
         None => {
             set_thread_error(code);
-            false
+            None
         }
     };
-    if !called {
+    if call.is_none() {
         eprintln!("rsa_embree3: {} ({})", msg, error_name(code));
+    }
+    call
+}
+
+/// [`report`] with its Rust side inside `catch_unwind` and the callback
+/// outside it: a C++ exception the callback throws unwinds through the
+/// `extern "C-unwind"` export to the application, as it does through
+/// Embree (catching it in Rust would abort the process).
+fn report_guarded(device: Option<&Device>, code: RTCError, msg: &str) {
+    if let Ok(Some(call)) = catch_unwind(AssertUnwindSafe(|| record(device, code, msg))) {
+        call.call();
     }
 }
 
@@ -147,9 +166,7 @@ pub fn run<R: FailValue>(name: &'static str, body: impl FnOnce() -> Res<R>) -> R
     match catch_unwind(AssertUnwindSafe(body)) {
         Ok(Ok(v)) => v,
         Ok(Err(f)) => {
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                report(f.device.as_deref(), f.code, &format!("{name}: {}", f.msg))
-            }));
+            report_guarded(f.device.as_deref(), f.code, &format!("{name}: {}", f.msg));
             R::fail()
         }
         Err(p) => {
@@ -158,13 +175,11 @@ pub fn run<R: FailValue>(name: &'static str, body: impl FnOnce() -> Res<R>) -> R
                 .map(|s| s.to_string())
                 .or_else(|| p.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "a panic without a message".into());
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                report(
-                    None,
-                    RTC_ERROR_UNKNOWN,
-                    &format!("{name}: internal error (panic: {what}); please report it"),
-                )
-            }));
+            report_guarded(
+                None,
+                RTC_ERROR_UNKNOWN,
+                &format!("{name}: internal error (panic: {what}); please report it"),
+            );
             R::fail()
         }
     }

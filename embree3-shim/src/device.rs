@@ -47,24 +47,22 @@ impl Device {
     }
 
     /// Store the error for this thread (the first one stays until read)
-    /// and call the error callback; returns whether there was one.
-    pub fn error(&self, code: RTCError, msg: &str) -> bool {
+    /// and return the error callback's call, if one is set, for the
+    /// caller to make ([`ErrorCall::call`]) outside every Rust frame that
+    /// cannot be unwound through: applications throw C++ exceptions from
+    /// it (Open3D does), and they must reach the application's `catch`.
+    pub fn error(&self, code: RTCError, msg: &str) -> Option<ErrorCall> {
         let cell = self.errors.get_or_default();
         if cell.get() == RTC_ERROR_NONE {
             cell.set(code);
         }
         let (cb, user) = *self.callback.lock().unwrap_or_else(|e| e.into_inner());
-        match cb {
-            Some(f) => {
-                let text = c_message(msg);
-                // SAFETY: the application registered `f` with `user` for
-                // this device; Embree's contract is a NUL-terminated
-                // message valid during the call.
-                unsafe { f(user as *mut c_void, code, text.as_ptr()) };
-                true
-            }
-            None => false,
-        }
+        cb.map(|f| ErrorCall {
+            f,
+            user,
+            code,
+            text: c_message(msg),
+        })
     }
 
     /// `rtcGetDeviceError`: this thread's code, cleared.
@@ -90,5 +88,26 @@ impl Device {
             // device.
             let _ = unsafe { f(user as *mut c_void, bytes, true) };
         }
+    }
+}
+
+/// A call of an application's error callback, prepared by
+/// [`Device::error`].
+pub struct ErrorCall {
+    f: unsafe extern "C-unwind" fn(*mut c_void, RTCError, *const std::ffi::c_char),
+    user: usize,
+    code: RTCError,
+    text: std::ffi::CString,
+}
+
+impl ErrorCall {
+    /// Call the callback. It may unwind (a C++ exception thrown to the
+    /// application): every export is `extern "C-unwind"` and this is called
+    /// outside `catch_unwind`, with no lock held.
+    pub fn call(self) {
+        // SAFETY: the application registered `f` with `user` for this
+        // device; Embree's contract is a NUL-terminated message valid
+        // during the call.
+        unsafe { (self.f)(self.user as *mut c_void, self.code, self.text.as_ptr()) };
     }
 }

@@ -37,9 +37,9 @@ macro_rules! exports {
     ) => {
         /// The real library's functions, for passthrough mode.
         pub struct Real {
-            $( pub $name: unsafe extern "C" fn($($t),*) $(-> $r)?, )*
-            $( pub $tname: unsafe extern "C" fn($($tt),*) $(-> $tr)?, )*
-            $( pub $qname: unsafe extern "C" fn($($qt),*), )*
+            $( pub $name: unsafe extern "C-unwind" fn($($t),*) $(-> $r)?, )*
+            $( pub $tname: unsafe extern "C-unwind" fn($($tt),*) $(-> $tr)?, )*
+            $( pub $qname: unsafe extern "C-unwind" fn($($qt),*), )*
             _lib: Library,
         }
 
@@ -69,7 +69,7 @@ macro_rules! exports {
 
         $(
             #[no_mangle]
-            pub unsafe extern "C" fn $name($($a: $t),*) $(-> $r)? {
+            pub unsafe extern "C-unwind" fn $name($($a: $t),*) $(-> $r)? {
                 if let Some(real) = real::get() {
                     // SAFETY: the same function of the real library, with
                     // the caller's arguments (whose contract is Embree's).
@@ -81,7 +81,7 @@ macro_rules! exports {
 
         $(
             #[no_mangle]
-            pub unsafe extern "C" fn $tname($($ta: $tt),*) $(-> $tr)? {
+            pub unsafe extern "C-unwind" fn $tname($($ta: $tt),*) $(-> $tr)? {
                 if let Some(p) = real::pass() {
                     // SAFETY: forwarded to the real function with the
                     // caller's arguments, and what it did noted by
@@ -850,7 +850,7 @@ fn null_check(p: *const c_void, what: &str, s: &Scene) -> Res<()> {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn rtcIntersect1(
+pub unsafe extern "C-unwind" fn rtcIntersect1(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     rayhit: *mut RTCRayHit,
@@ -882,7 +882,7 @@ unsafe fn swap_intersect1(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn rtcOccluded1(
+pub unsafe extern "C-unwind" fn rtcOccluded1(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     ray: *mut RTCRay,
@@ -909,7 +909,7 @@ unsafe fn swap_occluded1(scene: RTCScene, context: *mut RTCIntersectContext, ray
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn rtcIntersect1M(
+pub unsafe extern "C-unwind" fn rtcIntersect1M(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     rayhit: *mut RTCRayHit,
@@ -941,7 +941,7 @@ pub unsafe extern "C" fn rtcIntersect1M(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn rtcOccluded1M(
+pub unsafe extern "C-unwind" fn rtcOccluded1M(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     ray: *mut RTCRay,
@@ -974,7 +974,7 @@ pub unsafe extern "C" fn rtcOccluded1M(
 
 /// The 1Mp streams: `m` pointers to single rays.
 #[no_mangle]
-pub unsafe extern "C" fn rtcIntersect1Mp(
+pub unsafe extern "C-unwind" fn rtcIntersect1Mp(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     rayhit: *mut *mut RTCRayHit,
@@ -1022,7 +1022,7 @@ pub unsafe extern "C" fn rtcIntersect1Mp(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn rtcOccluded1Mp(
+pub unsafe extern "C-unwind" fn rtcOccluded1Mp(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     ray: *mut *mut RTCRay,
@@ -1074,7 +1074,7 @@ pub unsafe extern "C" fn rtcOccluded1Mp(
 macro_rules! packets {
     ($( $name:ident, $ty:ty, $k:literal, $closest:literal; )*) => {$(
         #[no_mangle]
-        pub unsafe extern "C" fn $name(
+        pub unsafe extern "C-unwind" fn $name(
             valid: *const i32,
             scene: RTCScene,
             context: *mut RTCIntersectContext,
@@ -1272,7 +1272,7 @@ unsafe fn stream_nm(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn rtcIntersectNM(
+pub unsafe extern "C-unwind" fn rtcIntersectNM(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     rayhit: *mut c_void,
@@ -1285,7 +1285,7 @@ pub unsafe extern "C" fn rtcIntersectNM(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn rtcOccludedNM(
+pub unsafe extern "C-unwind" fn rtcOccludedNM(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     ray: *mut c_void,
@@ -1381,7 +1381,7 @@ unsafe fn stream_np(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn rtcIntersectNp(
+pub unsafe extern "C-unwind" fn rtcIntersectNp(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     rayhit: *const RTCRayHitNp,
@@ -1392,7 +1392,7 @@ pub unsafe extern "C" fn rtcIntersectNp(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn rtcOccludedNp(
+pub unsafe extern "C-unwind" fn rtcOccludedNp(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     ray: *const RTCRayNp,

@@ -491,3 +491,51 @@ fn open3d_with_masks_ignored_answers_under_every_accel_as_real_embree_with_masks
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// Open3D's error callback throws a C++ exception (`open3d::utility::LogError`);
+/// through Embree it reaches Python as a `RuntimeError`. The shim's exports
+/// are `extern "C-unwind"` and call the callback outside Rust's
+/// `catch_unwind`, so an unsupported call (`rtcPointQuery` in swap mode)
+/// does the same instead of aborting the process, and the scene still
+/// answers afterwards.
+#[test]
+fn an_exception_from_open3ds_error_callback_reaches_python_through_the_shim() {
+    let test = "an_exception_from_open3ds_error_callback_reaches_python_through_the_shim";
+    if !require(test) {
+        return;
+    }
+    let script = r#"
+import open3d as o3d
+m = o3d.t.geometry.TriangleMesh.from_legacy(o3d.geometry.TriangleMesh.create_sphere())
+s = o3d.t.geometry.RaycastingScene()
+s.add_triangles(m)
+try:
+    s.compute_distance(o3d.core.Tensor([[0.0, 0.0, 2.0]], dtype=o3d.core.Dtype.Float32))
+    print("no exception")
+except RuntimeError as e:
+    print("caught:", "rtcPointQuery" in str(e))
+r = s.cast_rays(o3d.core.Tensor([[0, 0, 3, 0, 0, -1]], dtype=o3d.core.Dtype.Float32))
+print("t_hit after: %.4f" % r["t_hit"].numpy()[0])
+"#;
+    for accel in ["bvh", "kdtree"] {
+        let out = Command::new(PYTHON)
+            .args(["-c", script])
+            .env("LD_PRELOAD", shim())
+            .env("RSA_ACCEL", accel)
+            .env("RSA_EMBREE_MASKS", "ignore")
+            .env_remove("RSA_REPORT")
+            .output()
+            .unwrap_or_else(|e| panic!("{PYTHON}: {e}"));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{accel}: the process did not survive the exception ({}):\n{stdout}\n{}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(stdout.contains("caught: True"), "{accel}: {stdout}");
+        // The unit sphere seen from z = 3: the hit is at t = 2 (the
+        // tessellated sphere's pole vertex lies on the sphere).
+        assert!(stdout.contains("t_hit after: 2.0000"), "{accel}: {stdout}");
+    }
+}
