@@ -7,141 +7,15 @@
 //! `apt-get install -y` when missing and root, else the test prints
 //! `SKIPPED:` (and fails in CI).
 
+mod shim;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::OnceLock;
+use std::process::Command;
 
-const ACCELS: [&str; 4] = ["bvh", "kdtree", "grid", "naive"];
-
-fn is_root() -> bool {
-    Command::new("id")
-        .arg("-u")
-        .output()
-        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
-}
-
-fn have() -> bool {
-    Path::new("/usr/bin/triangle_geometry").exists()
-        && Path::new("/usr/include/embree3/rtcore.h").exists()
-        && Command::new("gcc").arg("--version").output().is_ok()
-}
-
-/// gcc, libembree-dev and embree-tools, installed when missing (as root).
-fn ensure() -> Result<(), String> {
-    static STATE: OnceLock<Result<(), String>> = OnceLock::new();
-    STATE
-        .get_or_init(|| {
-            if have() {
-                return Ok(());
-            }
-            if !is_root() {
-                return Err("embree-tools, libembree-dev or gcc missing, and not root".into());
-            }
-            let install = || {
-                Command::new("apt-get")
-                    .args([
-                        "install",
-                        "-y",
-                        "-qq",
-                        "gcc",
-                        "libembree-dev",
-                        "embree-tools",
-                    ])
-                    .env("DEBIAN_FRONTEND", "noninteractive")
-                    .status()
-                    .is_ok_and(|s| s.success())
-            };
-            eprintln!("running apt-get install -y gcc libembree-dev embree-tools");
-            if !install() {
-                let _ = Command::new("apt-get").args(["update", "-qq"]).status();
-                install();
-            }
-            if have() {
-                Ok(())
-            } else {
-                Err("still missing after apt-get install embree-tools libembree-dev gcc".into())
-            }
-        })
-        .clone()
-}
-
-fn require(test: &str) -> bool {
-    match ensure() {
-        Ok(()) => true,
-        Err(e) if std::env::var_os("CI").is_some() => panic!("{test}: required in CI: {e}"),
-        Err(e) => {
-            eprintln!("SKIPPED: {test}: {e}");
-            false
-        }
-    }
-}
-
-/// This profile's `librsa_embree3.so` (cargo builds the cdylib with the
-/// tests, into `deps/` beside the test executable).
-fn shim() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    for d in [deps, deps.parent().unwrap()] {
-        let so = d.join("librsa_embree3.so");
-        if so.is_file() {
-            return so;
-        }
-    }
-    panic!("librsa_embree3.so not found beside {}", exe.display());
-}
-
-fn work(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("embree3-shim")
-        .join(name);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Run `program args` in `dir`, under the shim with `accel` when given.
-fn run(
-    dir: &Path,
-    program: &str,
-    args: &[&str],
-    accel: Option<&str>,
-    env: &[(&str, &str)],
-) -> Output {
-    let mut c = Command::new(program);
-    c.args(args)
-        .current_dir(dir)
-        .env_remove("RSA_ACCEL")
-        .env_remove("RSA_REPORT");
-    if let Some(a) = accel {
-        c.env("LD_PRELOAD", shim()).env("RSA_ACCEL", a);
-    }
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    let out = c.output().unwrap_or_else(|e| panic!("{program}: {e}"));
-    assert!(
-        out.status.success(),
-        "{program} {args:?} under {accel:?} failed: {}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+use shim::{compile_with, require, run_program as run, work, ACCELS};
 
 fn compile(dir: &Path, source: &str, exe: &str) -> PathBuf {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/c")
-        .join(source);
-    let out = dir.join(exe);
-    let st = Command::new("gcc")
-        .arg("-O1")
-        .arg(&src)
-        .arg("-o")
-        .arg(&out)
-        .args(["-lembree3", "-lm"])
-        .status()
-        .unwrap();
-    assert!(st.success(), "gcc {}", src.display());
-    out
+    compile_with(dir, source, &[], exe)
 }
 
 #[test]

@@ -15,16 +15,16 @@
 //! python3-open3d` when missing and root, else the tests print `SKIPPED:`
 //! (and fail in CI).
 
-#[path = "../../tests/common/apt.rs"]
-mod apt;
+mod shim;
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
+use shim::{apt, shim, ACCELS};
+
 const PYTHON: &str = "/usr/bin/python3";
-const ACCELS: [&str; 4] = ["bvh", "kdtree", "grid", "naive"];
 const INVALID: u32 = u32::MAX;
 
 /// t_hit agreement, relative (the bound).
@@ -61,20 +61,6 @@ fn require(test: &str) -> bool {
             false
         }
     }
-}
-
-/// This profile's `librsa_embree3.so` (cargo builds the cdylib with the
-/// tests, into `deps/` beside the test executable).
-fn shim() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    for d in [deps, deps.parent().unwrap()] {
-        let so = d.join("librsa_embree3.so");
-        if so.is_file() {
-            return so;
-        }
-    }
-    panic!("librsa_embree3.so not found beside {}", exe.display());
 }
 
 enum Data {

@@ -50,11 +50,16 @@ fn install(package: &str) -> Result<(), String> {
         return Err(format!("no apt-get here to install {package} with"));
     }
     eprintln!("running apt-get install -y {package}");
-    if apt_get(&["install", "-y", package]).is_ok() {
+    // `package` may name several, separated by spaces.
+    let args: Vec<&str> = ["install", "-y"]
+        .into_iter()
+        .chain(package.split_whitespace())
+        .collect();
+    if apt_get(&args).is_ok() {
         return Ok(());
     }
     apt_get(&["update"])?;
-    apt_get(&["install", "-y", package])
+    apt_get(&args)
 }
 
 /// Makes `tool` (answering `--version`) available, installing `package`

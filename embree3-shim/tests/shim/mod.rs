@@ -9,15 +9,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
+#[path = "../../../tests/common/apt.rs"]
+pub mod apt;
+
 /// The librsa accelerators every swap-mode answer is checked with.
 pub const ACCELS: [&str; 4] = ["bvh", "kdtree", "grid", "naive"];
-
-fn is_root() -> bool {
-    Command::new("id")
-        .arg("-u")
-        .output()
-        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
-}
 
 fn have() -> bool {
     Path::new("/usr/include/embree3/rtcore.h").exists()
@@ -27,38 +23,12 @@ fn have() -> bool {
 }
 
 /// The Debian packages these tests need.
-const PACKAGES: [&str; 4] = ["gcc", "libembree-dev", "binutils", "embree-tools"];
+const PACKAGES: &str = "gcc libembree-dev binutils embree-tools";
 
 fn ensure() -> Result<(), String> {
     static STATE: OnceLock<Result<(), String>> = OnceLock::new();
-    let list = PACKAGES.join(" ");
     STATE
-        .get_or_init(|| {
-            if have() {
-                return Ok(());
-            }
-            if !is_root() {
-                return Err(format!("one of {list} is missing, and not root"));
-            }
-            let install = || {
-                Command::new("apt-get")
-                    .args(["install", "-y", "-qq"])
-                    .args(PACKAGES)
-                    .env("DEBIAN_FRONTEND", "noninteractive")
-                    .status()
-                    .is_ok_and(|s| s.success())
-            };
-            eprintln!("running apt-get install -y {list}");
-            if !install() {
-                let _ = Command::new("apt-get").args(["update", "-qq"]).status();
-                install();
-            }
-            if have() {
-                Ok(())
-            } else {
-                Err(format!("still missing after apt-get install {list}"))
-            }
-        })
+        .get_or_init(|| apt::ensure_files(have, PACKAGES))
         .clone()
 }
 
@@ -99,8 +69,22 @@ pub fn work(name: &str) -> PathBuf {
 /// Run `program` in `dir`, under the shim with `accel` when given; it must
 /// succeed.
 pub fn run(dir: &Path, program: &Path, accel: Option<&str>, env: &[(&str, &str)]) -> Output {
+    run_program(dir, program, &[], accel, env)
+}
+
+/// As [`run`], with arguments, for a program found on the `PATH` too (the
+/// Embree tutorials).
+pub fn run_program(
+    dir: &Path,
+    program: impl AsRef<std::ffi::OsStr>,
+    args: &[&str],
+    accel: Option<&str>,
+    env: &[(&str, &str)],
+) -> Output {
+    let program = program.as_ref();
     let mut c = Command::new(program);
-    c.current_dir(dir)
+    c.args(args)
+        .current_dir(dir)
         .env_remove("RSA_ACCEL")
         .env_remove("RSA_REPORT")
         .env_remove("RSA_EMBREE_MASKS");
@@ -110,13 +94,11 @@ pub fn run(dir: &Path, program: &Path, accel: Option<&str>, env: &[(&str, &str)]
     for (k, v) in env {
         c.env(k, v);
     }
-    let out = c
-        .output()
-        .unwrap_or_else(|e| panic!("{}: {e}", program.display()));
+    let name = program.to_string_lossy();
+    let out = c.output().unwrap_or_else(|e| panic!("{name}: {e}"));
     assert!(
         out.status.success(),
-        "{} under {accel:?} failed: {}\n{}",
-        program.display(),
+        "{name} {args:?} under {accel:?} failed: {}\n{}",
         out.status,
         String::from_utf8_lossy(&out.stderr)
     );
