@@ -355,6 +355,9 @@ pub struct Pass {
     /// tail call into Embree. (With `RSA_EMBREE_MASKS=ignore` the rays go
     /// through [`crate::real::masks_open`] in every mode.)
     fast: bool,
+    /// Normal mode with a report, masks as they are: forward, count and
+    /// sometimes time, inline in the export.
+    timed_plain: bool,
     run: RunOptions,
     /// One query call in `clock_mask + 1` is timed.
     clock_mask: u32,
@@ -407,6 +410,7 @@ impl Pass {
             real,
             mode,
             fast: mode == PMode::Normal && crate::query::masks_apply(),
+            timed_plain: mode == PMode::Timed && crate::query::masks_apply(),
             run,
             clock_mask: rate - 1,
             loaded: (Instant::now(), process_cpu()),
@@ -616,6 +620,20 @@ impl Pass {
             // SAFETY: the real function with the caller's arguments.
             return unsafe { (self.real.rtcIntersect1)(scene, ctx, rh) };
         }
+        if self.timed_plain {
+            // Nothing here can panic: no boundary needed.
+            let c = counts();
+            // SAFETY: the real function with the caller's arguments.
+            self.timed(c, 1, || unsafe {
+                (self.real.rtcIntersect1)(scene, ctx, rh)
+            });
+            add(&c.closest, 1);
+            add(&c.forwarded, 1);
+            // SAFETY: a valid RTCRayHit by the contract.
+            let hit = !rh.is_null() && unsafe { (*rh).hit.geom_id } != RTC_INVALID_GEOMETRY_ID;
+            add(&c.closest_hits, hit as u64);
+            return;
+        }
         // SAFETY: as above.
         unsafe { self.intersect1_modes(scene, ctx, rh) }
     }
@@ -675,6 +693,19 @@ impl Pass {
         if self.fast {
             // SAFETY: the real function with the caller's arguments.
             return unsafe { (self.real.rtcOccluded1)(scene, ctx, ray) };
+        }
+        if self.timed_plain {
+            let c = counts();
+            // SAFETY: the real function with the caller's arguments.
+            self.timed(c, 1, || unsafe {
+                (self.real.rtcOccluded1)(scene, ctx, ray)
+            });
+            add(&c.any, 1);
+            add(&c.forwarded, 1);
+            // SAFETY: a valid RTCRay by the contract.
+            let hit = !ray.is_null() && unsafe { (*ray).tfar } == f32::NEG_INFINITY;
+            add(&c.any_hits, hit as u64);
+            return;
         }
         // SAFETY: as above.
         unsafe { self.occluded1_modes(scene, ctx, ray) }
@@ -786,12 +817,32 @@ impl Pass {
     }
 
     /// Run `f`, a call answering `queries` queries, timed by the
-    /// in-library clock when drawn: one call in `clock_mask + 1`, by a
-    /// per-thread xorshift step independent of the queries, the same in
-    /// every mode, so that the clock costs the `T_R` and the `T_R_MIN` runs
-    /// alike and cancels in `T_R - T_app`.
+    /// in-library clock when drawn: one call in `clock_mask + 1` on
+    /// average, the gaps between timed calls drawn uniformly from 1 to
+    /// twice that by a per-thread xorshift, independent of the queries (a
+    /// fixed stride would time only, say, the primary rays of a program
+    /// that alternates primary and shadow rays), the same in every mode, so
+    /// that the clock costs the `T_R` and the `T_R_MIN` runs alike and
+    /// cancels in `T_R - T_app`. An untimed call costs a countdown.
     #[inline(always)]
     fn timed(&self, c: &crate::real::Counts, queries: u64, f: impl FnOnce()) {
+        let gap = c.gap.get();
+        if gap > 1 {
+            c.gap.set(gap - 1);
+            return f();
+        }
+        self.draw_gap(c);
+        let t0 = clock::now();
+        f();
+        let ns = clock::since(t0).saturating_sub(clock::overhead_ns());
+        add(&c.inside_ns, ns);
+        add(&c.sampled, queries);
+    }
+
+    /// The calls until the next timed one: uniform in 1 ..= 2 * rate (a
+    /// mean of about `clock_mask + 1`), or 1 when every call is timed.
+    #[cold]
+    fn draw_gap(&self, c: &crate::real::Counts) {
         let mut x = c.draw.get();
         if x == 0 {
             x = 0x9E37_79B9;
@@ -800,14 +851,13 @@ impl Pass {
         x ^= x >> 17;
         x ^= x << 5;
         c.draw.set(x);
-        if x & self.clock_mask != 0 {
-            return f();
-        }
-        let t0 = clock::now();
-        f();
-        let ns = clock::since(t0).saturating_sub(clock::overhead_ns());
-        add(&c.inside_ns, ns);
-        add(&c.sampled, queries);
+        let gap = if self.clock_mask == 0 {
+            1
+        } else {
+            let span = 2 * u64::from(self.clock_mask) + 1;
+            (1 + u64::from(x) % span).min(u64::from(u32::MAX)) as u32
+        };
+        c.gap.set(gap);
     }
 
     /// `m` closest-hit queries at `stride` (`m` = 1: `rtcIntersect1`).

@@ -163,6 +163,8 @@ pub struct Counts {
     pub sampled: Cell<u64>,
     /// The thread's xorshift state, drawing the calls to time.
     pub draw: Cell<u32>,
+    /// Query calls left before the next timed one (0: time the next).
+    pub gap: Cell<u32>,
     /// The replay's table of the scene this thread queried last: (scene,
     /// generation of the tables, table).
     pub last_table: Cell<(usize, u64, *const ())>,
@@ -183,6 +185,7 @@ impl Default for Counts {
             inside_ns: Cell::new(0),
             sampled: Cell::new(0),
             draw: Cell::new(0),
+            gap: Cell::new(0),
             last_table: Cell::new((0, u64::MAX, std::ptr::null())),
         }
     }
