@@ -355,9 +355,6 @@ pub struct Pass {
     /// tail call into Embree. (With `RSA_EMBREE_MASKS=ignore` the rays go
     /// through [`crate::real::masks_open`] in every mode.)
     fast: bool,
-    /// Normal mode with a report, masks as they are: forward, count and
-    /// sometimes time, inline in the export.
-    timed_plain: bool,
     run: RunOptions,
     /// One query call in `clock_mask + 1` is timed.
     clock_mask: u32,
@@ -410,7 +407,6 @@ impl Pass {
             real,
             mode,
             fast: mode == PMode::Normal && crate::query::masks_apply(),
-            timed_plain: mode == PMode::Timed && crate::query::masks_apply(),
             run,
             clock_mask: rate - 1,
             loaded: (Instant::now(), process_cpu()),
@@ -620,12 +616,14 @@ impl Pass {
             // SAFETY: the real function with the caller's arguments.
             return unsafe { (self.real.rtcIntersect1)(scene, ctx, rh) };
         }
-        if self.timed_plain {
+        if self.mode == PMode::Timed {
             // Nothing here can panic: no boundary needed.
             let c = counts();
             // SAFETY: the real function with the caller's arguments.
             self.timed(c, 1, || unsafe {
-                (self.real.rtcIntersect1)(scene, ctx, rh)
+                masks_open(rh.cast(), 1, 0, || {
+                    (self.real.rtcIntersect1)(scene, ctx, rh)
+                })
             });
             add(&c.closest, 1);
             add(&c.forwarded, 1);
@@ -658,23 +656,6 @@ impl Pass {
                 })
             };
         }
-        if self.mode == PMode::Timed {
-            // Nothing here can panic: no boundary needed.
-            let c = counts();
-            // SAFETY: the real function with the caller's arguments, one
-            // RTCRayHit (or NULL) by the contract.
-            self.timed(c, 1, || unsafe {
-                masks_open(rh.cast(), 1, 0, || {
-                    (self.real.rtcIntersect1)(scene, ctx, rh)
-                })
-            });
-            add(&c.closest, 1);
-            add(&c.forwarded, 1);
-            // SAFETY: a valid RTCRayHit by the contract.
-            let hit = !rh.is_null() && unsafe { (*rh).hit.geom_id } != RTC_INVALID_GEOMETRY_ID;
-            add(&c.closest_hits, hit as u64);
-            return;
-        }
         // SAFETY: as above.
         self.guarded(|| unsafe { self.stream_closest(scene, ctx, rh, 1, None) });
     }
@@ -694,11 +675,11 @@ impl Pass {
             // SAFETY: the real function with the caller's arguments.
             return unsafe { (self.real.rtcOccluded1)(scene, ctx, ray) };
         }
-        if self.timed_plain {
+        if self.mode == PMode::Timed {
             let c = counts();
             // SAFETY: the real function with the caller's arguments.
             self.timed(c, 1, || unsafe {
-                (self.real.rtcOccluded1)(scene, ctx, ray)
+                masks_open(ray, 1, 0, || (self.real.rtcOccluded1)(scene, ctx, ray))
             });
             add(&c.any, 1);
             add(&c.forwarded, 1);
@@ -726,20 +707,6 @@ impl Pass {
             // SAFETY: the real function with the caller's arguments, one
             // RTCRay (or NULL) by the contract.
             return unsafe { masks_open(ray, 1, 0, || (self.real.rtcOccluded1)(scene, ctx, ray)) };
-        }
-        if self.mode == PMode::Timed {
-            let c = counts();
-            // SAFETY: the real function with the caller's arguments, one
-            // RTCRay (or NULL) by the contract.
-            self.timed(c, 1, || unsafe {
-                masks_open(ray, 1, 0, || (self.real.rtcOccluded1)(scene, ctx, ray))
-            });
-            add(&c.any, 1);
-            add(&c.forwarded, 1);
-            // SAFETY: a valid RTCRay by the contract.
-            let hit = !ray.is_null() && unsafe { (*ray).tfar } == f32::NEG_INFINITY;
-            add(&c.any_hits, hit as u64);
-            return;
         }
         // SAFETY: as above.
         self.guarded(|| unsafe { self.stream_any(scene, ctx, ray, 1, None) });

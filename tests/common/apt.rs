@@ -42,7 +42,9 @@ fn apt_get(args: &[&str]) -> Result<(), String> {
     ))
 }
 
-fn install(package: &str) -> Result<(), String> {
+/// Install `package` (several, separated by spaces) when root where
+/// `apt-get` exists.
+pub fn install(package: &str) -> Result<(), String> {
     if !is_root() {
         return Err(format!("not root, so {package} was not installed"));
     }
