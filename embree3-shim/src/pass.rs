@@ -355,6 +355,12 @@ pub struct Pass {
     /// tail call into Embree. (With `RSA_EMBREE_MASKS=ignore` the rays go
     /// through [`crate::real::masks_open`] in every mode.)
     fast: bool,
+    /// Normal mode with a report, masks as they are: forward, count and
+    /// sometimes time, inline in the export. (With masks opened the same
+    /// counting runs out of line, in `*_modes`: folding the two into one
+    /// path with a branch on the masks cost 13-23 more instructions a
+    /// query under callgrind, 68-78 instead of 55.)
+    timed_plain: bool,
     run: RunOptions,
     /// One query call in `clock_mask + 1` is timed.
     clock_mask: u32,
@@ -407,6 +413,7 @@ impl Pass {
             real,
             mode,
             fast: mode == PMode::Normal && crate::query::masks_apply(),
+            timed_plain: mode == PMode::Timed && crate::query::masks_apply(),
             run,
             clock_mask: rate - 1,
             loaded: (Instant::now(), process_cpu()),
@@ -616,14 +623,12 @@ impl Pass {
             // SAFETY: the real function with the caller's arguments.
             return unsafe { (self.real.rtcIntersect1)(scene, ctx, rh) };
         }
-        if self.mode == PMode::Timed {
+        if self.timed_plain {
             // Nothing here can panic: no boundary needed.
             let c = counts();
             // SAFETY: the real function with the caller's arguments.
             self.timed(c, 1, || unsafe {
-                masks_open(rh.cast(), 1, 0, || {
-                    (self.real.rtcIntersect1)(scene, ctx, rh)
-                })
+                (self.real.rtcIntersect1)(scene, ctx, rh)
             });
             add(&c.closest, 1);
             add(&c.forwarded, 1);
@@ -656,6 +661,23 @@ impl Pass {
                 })
             };
         }
+        if self.mode == PMode::Timed {
+            // Nothing here can panic: no boundary needed.
+            let c = counts();
+            // SAFETY: the real function with the caller's arguments, one
+            // RTCRayHit (or NULL) by the contract.
+            self.timed(c, 1, || unsafe {
+                masks_open(rh.cast(), 1, 0, || {
+                    (self.real.rtcIntersect1)(scene, ctx, rh)
+                })
+            });
+            add(&c.closest, 1);
+            add(&c.forwarded, 1);
+            // SAFETY: a valid RTCRayHit by the contract.
+            let hit = !rh.is_null() && unsafe { (*rh).hit.geom_id } != RTC_INVALID_GEOMETRY_ID;
+            add(&c.closest_hits, hit as u64);
+            return;
+        }
         // SAFETY: as above.
         self.guarded(|| unsafe { self.stream_closest(scene, ctx, rh, 1, None) });
     }
@@ -675,11 +697,11 @@ impl Pass {
             // SAFETY: the real function with the caller's arguments.
             return unsafe { (self.real.rtcOccluded1)(scene, ctx, ray) };
         }
-        if self.mode == PMode::Timed {
+        if self.timed_plain {
             let c = counts();
             // SAFETY: the real function with the caller's arguments.
             self.timed(c, 1, || unsafe {
-                masks_open(ray, 1, 0, || (self.real.rtcOccluded1)(scene, ctx, ray))
+                (self.real.rtcOccluded1)(scene, ctx, ray)
             });
             add(&c.any, 1);
             add(&c.forwarded, 1);
@@ -707,6 +729,20 @@ impl Pass {
             // SAFETY: the real function with the caller's arguments, one
             // RTCRay (or NULL) by the contract.
             return unsafe { masks_open(ray, 1, 0, || (self.real.rtcOccluded1)(scene, ctx, ray)) };
+        }
+        if self.mode == PMode::Timed {
+            let c = counts();
+            // SAFETY: the real function with the caller's arguments, one
+            // RTCRay (or NULL) by the contract.
+            self.timed(c, 1, || unsafe {
+                masks_open(ray, 1, 0, || (self.real.rtcOccluded1)(scene, ctx, ray))
+            });
+            add(&c.any, 1);
+            add(&c.forwarded, 1);
+            // SAFETY: a valid RTCRay by the contract.
+            let hit = !ray.is_null() && unsafe { (*ray).tfar } == f32::NEG_INFINITY;
+            add(&c.any_hits, hit as u64);
+            return;
         }
         // SAFETY: as above.
         self.guarded(|| unsafe { self.stream_any(scene, ctx, ray, 1, None) });
