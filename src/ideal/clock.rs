@@ -12,7 +12,14 @@
 //! ([`overhead_ns`], their median back-to-back delta, measured once when
 //! the clock is calibrated) is taken off each call, so the reads fall
 //! outside the time inside: `T_app = T_R - t_inside` holds them, as the
-//! estimate of eq. 10 does (the ideal run reads the clock too).
+//! estimate of eq. 10 does (the ideal run reads the clock too). It is
+//! taken off the sum, not call by call: a call of the ideal RSA lasts
+//! about as long as the reads, and cutting each call's time at zero made
+//! `t_inside` grow less than linearly with the work (K = 2 added 0.13 ms
+//! to a replay of tetra6, K = 3 another 2.6 ms), which the differences of
+//! multiple run profiling cannot bear. The sum is also kept in counter
+//! ticks and scaled once, so that no call's rounding to a nanosecond adds
+//! up.
 //!
 //! `RSA_CLOCK_SAMPLE=R` (a power of two) times only one call in R, drawn
 //! by a per-thread xorshift step independent of the queries, and scales
@@ -43,8 +50,8 @@ pub const WARM: u32 = 64;
 
 struct Calibrated {
     clock: quanta::Clock,
-    /// Nanoseconds between two back-to-back reads (the median of many).
-    overhead_ns: u64,
+    /// Counter ticks between two back-to-back reads (the median of many).
+    overhead_ticks: u64,
 }
 
 static CLOCK: OnceLock<Calibrated> = OnceLock::new();
@@ -56,7 +63,7 @@ fn calibrated() -> &'static Calibrated {
             .map(|_| {
                 let a = clock.raw();
                 let b = clock.raw();
-                clock.delta_as_nanos(a, b)
+                b.saturating_sub(a)
             })
             .collect();
         d.sort_unstable();
@@ -67,7 +74,7 @@ fn calibrated() -> &'static Calibrated {
             .unwrap_or(RATE);
         MASK.store(rate - 1, Relaxed);
         Calibrated {
-            overhead_ns: d[d.len() / 2],
+            overhead_ticks: d[d.len() / 2],
             clock,
         }
     })
@@ -82,7 +89,8 @@ pub fn clock() -> &'static quanta::Clock {
 
 /// What timing a call costs in itself (two reads), in nanoseconds.
 pub fn overhead_ns() -> u64 {
-    calibrated().overhead_ns
+    let c = calibrated();
+    c.clock.delta_as_nanos(0, c.overhead_ticks)
 }
 
 /// One call in how many is timed in this process.
@@ -102,6 +110,13 @@ pub fn now() -> u64 {
 pub fn since(start: u64) -> u64 {
     let c = clock();
     c.delta_as_nanos(start, c.raw())
+}
+
+/// Counter ticks from `start` (a value of [`now`]) to now; 0 if the
+/// counter went back (it may across cores).
+#[inline(always)]
+fn ticks_since(start: u64) -> u64 {
+    clock().raw().saturating_sub(start)
 }
 
 thread_local! {
@@ -132,7 +147,9 @@ fn draw() -> bool {
 
 #[derive(Default)]
 struct Slot {
-    ns: AtomicU64,
+    /// Counter ticks of the timed calls, reads included.
+    ticks: AtomicU64,
+    calls: AtomicU64,
     queries: AtomicU64,
 }
 
@@ -174,25 +191,30 @@ impl InsideClock {
     #[inline(always)]
     pub fn stop(&self, start: Start, queries: u64) {
         if let Start(Some(t0)) = start {
-            let ns = since(t0).saturating_sub(overhead_ns());
+            let ticks = ticks_since(t0);
             let s = self.slots.get_or_default();
-            s.ns.store(s.ns.load(Relaxed) + ns, Relaxed);
+            s.ticks.store(s.ticks.load(Relaxed) + ticks, Relaxed);
+            s.calls.store(s.calls.load(Relaxed) + 1, Relaxed);
             s.queries.store(s.queries.load(Relaxed) + queries, Relaxed);
         }
     }
 
     /// Seconds inside, estimated for `total` queries answered in all.
     pub fn seconds(&self, total: u64) -> f64 {
-        let (mut ns, mut q) = (0u64, 0u64);
+        let (mut ticks, mut calls, mut q) = (0u64, 0u64, 0u64);
         for s in self.slots.iter() {
-            ns += s.ns.load(Relaxed);
+            ticks += s.ticks.load(Relaxed);
+            calls += s.calls.load(Relaxed);
             q += s.queries.load(Relaxed);
         }
         if q == 0 {
-            0.0
-        } else {
-            ns as f64 * 1e-9 * total as f64 / q as f64
+            return 0.0;
         }
+        let c = calibrated();
+        // The reads of every call off the sum (never below zero: only a
+        // clock read slower than its calibrated median can make it so).
+        let net = ticks.saturating_sub(calls.saturating_mul(c.overhead_ticks));
+        c.clock.delta_as_nanos(0, net) as f64 * 1e-9 * total as f64 / q as f64
     }
 
     /// Queries whose calls were timed.
