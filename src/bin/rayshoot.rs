@@ -593,7 +593,7 @@ fn bench(a: BenchArgs) -> Result<(), Fail> {
 
 #[derive(Args)]
 struct ProfileArgs {
-    /// Rounds of the four timed runs, interleaved (medians of this many)
+    /// Rounds of the four timed runs, interleaved (the fastest run of each kind counts; the rounds give the spread)
     #[arg(long, value_name = "N", default_value_t = 5,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     runs: u32,
@@ -611,7 +611,10 @@ struct ProfileArgs {
     /// Corrected measuring (paper section 6.2.2): r_corr_rep, r_corr_hit, r_corr_fail in (0, 1]
     #[arg(long = "r-corr", value_name = "REP,HIT,FAIL")]
     r_corr: Option<String>,
-    /// Triples of replay runs (T_R_MIN, T_R_MIN(K), T_R_MIN(K2)) per round, the fastest of each kind taken
+    /// Where the differences of eqs. 9 and 11 are measured: `library` (the in-library clock, which leaves the program's own noise out) or `run` (the run times, as in the paper)
+    #[arg(long, value_enum, value_name = "WHERE", default_value_t = DiffArg::Library)]
+    differences: DiffArg,
+    /// Triples of replay runs (T_R_MIN, T_R_MIN(K), T_R_MIN(K2)) per round
     #[arg(long, value_name = "M", default_value_t = 1,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     replays: u32,
@@ -643,7 +646,7 @@ struct TableArgs {
     /// RSAs, comma separated, with options (default: bvh,kdtree)
     #[arg(long, value_name = "NAMES")]
     accel: Option<String>,
-    /// Rounds of the four timed runs per scene and RSA (medians of this many)
+    /// Rounds of the four timed runs per scene and RSA (the fastest run of each kind counts; the rounds give the spread)
     #[arg(long, value_name = "N", default_value_t = 5,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     runs: u32,
@@ -658,6 +661,9 @@ struct TableArgs {
     /// Corrected measuring: r_corr_rep, r_corr_hit, r_corr_fail in (0, 1]
     #[arg(long = "r-corr", value_name = "REP,HIT,FAIL")]
     r_corr: Option<String>,
+    /// Where the differences of eqs. 9 and 11 are measured: `library` (the in-library clock, which leaves the program's own noise out) or `run` (the run times, as in the paper)
+    #[arg(long, value_enum, value_name = "WHERE", default_value_t = DiffArg::Library)]
+    differences: DiffArg,
     /// Image side N of the testing procedure: (N+1) x (N+1) eye rays (the SPD's is 512)
     #[arg(long, value_name = "N", default_value_t = 512,
           value_parser = clap::value_parser!(u32).range(1..=tracer::MAX_SIZE as i64))]
@@ -674,14 +680,14 @@ struct TableArgs {
     /// The SVG chart of the Theta split (default: beside -o with .svg, else theta-split.svg)
     #[arg(long, value_name = "FILE.svg")]
     svg: Option<PathBuf>,
-    /// At most this many triples of replay runs (T_R_MIN, T_R_MIN(K), T_R_MIN(K2)) per round, the fastest of each kind taken
+    /// At most this many triples of replay runs (T_R_MIN, T_R_MIN(K), T_R_MIN(K2)) per round
     #[arg(long, value_name = "M", default_value_t = 25,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     replays: u32,
     /// Repeat the replay triples of a round until they took this long (0: exactly --replays)
     #[arg(long, value_name = "SECONDS", default_value_t = 0.5)]
     replay_seconds: f64,
-    /// At least this many replay triples per round (the fastest of each kind is the round's)
+    /// At least this many replay triples per round
     #[arg(long, value_name = "M", default_value_t = 2,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     replays_min: u32,
@@ -692,7 +698,7 @@ struct TableArgs {
     #[arg(long, value_name = "R", default_value_t = 4,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     repeats: u32,
-    /// At least this many runs of each of T_R, T_R(K), T_R(K2) per round (the fastest is the round's)
+    /// At least this many runs of each of T_R, T_R(K), T_R(K2) per round
     #[arg(long, value_name = "R", default_value_t = 2,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     repeats_min: u32,
@@ -702,6 +708,21 @@ struct TableArgs {
     /// Skip the direct measure of the replay machinery on each scene
     #[arg(long)]
     no_replay_cost: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum DiffArg {
+    Library,
+    Run,
+}
+
+impl From<DiffArg> for rsa::profile::driver::Differences {
+    fn from(d: DiffArg) -> Self {
+        match d {
+            DiffArg::Library => Self::Library,
+            DiffArg::Run => Self::Run,
+        }
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -809,6 +830,7 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
         repeat_seconds: 0.0,
         repeats: 1,
         repeats_min: 1,
+        differences: a.differences.into(),
     };
     if let Some(p) = &a.json {
         check_writable(p)?;
@@ -889,6 +911,7 @@ fn table(a: TableArgs) -> Result<(), Fail> {
             repeat_seconds: a.repeat_seconds,
             repeats: a.repeats as usize,
             repeats_min: a.repeats_min as usize,
+            differences: a.differences.into(),
         },
         tracer: tracer::Options::with_size(a.size),
         cpu_time: !a.wall,

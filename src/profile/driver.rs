@@ -12,21 +12,33 @@
 //!    `T_R`, `T_R(K)`, `T_R(K2)` and the replays, the first block turning
 //!    with the round, so that no run is always first or last. A block may
 //!    repeat its runs (for a time budget: the replays are cheap, and their
-//!    small differences matter most), and the fastest of each kind is the
-//!    round's (what other processes do to a run only ever adds time);
-//!    across rounds, medians. Every timed run must
-//!    be valid (a replay that diverged is not) and ask as many queries as
-//!    the record run.
-//! 3. The medians of the four times solve eqs. 9-12; each round's times
-//!    solve them too, for the spread (min-max over rounds) of every figure.
-//! 4. The medians of the check runs are compared with what the solved
+//!    small differences matter most). Every timed run must be valid (a
+//!    replay that diverged is not) and ask as many queries as the record
+//!    run.
+//! 3. The time of a kind is the mean of the fastest quarter of all its
+//!    runs. What other processes do to a run only ever adds time, and on
+//!    a shared machine the slow spells last seconds, longer than a round,
+//!    so that a median of rounds still carries them. The differences of
+//!    eqs. 9 and 11 (`T_R(K) - T_R`, `T_R_MIN(K) - T_R_MIN`) can instead be
+//!    taken from the in-library clock ([`Differences::Library`]): under the
+//!    model the application's time is the same in both runs, so the
+//!    difference is time inside the library, and measured there it carries
+//!    less of the application's noise. These times solve eqs. 9-12; each
+//!    round's own fastest runs solve them too, for the spread (min-max
+//!    over rounds) of every figure, and a bootstrap over all the runs
+//!    gives a 90 % interval of `Theta_IT + Theta_TS` and `T_RSA_MIN`, the
+//!    figures whose noise matters: `T_RSA_MIN` is a difference of two
+//!    runs a few per cent apart on many scenes.
+//!    [`with_shared_replays`] solves a profile again with the replays of
+//!    another RSA that recorded the same answers (the ideal RSA is one).
+//! 4. The fastest check runs are compared with what the solved
 //!    costs predict: `predict_error` is the larger relative error. The
 //!    check runs are interleaved with the others rather than run after
 //!    them, so that a change of the machine's load during the profile
 //!    does not show as an error of the model.
 //!
 //! Besides: `T_app` from the in-library clock (`T_R - t_inside` of the
-//! `T_R` runs, median), and the replay machinery's own cost per query (the
+//! fastest `T_R` runs), and the replay machinery's own cost per query (the
 //! replay runs' `t_inside` less the bare successful tests,
 //! `N_rays * r_SI * C_succ`, per query).
 
@@ -233,6 +245,19 @@ impl RunReport {
     }
 }
 
+/// Where the differences of eqs. 9 and 11 are measured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Differences {
+    /// The in-library clock (`t_inside` of the runs): the application's
+    /// own time and noise stay out of the difference. Falls back to
+    /// [`Differences::Run`] for a run kind whose reports have no clock.
+    #[default]
+    Library,
+    /// The run times themselves, as in the paper.
+    Run,
+}
+
 /// How to profile.
 #[derive(Debug, Clone, Serialize)]
 pub struct Config {
@@ -243,10 +268,10 @@ pub struct Config {
     /// K' of the check runs.
     pub check_k: u32,
     pub corrections: Corrections,
-    /// Pairs of replay runs (`T_R_MIN`, `T_R_MIN(K)`) per round, whose
-    /// medians are the round's: the ideal RSA's share of `T_R_MIN` is
-    /// small, so its difference needs more runs than `T_R`'s (and they
-    /// are the cheap ones).
+    /// Triples of replay runs (`T_R_MIN`, `T_R_MIN(K)`, `T_R_MIN(K2)`)
+    /// per round: the ideal RSA's share of `T_R_MIN` is small, so its
+    /// difference needs more runs than `T_R`'s (and they are the cheap
+    /// ones).
     pub replays: usize,
     /// When positive: replay triples are repeated, up to `replays`, until
     /// this many seconds of a round are spent on them.
@@ -262,6 +287,7 @@ pub struct Config {
     /// then 20-50 % slower for the whole of it (a neighbour on the same
     /// core), and only the fastest of two sees through that.
     pub repeats_min: usize,
+    pub differences: Differences,
 }
 
 impl Default for Config {
@@ -277,6 +303,7 @@ impl Default for Config {
             repeat_seconds: 0.0,
             repeats: 1,
             repeats_min: 1,
+            differences: Differences::Library,
         }
     }
 }
@@ -302,6 +329,9 @@ impl Config {
 #[derive(Debug, Clone, Serialize)]
 pub struct RunRecord {
     pub label: String,
+    /// 0-5: `T_R`, `T_R(K)`, `T_R(K2)`, `T_R_MIN`, `T_R_MIN(K)`,
+    /// `T_R_MIN(K2)`.
+    pub kind: usize,
     pub round: usize,
     pub t_r: f64,
     pub t_b: f64,
@@ -335,7 +365,7 @@ pub struct Spread {
 #[derive(Debug, Clone, Serialize)]
 pub struct Check {
     pub k: u32,
-    /// Medians over the rounds.
+    /// The fastest check runs.
     pub t_r_measured: f64,
     pub t_rmin_measured: f64,
     pub t_r_predicted: f64,
@@ -354,14 +384,19 @@ pub struct Profile {
     /// The record run's report: Sigma, Delta, the counts.
     pub record: RunReport,
     pub counts: Counts,
-    /// Medians of the four timed runs.
+    /// The four times of the fit: the fastest runs, with the differences
+    /// of eqs. 9 and 11 as `config.differences` says.
     pub times: Times,
     /// Median T_B of the `T_R` runs.
     pub t_b: f64,
     pub solution: Solution,
-    /// `T_R - t_inside` of the `T_R` runs (median): T_app by the clock.
+    /// The same from the run times alone (the paper's way), beside.
+    pub times_by_run: Times,
+    pub solution_by_run: Solution,
+    /// `T_R - t_inside` of the `T_R` runs (each the fastest): T_app by
+    /// the clock.
     pub t_app_inside: f64,
-    /// Median `t_inside` of the `T_R` runs.
+    /// The least `t_inside` of the `T_R` runs.
     pub t_inside: f64,
     /// The replay runs' time inside the library per query, less the bare
     /// successful tests (`r_SI * C_succ`): the replay machinery's own cost.
@@ -371,6 +406,13 @@ pub struct Profile {
     pub warnings: Vec<String>,
     /// What cannot be known of this RSA, and why (printed as "unknown").
     pub unknown: Vec<String>,
+    /// 90 % bootstrap interval of `Theta_IT + Theta_TS` (see [`bootstrap`]).
+    pub theta_rsa_ci: Range,
+    /// 90 % bootstrap interval of `T_RSA_MIN`.
+    pub t_rsa_min_ci: Range,
+    /// The RSAs whose replay runs this profile's ideal RSA shares
+    /// ([`with_shared_replays`]).
+    pub replays_shared_with: Vec<String>,
     pub runs: Vec<RunRecord>,
 }
 
@@ -381,17 +423,58 @@ impl Profile {
     }
 }
 
-/// The run of least `t_r` of several of the same kind; a report of NaN
-/// times for a kind not run.
-fn fastest_report(v: Vec<RunReport>) -> RunReport {
-    v.into_iter()
-        .min_by(|a, b| a.t_r.total_cmp(&b.t_r))
-        .unwrap_or(RunReport {
-            t_r: f64::NAN,
-            t_b: f64::NAN,
-            t_inside: f64::NAN,
-            ..Default::default()
-        })
+/// `t_r` and `t_inside` of the runs of one kind, each the mean of its
+/// fastest quarter (at least one run; NaN for a kind not run): the time
+/// the machine did not add to, with less of the luck of a single fastest
+/// run.
+#[derive(Debug, Clone, Copy)]
+struct Fastest {
+    t_r: f64,
+    t_inside: f64,
+}
+
+impl Fastest {
+    fn of<'a>(runs: impl IntoIterator<Item = &'a RunRecord>) -> Fastest {
+        let runs: Vec<&RunRecord> = runs.into_iter().collect();
+        Fastest {
+            t_r: fastest_quarter(runs.iter().map(|r| r.t_r)),
+            t_inside: fastest_quarter(runs.iter().map(|r| r.t_inside)),
+        }
+    }
+}
+
+/// The mean of the smallest quarter of `xs` (at least one; NaNs left
+/// out; NaN when nothing is left).
+fn fastest_quarter(xs: impl Iterator<Item = f64>) -> f64 {
+    let mut v: Vec<f64> = xs.filter(|x| !x.is_nan()).collect();
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = (v.len() as f64 / 4.0).round().max(1.0) as usize;
+    v[..n].iter().sum::<f64>() / n as f64
+}
+
+/// The four times of the fit from the fastest runs of the six kinds
+/// (`T_R`, `T_R(K)`, `T_R(K2)`, `T_R_MIN`, `T_R_MIN(K)`, `T_R_MIN(K2)`):
+/// `T_R(K)` and `T_R_MIN(K)` as their own run times, or (with the
+/// in-library clock) as `T_R` and `T_R_MIN` plus the extra time inside
+/// the library that K cost.
+fn pooled_times(f: &[Fastest; 6], diff: Differences) -> Times {
+    let with_k = |base: usize, k: usize| {
+        let clocked = f[base].t_inside > 0.0 && f[k].t_inside > 0.0;
+        if diff == Differences::Library && clocked {
+            f[base].t_r + (f[k].t_inside - f[base].t_inside)
+        } else {
+            f[k].t_r
+        }
+    };
+    Times {
+        t_r: f[0].t_r,
+        t_r_k: with_k(0, 1),
+        t_rmin: f[3].t_r,
+        t_rmin_k: with_k(3, 4),
+    }
 }
 
 /// Why the parts of an RSA whose tests are its own are unknown.
@@ -530,10 +613,8 @@ pub fn profile(
     // turning with the round. The check runs are in every round, so that
     // they see the same conditions as the runs they are predicted from.
     let m_max = cfg.replays.max(1);
-    let mut rounds: Vec<[RunReport; 6]> = Vec::with_capacity(cfg.rounds);
     let mut runs = Vec::new();
     for round in 0..cfg.rounds {
-        let mut got: [Vec<RunReport>; 6] = Default::default();
         for b in 0..4 {
             let block = (round + b) % 4;
             if !tests_known && (block == 1 || block == 2) {
@@ -560,12 +641,12 @@ pub fn profile(
                     check_run(&rec, &r, &six[i].label())?;
                     runs.push(RunRecord {
                         label: six[i].label(),
+                        kind: i,
                         round,
                         t_r: r.t_r,
                         t_b: r.t_b,
                         t_inside: r.t_inside,
                     });
-                    got[i].push(r);
                 }
                 triples += 1;
                 let elapsed = started.elapsed().as_secs_f64();
@@ -592,40 +673,52 @@ pub fn profile(
                 }
             }
         }
-        // Within a round, the fastest of the repeated runs of a kind: what
-        // other processes do to a run only ever adds time. Across rounds,
-        // medians.
-        rounds.push(got.map(fastest_report));
     }
-    let times_of = |r: &[RunReport; 6]| Times {
-        t_r: r[0].t_r,
-        t_r_k: r[1].t_r,
-        t_rmin: r[3].t_r,
-        t_rmin_k: r[4].t_r,
-    };
-    let per_round: Vec<Times> = rounds.iter().map(times_of).collect();
-    let med = |f: fn(&Times) -> f64| median(&per_round.iter().map(f).collect::<Vec<_>>());
-    let times = Times {
-        t_r: med(|t| t.t_r),
-        t_r_k: med(|t| t.t_r_k),
-        t_rmin: med(|t| t.t_rmin),
-        t_rmin_k: med(|t| t.t_rmin_k),
-    };
+    Ok(analyse(rec, counts, unknown, runs, cfg))
+}
+
+/// What the runs of a profile give: the times, the solution, its spread
+/// and the check. Separate from running them so that a profile can be
+/// solved again with more runs of the ideal RSA (the replays of another
+/// RSA whose record gave the same answers: the ideal RSA is the same).
+pub fn analyse(
+    rec: RunReport,
+    counts: Counts,
+    unknown: Vec<String>,
+    runs: Vec<RunRecord>,
+    cfg: &Config,
+) -> Profile {
+    let n = counts.n_rays;
+    let n_rounds = runs.iter().map(|r| r.round + 1).max().unwrap_or(0);
+    // The fastest of each kind, over all rounds and over each round.
+    let pooled: [Fastest; 6] =
+        std::array::from_fn(|i| Fastest::of(runs.iter().filter(|r| r.kind == i)));
+    let per_kind: Vec<[Fastest; 6]> = (0..n_rounds)
+        .map(|round| {
+            std::array::from_fn(|i| {
+                Fastest::of(runs.iter().filter(|r| r.kind == i && r.round == round))
+            })
+        })
+        .collect();
+    let times = pooled_times(&pooled, cfg.differences);
+    let (theta_rsa_ci, t_rsa_min_ci) = bootstrap(&runs, &counts, cfg);
+    let per_round: Vec<Times> = per_kind
+        .iter()
+        .map(|f| pooled_times(f, cfg.differences))
+        .collect();
     let corr = &cfg.corrections;
     let solution = equations::solve(&counts, &times, cfg.k, corr);
+    let times_by_run = pooled_times(&pooled, Differences::Run);
+    let solution_by_run = equations::solve(&counts, &times_by_run, cfg.k, corr);
     let sols: Vec<Solution> = per_round
         .iter()
         .map(|t| equations::solve(&counts, t, cfg.k, corr))
         .collect();
-    let inside_app: Vec<f64> = rounds.iter().map(|r| r[0].t_r - r[0].t_inside).collect();
-    let t_app_inside = median(&inside_app);
-    let t_inside = median(&rounds.iter().map(|r| r[0].t_inside).collect::<Vec<_>>());
-    let replay_cost_per_query = median(
-        &rounds
-            .iter()
-            .map(|r| (r[3].t_inside - n * counts.r_si * corr.rep * solution.c_succ) / n)
-            .collect::<Vec<_>>(),
-    );
+    let inside_app: Vec<f64> = per_kind.iter().map(|f| f[0].t_r - f[0].t_inside).collect();
+    let t_app_inside = pooled[0].t_r - pooled[0].t_inside;
+    let t_inside = pooled[0].t_inside;
+    let replay_cost_per_query =
+        (pooled[3].t_inside - n * counts.r_si * corr.rep * solution.c_succ) / n;
     let sp = |f: fn(&Solution) -> f64| spread(&sols.iter().map(f).collect::<Vec<_>>());
     let tp = |f: fn(&Times) -> f64| spread(&per_round.iter().map(f).collect::<Vec<_>>());
     let spread = Spread {
@@ -645,14 +738,13 @@ pub fn profile(
         t_rmin_k: tp(|t| t.t_rmin_k),
     };
 
-    let check_r = median(&rounds.iter().map(|r| r[2].t_r).collect::<Vec<_>>());
-    let check_m = median(&rounds.iter().map(|r| r[5].t_r).collect::<Vec<_>>());
-    let round_errors: Vec<f64> = rounds
+    let (check_r, check_m) = (pooled[2].t_r, pooled[5].t_r);
+    let round_errors: Vec<f64> = per_kind
         .iter()
         .zip(&sols)
-        .map(|(r, s)| {
+        .map(|(f, s)| {
             let p = equations::predict(&counts, s, cfg.check_k, corr);
-            equations::predict_error(p, (r[2].t_r, r[5].t_r))
+            equations::predict_error(p, (f[2].t_r, f[5].t_r))
         })
         .collect();
     let predicted = equations::predict(&counts, &solution, cfg.check_k, corr);
@@ -676,8 +768,14 @@ pub fn profile(
             ));
         }
     }
-    let t_b = median(&rounds.iter().map(|r| r[0].t_b).collect::<Vec<_>>());
-    Ok(Profile {
+    let t_b = median(
+        &runs
+            .iter()
+            .filter(|r| r.kind == 0)
+            .map(|r| r.t_b)
+            .collect::<Vec<_>>(),
+    );
+    Profile {
         accel: rec.accel.clone(),
         config: cfg.clone(),
         record: rec,
@@ -685,6 +783,8 @@ pub fn profile(
         times,
         t_b,
         solution,
+        times_by_run,
+        solution_by_run,
         t_app_inside,
         t_inside,
         replay_cost_per_query,
@@ -692,8 +792,92 @@ pub fn profile(
         check,
         warnings,
         unknown,
+        theta_rsa_ci,
+        t_rsa_min_ci,
+        replays_shared_with: Vec::new(),
         runs,
-    })
+    }
+}
+
+/// `p` solved again with the replay runs of `others` too, those whose
+/// record gave the same answers (`same(other)`): the ideal RSA of a
+/// scene and a testing procedure does not depend on the RSA that
+/// recorded the answers, so their replays are runs of one program, and
+/// `T_RSA_MIN`, the smallest difference of the method, gets their runs
+/// for free.
+pub fn with_shared_replays(p: &Profile, others: &[(&str, &Profile)]) -> Profile {
+    let mut runs = p.runs.clone();
+    let mut with = Vec::new();
+    for (name, o) in others {
+        if o.config.k != p.config.k || o.config.check_k != p.config.check_k {
+            continue;
+        }
+        with.push(name.to_string());
+        runs.extend(o.runs.iter().filter(|r| r.kind >= 3).map(|r| RunRecord {
+            label: format!("{} (replay of {name})", r.label),
+            ..r.clone()
+        }));
+    }
+    let mut q = analyse(
+        p.record.clone(),
+        p.counts,
+        p.unknown.clone(),
+        runs,
+        &p.config,
+    );
+    q.replays_shared_with = with;
+    q
+}
+
+/// Resamples of [`bootstrap`].
+const RESAMPLES: usize = 400;
+
+/// 90 % bootstrap intervals of `Theta_IT + Theta_TS` and of `T_RSA_MIN`:
+/// the runs of each kind drawn again with replacement, as many as there
+/// were, and solved the same way. The spread over rounds says how far
+/// one round's runs stray; this says how well all of them pin the
+/// figures down: it is what a reader needs to know of a small
+/// `T_RSA_MIN` (a difference of two run times a few per cent apart).
+fn bootstrap(runs: &[RunRecord], counts: &Counts, cfg: &Config) -> (Range, Range) {
+    let by_kind: [Vec<&RunRecord>; 6] =
+        std::array::from_fn(|i| runs.iter().filter(|r| r.kind == i).collect());
+    // xorshift64*: a fixed seed, so that a profile's intervals are those
+    // of its runs and nothing else.
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut draw = |n: usize| {
+        x ^= x >> 12;
+        x ^= x << 25;
+        x ^= x >> 27;
+        (x.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 33) as usize % n
+    };
+    let mut theta = Vec::with_capacity(RESAMPLES);
+    let mut t_rsa_min = Vec::with_capacity(RESAMPLES);
+    for _ in 0..RESAMPLES {
+        let f: [Fastest; 6] = std::array::from_fn(|i| {
+            let v = &by_kind[i];
+            Fastest::of((0..v.len()).map(|_| v[draw(v.len())]))
+        });
+        let s = equations::solve(
+            counts,
+            &pooled_times(&f, cfg.differences),
+            cfg.k,
+            &cfg.corrections,
+        );
+        theta.push(s.theta_rsa);
+        t_rsa_min.push(s.t_rsa_min);
+    }
+    (interval(&mut theta), interval(&mut t_rsa_min))
+}
+
+/// The 5th and 95th percentiles (NaNs left out).
+fn interval(v: &mut Vec<f64>) -> Range {
+    v.retain(|x| !x.is_nan());
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    (at(0.05), at(0.95))
 }
 
 #[cfg(test)]
@@ -813,6 +997,103 @@ mod tests {
         assert!(text.contains("Theta_IT     unknown"), "{text}");
         assert!(text.contains("Theta_IT+TS  16.0000"), "{text}");
         assert!(text.contains("T_R(2)       not run"), "{text}");
+    }
+
+    #[test]
+    fn the_fastest_quarter_leaves_the_slow_runs_out() {
+        let v = [5.0, 1.0, 3.0, 2.0, 4.0, 9.0, 8.0, 7.0];
+        assert_eq!(fastest_quarter(v.into_iter()), 1.5);
+        assert_eq!(fastest_quarter([3.0, f64::NAN].into_iter()), 3.0);
+        assert!(fastest_quarter(std::iter::empty()).is_nan());
+    }
+
+    /// The model, with every run of some rounds 30 % slower (a neighbour
+    /// on the core for seconds).
+    struct Spells {
+        model: Model,
+        runs: usize,
+        slow: Vec<usize>,
+    }
+
+    impl Runner for Spells {
+        fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
+            let mut r = self.model.run(accel, spec)?;
+            if spec.kind != RunKind::Record {
+                // Six runs a round with the default Config.
+                if self.slow.contains(&(self.runs / 6)) {
+                    r.t_r *= 1.3;
+                    r.t_inside *= 1.3;
+                }
+                self.runs += 1;
+            }
+            Ok(r)
+        }
+    }
+
+    #[test]
+    fn slow_spells_longer_than_a_round_do_not_move_the_solution() {
+        let cfg = Config {
+            rounds: 8,
+            ..Config::default()
+        };
+        for differences in [Differences::Library, Differences::Run] {
+            let cfg = Config {
+                differences,
+                ..cfg.clone()
+            };
+            let mut m = Spells {
+                model: Model {
+                    round_noise: vec![0.0],
+                    calls: 0,
+                },
+                runs: 0,
+                slow: vec![1, 2, 4, 5, 6],
+            };
+            let p = profile(&mut m, "", &cfg, &mut |_: &str| {}).unwrap();
+            assert_eq!(m.runs, 8 * 6);
+            // Five rounds of eight are slow: their median would be too.
+            assert!(
+                (p.solution.c_succ - 100e-9).abs() < 1e-15,
+                "{:?}",
+                p.solution
+            );
+            assert!((p.solution.c_ts - 10e-9).abs() < 1e-15, "{:?}", p.solution);
+            assert!(p.check.predict_error < 1e-9, "{:?}", p.check);
+            let (lo, hi) = p.theta_rsa_ci;
+            assert!(
+                lo <= p.theta_rsa() && p.theta_rsa() <= hi,
+                "{lo} {} {hi}",
+                p.theta_rsa()
+            );
+            assert!(p.spread.c_succ.1 > 1.2 * 100e-9, "{:?}", p.spread.c_succ);
+        }
+    }
+
+    #[test]
+    fn replays_shared_with_another_rsa_join_the_ideal_runs() {
+        let cfg = Config {
+            rounds: 2,
+            ..Config::default()
+        };
+        let run = || {
+            let mut m = Model {
+                round_noise: vec![0.0],
+                calls: 0,
+            };
+            profile(&mut m, "", &cfg, &mut |_: &str| {}).unwrap()
+        };
+        let (a, b) = (run(), run());
+        let shared = with_shared_replays(&a, &[("other", &b)]);
+        assert_eq!(shared.replays_shared_with, vec!["other".to_string()]);
+        let replays = |p: &Profile| p.runs.iter().filter(|r| r.kind >= 3).count();
+        assert_eq!(replays(&shared), replays(&a) + replays(&b));
+        assert_eq!(shared.runs.len(), a.runs.len() + replays(&b));
+        assert!(shared
+            .runs
+            .iter()
+            .any(|r| r.label == "T_R_MIN (replay of other)"));
+        assert!((shared.solution.c_succ - a.solution.c_succ).abs() < 1e-18);
+        assert!((shared.theta_rsa() - a.theta_rsa()).abs() < 1e-9);
     }
 
     #[test]

@@ -21,5 +21,5 @@ pub mod spd;
 pub mod table;
 pub mod text;
 
-pub use driver::{profile, Config, Profile, RunKind, RunReport, RunSpec, Runner};
+pub use driver::{profile, Config, Differences, Profile, RunKind, RunReport, RunSpec, Runner};
 pub use equations::{Corrections, Counts, Solution, Times};

@@ -21,7 +21,7 @@ use crate::geometry::NO_HIT;
 use crate::ideal::Trace;
 use crate::spd::{load, tracer};
 
-use super::driver::{profile, Config, Profile, Progress, Range, RunSpec};
+use super::driver::{profile, with_shared_replays, Config, Profile, Progress, Range, RunSpec};
 use super::spd::SpdRunner;
 
 /// A row of the paper's Table 1: N_OBJ, Sigma, Delta, Theta, T_B, T_R.
@@ -147,6 +147,10 @@ pub struct Row {
     pub c_fail_spread: Range,
     pub c_ts_spread: Range,
     pub t_rsa_min_spread: Range,
+    /// 90 % bootstrap interval of Θ_IT + Θ_TS over all the runs.
+    pub theta_rsa_ci: Range,
+    /// 90 % bootstrap interval of T_RSA_MIN.
+    pub t_rsa_min_ci: Range,
     /// The replay runs' own cost per query by the in-library clock (s).
     pub replay_cost_per_query: f64,
     /// The direct measure of the replay machinery on this scene.
@@ -201,6 +205,8 @@ impl Row {
             c_fail_spread: sp.c_fail,
             c_ts_spread: sp.c_ts,
             t_rsa_min_spread: sp.t_rsa_min,
+            theta_rsa_ci: p.theta_rsa_ci,
+            t_rsa_min_ci: p.t_rsa_min_ci,
             replay_cost_per_query: p.replay_cost_per_query,
             replay,
             warnings: p.warnings.clone(),
@@ -353,6 +359,8 @@ pub fn run(cfg: &TableConfig, progress: &mut dyn TableProgress) -> Result<Vec<Ro
         let mut runner = SpdRunner::new(&label, nff, cfg.tracer, &cfg.dir)?;
         runner.cpu_time = cfg.cpu_time;
         let mut replay = None;
+        let mut profs: Vec<Profile> = Vec::new();
+        let mut answers: Vec<Option<Vec<u32>>> = Vec::new();
         for accel in &cfg.accels {
             let mut p = Named {
                 inner: &mut *progress,
@@ -367,10 +375,30 @@ pub fn run(cfg: &TableConfig, progress: &mut dyn TableProgress) -> Result<Vec<Ro
                         .map_err(|e| e.context(&format!("{label}, replay cost")))?,
                 );
             }
+            // The answers the record gave, to know whose replays are the
+            // same program (an unreadable trace shares nothing).
+            answers.push(Trace::read(&runner.trace(accel)).ok().map(|t| t.ids));
+            let _ = std::fs::remove_file(runner.trace(accel));
+            profs.push(prof);
+        }
+        for (i, accel) in cfg.accels.iter().enumerate() {
+            let same: Vec<(&str, &Profile)> = (0..profs.len())
+                .filter(|&j| {
+                    j != i
+                        && answers[i].is_some()
+                        && answers[i] == answers[j]
+                        && profs[i].record.n_rays == profs[j].record.n_rays
+                })
+                .map(|j| (cfg.accels[j].as_str(), &profs[j]))
+                .collect();
+            let prof = if same.is_empty() {
+                profs[i].clone()
+            } else {
+                with_shared_replays(&profs[i], &same)
+            };
             let row = Row::new(&label, accel, prof, replay);
             progress.row_done(&row);
             rows.push(row);
-            let _ = std::fs::remove_file(runner.trace(accel));
         }
     }
     Ok(rows)
@@ -532,6 +560,7 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
         let _ = writeln!(
             s,
             "\nCosts and checks for `{accel}` (costs in ns; spreads are min–max over rounds; \
+             the 90 % interval of Θ_IT+Θ_TS is the bootstrap's over all the runs; \
              T_app (clock) is T_R − t_inside; replay cost: the replay runs' time in the library \
              per query less r_SI·C_succ, which eq. 10 counts as the application's: compare it with \
              eq.10 − clock)\n"
@@ -549,6 +578,7 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
             "predict_error",
             "(T_R, T_R_MIN)",
             "Θ_IT+Θ_TS",
+            "90 % interval",
             "spread",
             "replay cost ns/q",
         ];
@@ -572,6 +602,7 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
                         pct(r.predict_error_t_rmin)
                     ),
                     f2(r.theta_rsa()),
+                    range2(r.theta_rsa_ci),
                     range2(r.theta_rsa_spread),
                     ns(r.replay_cost_per_query),
                 ]
@@ -720,6 +751,8 @@ pub fn csv(rows: &[Row]) -> Result<String> {
         "predict_error",
         "theta_rsa_lo",
         "theta_rsa_hi",
+        "theta_rsa_ci_lo",
+        "theta_rsa_ci_hi",
         "t_r_lo",
         "t_r_hi",
         "replay_cost_per_query",
@@ -760,6 +793,8 @@ pub fn csv(rows: &[Row]) -> Result<String> {
             num(r.predict_error),
             num(r.theta_rsa_spread.0),
             num(r.theta_rsa_spread.1),
+            num(r.theta_rsa_ci.0),
+            num(r.theta_rsa_ci.1),
             num(r.t_r_spread.0),
             num(r.t_r_spread.1),
             num(r.replay_cost_per_query),

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use super::driver::{Profile, Progress, Range};
+use super::driver::{Differences, Profile, Progress, Range};
 use super::table::{Row, TableProgress};
 
 fn f(x: f64) -> String {
@@ -105,10 +105,19 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     let _ = writeln!(o, "  Theta_TS     {}", split(s.theta_ts, sp.theta_ts));
     let _ = writeln!(
         o,
-        "  Theta_IT+TS  {}  {}   (times slower than the ideal RSA)",
+        "  Theta_IT+TS  {}  {}   (times slower than the ideal RSA; 90 % bootstrap interval {})",
         f(s.theta_rsa),
-        fr(sp.theta_rsa)
+        fr(sp.theta_rsa),
+        fr(p.theta_rsa_ci)
     );
+    if p.config.differences == Differences::Library {
+        let _ = writeln!(
+            o,
+            "               {}   (from the run times alone, as in the paper; T_RSA_MIN {:.6} s)",
+            f(p.solution_by_run.theta_rsa),
+            p.solution_by_run.t_rsa_min
+        );
+    }
     let _ = writeln!(o, "  T_B          {:.6} s", p.t_b);
     let _ = writeln!(o, "  T_R          {:.6} s  {}", p.times.t_r, sr(sp.t_r));
     if tests {
@@ -139,6 +148,13 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
         p.times.t_rmin_k,
         sr(sp.t_rmin_k)
     );
+    if p.config.differences == Differences::Library {
+        let _ = writeln!(
+            o,
+            "               (the fastest run of each kind; T_R({k}) and T_R_MIN({k}) as T_R and T_R_MIN plus the time K = {k} added inside the library)",
+            k = c.k
+        );
+    }
     let _ = writeln!(o, "  C_succ       {}  {}", ns(s.c_succ), nsr(sp.c_succ));
     let cost = |x: f64, r: Range, known: bool| {
         if known {
