@@ -95,7 +95,8 @@ macro_rules! exports {
 }
 
 /// The passthrough side of the calls whose effect the passthrough modes
-/// must know (geometry types, buffers, attachments, commits): each
+/// must know (scenes' references, geometry types, buffers, attachments,
+/// commits): each
 /// forwards to the real function, then tells [`crate::pass::Pass`]. The
 /// noting never unwinds into C: it runs inside `catch_unwind`.
 #[allow(clippy::too_many_arguments)]
@@ -248,6 +249,26 @@ mod tracked {
         note(|| p.detach(scene, geom_id));
     }
 
+    pub unsafe fn rtcNewScene(p: &Pass, device: RTCDevice) -> RTCScene {
+        // SAFETY: as above.
+        let s = unsafe { (p.real.rtcNewScene)(device) };
+        note(|| p.new_scene(s));
+        s
+    }
+
+    pub unsafe fn rtcRetainScene(p: &Pass, scene: RTCScene) {
+        // SAFETY: as above.
+        unsafe { (p.real.rtcRetainScene)(scene) };
+        note(|| p.retain_scene(scene));
+    }
+
+    pub unsafe fn rtcReleaseScene(p: &Pass, scene: RTCScene) {
+        // Noted first: once released, the address may be a new scene's.
+        note(|| p.release_scene(scene));
+        // SAFETY: as above.
+        unsafe { (p.real.rtcReleaseScene)(scene) };
+    }
+
     pub unsafe fn rtcCommitScene(p: &Pass, scene: RTCScene) {
         let began = std::time::Instant::now();
         // SAFETY: as above.
@@ -391,19 +412,6 @@ exports! {
                 129 | 130 => 1,
                 _ => return Err(Fail::invalid(format!("unknown readable property {prop}")).on(&d)),
             })
-        }
-        fn rtcNewScene(device: RTCDevice) -> RTCScene {
-            // SAFETY: the contract.
-            let d = unsafe { dev(device) }?;
-            Ok(b::into_raw(Arc::new(Scene::new(d))))
-        }
-        fn rtcRetainScene(scene: RTCScene) {
-            // SAFETY: the contract.
-            unsafe { b::retain::<Scene>(scene) }
-        }
-        fn rtcReleaseScene(scene: RTCScene) {
-            // SAFETY: the contract.
-            unsafe { b::release::<Scene>(scene) }
         }
         fn rtcGetGeometry(scene: RTCScene, geom_id: u32) -> RTCGeometry {
             // SAFETY: the contract.
@@ -765,6 +773,20 @@ exports! {
         }
     }
     tracked {
+        fn rtcNewScene(device: RTCDevice) -> RTCScene {
+            // SAFETY: the contract.
+            let d = unsafe { dev(device) }?;
+            Ok(b::into_raw(Arc::new(Scene::new(d))))
+        }
+        fn rtcRetainScene(scene: RTCScene) {
+            // SAFETY: the contract.
+            unsafe { b::retain::<Scene>(scene) }
+        }
+        fn rtcReleaseScene(scene: RTCScene) {
+            // SAFETY: the contract.
+            unsafe { b::release::<Scene>(scene) }
+        }
+
         fn rtcAttachGeometry(scene: RTCScene, geometry: RTCGeometry) -> u32 {
             // SAFETY: the contract.
             let s = unsafe { scn(scene) }?;

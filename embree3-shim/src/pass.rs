@@ -56,6 +56,7 @@
 //! (`tests_repeatable: false`), and the profile driver solves only what
 //! the equations then give.
 
+use std::cell::{Cell, UnsafeCell};
 use std::collections::{BTreeMap, HashMap};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
@@ -185,6 +186,11 @@ type GeomRef = Arc<Mutex<GeomInfo>>;
 struct Track {
     geoms: HashMap<usize, GeomRef>,
     scenes: HashMap<usize, BTreeMap<u32, GeomRef>>,
+    /// The application's references to each scene made since the run
+    /// began (`rtcNewScene` 1, `rtcRetainScene` +1, `rtcReleaseScene`
+    /// -1): at 0 the handle is dead, and its address may come back as
+    /// another scene's.
+    scene_refs: HashMap<usize, u64>,
 }
 
 /// One geometry's place in a scene's [`Table`].
@@ -326,8 +332,47 @@ unsafe fn table_of(geoms: &BTreeMap<u32, GeomRef>) -> Table {
     }
 }
 
-/// Bumped by every commit: a thread's cached table is then looked up again.
+/// Bumped by every commit and every scene's last release: a thread's
+/// cached table is then looked up again.
 static GENERATION: AtomicU64 = AtomicU64::new(0);
+
+/// A thread's table of the scene it queried last, so that a query in
+/// record, replay or verify mode finds its scene's table without the lock
+/// of [`Pass::tables`]: one load of [`GENERATION`] and two compares. The
+/// cache owns its table (an `Arc` clone), so that a recommitted or
+/// released scene's old table is freed once the map and every thread's
+/// cache have let it go (at most one stale table per thread: a
+/// recommitting animation no longer grows by a table a frame). It lives in
+/// the thread's [`crate::real::Counts`], written only by its thread.
+pub struct TableCache {
+    scene: Cell<usize>,
+    generation: Cell<u64>,
+    table: UnsafeCell<Option<Arc<Table>>>,
+    /// A reference into `table` is out (see [`Pass::with_table`]): the
+    /// cache is then not replaced, whatever a nested query (a filter
+    /// function shooting a ray) asks.
+    busy: Cell<bool>,
+}
+
+impl Default for TableCache {
+    fn default() -> Self {
+        TableCache {
+            scene: Cell::new(0),
+            generation: Cell::new(u64::MAX),
+            table: UnsafeCell::new(None),
+            busy: Cell::new(false),
+        }
+    }
+}
+
+/// Clears [`TableCache::busy`] when the borrow ends, by unwinding too.
+struct Lent<'a>(&'a TableCache);
+
+impl Drop for Lent<'_> {
+    fn drop(&mut self) {
+        self.0.busy.set(false);
+    }
+}
 
 // ---------------------------------------------------------------------------
 // the run
@@ -366,9 +411,9 @@ pub struct Pass {
     clock_mask: u32,
     loaded: (Instant, Duration),
     track: Mutex<Track>,
-    /// Tables of committed scenes, leaked (a recommit makes a new one, and
-    /// threads may hold the old one's address in their cache).
-    tables: Mutex<HashMap<usize, &'static Table>>,
+    /// Tables of committed scenes, until the scene is recommitted or its
+    /// last reference released.
+    tables: Mutex<HashMap<usize, Arc<Table>>>,
     shim: OnceLock<Shim>,
     started: OnceLock<Started>,
     /// What makes the run invalid besides the shim's own state.
@@ -532,7 +577,7 @@ impl Pass {
                 .unwrap_or_default();
             // SAFETY: right after the application's rtcCommitScene, whose
             // contract keeps the buffers valid.
-            let table: &'static Table = Box::leak(Box::new(unsafe { table_of(&geoms) }));
+            let table = Arc::new(unsafe { table_of(&geoms) });
             if self.mode != PMode::Record && !table.unsupported.is_empty() {
                 self.refused.store(true, Ordering::Relaxed);
                 self.fail(format!(
@@ -541,9 +586,10 @@ impl Pass {
                     table.unsupported.join("; ")
                 ));
             }
-            lock(&self.tables).insert(scene as usize, table);
+            // The old table, if any, goes when no thread's cache holds it.
+            lock(&self.tables).insert(scene as usize, table.clone());
             GENERATION.fetch_add(1, Ordering::Release);
-            self.shim.get_or_init(|| self.open(table));
+            self.shim.get_or_init(|| self.open(&table));
         }
         self.started.get_or_init(|| Started {
             at: Instant::now(),
@@ -587,23 +633,104 @@ impl Pass {
         })
     }
 
-    /// The table of `scene` (committed), from the thread's cache when it
-    /// is still current.
+    pub fn new_scene(&self, scene: RTCScene) {
+        if !self.tracks() || scene.is_null() {
+            return;
+        }
+        lock(&self.track).scene_refs.insert(scene as usize, 1);
+    }
+
+    pub fn retain_scene(&self, scene: RTCScene) {
+        if !self.tracks() {
+            return;
+        }
+        if let Some(n) = lock(&self.track).scene_refs.get_mut(&(scene as usize)) {
+            *n += 1;
+        }
+    }
+
+    /// Before the real `rtcReleaseScene` (so that the address cannot be a
+    /// new scene's yet): at the last reference the scene's table and
+    /// attachments go.
+    pub fn release_scene(&self, scene: RTCScene) {
+        if !self.tracks() {
+            return;
+        }
+        let key = scene as usize;
+        {
+            let mut t = lock(&self.track);
+            match t.scene_refs.get_mut(&key) {
+                Some(n) if *n > 1 => {
+                    *n -= 1;
+                    return;
+                }
+                Some(_) => {}
+                None => return,
+            }
+            t.scene_refs.remove(&key);
+            t.scenes.remove(&key);
+        }
+        let old = lock(&self.tables).remove(&key);
+        GENERATION.fetch_add(1, Ordering::Release);
+        drop(old);
+    }
+
+    /// Tables held for live scenes (the report's `scene_tables_at_exit`).
+    fn tables_held(&self) -> usize {
+        lock(&self.tables).len()
+    }
+
+    /// `f` with the table of `scene` (None: never committed, or released),
+    /// from the thread's cache when it is still current. A nested query
+    /// inside `f` (none of the shim's own; a filter function's, through
+    /// Embree) finds the cache lent and looks its table up under the lock,
+    /// leaving the cache as it is.
     #[inline]
-    fn table(&self, scene: RTCScene) -> Option<&'static Table> {
+    fn with_table<R>(
+        &self,
+        c: &crate::real::Counts,
+        scene: RTCScene,
+        f: impl FnOnce(Option<&Table>) -> R,
+    ) -> R {
         let gen = GENERATION.load(Ordering::Acquire);
         // The thread's cache is in its counts (no thread-local: that is a
         // call to `__tls_get_addr` in a shared library).
-        let c = counts();
-        let (s, g, t) = c.last_table.get();
-        if s == scene as usize && g == gen && !t.is_null() {
-            // SAFETY: tables are leaked: a cached address stays valid.
-            return Some(unsafe { &*(t as *const Table) });
+        let cache = &c.last_table;
+        if !cache.busy.get() && cache.scene.get() == scene as usize && cache.generation.get() == gen
+        {
+            // SAFETY: only this thread reads or writes its cache, and it
+            // replaces `table` only when not busy: the `Arc` it holds
+            // stays while `f` runs with `busy` set.
+            if let Some(t) = unsafe { &*cache.table.get() } {
+                cache.busy.set(true);
+                let _lent = Lent(cache);
+                return f(Some(t));
+            }
         }
-        let t = lock(&self.tables).get(&(scene as usize)).copied()?;
-        c.last_table
-            .set((scene as usize, gen, t as *const Table as *const ()));
-        Some(t)
+        self.with_table_slow(cache, scene, gen, f)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn with_table_slow<R>(
+        &self,
+        cache: &TableCache,
+        scene: RTCScene,
+        gen: u64,
+        f: impl FnOnce(Option<&Table>) -> R,
+    ) -> R {
+        let t = lock(&self.tables).get(&(scene as usize)).cloned();
+        if !cache.busy.get() {
+            // SAFETY: this thread's cache, not lent: no reference into it
+            // is live. The table it held before is dropped here unless
+            // the map or another cache still holds it. (A table that
+            // arrived after `gen` was read is cached under the older
+            // generation: looked up again next time.)
+            unsafe { *cache.table.get() = t.clone() };
+            cache.scene.set(scene as usize);
+            cache.generation.set(gen);
+        }
+        f(t.as_deref())
     }
 
     // -- the queries -------------------------------------------------------
@@ -891,12 +1018,13 @@ impl Pass {
                 let rays: Vec<Ray> = (0..m).map(|i| ray_of(unsafe { &(*at(i)).ray })).collect();
                 // SAFETY: the real function with the caller's arguments.
                 unsafe { self.forward_closest(scene, ctx, rh, m, stride) };
-                let table = self.table(scene);
-                for (i, ray) in rays.iter().enumerate() {
-                    // SAFETY: as above.
-                    let r = unsafe { &*at(i as u32) };
-                    self.answered_closest(table, ray, r);
-                }
+                self.with_table(c, scene, |table| {
+                    for (i, ray) in rays.iter().enumerate() {
+                        // SAFETY: as above.
+                        let r = unsafe { &*at(i as u32) };
+                        self.answered_closest(table, ray, r);
+                    }
+                });
             }
             _ => {
                 // SAFETY: as above.
@@ -974,34 +1102,36 @@ impl Pass {
         if self.refused.load(Ordering::Relaxed) {
             return;
         }
-        let ray = ray_of(&r.ray);
-        let Ok(e) = rep.next_entry(&ray, QueryKind::Closest) else {
-            return;
-        };
-        let a = Answer::decode(rep.extra(e));
-        let id = rep.id(e);
-        if id != NO_HIT && !self.test(rep, scene, id, &ray, &c.closest_succ, &c.closest_fail) {
-            return;
-        }
-        if a.hit {
-            r.ray.tfar = a.tfar;
-            r.hit = a.hit_record;
-            add(&c.closest_hits, 1);
-        }
+        self.with_table(c, scene, |table| {
+            let ray = ray_of(&r.ray);
+            let Ok(e) = rep.next_entry(&ray, QueryKind::Closest) else {
+                return;
+            };
+            let a = Answer::decode(rep.extra(e));
+            let id = rep.id(e);
+            if id != NO_HIT && !self.test(rep, table, id, &ray, &c.closest_succ, &c.closest_fail) {
+                return;
+            }
+            if a.hit {
+                r.ray.tfar = a.tfar;
+                r.hit = a.hit_record;
+                add(&c.closest_hits, 1);
+            }
+        })
     }
 
-    /// One intersection test of object `id` of `scene`'s table, K times,
+    /// One intersection test of object `id` of the scene's table, K times,
     /// counted once when the run counts. False when the replay stops.
     fn test(
         &self,
         rep: &Replayer,
-        scene: RTCScene,
+        table: Option<&Table>,
         id: u32,
         ray: &Ray,
-        succ: &std::cell::Cell<u64>,
-        fail: &std::cell::Cell<u64>,
+        succ: &Cell<u64>,
+        fail: &Cell<u64>,
     ) -> bool {
-        let Some(table) = self.table(scene) else {
+        let Some(table) = table else {
             rep.stop("a query on a scene that was never committed");
             return false;
         };
@@ -1059,13 +1189,14 @@ impl Pass {
                 let rays: Vec<RTCRay> = (0..m).map(|i| unsafe { *at(i) }).collect();
                 // SAFETY: the real function with the caller's arguments.
                 unsafe { self.forward_any(scene, ctx, ray, m, stride) };
-                let table = self.table(scene);
-                for (i, before) in rays.iter().enumerate() {
-                    // SAFETY: as above.
-                    let blocked = unsafe { (*at(i as u32)).tfar } == f32::NEG_INFINITY;
-                    // SAFETY: the caller's scene and context.
-                    unsafe { self.answered_any(table, scene, ctx, before, blocked) };
-                }
+                self.with_table(c, scene, |table| {
+                    for (i, before) in rays.iter().enumerate() {
+                        // SAFETY: as above.
+                        let blocked = unsafe { (*at(i as u32)).tfar } == f32::NEG_INFINITY;
+                        // SAFETY: the caller's scene and context.
+                        unsafe { self.answered_any(table, scene, ctx, before, blocked) };
+                    }
+                });
             }
             _ => {
                 // SAFETY: as above.
@@ -1171,19 +1302,21 @@ impl Pass {
         if self.refused.load(Ordering::Relaxed) {
             return;
         }
-        let ray = ray_of(r);
-        let Ok(e) = rep.next_entry(&ray, QueryKind::Any) else {
-            return;
-        };
-        let a = Answer::decode(rep.extra(e));
-        let id = rep.id(e);
-        if id != NO_HIT && !self.test(rep, scene, id, &ray, &c.any_succ, &c.any_fail) {
-            return;
-        }
-        if a.hit {
-            r.tfar = f32::NEG_INFINITY;
-            add(&c.any_hits, 1);
-        }
+        self.with_table(c, scene, |table| {
+            let ray = ray_of(r);
+            let Ok(e) = rep.next_entry(&ray, QueryKind::Any) else {
+                return;
+            };
+            let a = Answer::decode(rep.extra(e));
+            let id = rep.id(e);
+            if id != NO_HIT && !self.test(rep, table, id, &ray, &c.any_succ, &c.any_fail) {
+                return;
+            }
+            if a.hit {
+                r.tfar = f32::NEG_INFINITY;
+                add(&c.any_hits, 1);
+            }
+        })
     }
 
     // -- the report --------------------------------------------------------
@@ -1280,6 +1413,9 @@ impl Pass {
         };
         facts.insert("t_r_cpu".into(), t_r_cpu.into());
         facts.insert("embree_query_calls".into(), forwarded.into());
+        if self.tracks() {
+            facts.insert("scene_tables_at_exit".into(), self.tables_held().into());
+        }
         facts.insert(
             "tests_repeatable".into(),
             (self.mode == PMode::Replay).into(),

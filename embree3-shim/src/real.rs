@@ -165,9 +165,9 @@ pub struct Counts {
     pub draw: Cell<u32>,
     /// Query calls left before the next timed one (0: time the next).
     pub gap: Cell<u32>,
-    /// The replay's table of the scene this thread queried last: (scene,
-    /// generation of the tables, table).
-    pub last_table: Cell<(usize, u64, *const ())>,
+    /// The table of the scene this thread queried last (record, replay,
+    /// verify).
+    pub last_table: crate::pass::TableCache,
 }
 
 impl Default for Counts {
@@ -186,7 +186,7 @@ impl Default for Counts {
             sampled: Cell::new(0),
             draw: Cell::new(0),
             gap: Cell::new(0),
-            last_table: Cell::new((0, u64::MAX, std::ptr::null())),
+            last_table: Default::default(),
         }
     }
 }
