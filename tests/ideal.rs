@@ -629,3 +629,47 @@ fn probe_abi_misuse_is_safe() {
         rsa_probe_free(p);
     }
 }
+
+/// A caller's keys (the Embree shim's: the ray, its mask and the scene
+/// asked) in place of the fingerprint: the same ray recorded under two
+/// keys is replayed (keyed and in sequence) and verified under each, and
+/// not found by its fingerprint alone.
+#[test]
+fn answers_recorded_under_a_callers_keys_are_found_by_them() {
+    use rsa::ideal::{fingerprint, Recorder, Replayer, Trace, Verifier};
+    let ray = probe_rays()[0];
+    let kind = QueryKind::Closest;
+    let keys = [0x1111_2222_3333_4444u64, 0x5555_6666_7777_8888];
+    let path = trace_file("keyed.trace");
+    let r = Recorder::create_extra(Path::new(&path), 7, 2, "hand", 4).unwrap();
+    r.push_keyed(keys[0], 0, 1.0, &[1, 0, 0, 0]);
+    r.push_keyed(keys[1], NO_HIT, f32::NAN, &[2, 0, 0, 0]);
+    assert_eq!(r.close().unwrap(), 2);
+    let read = || Trace::read(Path::new(&path)).unwrap();
+    assert_eq!(read().fps, keys);
+    for keyed in [true, false] {
+        let rep = Replayer::new(&path, read(), keyed);
+        let mut order = keys;
+        if keyed {
+            order.reverse();
+        }
+        for k in order {
+            let e = rep.next_entry_keyed(k, &ray, kind).unwrap();
+            let want = if k == keys[0] { (0, 1) } else { (NO_HIT, 2) };
+            assert_eq!((rep.id(e), rep.extra(e)[0]), want, "keyed: {keyed}");
+        }
+        assert!(rep.valid());
+    }
+    let rep = Replayer::new(&path, read(), true);
+    assert!(
+        rep.next_entry(&ray, kind).is_err(),
+        "not by the fingerprint"
+    );
+    assert!(!keys.contains(&fingerprint(&ray, kind)));
+    let v = Verifier::new(&path, read());
+    v.check_keyed(keys[0], &ray, kind, 0, 1.0);
+    v.check_keyed(keys[1], &ray, kind, NO_HIT, f32::NAN);
+    v.check_keyed(keys[1], &ray, kind, 0, 1.0);
+    assert_eq!(v.differences(), 1);
+    assert_eq!(v.facts()["compared"], 3);
+}

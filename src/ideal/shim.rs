@@ -176,6 +176,15 @@ impl Recorder {
     /// Record one answer with its extra bytes (as many as the trace was
     /// created with; other lengths fail the recording).
     pub fn push_extra(&self, ray: &Ray, kind: QueryKind, id: u32, t: f32, extra: &[u8]) {
+        self.push_keyed(fingerprint(ray, kind), id, t, extra)
+    }
+
+    /// As [`Recorder::push_extra`], the entry's fingerprint given: `key`,
+    /// for a caller whose query is more than a ray and a kind (the Embree
+    /// shim's: the scene asked and the ray's mask too), replayed and
+    /// verified by the same key ([`Replayer::next_entry_keyed`],
+    /// [`Verifier::check_keyed`]).
+    pub fn push_keyed(&self, key: u64, id: u32, t: f32, extra: &[u8]) {
         if self.closed.load(Relaxed) {
             self.late.fetch_add(1, Relaxed);
             return;
@@ -191,11 +200,7 @@ impl Recorder {
             ));
             return;
         }
-        let entry = Entry {
-            fp: fingerprint(ray, kind),
-            id,
-            t,
-        };
+        let entry = Entry { fp: key, id, t };
         let n = BLOCK_ENTRIES as usize;
         let x = self.extra;
         let buf = self.buffers.get_or(|| {
@@ -366,9 +371,16 @@ impl Replayer {
     /// [`Replayer::extra`]), or the error that stops the replay.
     #[inline]
     pub fn next_entry(&self, ray: &Ray, kind: QueryKind) -> Result<usize> {
+        self.next_entry_keyed(fingerprint(ray, kind), ray, kind)
+    }
+
+    /// As [`Replayer::next_entry`] for a trace recorded with
+    /// [`Recorder::push_keyed`]: the query's key `fp` given (`ray` and
+    /// `kind` only name the query when the replay stops).
+    #[inline]
+    pub fn next_entry_keyed(&self, fp: u64, ray: &Ray, kind: QueryKind) -> Result<usize> {
         let i = self.next.load(Relaxed);
         self.next.store(i + 1, Relaxed);
-        let fp = fingerprint(ray, kind);
         let found = match &self.lookup {
             Lookup::Sequence => match self.fps.get(i) {
                 Some(&rec) if rec == fp => Some(i),
@@ -601,8 +613,15 @@ impl Verifier {
     /// Compare the answer `id` (`NO_HIT` for none; for an any-hit query
     /// any object id means "blocked") at distance `t` with the recorded one.
     pub fn check(&self, ray: &Ray, kind: QueryKind, id: u32, t: f32) {
+        self.check_keyed(fingerprint(ray, kind), ray, kind, id, t)
+    }
+
+    /// As [`Verifier::check`] for a trace recorded with
+    /// [`Recorder::push_keyed`]: the answer compared with the one recorded
+    /// under `key`.
+    pub fn check_keyed(&self, key: u64, ray: &Ray, kind: QueryKind, id: u32, t: f32) {
         let q = self.queries.fetch_add(1, Relaxed);
-        let Some(&(rec_id, rec_t)) = self.table.get(&fingerprint(ray, kind)) else {
+        let Some(&(rec_id, rec_t)) = self.table.get(&key) else {
             self.unmatched.fetch_add(1, Relaxed);
             return;
         };
