@@ -96,7 +96,7 @@ macro_rules! exports {
 
 /// The passthrough side of the calls whose effect the passthrough modes
 /// must know (scenes' references, geometry types, buffers, attachments,
-/// commits): each
+/// masks, filters and enabling, commits): each
 /// forwards to the real function, then tells [`crate::pass::Pass`]. The
 /// noting never unwinds into C: it runs inside `catch_unwind`.
 #[allow(clippy::too_many_arguments)]
@@ -267,6 +267,44 @@ mod tracked {
         note(|| p.release_scene(scene));
         // SAFETY: as above.
         unsafe { (p.real.rtcReleaseScene)(scene) };
+    }
+
+    pub unsafe fn rtcEnableGeometry(p: &Pass, geometry: RTCGeometry) {
+        // SAFETY: as above.
+        unsafe { (p.real.rtcEnableGeometry)(geometry) };
+        note(|| p.geometry_state(geometry, |g| g.enabled = true));
+    }
+
+    pub unsafe fn rtcDisableGeometry(p: &Pass, geometry: RTCGeometry) {
+        // SAFETY: as above.
+        unsafe { (p.real.rtcDisableGeometry)(geometry) };
+        note(|| p.geometry_state(geometry, |g| g.enabled = false));
+    }
+
+    pub unsafe fn rtcSetGeometryMask(p: &Pass, geometry: RTCGeometry, mask: u32) {
+        // SAFETY: as above.
+        unsafe { (p.real.rtcSetGeometryMask)(geometry, mask) };
+        note(|| p.geometry_state(geometry, |g| g.mask = mask));
+    }
+
+    pub unsafe fn rtcSetGeometryIntersectFilterFunction(
+        p: &Pass,
+        geometry: RTCGeometry,
+        filter: RTCFilterFunctionN,
+    ) {
+        // SAFETY: as above.
+        unsafe { (p.real.rtcSetGeometryIntersectFilterFunction)(geometry, filter) };
+        note(|| p.geometry_state(geometry, |g| g.intersect_filter = filter.is_some()));
+    }
+
+    pub unsafe fn rtcSetGeometryOccludedFilterFunction(
+        p: &Pass,
+        geometry: RTCGeometry,
+        filter: RTCFilterFunctionN,
+    ) {
+        // SAFETY: as above.
+        unsafe { (p.real.rtcSetGeometryOccludedFilterFunction)(geometry, filter) };
+        note(|| p.geometry_state(geometry, |g| g.occluded_filter = filter.is_some()));
     }
 
     pub unsafe fn rtcCommitScene(p: &Pass, scene: RTCScene) {
@@ -471,16 +509,6 @@ exports! {
             // SAFETY: the contract.
             unsafe { geo(geometry) }?.commit()
         }
-        fn rtcEnableGeometry(geometry: RTCGeometry) {
-            // SAFETY: the contract.
-            unsafe { geo(geometry) }?.set_enabled(true);
-            Ok(())
-        }
-        fn rtcDisableGeometry(geometry: RTCGeometry) {
-            // SAFETY: the contract.
-            unsafe { geo(geometry) }?.set_enabled(false);
-            Ok(())
-        }
         fn rtcGetGeometryBufferData(geometry: RTCGeometry, ty: RTCBufferType, slot: u32) -> *mut c_void {
             // SAFETY: the contract.
             unsafe { geo(geometry) }?.buffer_data(ty, slot)
@@ -493,21 +521,6 @@ exports! {
             let _ = quality;
             // SAFETY: the contract.
             unsafe { geo(geometry) }.map(|_| ())
-        }
-        fn rtcSetGeometryMask(geometry: RTCGeometry, mask: u32) {
-            // SAFETY: the contract.
-            unsafe { geo(geometry) }?.state().mask = mask;
-            Ok(())
-        }
-        fn rtcSetGeometryIntersectFilterFunction(geometry: RTCGeometry, filter: RTCFilterFunctionN) {
-            // SAFETY: the contract.
-            unsafe { geo(geometry) }?.state().intersect_filter = filter;
-            Ok(())
-        }
-        fn rtcSetGeometryOccludedFilterFunction(geometry: RTCGeometry, filter: RTCFilterFunctionN) {
-            // SAFETY: the contract.
-            unsafe { geo(geometry) }?.state().occluded_filter = filter;
-            Ok(())
         }
         fn rtcSetGeometryUserData(geometry: RTCGeometry, ptr: *mut c_void) {
             // SAFETY: the contract.
@@ -773,6 +786,31 @@ exports! {
         }
     }
     tracked {
+        fn rtcEnableGeometry(geometry: RTCGeometry) {
+            // SAFETY: the contract.
+            unsafe { geo(geometry) }?.set_enabled(true);
+            Ok(())
+        }
+        fn rtcDisableGeometry(geometry: RTCGeometry) {
+            // SAFETY: the contract.
+            unsafe { geo(geometry) }?.set_enabled(false);
+            Ok(())
+        }
+        fn rtcSetGeometryMask(geometry: RTCGeometry, mask: u32) {
+            // SAFETY: the contract.
+            unsafe { geo(geometry) }?.state().mask = mask;
+            Ok(())
+        }
+        fn rtcSetGeometryIntersectFilterFunction(geometry: RTCGeometry, filter: RTCFilterFunctionN) {
+            // SAFETY: the contract.
+            unsafe { geo(geometry) }?.state().intersect_filter = filter;
+            Ok(())
+        }
+        fn rtcSetGeometryOccludedFilterFunction(geometry: RTCGeometry, filter: RTCFilterFunctionN) {
+            // SAFETY: the contract.
+            unsafe { geo(geometry) }?.state().occluded_filter = filter;
+            Ok(())
+        }
         fn rtcNewScene(device: RTCDevice) -> RTCScene {
             // SAFETY: the contract.
             let d = unsafe { dev(device) }?;

@@ -10,9 +10,11 @@
 //!   nothing would read the counts, and nothing is added to Embree's
 //!   calls but the forwarding.
 //! - record: Embree answers, and every answer goes to the trace with its
-//!   query's fingerprint and, in the entry's extra bytes (trace format
+//!   query's key ([`query_key`]: the ray, the query kind, the ray's mask
+//!   and the scene asked) and, in the entry's extra bytes (trace format
 //!   version 2), Embree's whole answer: `tfar`, `u`, `v`, `Ng`, `geomID`,
-//!   `primID`, `instID` as bits ([`Answer`]). A replayed program must see
+//!   `primID`, `instID` as bits, and the scene and the mask of the query
+//!   ([`Answer`]). A replayed program must see
 //!   bit-identical hits, or its shadow and reflection rays differ and the
 //!   replay diverges. For an occluded ray, the object recorded is the
 //!   closest blocker, found by one more (untimed) `rtcIntersect1` on a copy
@@ -38,12 +40,19 @@
 //! A replay does not call the application's filter functions: the
 //! recorded answer is the one they let through, but a filter with side
 //! effects (the conformance program's counter of rejections) sees none.
-//! Fingerprints are those of librsa, of the ray and the query kind only:
-//! a program that shoots the same ray at two scenes, or with two masks,
-//! is told apart by a sequence replay (by order) but not by keyed replay
-//! (`replay_conflicts`) nor by verify, which reports such answers as
-//! differences (8 of the conformance program's 30 queries; 0 for the
-//! tutorials).
+//! librsa's fingerprint of a query covers its ray and kind; an Embree
+//! query is also the ray's mask and the scene, so the trace's key covers
+//! both, the scene by an identity that is the same in the record and the
+//! replay of a deterministic program ([`Table::ident`]: its place in the
+//! order of first commits and its state at its last commit). Keyed replay
+//! and verify, which look answers up by key, then tell apart the same ray
+//! shot at two scenes, with two masks, or at a scene before and after a
+//! change (they confused 8 of the conformance program's 34 queries when
+//! the key was librsa's fingerprint; a trace of that kind, 40 bytes of
+//! answer an entry, is refused). A program whose threads first commit its
+//! scenes in an order that changes from run to run gets other ordinals in
+//! the replay, whose queries are then not found: the replay stops, with
+//! the query that was not recorded.
 //!
 //! The trace and the run are the process's: the trace is opened (record)
 //! or read (replay, verify) at the first `rtcCommitScene`, with the hash
@@ -72,7 +81,7 @@ use rsa::ideal::run::{make_output, output_json, process_cpu, OutputParts};
 use rsa::ideal::shim::{self as ideal, Recorder, Replayer, Verifier};
 use rsa::stats::{Counting, Ctx, KindTotals, NoCount, QueryKind, Sigma, Totals};
 use serde_json::{json, Map, Value};
-use xxhash_rust::xxh3::Xxh3;
+use xxhash_rust::xxh3::{xxh3_64, Xxh3};
 
 use crate::abi::*;
 use crate::real::{add, counts, masks_open, Real, LIBRARY};
@@ -105,17 +114,29 @@ pub enum PMode {
     Verify,
 }
 
-/// What the passthrough trace's extra bytes hold: Embree's answer.
+/// What the passthrough trace's extra bytes hold: Embree's answer, and
+/// what of the query the entry's key ([`query_key`]) covers beside the
+/// ray, so that a reader of the trace can tell the scenes apart.
 #[derive(Clone, Copy, Debug)]
 pub struct Answer {
     /// A hit (closest) or a blocked ray (occluded).
     pub hit: bool,
     pub tfar: f32,
     pub hit_record: RTCHit,
+    /// The scene asked: its place in the order of first commits (from 1;
+    /// 0 for a scene never committed).
+    pub scene: u32,
+    /// The ray's mask.
+    pub mask: u32,
 }
 
-/// Extra bytes per trace entry.
-pub const ANSWER_BYTES: u32 = 40;
+/// Extra bytes per trace entry: the size is the layout's version.
+pub const ANSWER_BYTES: u32 = 48;
+
+/// The extra bytes of a trace of an earlier rsa_embree3, whose keys were
+/// librsa's fingerprints of the ray alone (no scene, no mask): refused,
+/// since its answers cannot be looked up by this one's keys.
+pub const ANSWER_BYTES_RAY_KEYED: u32 = 40;
 
 impl Answer {
     fn encode(&self) -> [u8; ANSWER_BYTES as usize] {
@@ -131,6 +152,8 @@ impl Answer {
             h.geom_id,
             h.prim_id,
             h.inst_id[0],
+            self.scene,
+            self.mask,
         ];
         let mut b = [0u8; ANSWER_BYTES as usize];
         for (c, w) in b.chunks_exact_mut(4).zip(words) {
@@ -155,6 +178,8 @@ impl Answer {
                 prim_id: w(8),
                 inst_id: [w(9)],
             },
+            scene: w(10),
+            mask: w(11),
         }
     }
 }
@@ -171,13 +196,20 @@ struct Buf {
 }
 
 #[derive(Debug)]
-struct GeomInfo {
+pub struct GeomInfo {
     kind: RTCGeometryType,
     vertex: Option<Buf>,
     index: Option<Buf>,
     /// A buffer of slot 0 was set through `rtcSetGeometryBuffer`, which
     /// the shim does not see.
     opaque_buffer: bool,
+    /// What else changes the geometry's answers, for the scene's identity
+    /// ([`Table::ident`]): its mask, whether it is enabled, and whether it
+    /// has filter functions (whose addresses change from run to run).
+    pub mask: u32,
+    pub enabled: bool,
+    pub intersect_filter: bool,
+    pub occluded_filter: bool,
 }
 
 type GeomRef = Arc<Mutex<GeomInfo>>;
@@ -191,6 +223,11 @@ struct Track {
     /// -1): at 0 the handle is dead, and its address may come back as
     /// another scene's.
     scene_refs: HashMap<usize, u64>,
+    /// Each live scene's place in the order of first commits (from 1),
+    /// the half of its identity that tells apart two scenes in the same
+    /// state.
+    ordinals: HashMap<usize, u32>,
+    committed_scenes: u32,
 }
 
 /// One geometry's place in a scene's [`Table`].
@@ -207,7 +244,19 @@ struct Place {
 pub struct Table {
     prims: Vec<Primitive>,
     places: Vec<Option<Place>>,
+    /// The triangles' hash (the trace header's, for the first commit).
     hash: u64,
+    /// Which scene, in which state, a query asks, for the trace's keys
+    /// ([`query_key`]): the same in the record run and the replay of a
+    /// deterministic program, where a scene's address is not. The scene's
+    /// ordinal and the hash of its state at this commit: its triangles
+    /// and, for every geometry attached, its id, type, mask, whether
+    /// enabled and whether filtered. So the same ray asked of two scenes,
+    /// or of one scene before and after a recommit that changed it (an
+    /// animation's frames, a detached geometry, a filter set), has two
+    /// keys; a commit that changes nothing keeps the key.
+    ident: u64,
+    ordinal: u32,
     /// Why the ideal RSA cannot answer this scene (empty when it can).
     unsupported: Vec<String>,
 }
@@ -240,13 +289,25 @@ fn kind_name(kind: RTCGeometryType) -> String {
 ///
 /// # Safety
 /// The buffers are valid as Embree's contract for `rtcCommitScene` says.
-unsafe fn table_of(geoms: &BTreeMap<u32, GeomRef>) -> Table {
+unsafe fn table_of(geoms: &BTreeMap<u32, GeomRef>, ordinal: u32) -> Table {
     let mut prims = Vec::new();
     let mut places = Vec::new();
     let mut unsupported = Vec::new();
     let mut h = Xxh3::new();
+    let mut state = Xxh3::new();
+    state.update(&ordinal.to_le_bytes());
     for (&gid, g) in geoms {
         let g = lock(g);
+        for w in [
+            gid,
+            g.kind,
+            g.mask,
+            g.enabled as u32,
+            g.intersect_filter as u32,
+            g.occluded_filter as u32,
+        ] {
+            state.update(&w.to_le_bytes());
+        }
         let quads = g.kind == RTC_GEOMETRY_TYPE_QUAD;
         if g.kind != RTC_GEOMETRY_TYPE_TRIANGLE && !quads {
             unsupported.push(format!(
@@ -324,12 +385,45 @@ unsafe fn table_of(geoms: &BTreeMap<u32, GeomRef>) -> Table {
             quads,
         });
     }
+    let hash = h.digest();
+    state.update(&hash.to_le_bytes());
     Table {
         prims,
         places,
-        hash: h.digest(),
+        hash,
+        ident: state.digest(),
+        ordinal,
         unsupported,
     }
+}
+
+/// The key of a query in the passthrough's trace: librsa's fingerprint
+/// covers the ray and the query kind; an Embree query is also the ray's
+/// mask and the scene asked ([`Table::ident`]; 0 for a scene never
+/// committed, which no recorded key has). One hash of all of it, as
+/// cheap as the fingerprint alone.
+#[inline]
+fn query_key(ray: &Ray, kind: QueryKind, mask: u32, table: Option<&Table>) -> u64 {
+    let scene = table.map_or(0, |t| t.ident);
+    let words = [
+        ray.org.x.to_bits(),
+        ray.org.y.to_bits(),
+        ray.org.z.to_bits(),
+        ray.tmin.to_bits(),
+        ray.dir.x.to_bits(),
+        ray.dir.y.to_bits(),
+        ray.dir.z.to_bits(),
+        ray.tmax.to_bits(),
+        kind as u32,
+        mask,
+        scene as u32,
+        (scene >> 32) as u32,
+    ];
+    let mut bytes = [0u8; 48];
+    for (chunk, w) in bytes.chunks_exact_mut(4).zip(words) {
+        chunk.copy_from_slice(&w.to_le_bytes());
+    }
+    xxh3_64(&bytes)
 }
 
 /// Bumped by every commit and every scene's last release: a thread's
@@ -508,6 +602,11 @@ impl Pass {
             vertex: None,
             index: None,
             opaque_buffer: false,
+            // Embree's defaults.
+            mask: u32::MAX,
+            enabled: true,
+            intersect_filter: false,
+            occluded_filter: false,
         };
         lock(&self.track)
             .geoms
@@ -547,6 +646,17 @@ impl Pass {
         info.opaque_buffer |= opaque;
     }
 
+    /// A change of a geometry's mask, enabling or filters.
+    pub fn geometry_state(&self, g: RTCGeometry, change: impl FnOnce(&mut GeomInfo)) {
+        if !self.tracks() {
+            return;
+        }
+        let Some(info) = lock(&self.track).geoms.get(&(g as usize)).cloned() else {
+            return;
+        };
+        change(&mut lock(&info));
+    }
+
     pub fn attach(&self, scene: RTCScene, g: RTCGeometry, id: u32) {
         if !self.tracks() || id == RTC_INVALID_GEOMETRY_ID {
             return;
@@ -570,14 +680,23 @@ impl Pass {
     /// first commit the trace and the start of `T_R`.
     pub fn committed(&self, scene: RTCScene, began: Instant) {
         if self.tracks() {
-            let geoms = lock(&self.track)
-                .scenes
-                .get(&(scene as usize))
-                .cloned()
-                .unwrap_or_default();
+            let (geoms, ordinal) = {
+                let mut t = lock(&self.track);
+                let geoms = t.scenes.get(&(scene as usize)).cloned().unwrap_or_default();
+                let ordinal = match t.ordinals.get(&(scene as usize)) {
+                    Some(&o) => o,
+                    None => {
+                        t.committed_scenes = t.committed_scenes.wrapping_add(1);
+                        let o = t.committed_scenes;
+                        t.ordinals.insert(scene as usize, o);
+                        o
+                    }
+                };
+                (geoms, ordinal)
+            };
             // SAFETY: right after the application's rtcCommitScene, whose
             // contract keeps the buffers valid.
-            let table = Arc::new(unsafe { table_of(&geoms) });
+            let table = Arc::new(unsafe { table_of(&geoms, ordinal) });
             if self.mode != PMode::Record && !table.unsupported.is_empty() {
                 self.refused.store(true, Ordering::Relaxed);
                 self.fail(format!(
@@ -607,6 +726,11 @@ impl Pass {
         let accel = format!("embree (passthrough to {LIBRARY})");
         let load = || -> Result<rsa::ideal::Trace, String> {
             let t = ideal::load(&path, first.hash, 0).map_err(|e| e.message)?;
+            if t.header.extra == ANSWER_BYTES_RAY_KEYED {
+                return Err(format!(
+                    "trace '{path}' was recorded by an earlier rsa_embree3, whose answers are keyed by the ray alone ({ANSWER_BYTES_RAY_KEYED} bytes of answer per query); this one keys them by the ray, its mask and the scene asked ({ANSWER_BYTES} bytes): record the trace again"
+                ));
+            }
             if t.header.extra != ANSWER_BYTES {
                 return Err(format!(
                     "trace '{path}' was not recorded by rsa_embree3's passthrough mode (it holds {} bytes of answer per query, not {ANSWER_BYTES}; recorded by {})",
@@ -669,6 +793,7 @@ impl Pass {
             }
             t.scene_refs.remove(&key);
             t.scenes.remove(&key);
+            t.ordinals.remove(&key);
         }
         let old = lock(&self.tables).remove(&key);
         GENERATION.fetch_add(1, Ordering::Release);
@@ -1015,14 +1140,20 @@ impl Pass {
             PMode::Record | PMode::Verify => {
                 // The queries as asked, before Embree writes the answers.
                 // SAFETY: as above.
-                let rays: Vec<Ray> = (0..m).map(|i| ray_of(unsafe { &(*at(i)).ray })).collect();
+                let rays: Vec<(Ray, u32)> = (0..m)
+                    .map(|i| {
+                        // SAFETY: as above.
+                        let r = unsafe { &(*at(i)).ray };
+                        (ray_of(r), r.mask)
+                    })
+                    .collect();
                 // SAFETY: the real function with the caller's arguments.
                 unsafe { self.forward_closest(scene, ctx, rh, m, stride) };
                 self.with_table(c, scene, |table| {
-                    for (i, ray) in rays.iter().enumerate() {
+                    for (i, (ray, mask)) in rays.iter().enumerate() {
                         // SAFETY: as above.
                         let r = unsafe { &*at(i as u32) };
-                        self.answered_closest(table, ray, r);
+                        self.answered_closest(table, ray, *mask, r);
                     }
                 });
             }
@@ -1069,8 +1200,9 @@ impl Pass {
     }
 
     /// Record or verify Embree's answer `r` to the query `ray`.
-    fn answered_closest(&self, table: Option<&Table>, ray: &Ray, r: &RTCRayHit) {
+    fn answered_closest(&self, table: Option<&Table>, ray: &Ray, mask: u32, r: &RTCRayHit) {
         let hit = r.hit.geom_id != RTC_INVALID_GEOMETRY_ID;
+        let key = query_key(ray, QueryKind::Closest, mask, table);
         let id = match table {
             Some(t) if hit => t.id_of(&r.hit),
             _ => NO_HIT,
@@ -1082,12 +1214,18 @@ impl Pass {
                     hit,
                     tfar: r.ray.tfar,
                     hit_record: r.hit,
+                    scene: table.map_or(0, |t| t.ordinal),
+                    mask,
                 };
-                rec.push_extra(ray, QueryKind::Closest, id, t, &a.encode());
+                rec.push_keyed(key, id, t, &a.encode());
             }
-            Some(Shim::Verify(v)) => {
-                v.check(ray, QueryKind::Closest, if hit { id } else { NO_HIT }, t)
-            }
+            Some(Shim::Verify(v)) => v.check_keyed(
+                key,
+                ray,
+                QueryKind::Closest,
+                if hit { id } else { NO_HIT },
+                t,
+            ),
             _ => {}
         }
     }
@@ -1104,7 +1242,8 @@ impl Pass {
         }
         self.with_table(c, scene, |table| {
             let ray = ray_of(&r.ray);
-            let Ok(e) = rep.next_entry(&ray, QueryKind::Closest) else {
+            let key = query_key(&ray, QueryKind::Closest, r.ray.mask, table);
+            let Ok(e) = rep.next_entry_keyed(key, &ray, QueryKind::Closest) else {
                 return;
             };
             let a = Answer::decode(rep.extra(e));
@@ -1251,6 +1390,7 @@ impl Pass {
         blocked: bool,
     ) {
         let ray = ray_of(before);
+        let key = query_key(&ray, QueryKind::Any, before.mask, table);
         match self.shim.get() {
             Some(Shim::Record(rec)) => {
                 let mut rh = RTCRayHit {
@@ -1278,11 +1418,14 @@ impl Pass {
                         before.tfar
                     },
                     hit_record: rh.hit,
+                    scene: table.map_or(0, |t| t.ordinal),
+                    mask: before.mask,
                 };
                 let t = if found { rh.ray.tfar } else { f32::NAN };
-                rec.push_extra(&ray, QueryKind::Any, id, t, &a.encode());
+                rec.push_keyed(key, id, t, &a.encode());
             }
-            Some(Shim::Verify(v)) => v.check(
+            Some(Shim::Verify(v)) => v.check_keyed(
+                key,
                 &ray,
                 QueryKind::Any,
                 if blocked { 0 } else { NO_HIT },
@@ -1304,7 +1447,8 @@ impl Pass {
         }
         self.with_table(c, scene, |table| {
             let ray = ray_of(r);
-            let Ok(e) = rep.next_entry(&ray, QueryKind::Any) else {
+            let key = query_key(&ray, QueryKind::Any, r.mask, table);
+            let Ok(e) = rep.next_entry_keyed(key, &ray, QueryKind::Any) else {
                 return;
             };
             let a = Answer::decode(rep.extra(e));
@@ -1483,8 +1627,13 @@ mod tests {
                 geom_id: 3,
                 inst_id: [RTC_INVALID_GEOMETRY_ID],
             },
+            scene: 2,
+            mask: 0x8000_0001,
         };
-        let b = Answer::decode(&a.encode());
+        let bytes = a.encode();
+        assert_eq!(bytes.len(), ANSWER_BYTES as usize);
+        let b = Answer::decode(&bytes);
+        assert_eq!((b.scene, b.mask), (a.scene, a.mask));
         assert_eq!(b.hit, a.hit);
         assert_eq!(b.tfar.to_bits(), a.tfar.to_bits());
         let bits = |h: &RTCHit| {
@@ -1500,6 +1649,6 @@ mod tests {
             ]
         };
         assert_eq!(bits(&b.hit_record), bits(&a.hit_record));
-        assert!(!Answer::decode(&[0; 40]).hit);
+        assert!(!Answer::decode(&[0; ANSWER_BYTES as usize]).hit);
     }
 }

@@ -1,7 +1,8 @@
 //! The passthrough modes' scene tables (the triangles the shim reads at
 //! every `rtcCommitScene` in record, replay and verify): an animation that
 //! recommits its scene every frame keeps the memory of one table, not of
-//! one a frame, and a released scene's table goes (tests/c/recommit.c).
+//! one a frame, and a released scene's table goes; record, replay (in
+//! sequence and keyed) and verify give Embree's answers (tests/c/recommit.c).
 
 mod shim;
 
@@ -98,6 +99,14 @@ fn a_recommitted_scene_keeps_one_table_and_round_trips() {
     // One test per hit, each with the triangle of its own frame's table.
     assert_eq!(rep["n_it_succ"], rep["n_hits"], "{rep:#}");
     assert_eq!(rep["n_it_fail"], 0, "{rep:#}");
+
+    // Keyed: the same rays every frame, answered from their own frame's
+    // scene (the scene's state is in the key).
+    let (keyed, _, rep) = go(Some("replay"), many, &[("RSA_REPLAY", "keyed")]);
+    let rep = rep.unwrap();
+    assert_eq!(keyed, stock, "keyed replay");
+    assert_eq!(rep["valid"], true, "{rep:#}");
+    assert!(rep.get("replay_conflicts").is_none(), "{rep:#}");
 
     let (verified, _, ver) = go(Some("verify"), many, &[]);
     let ver = ver.unwrap();
