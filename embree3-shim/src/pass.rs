@@ -1089,8 +1089,10 @@ impl Pass {
         self.draw_gap(c);
         let t0 = clock::now();
         f();
-        let ns = clock::since(t0).saturating_sub(clock::overhead_ns());
-        add(&c.inside_ns, ns);
+        // The reads come off the sum at the report, not off each call:
+        // cut at zero call by call, a short call's time would not add up.
+        add(&c.inside_ticks, clock::ticks_since(t0));
+        add(&c.timed_calls, 1);
         add(&c.sampled, queries);
     }
 
@@ -1477,7 +1479,8 @@ impl Pass {
     /// The JSON report, in librsa's form (`RunReport::from_json` reads it).
     pub fn report_json(&self) -> String {
         let s = crate::real::totals();
-        let [c, ch, a, ah, forwarded, cs, cf, as_, af, inside_ns, sampled] = s;
+        let [c, ch, a, ah, forwarded, cs, cf, as_, af, inside_ticks, timed_calls, sampled] = s;
+        let inside_ns = clock::net_ns(inside_ticks, timed_calls);
         let counting = self.mode == PMode::Replay && self.run.count;
         let kind = |queries, hits, succ, fail| KindTotals {
             queries,

@@ -157,9 +157,11 @@ pub struct Counts {
     pub closest_fail: Cell<u64>,
     pub any_succ: Cell<u64>,
     pub any_fail: Cell<u64>,
-    /// Nanoseconds inside the query calls that were timed, and the
-    /// queries they answered.
-    pub inside_ns: Cell<u64>,
+    /// Counter ticks inside the query calls that were timed (the clock's
+    /// reads included: they come off the sum, `clock::net_ns`), those
+    /// calls, and the queries they answered.
+    pub inside_ticks: Cell<u64>,
+    pub timed_calls: Cell<u64>,
     pub sampled: Cell<u64>,
     /// The thread's xorshift state, drawing the calls to time.
     pub draw: Cell<u32>,
@@ -182,7 +184,8 @@ impl Default for Counts {
             closest_fail: Cell::new(0),
             any_succ: Cell::new(0),
             any_fail: Cell::new(0),
-            inside_ns: Cell::new(0),
+            inside_ticks: Cell::new(0),
+            timed_calls: Cell::new(0),
             sampled: Cell::new(0),
             draw: Cell::new(0),
             gap: Cell::new(0),
@@ -333,8 +336,8 @@ pub fn add(c: &Cell<u64>, n: u64) {
 }
 
 /// The sums over all threads, in the order of [`Counts`]' fields.
-pub fn totals() -> [u64; 11] {
-    let mut s = [0u64; 11];
+pub fn totals() -> [u64; 12] {
+    let mut s = [0u64; 12];
     for t in ALL.lock().unwrap_or_else(|e| e.into_inner()).iter() {
         let v = [
             &t.closest,
@@ -346,7 +349,8 @@ pub fn totals() -> [u64; 11] {
             &t.closest_fail,
             &t.any_succ,
             &t.any_fail,
-            &t.inside_ns,
+            &t.inside_ticks,
+            &t.timed_calls,
             &t.sampled,
         ];
         for (a, c) in s.iter_mut().zip(v) {

@@ -614,6 +614,12 @@ struct ProfileArgs {
     /// Where the differences of eqs. 9 and 11 are measured: `library` (the in-library clock, which leaves the program's own noise out) or `run` (the run times, as in the paper)
     #[arg(long, value_enum, value_name = "WHERE", default_value_t = DiffArg::Library)]
     differences: DiffArg,
+    /// After the rounds, more runs (replays or T_R runs, whichever part is less certain) until half the 90 % bootstrap interval of Theta_IT+Theta_TS is at most this share of it (0: none)
+    #[arg(long, value_name = "SHARE", default_value_t = 0.0)]
+    precision: f64,
+    /// At most this many seconds of such runs per RSA
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0)]
+    precision_seconds: f64,
     /// Triples of replay runs (T_R_MIN, T_R_MIN(K), T_R_MIN(K2)) per round
     #[arg(long, value_name = "M", default_value_t = 1,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
@@ -664,6 +670,12 @@ struct TableArgs {
     /// Where the differences of eqs. 9 and 11 are measured: `library` (the in-library clock, which leaves the program's own noise out) or `run` (the run times, as in the paper)
     #[arg(long, value_enum, value_name = "WHERE", default_value_t = DiffArg::Library)]
     differences: DiffArg,
+    /// After the rounds, more runs (replays or T_R runs, whichever part is less certain) until half the 90 % bootstrap interval of Theta_IT+Theta_TS is at most this share of it (0: none)
+    #[arg(long, value_name = "SHARE", default_value_t = 0.025)]
+    precision: f64,
+    /// At most this many seconds of such runs per RSA
+    #[arg(long, value_name = "SECONDS", default_value_t = 4.0)]
+    precision_seconds: f64,
     /// Image side N of the testing procedure: (N+1) x (N+1) eye rays (the SPD's is 512)
     #[arg(long, value_name = "N", default_value_t = 512,
           value_parser = clap::value_parser!(u32).range(1..=tracer::MAX_SIZE as i64))]
@@ -688,7 +700,7 @@ struct TableArgs {
     #[arg(long, value_name = "SECONDS", default_value_t = 0.5)]
     replay_seconds: f64,
     /// At least this many replay triples per round
-    #[arg(long, value_name = "M", default_value_t = 2,
+    #[arg(long, value_name = "M", default_value_t = 1,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     replays_min: u32,
     /// Repeat each of T_R, T_R(K), T_R(K2) in a round until it took this long (0: once)
@@ -831,6 +843,8 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
         repeats: 1,
         repeats_min: 1,
         differences: a.differences.into(),
+        precision: a.precision,
+        precision_seconds: a.precision_seconds,
     };
     if let Some(p) = &a.json {
         check_writable(p)?;
@@ -912,6 +926,8 @@ fn table(a: TableArgs) -> Result<(), Fail> {
             repeats: a.repeats as usize,
             repeats_min: a.repeats_min as usize,
             differences: a.differences.into(),
+            precision: a.precision,
+            precision_seconds: a.precision_seconds,
         },
         tracer: tracer::Options::with_size(a.size),
         cpu_time: !a.wall,

@@ -115,8 +115,17 @@ pub fn since(start: u64) -> u64 {
 /// Counter ticks from `start` (a value of [`now`]) to now; 0 if the
 /// counter went back (it may across cores).
 #[inline(always)]
-fn ticks_since(start: u64) -> u64 {
+pub fn ticks_since(start: u64) -> u64 {
     clock().raw().saturating_sub(start)
+}
+
+/// Nanoseconds inside `calls` timed calls that took `ticks` counter
+/// ticks in all, the reads of every call taken off the sum (never below
+/// zero: only reads slower than their calibrated median can make it so).
+pub fn net_ns(ticks: u64, calls: u64) -> u64 {
+    let c = calibrated();
+    let net = ticks.saturating_sub(calls.saturating_mul(c.overhead_ticks));
+    c.clock.delta_as_nanos(0, net)
 }
 
 thread_local! {
@@ -210,15 +219,52 @@ impl InsideClock {
         if q == 0 {
             return 0.0;
         }
-        let c = calibrated();
-        // The reads of every call off the sum (never below zero: only a
-        // clock read slower than its calibrated median can make it so).
-        let net = ticks.saturating_sub(calls.saturating_mul(c.overhead_ticks));
-        c.clock.delta_as_nanos(0, net) as f64 * 1e-9 * total as f64 / q as f64
+        net_ns(ticks, calls) as f64 * 1e-9 * total as f64 / q as f64
     }
 
     /// Queries whose calls were timed.
     pub fn sampled(&self) -> u64 {
         self.slots.iter().map(|s| s.queries.load(Relaxed)).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reads_come_off_the_sum_once_per_call() {
+        let c = calibrated();
+        let o = c.overhead_ticks;
+        // Calls each shorter than their reads still add up: ten calls of
+        // half an overhead beyond the reads and ten of one and a half
+        // are twenty overheads of work, not the ten that cutting each
+        // short call at zero gave.
+        let ticks = 10 * (o + o / 2) + 10 * (o + o + o / 2);
+        let work = net_ns(ticks, 20);
+        assert_eq!(work, c.clock.delta_as_nanos(0, ticks - 20 * o));
+        assert_eq!(net_ns(5 * o, 5), 0);
+        assert_eq!(net_ns(o, 5), 0, "never below zero");
+        assert!(net_ns(ticks + 1000, 20) >= work);
+    }
+
+    #[test]
+    fn an_inside_clock_adds_the_time_of_its_calls() {
+        let clock = InsideClock::new();
+        let mut spent = 0u64;
+        for _ in 0..100 {
+            let s = clock.start();
+            let t0 = now();
+            while ticks_since(t0) < 2000 {
+                std::hint::spin_loop();
+            }
+            spent += ticks_since(t0);
+            clock.stop(s, 1);
+        }
+        let inside = clock.seconds(100) * 1e9;
+        let at_least =
+            calibrated().clock.delta_as_nanos(0, spent) as f64 - 100.0 * overhead_ns() as f64;
+        assert!(inside >= 0.9 * at_least, "{inside} < {at_least}");
+        assert!(clock.sampled() == 100 || sample_rate() > 1);
     }
 }

@@ -15,7 +15,7 @@
 //!    small differences matter most). Every timed run must be valid (a
 //!    replay that diverged is not) and ask as many queries as the record
 //!    run.
-//! 3. The time of a kind is the mean of the fastest quarter of all its
+//! 3. The time of a kind is the mean of the fastest fifth of all its
 //!    runs. What other processes do to a run only ever adds time, and on
 //!    a shared machine the slow spells last seconds, longer than a round,
 //!    so that a median of rounds still carries them. The differences of
@@ -288,6 +288,11 @@ pub struct Config {
     /// core), and only the fastest of two sees through that.
     pub repeats_min: usize,
     pub differences: Differences,
+    /// When positive: after the rounds, more runs until half the 90 %
+    /// interval of `Theta_IT + Theta_TS` is at most this share of it...
+    pub precision: f64,
+    /// ... or this many seconds are spent on them.
+    pub precision_seconds: f64,
 }
 
 impl Default for Config {
@@ -304,6 +309,8 @@ impl Default for Config {
             repeats: 1,
             repeats_min: 1,
             differences: Differences::Library,
+            precision: 0.0,
+            precision_seconds: 0.0,
         }
     }
 }
@@ -424,7 +431,7 @@ impl Profile {
 }
 
 /// `t_r` and `t_inside` of the runs of one kind, each the mean of its
-/// fastest quarter (at least one run; NaN for a kind not run): the time
+/// fastest fifth (at least one run; NaN for a kind not run): the time
 /// the machine did not add to, with less of the luck of a single fastest
 /// run.
 #[derive(Debug, Clone, Copy)]
@@ -437,21 +444,21 @@ impl Fastest {
     fn of<'a>(runs: impl IntoIterator<Item = &'a RunRecord>) -> Fastest {
         let runs: Vec<&RunRecord> = runs.into_iter().collect();
         Fastest {
-            t_r: fastest_quarter(runs.iter().map(|r| r.t_r)),
-            t_inside: fastest_quarter(runs.iter().map(|r| r.t_inside)),
+            t_r: fastest_fifth(runs.iter().map(|r| r.t_r)),
+            t_inside: fastest_fifth(runs.iter().map(|r| r.t_inside)),
         }
     }
 }
 
-/// The mean of the smallest quarter of `xs` (at least one; NaNs left
+/// The mean of the smallest fifth of `xs` (at least one; NaNs left
 /// out; NaN when nothing is left).
-fn fastest_quarter(xs: impl Iterator<Item = f64>) -> f64 {
+fn fastest_fifth(xs: impl Iterator<Item = f64>) -> f64 {
     let mut v: Vec<f64> = xs.filter(|x| !x.is_nan()).collect();
     if v.is_empty() {
         return f64::NAN;
     }
     v.sort_by(f64::total_cmp);
-    let n = (v.len() as f64 / 4.0).round().max(1.0) as usize;
+    let n = (v.len() as f64 / 5.0).round().max(1.0) as usize;
     v[..n].iter().sum::<f64>() / n as f64
 }
 
@@ -637,16 +644,7 @@ pub fn profile(
                     _ => &[3, 4, 5],
                 };
                 for &i in todo {
-                    let r = go(&six[i], round, progress)?;
-                    check_run(&rec, &r, &six[i].label())?;
-                    runs.push(RunRecord {
-                        label: six[i].label(),
-                        kind: i,
-                        round,
-                        t_r: r.t_r,
-                        t_b: r.t_b,
-                        t_inside: r.t_inside,
-                    });
+                    runs.push(timed(&mut go, &rec, &six[i], i, round, progress)?);
                 }
                 triples += 1;
                 let elapsed = started.elapsed().as_secs_f64();
@@ -674,7 +672,64 @@ pub fn profile(
             }
         }
     }
+    // More runs while Theta_IT + Theta_TS is known less well than
+    // `precision` (half its 90 % interval, relative), for at most
+    // `precision_seconds`: replay triples when T_RSA_MIN, its
+    // denominator, is the less certain part, else triples of T_R runs.
+    // The scenes whose T_RSA_MIN is smallest have the cheapest replays.
+    if cfg.precision > 0.0 {
+        let started = std::time::Instant::now();
+        let mut extra = 0;
+        while started.elapsed().as_secs_f64() < cfg.precision_seconds {
+            let b = bootstrap(&runs, &counts, cfg);
+            let rel = |(lo, hi): Range| {
+                let mid = 0.5 * (lo + hi);
+                if mid > 0.0 {
+                    (hi - lo) / 2.0 / mid
+                } else {
+                    f64::INFINITY
+                }
+            };
+            if rel(b.theta_rsa) <= cfg.precision {
+                break;
+            }
+            let kinds: &[usize] = if rel(b.t_rsa_min) >= rel(b.shooting) {
+                &[3, 4, 5]
+            } else if tests_known {
+                &[0, 1, 2]
+            } else {
+                &[0]
+            };
+            progress.more(kinds.len() as u64);
+            let round = extra % cfg.rounds;
+            for &i in kinds {
+                runs.push(timed(&mut go, &rec, &six[i], i, round, progress)?);
+            }
+            extra += 1;
+        }
+    }
     Ok(analyse(rec, counts, unknown, runs, cfg))
+}
+
+/// One timed run, checked against the record run, as a record.
+fn timed(
+    go: &mut impl FnMut(&RunSpec, usize, &mut dyn Progress) -> Result<RunReport>,
+    rec: &RunReport,
+    spec: &RunSpec,
+    kind: usize,
+    round: usize,
+    progress: &mut dyn Progress,
+) -> Result<RunRecord> {
+    let r = go(spec, round, progress)?;
+    check_run(rec, &r, &spec.label())?;
+    Ok(RunRecord {
+        label: spec.label(),
+        kind,
+        round,
+        t_r: r.t_r,
+        t_b: r.t_b,
+        t_inside: r.t_inside,
+    })
 }
 
 /// What the runs of a profile give: the times, the solution, its spread
@@ -701,7 +756,8 @@ pub fn analyse(
         })
         .collect();
     let times = pooled_times(&pooled, cfg.differences);
-    let (theta_rsa_ci, t_rsa_min_ci) = bootstrap(&runs, &counts, cfg);
+    let intervals = bootstrap(&runs, &counts, cfg);
+    let (theta_rsa_ci, t_rsa_min_ci) = (intervals.theta_rsa, intervals.t_rsa_min);
     let per_round: Vec<Times> = per_kind
         .iter()
         .map(|f| pooled_times(f, cfg.differences))
@@ -832,13 +888,23 @@ pub fn with_shared_replays(p: &Profile, others: &[(&str, &Profile)]) -> Profile 
 /// Resamples of [`bootstrap`].
 const RESAMPLES: usize = 400;
 
-/// 90 % bootstrap intervals of `Theta_IT + Theta_TS` and of `T_RSA_MIN`:
-/// the runs of each kind drawn again with replacement, as many as there
-/// were, and solved the same way. The spread over rounds says how far
-/// one round's runs stray; this says how well all of them pin the
+/// 90 % bootstrap intervals.
+struct Intervals {
+    /// `Theta_IT + Theta_TS`.
+    theta_rsa: Range,
+    /// Its denominator, `T_RSA_MIN`.
+    t_rsa_min: Range,
+    /// Its numerator, `T_R - T_app`.
+    shooting: Range,
+}
+
+/// 90 % bootstrap intervals of `Theta_IT + Theta_TS` and of its two
+/// parts: the runs of each kind drawn again with replacement, as many as
+/// there were, and solved the same way. The spread over rounds says how
+/// far one round's runs stray; this says how well all of them pin the
 /// figures down: it is what a reader needs to know of a small
 /// `T_RSA_MIN` (a difference of two run times a few per cent apart).
-fn bootstrap(runs: &[RunRecord], counts: &Counts, cfg: &Config) -> (Range, Range) {
+fn bootstrap(runs: &[RunRecord], counts: &Counts, cfg: &Config) -> Intervals {
     let by_kind: [Vec<&RunRecord>; 6] =
         std::array::from_fn(|i| runs.iter().filter(|r| r.kind == i).collect());
     // xorshift64*: a fixed seed, so that a profile's intervals are those
@@ -852,6 +918,7 @@ fn bootstrap(runs: &[RunRecord], counts: &Counts, cfg: &Config) -> (Range, Range
     };
     let mut theta = Vec::with_capacity(RESAMPLES);
     let mut t_rsa_min = Vec::with_capacity(RESAMPLES);
+    let mut shooting = Vec::with_capacity(RESAMPLES);
     for _ in 0..RESAMPLES {
         let f: [Fastest; 6] = std::array::from_fn(|i| {
             let v = &by_kind[i];
@@ -865,8 +932,13 @@ fn bootstrap(runs: &[RunRecord], counts: &Counts, cfg: &Config) -> (Range, Range
         );
         theta.push(s.theta_rsa);
         t_rsa_min.push(s.t_rsa_min);
+        shooting.push(s.theta_rsa * s.t_rsa_min);
     }
-    (interval(&mut theta), interval(&mut t_rsa_min))
+    Intervals {
+        theta_rsa: interval(&mut theta),
+        t_rsa_min: interval(&mut t_rsa_min),
+        shooting: interval(&mut shooting),
+    }
 }
 
 /// The 5th and 95th percentiles (NaNs left out).
@@ -1000,11 +1072,11 @@ mod tests {
     }
 
     #[test]
-    fn the_fastest_quarter_leaves_the_slow_runs_out() {
-        let v = [5.0, 1.0, 3.0, 2.0, 4.0, 9.0, 8.0, 7.0];
-        assert_eq!(fastest_quarter(v.into_iter()), 1.5);
-        assert_eq!(fastest_quarter([3.0, f64::NAN].into_iter()), 3.0);
-        assert!(fastest_quarter(std::iter::empty()).is_nan());
+    fn the_fastest_fifth_leaves_the_slow_runs_out() {
+        let v = [5.0, 1.0, 3.0, 2.0, 4.0, 9.0, 8.0, 7.0, 10.0, 6.0];
+        assert_eq!(fastest_fifth(v.into_iter()), 1.5);
+        assert_eq!(fastest_fifth([3.0, f64::NAN].into_iter()), 3.0);
+        assert!(fastest_fifth(std::iter::empty()).is_nan());
     }
 
     /// The model, with every run of some rounds 30 % slower (a neighbour
@@ -1067,6 +1139,64 @@ mod tests {
             );
             assert!(p.spread.c_succ.1 > 1.2 * 100e-9, "{:?}", p.spread.c_succ);
         }
+    }
+
+    /// The model, every run a few per cent slower by a fixed sequence.
+    struct Jitter {
+        model: Model,
+        x: u32,
+    }
+
+    impl Runner for Jitter {
+        fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
+            let mut r = self.model.run(accel, spec)?;
+            self.x ^= self.x << 13;
+            self.x ^= self.x >> 17;
+            self.x ^= self.x << 5;
+            let slow = 1.0 + 0.05 * (self.x % 1000) as f64 / 1000.0;
+            r.t_r *= slow;
+            r.t_inside *= slow;
+            Ok(r)
+        }
+    }
+
+    #[test]
+    fn runs_are_added_until_theta_is_known_well_enough() {
+        let cfg = Config {
+            rounds: 3,
+            precision: 0.02,
+            precision_seconds: 5.0,
+            ..Config::default()
+        };
+        // Exact times: the interval is a point, nothing is added.
+        let mut labels = 0;
+        let mut m = Model {
+            round_noise: vec![0.0],
+            calls: 0,
+        };
+        let p = profile(&mut m, "", &cfg, &mut |_: &str| labels += 1).unwrap();
+        assert_eq!(labels, cfg.runs());
+        assert_eq!(p.theta_rsa_ci.0, p.theta_rsa_ci.1);
+        // Noisy times and a precision out of reach: runs are added, whole
+        // triples, until the time is up.
+        let cfg = Config {
+            precision: 1e-9,
+            precision_seconds: 0.2,
+            ..cfg
+        };
+        let mut m = Jitter {
+            model: Model {
+                round_noise: vec![0.0],
+                calls: 0,
+            },
+            x: 0x1234_5678,
+        };
+        let p = profile(&mut m, "", &cfg, &mut |_: &str| {}).unwrap();
+        let planned = cfg.runs() - 1;
+        assert!(p.runs.len() > planned, "{}", p.runs.len());
+        assert_eq!((p.runs.len() - planned) % 3, 0);
+        let (lo, hi) = p.theta_rsa_ci;
+        assert!(lo < hi && lo <= p.theta_rsa() && p.theta_rsa() <= hi * 1.01);
     }
 
     #[test]
