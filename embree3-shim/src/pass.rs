@@ -76,12 +76,12 @@ use std::time::{Duration, Instant};
 use rsa::accel::spec::{self, Mode, Replay, RunOptions};
 use rsa::geometry::triangle::Triangle;
 use rsa::geometry::{Primitive, Ray, Vec3, NO_HIT};
-use rsa::ideal::clock;
 use rsa::ideal::run::{make_output, output_json, process_cpu, OutputParts};
 use rsa::ideal::shim::{self as ideal, Recorder, Replayer, Verifier};
+use rsa::ideal::{clock, fingerprint_with};
 use rsa::stats::{Counting, Ctx, KindTotals, NoCount, QueryKind, Sigma, Totals};
 use serde_json::{json, Map, Value};
-use xxhash_rust::xxh3::{xxh3_64, Xxh3};
+use xxhash_rust::xxh3::Xxh3;
 
 use crate::abi::*;
 use crate::real::{add, counts, masks_open, Real, LIBRARY};
@@ -405,25 +405,7 @@ unsafe fn table_of(geoms: &BTreeMap<u32, GeomRef>, ordinal: u32) -> Table {
 #[inline]
 fn query_key(ray: &Ray, kind: QueryKind, mask: u32, table: Option<&Table>) -> u64 {
     let scene = table.map_or(0, |t| t.ident);
-    let words = [
-        ray.org.x.to_bits(),
-        ray.org.y.to_bits(),
-        ray.org.z.to_bits(),
-        ray.tmin.to_bits(),
-        ray.dir.x.to_bits(),
-        ray.dir.y.to_bits(),
-        ray.dir.z.to_bits(),
-        ray.tmax.to_bits(),
-        kind as u32,
-        mask,
-        scene as u32,
-        (scene >> 32) as u32,
-    ];
-    let mut bytes = [0u8; 48];
-    for (chunk, w) in bytes.chunks_exact_mut(4).zip(words) {
-        chunk.copy_from_slice(&w.to_le_bytes());
-    }
-    xxh3_64(&bytes)
+    fingerprint_with(ray, kind, &[mask, scene as u32, (scene >> 32) as u32])
 }
 
 /// Bumped by every commit and every scene's last release: a thread's

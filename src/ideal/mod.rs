@@ -30,7 +30,7 @@ pub mod run;
 pub mod shim;
 pub mod trace;
 
-pub use fingerprint::fingerprint;
+pub use fingerprint::{fingerprint, fingerprint_with};
 pub use probe::Probe;
 pub use shim::{IdealRsa, Recorder, Replayer, Verifier};
 pub use trace::{Entry, Header, Trace, TraceWriter, FORMAT_VERSION};
