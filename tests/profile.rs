@@ -476,7 +476,18 @@ fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
             .starts_with("embree (passthrough"),
         "{e:#}"
     );
-    assert!(s["theta_rsa"].as_f64().unwrap() > 0.0, "{s:#}\n{stdout}");
+    // Embree at this size is about as fast as the shim's ideal RSA (whose
+    // replay machinery, some 70 ns a query, is the application's time):
+    // its Theta_IT + Theta_TS is near 0, and on a busy machine it may come
+    // out negative. Then it must be printed as it is, with a warning.
+    let theta = s["theta_rsa"].as_f64().unwrap();
+    assert!(theta.is_finite(), "{s:#}\n{stdout}");
+    if theta <= 0.0 {
+        assert!(
+            stdout.contains("WARNING"),
+            "a non-positive Theta without its warning:\n{stdout}"
+        );
+    }
     assert!(s["t_app"].as_f64().unwrap() > 0.0, "{s:#}");
     assert!(s["c_succ"].as_f64().unwrap() > 0.0, "{s:#}");
     for unknown in ["theta_it", "theta_ts", "c_fail", "c_ts"] {

@@ -50,12 +50,17 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     let tests = p.counts.tests_known;
     let _ = writeln!(
         o,
-        "  runs         record, {} rounds of {}T_R_MIN, T_R_MIN({k}), T_R_MIN({k2}) (fastest of a kind in a round, medians over rounds){}",
+        "  runs         record, {} rounds of {}T_R_MIN, T_R_MIN({k}), T_R_MIN({k2}), {} timed runs in all (each kind: the mean of its fastest fifth; differences of eqs. 9 and 11 by {}){}",
         c.rounds,
         if tests {
             format!("T_R, T_R({k}), T_R({k2}), ", k = c.k, k2 = c.check_k)
         } else {
             "T_R, ".to_string()
+        },
+        p.runs.len(),
+        match c.differences {
+            Differences::Library => "the in-library clock",
+            Differences::Run => "the run times",
         },
         if c.corrections.is_plain() {
             String::new()
