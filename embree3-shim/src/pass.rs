@@ -79,6 +79,8 @@ use rsa::geometry::{Primitive, Ray, Vec3, NO_HIT};
 use rsa::ideal::run::{make_output, output_json, process_cpu, OutputParts};
 use rsa::ideal::shim::{self as ideal, Recorder, Replayer, Verifier};
 use rsa::ideal::{clock, fingerprint_with};
+
+use crate::query::ray_of;
 use rsa::stats::{Counting, Ctx, KindTotals, NoCount, QueryKind, Sigma, Totals};
 use serde_json::{json, Map, Value};
 use xxhash_rust::xxh3::Xxh3;
@@ -1582,15 +1584,6 @@ impl Pass {
             eprintln!("rsa_embree3: writing the report: {}", e.message);
         }
     }
-}
-
-fn ray_of(r: &RTCRay) -> Ray {
-    Ray::new(
-        Vec3::new(r.org_x, r.org_y, r.org_z),
-        Vec3::new(r.dir_x, r.dir_y, r.dir_z),
-        r.tnear,
-        r.tfar,
-    )
 }
 
 #[cfg(test)]

@@ -19,7 +19,7 @@ pub fn masks_apply() -> bool {
     *APPLY.get_or_init(|| std::env::var("RSA_EMBREE_MASKS").map_or(true, |v| v != "ignore"))
 }
 
-fn ray_of(r: &RTCRay) -> Ray {
+pub(crate) fn ray_of(r: &RTCRay) -> Ray {
     Ray::new(
         Vec3::new(r.org_x, r.org_y, r.org_z),
         Vec3::new(r.dir_x, r.dir_y, r.dir_z),

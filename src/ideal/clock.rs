@@ -105,13 +105,6 @@ pub fn now() -> u64 {
     clock().raw()
 }
 
-/// Nanoseconds from `start` (a value of [`now`]) to now.
-#[inline(always)]
-pub fn since(start: u64) -> u64 {
-    let c = clock();
-    c.delta_as_nanos(start, c.raw())
-}
-
 /// Counter ticks from `start` (a value of [`now`]) to now; 0 if the
 /// counter went back (it may across cores).
 #[inline(always)]
