@@ -81,6 +81,16 @@ fn bench_runs_and_prints_every_column() {
                 assert_eq!(s.n, 2);
             }
             if r.rsa != bench::measure::DIRECT {
+                // Counting on / off: both sides timed chunk by chunk in
+                // each round, with the same answers as the plain runs.
+                let (on, off) = (&r.samples.count_on, &r.samples.count_on_paired_off);
+                assert!(
+                    on.len() == 2 && off.len() == 2 && on.iter().chain(off).all(|&t| t > 0.0),
+                    "{} {}: {on:?} {off:?}",
+                    sc.name,
+                    r.rsa
+                );
+                assert_eq!(r.unstable_runs, 0, "{} {}", sc.name, r.rsa);
                 for s in [r.build, r.counting_ratio] {
                     assert!(
                         s.is_some_and(|s| s.median.is_finite()),

@@ -644,15 +644,10 @@ fn bench(name: &str, scene: &Scene, rays: &[Ray], texts: &[String]) {
         for r in rays {
             let mut ctx = Ctx::<Counting>::new(prims, 1);
             hits += rsa.closest_counted(r, &mut ctx).is_some() as u64;
-            tot.steps += ctx.inst.steps;
-            tot.elementary += ctx.inst.elementary;
-            tot.succ += ctx.inst.succ;
-            tot.fail += ctx.inst.fail;
+            tot.add(&ctx.inst);
             let mut ctx = Ctx::<Counting>::new(prims, 1);
             rsa.occluded_counted(r, &mut ctx);
-            occ.steps += ctx.inst.steps;
-            occ.succ += ctx.inst.succ;
-            occ.fail += ctx.inst.fail;
+            occ.add(&ctx.inst);
         }
         eprintln!(
             "{name} [{}]: best of {rounds}, Mrays/s by CPU time: closest {:.2} count off, {:.2} count on (off/on {:.3}); occluded {:.2}; r_SI {:.3}; closest N_TS {:.2} N_ETS {:.2} tests {:.2}; occluded N_TS {:.2} tests {:.2}",
@@ -662,11 +657,11 @@ fn bench(name: &str, scene: &Scene, rays: &[Ray], texts: &[String]) {
             best[0] / best[1],
             best[2],
             hits as f64 / n,
-            tot.steps as f64 / n,
-            tot.elementary as f64 / n,
-            (tot.succ + tot.fail) as f64 / n,
-            occ.steps as f64 / n,
-            (occ.succ + occ.fail) as f64 / n,
+            tot.steps() as f64 / n,
+            tot.elementary() as f64 / n,
+            tot.tests as f64 / n,
+            occ.steps() as f64 / n,
+            occ.tests as f64 / n,
         );
     }
 }

@@ -5,8 +5,9 @@
 //! 2. Build each again with counting on, and Embree straight (no wrapper).
 //! 3. Check every answer of every one of them against Embree's, before any
 //!    timing.
-//! 4. Time the whole list through each (counting off, counting on, from two
-//!    threads at once, straight Embree) in `rounds` interleaved rounds.
+//! 4. Time the whole list through each (counting off, from two threads at
+//!    once, straight Embree, and counting on and off chunk by chunk) in
+//!    `rounds` interleaved rounds.
 //! 5. Ratios are taken round by round against Embree's time of the same
 //!    round, then reduced to medians and spreads.
 
@@ -104,7 +105,11 @@ pub struct Samples {
     /// shared machine only counts when it slows the thread down, not when
     /// it takes the core away.
     pub count_off: Vec<f64>,
+    /// Counting on, and off in the same run: [`Target::shoot_counting_paired`]
+    /// (their ratio is the counting cost; `count_off` is the whole list
+    /// timed at once, for T_RSA).
     pub count_on: Vec<f64>,
+    pub count_on_paired_off: Vec<f64>,
     /// Wall-clock time of the same runs as `count_off`, for the ratio
     /// with the two-thread runs, which only wall-clock time can measure.
     pub count_off_wall: Vec<f64>,
@@ -356,10 +361,11 @@ pub fn measure(
         Vec::new()
     };
     // The runs of one subject are kept together, as one block a round,
-    // with the one-thread, counting-off run in the middle: each ratio
-    // (counting on / off, two threads / one) comes from two runs a moment
-    // apart, so that a slow spell of the shared machine falls on both
-    // sides of it rather than on one. The blocks rotate from round to
+    // with the one-thread, counting-off run in the middle: two threads /
+    // one comes from two runs a moment apart, so that a slow spell of the
+    // shared machine falls on both sides of it rather than on one
+    // (counting on / off is finer still: both sides chunk by chunk within
+    // one run, `Target::shoot_counting_paired`). The blocks rotate from round to
     // round, and each block's order reverses (on, off, two; two, off, on).
     let blocks: Vec<(usize, Vec<Run>)> = slots
         .iter()
@@ -392,17 +398,19 @@ pub fn measure(
             let ((t, cpu), hits) = match run {
                 Run::Off => timed(|| s.off.as_ref().map_or(0, |t| t.shoot(&list.queries))),
                 Run::On => {
-                    let on = s.off.as_mut().is_some_and(|t| t.set_counting(true));
-                    let r = timed(|| {
-                        s.off
-                            .as_ref()
-                            .filter(|_| on)
-                            .map_or(0, |t| t.shoot(&list.queries))
-                    });
-                    if let Some(t) = s.off.as_mut() {
-                        t.set_counting(false);
+                    let Some(p) = s
+                        .off
+                        .as_mut()
+                        .and_then(|t| t.shoot_counting_paired(&list.queries))
+                    else {
+                        continue;
+                    };
+                    if s.hits.is_some_and(|h| h != p.on.1 || h != p.off.1) {
+                        s.unstable += 1;
                     }
-                    r
+                    s.samples.count_on.push(p.on.0);
+                    s.samples.count_on_paired_off.push(p.off.0);
+                    continue;
                 }
                 Run::Two => timed(|| s.off.as_ref().map_or(0, |t| t.shoot_parallel(&halves))),
             };
@@ -414,7 +422,7 @@ pub fn measure(
                     s.samples.count_off.push(cpu);
                     s.samples.count_off_wall.push(t);
                 }
-                Run::On => s.samples.count_on.push(cpu),
+                Run::On => unreachable!("the paired runs are recorded above"),
                 Run::Two => s.samples.two_threads.push(t),
             }
         }
@@ -451,7 +459,10 @@ pub fn measure(
                 t_rsa,
                 vs_embree: Spread::of(&ratios(&s.samples.count_off, &ref_off)),
                 build_vs_embree: Spread::of(&ratios(&s.samples.build, &ref_build)),
-                counting_ratio: Spread::of(&ratios(&s.samples.count_on, &s.samples.count_off)),
+                counting_ratio: Spread::of(&ratios(
+                    &s.samples.count_on,
+                    &s.samples.count_on_paired_off,
+                )),
                 two_threads: Spread::of(&ratios(&s.samples.count_off_wall, &s.samples.two_threads)),
                 memory_bytes: memory,
                 bytes_per_prim: memory.map(|m| m as f64 / n_obj.max(1) as f64),

@@ -9,6 +9,7 @@ use crate::geometry::{Hit, Ray};
 
 use super::check::Answer;
 use super::rays::Query;
+use super::timing::timed;
 
 /// Something that answers queries.
 pub enum Target {
@@ -66,6 +67,35 @@ impl Target {
         })
     }
 
+    /// The list shot once with counting on and once with it off, chunk by
+    /// chunk: each chunk of [`PAIR_CHUNK`] queries is timed on both sides
+    /// a moment apart (alternately on first and off first, so the side
+    /// that finds the chunk's nodes in the cache is each side half of the
+    /// time). A slow spell of the shared machine, which lasts seconds,
+    /// then falls on both sides alike; timing the whole list once per side
+    /// let it fall on one, and the ratio of two such runs varied by more
+    /// than the few percent it measures. Returns the thread's CPU seconds
+    /// on and off, and the hits of each; `None` when the target cannot
+    /// count.
+    pub fn shoot_counting_paired(&mut self, list: &[Query]) -> Option<Paired> {
+        if !self.set_counting(false) {
+            return None;
+        }
+        let mut p = Paired::default();
+        for (c, chunk) in list.chunks(PAIR_CHUNK).enumerate() {
+            let on_first = c % 2 == 1;
+            for on in [on_first, !on_first] {
+                self.set_counting(on);
+                let ((_, cpu), hits) = timed(|| self.shoot(chunk));
+                let side = if on { &mut p.on } else { &mut p.off };
+                side.0 += cpu;
+                side.1 += hits;
+            }
+        }
+        self.set_counting(false);
+        Some(p)
+    }
+
     /// Every answer, in order, for checking.
     pub fn answers(&self, list: &[Query]) -> Vec<Answer> {
         let closest = |r: &Ray| -> Option<Hit> {
@@ -88,6 +118,18 @@ impl Target {
             })
             .collect()
     }
+}
+
+/// Queries per chunk of [`Target::shoot_counting_paired`]: a fraction of a
+/// millisecond, against the seconds a slow spell of the machine lasts,
+/// and some thousand times the cost of the two clock reads around it.
+pub const PAIR_CHUNK: usize = 2048;
+
+/// CPU seconds and hits of one list, with counting on and off.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Paired {
+    pub on: (f64, u64),
+    pub off: (f64, u64),
 }
 
 /// The timed loop, monomorphised per target.

@@ -3,7 +3,7 @@ use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 use crossbeam_utils::CachePadded;
 use thread_local::ThreadLocal;
 
-use super::Counting;
+use super::{Counting, NodeKind};
 
 /// The two kinds of ray shooting query.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -14,14 +14,17 @@ pub enum QueryKind {
     Any = 1,
 }
 
+/// The fields of a slot: what one query adds, as the instrument keeps it
+/// (node counts by kind, tests and successes), so that flushing a query
+/// is a copy of its counts; the model's totals are derived when merged.
 const FIELDS: usize = 7;
 const QUERIES: usize = 0;
 const HITS: usize = 1;
-const STEPS: usize = 2;
+const GENERIC: usize = 2;
 const ELEM: usize = 3;
 const EMPTY: usize = 4;
-const SUCC: usize = 5;
-const FAIL: usize = 6;
+const TESTS: usize = 5;
+const SUCC: usize = 6;
 
 /// One thread's running totals. Only the owning thread writes, so a plain
 /// load and store (no locked read-modify-write) is exact; other threads
@@ -58,11 +61,11 @@ impl ThreadCounters {
         let s = &self.slots.get_or_default().by_kind[kind as usize];
         bump(&s[QUERIES], 1);
         bump(&s[HITS], hit as u64);
-        bump(&s[STEPS], c.steps);
-        bump(&s[ELEM], c.elementary);
-        bump(&s[EMPTY], c.empty);
+        bump(&s[GENERIC], c.nodes[NodeKind::Generic as usize]);
+        bump(&s[ELEM], c.nodes[NodeKind::Elementary as usize]);
+        bump(&s[EMPTY], c.nodes[NodeKind::Empty as usize]);
+        bump(&s[TESTS], c.tests);
         bump(&s[SUCC], c.succ);
-        bump(&s[FAIL], c.fail);
     }
 
     /// Add finished queries whose operations were not counted.
@@ -89,11 +92,13 @@ impl ThreadCounters {
                 let d = &mut t.by_kind[k];
                 d.queries += fields[QUERIES].load(Relaxed);
                 d.hits += fields[HITS].load(Relaxed);
-                d.steps += fields[STEPS].load(Relaxed);
-                d.elementary += fields[ELEM].load(Relaxed);
-                d.empty += fields[EMPTY].load(Relaxed);
-                d.succ += fields[SUCC].load(Relaxed);
-                d.fail += fields[FAIL].load(Relaxed);
+                let [generic, elem, empty, tests, succ] =
+                    [GENERIC, ELEM, EMPTY, TESTS, SUCC].map(|f| fields[f].load(Relaxed));
+                d.steps += generic + elem + empty;
+                d.elementary += elem + empty;
+                d.empty += empty;
+                d.succ += succ;
+                d.fail += tests - succ;
             }
             t.invalid += s.invalid.load(Relaxed);
             t.inside_ns += s.inside_ns.load(Relaxed);
@@ -146,5 +151,50 @@ impl Totals {
     /// Both kinds together.
     pub fn all(&self) -> KindTotals {
         self.by_kind[0].add(&self.by_kind[1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stats::Instrument;
+
+    #[test]
+    fn merged_totals_are_the_models_from_the_raw_fields() {
+        let c = ThreadCounters::new();
+        let mut q = Counting::default();
+        for kind in [NodeKind::Generic, NodeKind::Elementary, NodeKind::Empty] {
+            q.step(kind);
+        }
+        q.tests(4, 1);
+        c.add_query(QueryKind::Closest, true, &q);
+        c.add_query(QueryKind::Any, false, &q);
+        c.add_uncounted(QueryKind::Any, 2, 1);
+        std::thread::scope(|s| {
+            s.spawn(|| c.add_query(QueryKind::Closest, false, &q));
+        });
+        let t = c.merged();
+        let want = KindTotals {
+            queries: 2,
+            hits: 1,
+            steps: 6,
+            elementary: 4,
+            empty: 2,
+            succ: 2,
+            fail: 6,
+        };
+        assert_eq!(*t.closest(), want);
+        assert_eq!(
+            *t.any(),
+            KindTotals {
+                queries: 3,
+                hits: 1,
+                steps: 3,
+                elementary: 2,
+                empty: 1,
+                succ: 1,
+                fail: 3,
+            }
+        );
     }
 }

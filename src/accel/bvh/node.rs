@@ -139,15 +139,41 @@ impl Block {
         self.id[0] & OTHER == 0
     }
 
-    /// Lanes in use.
+    /// Lanes in use of a triangle block. Only the counting traversal asks,
+    /// once per block tested, and a filtered count over the ids was a
+    /// fifth of all that counting cost: here it is two mask counts. Unused
+    /// lanes are `PAD`, whose bit 31 is set, and the ids of a triangle
+    /// block never have it (`OTHER` is clear, ids are below 2^31).
     #[inline(always)]
     pub fn lanes(&self) -> u32 {
-        self.id.iter().filter(|&&i| i != PAD).count() as u32
+        const { assert!(LANES == 4) };
+        const HIGH_BITS: u64 = 0x8000_0000_8000_0000;
+        let lo = self.id[0] as u64 | (self.id[1] as u64) << 32;
+        let hi = self.id[2] as u64 | (self.id[3] as u64) << 32;
+        LANES as u32 - (lo & HIGH_BITS).count_ones() - (hi & HIGH_BITS).count_ones()
     }
 
     /// The vertices of lane `lane` of a triangle block.
     pub fn vertices(&self, lane: usize) -> [glam::Vec3; 3] {
         [0, 1, 2]
             .map(|k| glam::Vec3::new(self.v[k][0][lane], self.v[k][1][lane], self.v[k][2][lane]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lanes_in_use_of_a_triangle_block() {
+        let v = [glam::Vec3::ZERO, glam::Vec3::X, glam::Vec3::Y];
+        for n in 1..=LANES {
+            // Ids up to the largest a triangle may have (2^31 - 1).
+            let tris: Vec<(u32, [glam::Vec3; 3])> =
+                (0..n).map(|i| ((OTHER - 1) - i as u32, v)).collect();
+            assert_eq!(Block::triangles(&tris).lanes(), n as u32);
+            let tris: Vec<(u32, [glam::Vec3; 3])> = (0..n).map(|i| (i as u32, v)).collect();
+            assert_eq!(Block::triangles(&tris).lanes(), n as u32);
+        }
     }
 }
