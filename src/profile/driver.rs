@@ -32,7 +32,10 @@
 //!    [`with_shared_replays`] solves a profile again with the replays of
 //!    another RSA that recorded the same answers (the ideal RSA is one).
 //! 4. The fastest check runs are compared with what the solved
-//!    costs predict: `predict_error` is the larger relative error. The
+//!    costs predict: `predict_error` is the larger relative error, the
+//!    check runs' differences taken like the solution's (the in-library
+//!    clock's by default; the whole runs' for the solution by run times,
+//!    `predict_error_by_run`, beside). The
 //!    check runs are interleaved with the others rather than run after
 //!    them, so that a change of the machine's load during the profile
 //!    does not show as an error of the model.
@@ -372,7 +375,10 @@ pub struct Spread {
 #[derive(Debug, Clone, Serialize)]
 pub struct Check {
     pub k: u32,
-    /// The fastest check runs.
+    /// The fastest check runs, their differences taken as the solution's
+    /// were (see `Config::differences`): with the in-library clock, the
+    /// fastest `T_R` (`T_R_MIN`) plus the in-library difference of the
+    /// check runs.
     pub t_r_measured: f64,
     pub t_rmin_measured: f64,
     pub t_r_predicted: f64,
@@ -380,6 +386,10 @@ pub struct Check {
     pub predict_error: f64,
     /// The error of each round's own prediction, min-max.
     pub predict_error_spread: Range,
+    /// The paper's check: the whole check runs' times against what the
+    /// solution by run times (`Profile::solution_by_run`) predicts. The
+    /// same as `predict_error` with `Differences::Run`.
+    pub predict_error_by_run: f64,
 }
 
 /// Everything one profile found.
@@ -468,20 +478,34 @@ fn fastest_fifth(xs: impl Iterator<Item = f64>) -> f64 {
 /// in-library clock) as `T_R` and `T_R_MIN` plus the extra time inside
 /// the library that K cost.
 fn pooled_times(f: &[Fastest; 6], diff: Differences) -> Times {
-    let with_k = |base: usize, k: usize| {
-        let clocked = f[base].t_inside > 0.0 && f[k].t_inside > 0.0;
-        if diff == Differences::Library && clocked {
-            f[base].t_r + (f[k].t_inside - f[base].t_inside)
-        } else {
-            f[k].t_r
-        }
-    };
     Times {
         t_r: f[0].t_r,
-        t_r_k: with_k(0, 1),
+        t_r_k: with_k(f, 0, 1, diff),
         t_rmin: f[3].t_r,
-        t_rmin_k: with_k(3, 4),
+        t_rmin_k: with_k(f, 3, 4, diff),
     }
+}
+
+/// The time of run kind `k` (a K-times run) as the differences are taken:
+/// its own time ([`Differences::Run`]), or that of its base kind plus the
+/// difference of their in-library clocks ([`Differences::Library`]).
+fn with_k(f: &[Fastest; 6], base: usize, k: usize, diff: Differences) -> f64 {
+    let clocked = f[base].t_inside > 0.0 && f[k].t_inside > 0.0;
+    if diff == Differences::Library && clocked {
+        f[base].t_r + (f[k].t_inside - f[base].t_inside)
+    } else {
+        f[k].t_r
+    }
+}
+
+/// The check runs' `T_R(K2)` and `T_R_MIN(K2)`, measured the way the
+/// differences of the solution were: a solution from the in-library clock
+/// is checked against the check runs' in-library differences, like with
+/// like. Against the whole runs' times it would be checked against the
+/// application's noise, which the solution left out; the paper's check,
+/// the whole runs against the solution by run times, is reported beside.
+fn check_times(f: &[Fastest; 6], diff: Differences) -> (f64, f64) {
+    (with_k(f, 0, 2, diff), with_k(f, 3, 5, diff))
 }
 
 /// Why the parts of an RSA whose tests are its own are unknown.
@@ -794,16 +818,17 @@ pub fn analyse(
         t_rmin_k: tp(|t| t.t_rmin_k),
     };
 
-    let (check_r, check_m) = (pooled[2].t_r, pooled[5].t_r);
+    let (check_r, check_m) = check_times(&pooled, cfg.differences);
     let round_errors: Vec<f64> = per_kind
         .iter()
         .zip(&sols)
         .map(|(f, s)| {
             let p = equations::predict(&counts, s, cfg.check_k, corr);
-            equations::predict_error(p, (f[2].t_r, f[5].t_r))
+            equations::predict_error(p, check_times(f, cfg.differences))
         })
         .collect();
     let predicted = equations::predict(&counts, &solution, cfg.check_k, corr);
+    let predicted_by_run = equations::predict(&counts, &solution_by_run, cfg.check_k, corr);
     let check = Check {
         k: cfg.check_k,
         t_r_measured: check_r,
@@ -812,6 +837,10 @@ pub fn analyse(
         t_rmin_predicted: predicted.1,
         predict_error: equations::predict_error(predicted, (check_r, check_m)),
         predict_error_spread: equations::spread(&round_errors),
+        predict_error_by_run: equations::predict_error(
+            predicted_by_run,
+            check_times(&pooled, Differences::Run),
+        ),
     };
     let mut warnings = equations::warnings(&solution, &counts, &times);
     for (i, s) in sols.iter().enumerate() {
@@ -1017,6 +1046,51 @@ mod tests {
         assert!((p.t_app_inside - 1e-3).abs() < 1e-12);
         assert!(p.warnings.is_empty(), "{:?}", p.warnings);
         assert!(p.replay_cost_per_query.abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_check_takes_its_differences_like_the_solution() {
+        // The application is slower in every T_R(3) run (2 ms instead of
+        // 1 ms: the noise of a shared machine, outside the library). The
+        // in-library solution and its check do not see it; the paper's
+        // check, whole runs, does: T_R(3) is 4 ms against the 3 ms predicted.
+        struct SlowApp(Model);
+        impl Runner for SlowApp {
+            fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
+                let mut r = self.0.run(accel, spec)?;
+                if spec.kind == RunKind::Normal && spec.k == 3 {
+                    r.t_r += 1e-3;
+                }
+                Ok(r)
+            }
+        }
+        let mut m = SlowApp(Model {
+            round_noise: vec![0.0],
+            calls: 0,
+        });
+        let cfg = Config {
+            rounds: 3,
+            ..Config::default()
+        };
+        let p = profile(&mut m, "", &cfg, &mut |_: &str| {}).unwrap();
+        assert!(p.check.predict_error < 1e-9, "{:?}", p.check);
+        assert!((p.check.t_r_measured - 3e-3).abs() < 1e-12, "{:?}", p.check);
+        let by_run = 1.0 - 3.0 / 4.0;
+        assert!(
+            (p.check.predict_error_by_run - by_run).abs() < 1e-9,
+            "{:?}",
+            p.check
+        );
+        let run = Config {
+            differences: Differences::Run,
+            ..cfg
+        };
+        let p = profile(&mut m, "", &run, &mut |_: &str| {}).unwrap();
+        assert!(
+            (p.check.predict_error - by_run).abs() < 1e-9,
+            "{:?}",
+            p.check
+        );
     }
 
     #[test]

@@ -136,6 +136,8 @@ pub struct Row {
     /// The relative errors of the two predictions apart.
     pub predict_error_t_r: f64,
     pub predict_error_t_rmin: f64,
+    /// The paper's check: whole runs against the solution by run times.
+    pub predict_error_by_run: f64,
     pub n_rays: u64,
     pub r_si: f64,
     pub theta_a_spread: Range,
@@ -194,6 +196,7 @@ impl Row {
             predict_error: p.check.predict_error,
             predict_error_t_r: (p.check.t_r_predicted / p.check.t_r_measured - 1.0).abs(),
             predict_error_t_rmin: (p.check.t_rmin_predicted / p.check.t_rmin_measured - 1.0).abs(),
+            predict_error_by_run: p.check.predict_error_by_run,
             n_rays: r.n_rays,
             r_si: p.counts.r_si,
             theta_a_spread: sp.theta_a,
@@ -778,6 +781,7 @@ pub fn csv(rows: &[Row]) -> Result<String> {
         "c_fail",
         "c_ts",
         "predict_error",
+        "predict_error_by_run",
         "theta_rsa_lo",
         "theta_rsa_hi",
         "theta_rsa_ci_lo",
@@ -820,6 +824,7 @@ pub fn csv(rows: &[Row]) -> Result<String> {
             num(r.c_fail),
             num(r.c_ts),
             num(r.predict_error),
+            num(r.predict_error_by_run),
             num(r.theta_rsa_spread.0),
             num(r.theta_rsa_spread.1),
             num(r.theta_rsa_ci.0),

@@ -209,13 +209,24 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     } else {
         String::new()
     };
+    let like = match p.config.differences {
+        Differences::Library => {
+            "; measured: the fastest T_R plus the in-library difference, as the solution's"
+        }
+        Differences::Run => "",
+    };
     let _ = writeln!(
         o,
-        "  predict_error {:.2} %   ({t_r_check}T_R_MIN({k}) measured {:.6} s, predicted {:.6} s)",
+        "  predict_error {:.2} %   ({t_r_check}T_R_MIN({k}) measured {:.6} s, predicted {:.6} s{like})",
         ck.predict_error * 100.0,
         ck.t_rmin_measured,
         ck.t_rmin_predicted,
         k = ck.k
+    );
+    let _ = writeln!(
+        o,
+        "  predict_error by run times {:.2} %   (the whole check runs against the solution by run times)",
+        ck.predict_error_by_run * 100.0
     );
     for u in &p.unknown {
         let _ = writeln!(o, "  UNKNOWN      {u}");
