@@ -611,7 +611,7 @@ struct ProfileArgs {
     /// Corrected measuring (paper section 6.2.2): r_corr_rep, r_corr_hit, r_corr_fail in (0, 1]
     #[arg(long = "r-corr", value_name = "REP,HIT,FAIL")]
     r_corr: Option<String>,
-    /// Where the differences of eqs. 9 and 11 are measured: `library` (the in-library clock, which leaves the program's own noise out) or `run` (the run times, as in the paper)
+    /// Where the differences between run kinds (T_R(K) - T_R, T_R_MIN(K) - T_R_MIN, T_R - T_R_MIN) are measured: `library` (the in-library clock, which leaves the program's own noise out) or `run` (the run times, as in the paper)
     #[arg(long, value_enum, value_name = "WHERE", default_value_t = DiffArg::Library)]
     differences: DiffArg,
     /// After the rounds, more runs (replays or T_R runs, whichever part is less certain) until half the 90 % bootstrap interval of Theta_IT+Theta_TS is at most this share of it (0: none)
@@ -667,7 +667,7 @@ struct TableArgs {
     /// Corrected measuring: r_corr_rep, r_corr_hit, r_corr_fail in (0, 1]
     #[arg(long = "r-corr", value_name = "REP,HIT,FAIL")]
     r_corr: Option<String>,
-    /// Where the differences of eqs. 9 and 11 are measured: `library` (the in-library clock, which leaves the program's own noise out) or `run` (the run times, as in the paper)
+    /// Where the differences between run kinds (T_R(K) - T_R, T_R_MIN(K) - T_R_MIN, T_R - T_R_MIN) are measured: `library` (the in-library clock, which leaves the program's own noise out) or `run` (the run times, as in the paper)
     #[arg(long, value_enum, value_name = "WHERE", default_value_t = DiffArg::Library)]
     differences: DiffArg,
     /// After the rounds, more runs (replays or T_R runs, whichever part is less certain) until half the 90 % bootstrap interval of Theta_IT+Theta_TS is at most this share of it (0: none)

@@ -18,12 +18,13 @@
 //! 3. The time of a kind is the mean of the fastest fifth of all its
 //!    runs. What other processes do to a run only ever adds time, and on
 //!    a shared machine the slow spells last seconds, longer than a round,
-//!    so that a median of rounds still carries them. The differences of
-//!    eqs. 9 and 11 (`T_R(K) - T_R`, `T_R_MIN(K) - T_R_MIN`) can instead be
-//!    taken from the in-library clock ([`Differences::Library`]): under the
-//!    model the application's time is the same in both runs, so the
-//!    difference is time inside the library, and measured there it carries
-//!    less of the application's noise. These times solve eqs. 9-12; each
+//!    so that a median of rounds still carries them. The differences
+//!    between kinds (`T_R(K) - T_R` and `T_R_MIN(K) - T_R_MIN` of eqs. 9
+//!    and 11, and `T_R - T_R_MIN`) can instead be taken from the in-library
+//!    clock ([`Differences::Library`]): under the model the application's
+//!    time is the same in both runs, so the difference is time inside the
+//!    library, and measured there it carries less of the application's
+//!    noise. These times solve eqs. 9-12; each
 //!    round's own fastest runs solve them too, for the spread (min-max
 //!    over rounds) of every figure, and a bootstrap over all the runs
 //!    gives a 90 % interval of `Theta_IT + Theta_TS` and `T_RSA_MIN`, the
@@ -248,13 +249,20 @@ impl RunReport {
     }
 }
 
-/// Where the differences of eqs. 9 and 11 are measured.
+/// Where the differences between run kinds are measured.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Differences {
     /// The in-library clock (`t_inside` of the runs): the application's
-    /// own time and noise stay out of the difference. Falls back to
-    /// [`Differences::Run`] for a run kind whose reports have no clock.
+    /// own time and noise stay out of the difference. Every difference
+    /// between run kinds is taken so: those of eqs. 9 and 11, and
+    /// `T_R - T_R_MIN` (`T_R_MIN` is `T_R` less it), so that only `T_R`
+    /// itself, and through it `T_app` and `Theta_A`, comes from a whole
+    /// run's time. Under the model the application does the same work in
+    /// every run, so the differences are the same; what they leave out
+    /// is noise, and any effect of the RSA on the application's own time
+    /// (its caches), which the solution by run times keeps. Falls back to
+    /// [`Differences::Run`] for run kinds whose reports have no clock.
     #[default]
     Library,
     /// The run times themselves, as in the paper.
@@ -402,7 +410,7 @@ pub struct Profile {
     pub record: RunReport,
     pub counts: Counts,
     /// The four times of the fit: the fastest runs, with the differences
-    /// of eqs. 9 and 11 as `config.differences` says.
+    /// between kinds as `config.differences` says.
     pub times: Times,
     /// Median T_B of the `T_R` runs.
     pub t_b: f64,
@@ -481,8 +489,28 @@ fn pooled_times(f: &[Fastest; 6], diff: Differences) -> Times {
     Times {
         t_r: f[0].t_r,
         t_r_k: with_k(f, 0, 1, diff),
-        t_rmin: f[3].t_r,
+        t_rmin: base_time(f, 3, diff),
         t_rmin_k: with_k(f, 3, 4, diff),
+    }
+}
+
+/// Whether the in-library clock of run kinds `a` and `b` can give their
+/// difference.
+fn clocked(f: &[Fastest; 6], a: usize, b: usize, diff: Differences) -> bool {
+    diff == Differences::Library && f[a].t_inside > 0.0 && f[b].t_inside > 0.0
+}
+
+/// The time of a base kind (`T_R`, 0, or `T_R_MIN`, 3) as the differences
+/// are taken. `T_R` is its runs' own time. `T_R_MIN` is too with
+/// [`Differences::Run`]; with [`Differences::Library`] it is `T_R` less
+/// the difference of their in-library clocks: `T_R - T_R_MIN`, which
+/// gives `Theta_IT + Theta_TS` with `T_RSA_MIN`, is then measured inside
+/// the library like the differences of eqs. 9 and 11.
+fn base_time(f: &[Fastest; 6], base: usize, diff: Differences) -> f64 {
+    if base == 3 && clocked(f, 0, 3, diff) {
+        f[0].t_r - (f[0].t_inside - f[3].t_inside)
+    } else {
+        f[base].t_r
     }
 }
 
@@ -490,9 +518,8 @@ fn pooled_times(f: &[Fastest; 6], diff: Differences) -> Times {
 /// its own time ([`Differences::Run`]), or that of its base kind plus the
 /// difference of their in-library clocks ([`Differences::Library`]).
 fn with_k(f: &[Fastest; 6], base: usize, k: usize, diff: Differences) -> f64 {
-    let clocked = f[base].t_inside > 0.0 && f[k].t_inside > 0.0;
-    if diff == Differences::Library && clocked {
-        f[base].t_r + (f[k].t_inside - f[base].t_inside)
+    if clocked(f, base, k, diff) {
+        base_time(f, base, diff) + (f[k].t_inside - f[base].t_inside)
     } else {
         f[k].t_r
     }
@@ -1091,6 +1118,62 @@ mod tests {
             "{:?}",
             p.check
         );
+    }
+
+    #[test]
+    fn with_the_library_clock_the_replays_application_noise_stays_out() {
+        // The application is 0.5 ms slower in every T_R_MIN run. By run
+        // times T_RSA_MIN is unchanged (a difference of replays) but T_app
+        // grows by 0.5 ms and Theta_IT + Theta_TS = (T_R - T_app) /
+        // T_RSA_MIN falls; by the in-library clock nothing changes.
+        struct SlowReplays(Model);
+        impl Runner for SlowReplays {
+            fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
+                let mut r = self.0.run(accel, spec)?;
+                if spec.kind == RunKind::Replay {
+                    r.t_r += 0.5e-3;
+                }
+                Ok(r)
+            }
+        }
+        let run = |differences| {
+            let mut m = SlowReplays(Model {
+                round_noise: vec![0.0],
+                calls: 0,
+            });
+            let cfg = Config {
+                rounds: 3,
+                differences,
+                ..Config::default()
+            };
+            profile(&mut m, "", &cfg, &mut |_: &str| {}).unwrap()
+        };
+        let exact = |differences| {
+            let mut m = Model {
+                round_noise: vec![0.0],
+                calls: 0,
+            };
+            let cfg = Config {
+                rounds: 3,
+                differences,
+                ..Config::default()
+            };
+            profile(&mut m, "", &cfg, &mut |_: &str| {}).unwrap()
+        };
+        let want = exact(Differences::Run).solution;
+        let lib = run(Differences::Library);
+        for (a, b) in [
+            (lib.solution.theta_rsa, want.theta_rsa),
+            (lib.solution.t_app, want.t_app),
+            (lib.solution.t_rsa_min, want.t_rsa_min),
+            (lib.solution.c_ts, want.c_ts),
+        ] {
+            assert!((a / b - 1.0).abs() < 1e-9, "{a} {b}");
+        }
+        assert!(lib.check.predict_error < 1e-9, "{:?}", lib.check);
+        let by_run = run(Differences::Run).solution;
+        assert!((by_run.t_app - want.t_app - 0.5e-3).abs() < 1e-12);
+        assert!(by_run.theta_rsa < 0.9 * want.theta_rsa);
     }
 
     #[test]

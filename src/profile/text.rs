@@ -50,7 +50,7 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     let tests = p.counts.tests_known;
     let _ = writeln!(
         o,
-        "  runs         record, {} rounds of {}T_R_MIN, T_R_MIN({k}), T_R_MIN({k2}), {} timed runs in all (each kind: the mean of its fastest fifth; differences of eqs. 9 and 11 by {}){}",
+        "  runs         record, {} rounds of {}T_R_MIN, T_R_MIN({k}), T_R_MIN({k2}), {} timed runs in all (each kind: the mean of its fastest fifth; differences between kinds by {}){}",
         c.rounds,
         if tests {
             format!("T_R, T_R({k}), T_R({k2}), ", k = c.k, k2 = c.check_k)
@@ -156,7 +156,7 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     if p.config.differences == Differences::Library {
         let _ = writeln!(
             o,
-            "               (the fastest run of each kind; T_R({k}) and T_R_MIN({k}) as T_R and T_R_MIN plus the time K = {k} added inside the library)",
+            "               (the fastest runs of each kind; T_R_MIN as T_R less the difference of their time inside the library, T_R({k}) and T_R_MIN({k}) as T_R and T_R_MIN plus the time K = {k} added inside it)",
             k = c.k
         );
     }
