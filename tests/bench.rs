@@ -91,6 +91,18 @@ fn bench_runs_and_prints_every_column() {
                     r.rsa
                 );
                 assert_eq!(r.unstable_runs, 0, "{} {}", sc.name, r.rsa);
+            }
+            {
+                // Two threads / one: both sides timed chunk by chunk too.
+                let (one, two) = (&r.samples.two_threads_paired_one, &r.samples.two_threads);
+                assert!(
+                    one.len() == 2 && two.len() == 2 && one.iter().chain(two).all(|&t| t > 0.0),
+                    "{} {}: {one:?} {two:?}",
+                    sc.name,
+                    r.rsa
+                );
+            }
+            if r.rsa != bench::measure::DIRECT {
                 for s in [r.build, r.counting_ratio] {
                     assert!(
                         s.is_some_and(|s| s.median.is_finite()),

@@ -110,10 +110,13 @@ pub struct Samples {
     /// timed at once, for T_RSA).
     pub count_on: Vec<f64>,
     pub count_on_paired_off: Vec<f64>,
-    /// Wall-clock time of the same runs as `count_off`, for the ratio
-    /// with the two-thread runs, which only wall-clock time can measure.
+    /// Wall-clock time of the same runs as `count_off`.
     pub count_off_wall: Vec<f64>,
+    /// From two threads at once, and from one in the same run:
+    /// [`Target::shoot_threads_paired`] (wall-clock time, the only one
+    /// that can measure two threads).
     pub two_threads: Vec<f64>,
+    pub two_threads_paired_one: Vec<f64>,
 }
 
 /// The results of one RSA on one list.
@@ -356,16 +359,16 @@ pub fn measure(
 
     // 4. The timed runs, interleaved.
     let halves = if plan.two_threads {
-        list.halves().to_vec()
+        list.halves()
     } else {
-        Vec::new()
+        [Vec::new(), Vec::new()]
     };
-    // The runs of one subject are kept together, as one block a round,
-    // with the one-thread, counting-off run in the middle: two threads /
-    // one comes from two runs a moment apart, so that a slow spell of the
-    // shared machine falls on both sides of it rather than on one
-    // (counting on / off is finer still: both sides chunk by chunk within
-    // one run, `Target::shoot_counting_paired`). The blocks rotate from round to
+    // The runs of one subject are kept together, as one block a round.
+    // Its ratios (counting on / off, two threads / one) each come from one
+    // run that times both sides chunk by chunk, a moment apart
+    // (`Target::shoot_counting_paired`, `Target::shoot_threads_paired`),
+    // so that a slow spell of the shared machine falls on both sides of
+    // them rather than on one. The blocks rotate from round to
     // round, and each block's order reverses (on, off, two; two, off, on).
     let blocks: Vec<(usize, Vec<Run>)> = slots
         .iter()
@@ -412,7 +415,21 @@ pub fn measure(
                     s.samples.count_on_paired_off.push(p.off.0);
                     continue;
                 }
-                Run::Two => timed(|| s.off.as_ref().map_or(0, |t| t.shoot_parallel(&halves))),
+                Run::Two => {
+                    let Some(p) = s
+                        .off
+                        .as_ref()
+                        .map(|t| t.shoot_threads_paired(&list.queries, &halves))
+                    else {
+                        continue;
+                    };
+                    if s.hits.is_some_and(|h| h != p.one.1 || h != p.two.1) {
+                        s.unstable += 1;
+                    }
+                    s.samples.two_threads.push(p.two.0);
+                    s.samples.two_threads_paired_one.push(p.one.0);
+                    continue;
+                }
             };
             if s.hits.is_some_and(|h| h != hits) {
                 s.unstable += 1;
@@ -423,7 +440,7 @@ pub fn measure(
                     s.samples.count_off_wall.push(t);
                 }
                 Run::On => unreachable!("the paired runs are recorded above"),
-                Run::Two => s.samples.two_threads.push(t),
+                Run::Two => unreachable!("the paired runs are recorded above"),
             }
         }
         progress(&format!("round {}/{} done", round + 1, plan.rounds));
@@ -463,7 +480,10 @@ pub fn measure(
                     &s.samples.count_on,
                     &s.samples.count_on_paired_off,
                 )),
-                two_threads: Spread::of(&ratios(&s.samples.count_off_wall, &s.samples.two_threads)),
+                two_threads: Spread::of(&ratios(
+                    &s.samples.two_threads_paired_one,
+                    &s.samples.two_threads,
+                )),
                 memory_bytes: memory,
                 bytes_per_prim: memory.map(|m| m as f64 / n_obj.max(1) as f64),
                 check: s.check,

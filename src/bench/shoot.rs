@@ -3,6 +3,10 @@
 //! through Debian's Embree with no wrapper at all, to show what the
 //! wrapper costs. The timed loop is the list and the queries, nothing else.
 
+use std::sync::atomic::Ordering::{Acquire, Relaxed, Release};
+use std::sync::atomic::{AtomicU64, AtomicUsize};
+use std::time::Instant;
+
 use crate::accel::embree::Embree;
 use crate::accel::Accel;
 use crate::geometry::{Hit, Ray};
@@ -52,19 +56,79 @@ impl Target {
         }
     }
 
-    /// Shoot the parts of a list from one thread each, all at once; returns
-    /// how many hit.
-    pub fn shoot_parallel(&self, parts: &[Vec<Query>]) -> u64 {
+    /// The list shot from one thread and from two at once, chunk by chunk:
+    /// each chunk of [`THREAD_CHUNK`] queries (`list[2cH..2(c+1)H]`, H half
+    /// a chunk) is shot by this thread alone, then by this thread and a
+    /// helper at once, `halves[0]` and `halves[1]` of it (the even and odd
+    /// queries), or the other way round every other chunk. Both sides see
+    /// the machine within milliseconds of each other, as in
+    /// [`Target::shoot_counting_paired`]. The helper sleeps (parked) while
+    /// this thread shoots alone, so that the lone thread has the machine to
+    /// itself as a one-threaded program would, and is woken and spinning
+    /// before a two-thread chunk's clock starts, so that its wake-up is
+    /// not timed. Wall-clock seconds; the hits of each side.
+    pub fn shoot_threads_paired(&self, list: &[Query], halves: &[Vec<Query>; 2]) -> PairedThreads {
+        const H: usize = THREAD_CHUNK / 2;
+        let chunks = halves[0].len().div_ceil(H);
+        let part = |h: usize, c: usize| {
+            let v = &halves[h];
+            &v[(c * H).min(v.len())..((c + 1) * H).min(v.len())]
+        };
+        // The helper's state: `wake` is the chunk (+ 1) it is to get ready
+        // for, `ready` the chunk it spins for, `go` the chunk to shoot,
+        // `done` the last one shot; `wake` = `STOP` ends it.
+        const STOP: usize = usize::MAX;
+        let (wake, ready, go, done) = (
+            AtomicUsize::new(0),
+            AtomicUsize::new(0),
+            AtomicUsize::new(0),
+            AtomicUsize::new(0),
+        );
+        let helper_hits = AtomicU64::new(0);
+        let mut p = PairedThreads::default();
         std::thread::scope(|s| {
-            let handles: Vec<_> = parts
-                .iter()
-                .map(|part| s.spawn(move || self.shoot(part)))
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| h.join().expect("a shooting thread panicked"))
-                .sum()
-        })
+            let helper = s.spawn(|| loop {
+                let w = wake.load(Acquire);
+                if w == STOP {
+                    return;
+                }
+                if w == done.load(Relaxed) {
+                    std::thread::park();
+                    continue;
+                }
+                ready.store(w, Release);
+                wait_for(&go, w);
+                let hits = self.shoot(part(1, w - 1));
+                helper_hits.fetch_add(hits, Relaxed);
+                done.store(w, Release);
+            });
+            for c in 0..chunks {
+                let one_first = c % 2 == 0;
+                for two in [!one_first, one_first] {
+                    if two {
+                        wake.store(c + 1, Release);
+                        helper.thread().unpark();
+                        wait_for(&ready, c + 1);
+                        let start = Instant::now();
+                        go.store(c + 1, Release);
+                        let hits = self.shoot(part(0, c));
+                        wait_for(&done, c + 1);
+                        p.two.0 += start.elapsed().as_secs_f64();
+                        p.two.1 += hits;
+                    } else {
+                        let lo = (2 * c * H).min(list.len());
+                        let hi = (2 * (c + 1) * H).min(list.len());
+                        let (t, hits) = super::timing::seconds(|| self.shoot(&list[lo..hi]));
+                        p.one.0 += t;
+                        p.one.1 += hits;
+                    }
+                }
+            }
+            wake.store(STOP, Release);
+            helper.thread().unpark();
+        });
+        p.two.1 += helper_hits.load(Relaxed);
+        p
     }
 
     /// The list shot once with counting on and once with it off, chunk by
@@ -124,6 +188,34 @@ impl Target {
 /// millisecond, against the seconds a slow spell of the machine lasts,
 /// and some thousand times the cost of the two clock reads around it.
 pub const PAIR_CHUNK: usize = 2048;
+
+/// Wait until `a` holds `v`: spin a little (the other thread is about to
+/// store it, a few microseconds), then yield, so that on a machine whose
+/// other core is taken the waiting thread gives its core to the one it
+/// waits for instead of spinning through its time slice.
+fn wait_for(a: &AtomicUsize, v: usize) {
+    let mut spins = 0u32;
+    while a.load(Acquire) != v {
+        if spins < 4096 {
+            spins += 1;
+            std::hint::spin_loop();
+        } else {
+            std::thread::yield_now();
+        }
+    }
+}
+
+/// Queries per chunk of [`Target::shoot_threads_paired`]: a few
+/// milliseconds from one thread, long beside the thread hand-over around a
+/// two-thread chunk (some microseconds).
+pub const THREAD_CHUNK: usize = 16384;
+
+/// Wall-clock seconds and hits of one list from one thread and from two.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PairedThreads {
+    pub one: (f64, u64),
+    pub two: (f64, u64),
+}
 
 /// CPU seconds and hits of one list, with counting on and off.
 #[derive(Debug, Clone, Copy, Default)]
