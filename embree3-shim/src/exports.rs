@@ -25,7 +25,9 @@ use crate::boundary::{self as b, run, Fail, Res};
 use crate::buffer::{BufferObject, Bvh};
 use crate::device::Device;
 use crate::geometry::Geometry;
+use crate::kind::{Any, Closest, Kind};
 use crate::packet::{self, Lanes};
+use crate::pass::Pass;
 use crate::real;
 use crate::scene::Scene;
 
@@ -901,7 +903,7 @@ exports! {
     }
 }
 
-fn null_check(p: *const c_void, what: &str, s: &Scene) -> Res<()> {
+fn null_check(p: *const c_void, what: impl std::fmt::Display, s: &Scene) -> Res<()> {
     if p.is_null() {
         Err(Fail::invalid(format!("{what} is NULL")).on(&s.device))
     } else {
@@ -917,28 +919,10 @@ pub unsafe extern "C-unwind" fn rtcIntersect1(
 ) {
     if let Some(p) = real::pass() {
         // SAFETY: the caller's arguments, whose contract is Embree's.
-        return unsafe { p.intersect1(scene, context, rayhit) };
+        return unsafe { p.query1::<Closest>(scene, context, rayhit) };
     }
     // SAFETY: the caller's arguments.
-    unsafe { swap_intersect1(scene, context, rayhit) }
-}
-
-/// Out of line, so that passthrough's path through `rtcIntersect1` needs no
-/// stack frame (a tail call into Embree).
-#[inline(never)]
-unsafe fn swap_intersect1(
-    scene: RTCScene,
-    context: *mut RTCIntersectContext,
-    rayhit: *mut RTCRayHit,
-) {
-    run("rtcIntersect1", move || {
-        // SAFETY: the contract.
-        let s = unsafe { scn(scene) }?;
-        null_check(rayhit as *const c_void, "rayhit", s)?;
-        // SAFETY: a valid RTCRayHit and context by the contract.
-        unsafe { crate::query::intersect1(s.built()?, context, rayhit) };
-        Ok(())
-    })
+    unsafe { swap1::<Closest>("rtcIntersect1", scene, context, rayhit) }
 }
 
 #[no_mangle]
@@ -949,21 +933,28 @@ pub unsafe extern "C-unwind" fn rtcOccluded1(
 ) {
     if let Some(p) = real::pass() {
         // SAFETY: the caller's arguments, whose contract is Embree's.
-        return unsafe { p.occluded1(scene, context, ray) };
+        return unsafe { p.query1::<Any>(scene, context, ray) };
     }
     // SAFETY: the caller's arguments.
-    unsafe { swap_occluded1(scene, context, ray) }
+    unsafe { swap1::<Any>("rtcOccluded1", scene, context, ray) }
 }
 
-/// Out of line, as [`swap_intersect1`].
+/// Swap mode's `rtcIntersect1` / `rtcOccluded1`. Out of line, so that
+/// passthrough's path through the export needs no stack frame (a tail
+/// call into Embree).
 #[inline(never)]
-unsafe fn swap_occluded1(scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay) {
-    run("rtcOccluded1", move || {
+unsafe fn swap1<K: Kind>(
+    name: &'static str,
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    r: *mut K::Ray,
+) {
+    run(name, move || {
         // SAFETY: the contract.
         let s = unsafe { scn(scene) }?;
-        null_check(ray as *const c_void, "ray", s)?;
-        // SAFETY: a valid RTCRay and context by the contract.
-        unsafe { crate::query::occluded1(s.built()?, context, ray) };
+        null_check(r as *const c_void, K::ARG, s)?;
+        // SAFETY: a valid query struct and context by the contract.
+        unsafe { K::query(s.built()?, context, r) };
         Ok(())
     })
 }
@@ -976,28 +967,8 @@ pub unsafe extern "C-unwind" fn rtcIntersect1M(
     m: u32,
     byte_stride: usize,
 ) {
-    let at = |i: u32| (rayhit as *mut u8).wrapping_add(i as usize * byte_stride) as *mut RTCRayHit;
-    if let Some(p) = real::pass() {
-        // SAFETY: the caller's arguments, whose contract is Embree's.
-        unsafe { p.intersect1m(scene, context, rayhit, m, byte_stride) };
-        return;
-    }
-    run("rtcIntersect1M", move || {
-        // SAFETY: the contract.
-        let s = unsafe { scn(scene) }?;
-        if m > 0 {
-            null_check(rayhit as *const c_void, "rayhit", s)?;
-        }
-        if byte_stride < std::mem::size_of::<RTCRayHit>() && m > 1 {
-            return Err(Fail::invalid(format!("byte stride {byte_stride} < 80")).on(&s.device));
-        }
-        let built = s.built()?;
-        for i in 0..m {
-            // SAFETY: `m` RTCRayHits at `byte_stride` by the contract.
-            unsafe { crate::query::intersect1(built, context, at(i)) };
-        }
-        Ok(())
-    })
+    // SAFETY: the caller's arguments, by the contract.
+    unsafe { stream_1m::<Closest>("rtcIntersect1M", scene, context, rayhit, m, byte_stride) }
 }
 
 #[no_mangle]
@@ -1008,31 +979,45 @@ pub unsafe extern "C-unwind" fn rtcOccluded1M(
     m: u32,
     byte_stride: usize,
 ) {
-    let at = |i: u32| (ray as *mut u8).wrapping_add(i as usize * byte_stride) as *mut RTCRay;
+    // SAFETY: the caller's arguments, by the contract.
+    unsafe { stream_1m::<Any>("rtcOccluded1M", scene, context, ray, m, byte_stride) }
+}
+
+/// The 1M streams: `m` single rays `byte_stride` bytes apart.
+#[inline(always)]
+unsafe fn stream_1m<K: Kind>(
+    name: &'static str,
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    rays: *mut K::Ray,
+    m: u32,
+    byte_stride: usize,
+) {
+    let at = |i: u32| (rays as *mut u8).wrapping_add(i as usize * byte_stride) as *mut K::Ray;
     if let Some(p) = real::pass() {
         // SAFETY: the caller's arguments, whose contract is Embree's.
-        unsafe { p.occluded1m(scene, context, ray, m, byte_stride) };
+        unsafe { p.query1m::<K>(scene, context, rays, m, byte_stride) };
         return;
     }
-    run("rtcOccluded1M", move || {
+    run(name, move || {
         // SAFETY: the contract.
         let s = unsafe { scn(scene) }?;
         if m > 0 {
-            null_check(ray as *const c_void, "ray", s)?;
+            null_check(rays as *const c_void, K::ARG, s)?;
         }
-        if byte_stride < std::mem::size_of::<RTCRay>() && m > 1 {
-            return Err(Fail::invalid(format!("byte stride {byte_stride} < 48")).on(&s.device));
+        let size = std::mem::size_of::<K::Ray>();
+        if byte_stride < size && m > 1 {
+            return Err(Fail::invalid(format!("byte stride {byte_stride} < {size}")).on(&s.device));
         }
         let built = s.built()?;
         for i in 0..m {
-            // SAFETY: `m` RTCRays at `byte_stride` by the contract.
-            unsafe { crate::query::occluded1(built, context, at(i)) };
+            // SAFETY: `m` query structs at `byte_stride` by the contract.
+            unsafe { K::query(built, context, at(i)) };
         }
         Ok(())
     })
 }
 
-/// The 1Mp streams: `m` pointers to single rays.
 #[no_mangle]
 pub unsafe extern "C-unwind" fn rtcIntersect1Mp(
     scene: RTCScene,
@@ -1040,45 +1025,8 @@ pub unsafe extern "C-unwind" fn rtcIntersect1Mp(
     rayhit: *mut *mut RTCRayHit,
     m: u32,
 ) {
-    // SAFETY: `m` pointers by the contract (checked non-NULL where used).
-    let at = |i: u32| unsafe { *rayhit.add(i as usize) };
-    if let Some(p) = real::pass() {
-        if !p.forwards_whole() {
-            for i in 0..m {
-                // SAFETY: each pointer is a valid RTCRayHit by the contract.
-                unsafe { p.intersect1(scene, context, at(i)) };
-            }
-            return;
-        }
-        // SAFETY: the real function with the caller's arguments.
-        unsafe { (p.real.rtcIntersect1Mp)(scene, context, rayhit, m) };
-        if !p.counting() {
-            return;
-        }
-        let c = real::counts();
-        real::add(&c.closest, m as u64);
-        let mut hits = 0;
-        for i in 0..m {
-            // SAFETY: each pointer is a valid RTCRayHit by the contract.
-            hits += (unsafe { (*at(i)).hit.geom_id } != RTC_INVALID_GEOMETRY_ID) as u64;
-        }
-        real::add(&c.closest_hits, hits);
-        return;
-    }
-    run("rtcIntersect1Mp", move || {
-        // SAFETY: the contract.
-        let s = unsafe { scn(scene) }?;
-        if m > 0 {
-            null_check(rayhit as *const c_void, "rayhit", s)?;
-        }
-        let built = s.built()?;
-        for i in 0..m {
-            null_check(at(i) as *const c_void, "rayhit[i]", s)?;
-            // SAFETY: a valid RTCRayHit by the contract.
-            unsafe { crate::query::intersect1(built, context, at(i)) };
-        }
-        Ok(())
-    })
+    // SAFETY: the caller's arguments, by the contract.
+    unsafe { stream_1mp::<Closest>("rtcIntersect1Mp", scene, context, rayhit, m) }
 }
 
 #[no_mangle]
@@ -1088,51 +1036,134 @@ pub unsafe extern "C-unwind" fn rtcOccluded1Mp(
     ray: *mut *mut RTCRay,
     m: u32,
 ) {
+    // SAFETY: the caller's arguments, by the contract.
+    unsafe { stream_1mp::<Any>("rtcOccluded1Mp", scene, context, ray, m) }
+}
+
+/// The 1Mp streams: `m` pointers to single rays.
+#[inline(always)]
+unsafe fn stream_1mp<K: Kind>(
+    name: &'static str,
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    rays: *mut *mut K::Ray,
+    m: u32,
+) {
     // SAFETY: `m` pointers by the contract (checked non-NULL where used).
-    let at = |i: u32| unsafe { *ray.add(i as usize) };
+    let at = |i: u32| unsafe { *rays.add(i as usize) };
     if let Some(p) = real::pass() {
         if !p.forwards_whole() {
             for i in 0..m {
-                // SAFETY: each pointer is a valid RTCRay by the contract.
-                unsafe { p.occluded1(scene, context, at(i)) };
+                // SAFETY: each pointer is a valid query struct by the
+                // contract.
+                unsafe { p.query1::<K>(scene, context, at(i)) };
             }
             return;
         }
         // SAFETY: the real function with the caller's arguments.
-        unsafe { (p.real.rtcOccluded1Mp)(scene, context, ray, m) };
+        unsafe { (K::real1mp(&p.real))(scene, context, rays, m) };
         if !p.counting() {
             return;
         }
-        let c = real::counts();
-        real::add(&c.any, m as u64);
+        let (queries, hit) = K::counters(real::counts());
+        real::add(queries, m as u64);
         let mut hits = 0;
         for i in 0..m {
-            // SAFETY: each pointer is a valid RTCRay by the contract.
-            hits += (unsafe { (*at(i)).tfar } == f32::NEG_INFINITY) as u64;
+            // SAFETY: each pointer is a valid query struct by the contract.
+            hits += unsafe { K::answered(at(i)) } as u64;
         }
-        real::add(&c.any_hits, hits);
+        real::add(hit, hits);
         return;
     }
-    run("rtcOccluded1Mp", move || {
+    run(name, move || {
         // SAFETY: the contract.
         let s = unsafe { scn(scene) }?;
         if m > 0 {
-            null_check(ray as *const c_void, "ray", s)?;
+            null_check(rays as *const c_void, K::ARG, s)?;
         }
         let built = s.built()?;
         for i in 0..m {
-            null_check(at(i) as *const c_void, "ray[i]", s)?;
-            // SAFETY: a valid RTCRay by the contract.
-            unsafe { crate::query::occluded1(built, context, at(i)) };
+            null_check(at(i) as *const c_void, format_args!("{}[i]", K::ARG), s)?;
+            // SAFETY: a valid query struct by the contract.
+            unsafe { K::query(built, context, at(i)) };
         }
         Ok(())
     })
 }
 
+/// Passthrough for the packets and the NM and Np streams, whose lanes
+/// are `lanes`: lane by lane through the one-ray path, or `forward` (the
+/// program's own call) with the lanes' queries and hits counted.
+///
+/// # Safety
+/// Every lane of `lanes` holds the fields of `K` by the call's contract;
+/// `forward` is the real function with the caller's arguments.
+unsafe fn pass_lanes<K: Kind>(
+    p: &Pass,
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    lanes: impl Iterator<Item = (Lanes, usize)>,
+    forward: impl FnOnce(&Real),
+) {
+    if !p.forwards_whole() {
+        for (l, i) in lanes {
+            // SAFETY: the caller's contract; the lane's copy is a valid
+            // query struct.
+            unsafe { K::lane_with(l, i, |r| p.query1::<K>(scene, context, r)) }
+        }
+        return;
+    }
+    forward(&p.real);
+    if !p.counting() {
+        return;
+    }
+    let (mut n, mut hits) = (0, 0);
+    for (l, i) in lanes {
+        n += 1;
+        // SAFETY: the caller's contract.
+        hits += unsafe { K::lane_answered(l, i) } as u64;
+    }
+    let (queries, hit) = K::counters(real::counts());
+    real::add(queries, n);
+    real::add(hit, hits);
+}
+
+/// Swap mode: each of `lanes` answered by librsa as by rtcIntersect1 /
+/// rtcOccluded1 ([`packet`]).
+///
+/// # Safety
+/// As [`pass_lanes`]; `context` is NULL or a valid context.
+unsafe fn swap_lanes<K: Kind>(
+    built: &crate::scene::Built,
+    context: *mut RTCIntersectContext,
+    lanes: impl Iterator<Item = (Lanes, usize)>,
+) {
+    for (l, i) in lanes {
+        // SAFETY: the caller's contract; a query struct of our own and the
+        // caller's context for the query.
+        unsafe { K::lane_with(l, i, |r| K::query(built, context, r)) }
+    }
+}
+
+/// The active lanes of a packet of `k` lanes (those with -1 in `valid`).
+///
+/// # Safety
+/// `valid` points to `k` ints while the iterator is used.
+unsafe fn active_lanes(
+    valid: *const i32,
+    lanes: Lanes,
+    k: usize,
+) -> impl Iterator<Item = (Lanes, usize)> {
+    (0..k)
+        // SAFETY: the caller's contract.
+        .filter(move |&i| unsafe { packet::active(valid, i) })
+        .map(move |i| (lanes, i))
+}
+
 /// The packets of `K` lanes with their `valid` mask: each active lane
 /// answered as by rtcIntersect1 / rtcOccluded1 ([`packet`]).
 macro_rules! packets {
-    ($( $name:ident, $ty:ty, $k:literal, $closest:literal; )*) => {$(
+    ($( $name:ident, $ty:ty, $k:literal, $kind:ty; )*) => {$(
         #[no_mangle]
         pub unsafe extern "C-unwind" fn $name(
             valid: *const i32,
@@ -1140,49 +1171,17 @@ macro_rules! packets {
             context: *mut RTCIntersectContext,
             ray: *mut $ty,
         ) {
-            let lanes = Lanes::Soa { base: ray.cast(), n: $k };
+            let packet = Lanes::Soa { base: ray.cast(), n: $k };
+            // SAFETY: a `valid` mask of K lanes by the contract.
+            let lanes = unsafe { active_lanes(valid, packet, $k) };
             if let Some(p) = real::pass() {
-                if !p.forwards_whole() {
-                    for i in 0..$k {
-                        // SAFETY: a `valid` mask and packet of K lanes by
-                        // the contract; the lane's copy is a valid ray.
-                        unsafe {
-                            if packet::active(valid, i) {
-                                if $closest {
-                                    packet::intersect_lane_with(lanes, i, |rh| p.intersect1(scene, context, rh))
-                                } else {
-                                    packet::occluded_lane_with(lanes, i, |r| p.occluded1(scene, context, r))
-                                }
-                            }
-                        }
-                    }
-                    return;
-                }
-                // SAFETY: the real function with the caller's arguments.
-                unsafe { (p.real.$name)(valid, scene, context, ray) };
-                if !p.counting() {
-                    return;
-                }
-                let c = real::counts();
-                let (mut n, mut hits) = (0, 0);
-                for i in 0..$k {
-                    // SAFETY: a `valid` mask and packet of K lanes by the
-                    // contract.
-                    if unsafe { packet::active(valid, i) } {
-                        n += 1;
-                        // SAFETY: as above.
-                        hits += unsafe {
-                            if $closest { packet::was_hit(lanes, i) } else { packet::was_occluded(lanes, i) }
-                        } as u64;
-                    }
-                }
-                if $closest {
-                    real::add(&c.closest, n);
-                    real::add(&c.closest_hits, hits);
-                } else {
-                    real::add(&c.any, n);
-                    real::add(&c.any_hits, hits);
-                }
+                // SAFETY: a packet of K lanes by the contract; the real
+                // function with the caller's arguments.
+                unsafe {
+                    pass_lanes::<$kind>(p, scene, context, lanes, |r| {
+                        (r.$name)(valid, scene, context, ray)
+                    })
+                };
                 return;
             }
             run(stringify!($name), move || {
@@ -1190,20 +1189,8 @@ macro_rules! packets {
                 let s = unsafe { scn(scene) }?;
                 null_check(valid.cast(), "valid", s)?;
                 null_check(ray as *const c_void, "ray", s)?;
-                let built = s.built()?;
-                for i in 0..$k {
-                    // SAFETY: a `valid` mask and packet of K lanes by the
-                    // contract.
-                    unsafe {
-                        if packet::active(valid, i) {
-                            if $closest {
-                                packet::intersect_lane(built, context, lanes, i)
-                            } else {
-                                packet::occluded_lane(built, context, lanes, i)
-                            }
-                        }
-                    }
-                }
+                // SAFETY: a packet of K lanes by the contract.
+                unsafe { swap_lanes::<$kind>(s.built()?, context, lanes) };
                 Ok(())
             })
         }
@@ -1211,19 +1198,19 @@ macro_rules! packets {
 }
 
 packets! {
-    rtcIntersect4, RTCRayHit4, 4, true;
-    rtcIntersect8, RTCRayHit8, 8, true;
-    rtcIntersect16, RTCRayHit16, 16, true;
-    rtcOccluded4, RTCRay4, 4, false;
-    rtcOccluded8, RTCRay8, 8, false;
-    rtcOccluded16, RTCRay16, 16, false;
+    rtcIntersect4, RTCRayHit4, 4, Closest;
+    rtcIntersect8, RTCRayHit8, 8, Closest;
+    rtcIntersect16, RTCRayHit16, 16, Closest;
+    rtcOccluded4, RTCRay4, 4, Any;
+    rtcOccluded8, RTCRay8, 8, Any;
+    rtcOccluded16, RTCRay16, 16, Any;
 }
 
 /// `rtcIntersectNM` / `rtcOccludedNM`: `m` SOA packets of `n` lanes at
 /// `byte_stride`, every lane a ray (inactive when tnear > tfar); for
 /// `n` = 1 these are the `1M` streams.
-unsafe fn stream_nm(
-    closest: bool,
+unsafe fn stream_nm<K: Kind>(
+    name: &'static str,
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     base: *mut c_void,
@@ -1231,71 +1218,24 @@ unsafe fn stream_nm(
     m: u32,
     byte_stride: usize,
 ) {
-    let (n, m) = (n as usize, m as usize);
-    let packet = |j: usize| Lanes::Soa {
-        base: (base as *mut u8).wrapping_add(j * byte_stride),
-        n,
-    };
-    if let Some(p) = real::pass() {
-        if !p.forwards_whole() {
-            for j in 0..m {
-                for i in 0..n {
-                    // SAFETY: `m` packets of `n` lanes by the contract; the
-                    // lane's copy is a valid ray.
-                    unsafe {
-                        if closest {
-                            packet::intersect_lane_with(packet(j), i, |rh| {
-                                p.intersect1(scene, context, rh)
-                            })
-                        } else {
-                            packet::occluded_lane_with(packet(j), i, |r| {
-                                p.occluded1(scene, context, r)
-                            })
-                        }
-                    }
-                }
-            }
-            return;
-        }
-        // SAFETY: the real functions with the caller's arguments.
-        unsafe {
-            if closest {
-                (p.real.rtcIntersectNM)(scene, context, base, n as u32, m as u32, byte_stride)
-            } else {
-                (p.real.rtcOccludedNM)(scene, context, base, n as u32, m as u32, byte_stride)
-            }
-        }
-        if !p.counting() {
-            return;
-        }
-        let c = real::counts();
-        let mut hits = 0;
-        for j in 0..m {
-            for i in 0..n {
-                // SAFETY: `m` packets of `n` lanes by the contract.
-                hits += unsafe {
-                    if closest {
-                        packet::was_hit(packet(j), i)
-                    } else {
-                        packet::was_occluded(packet(j), i)
-                    }
-                } as u64;
-            }
-        }
-        let (q, h) = if closest {
-            (&c.closest, &c.closest_hits)
-        } else {
-            (&c.any, &c.any_hits)
+    let (n_, m_) = (n as usize, m as usize);
+    let lanes = (0..m_).flat_map(move |j| {
+        let packet = Lanes::Soa {
+            base: (base as *mut u8).wrapping_add(j * byte_stride),
+            n: n_,
         };
-        real::add(q, (n * m) as u64);
-        real::add(h, hits);
+        (0..n_).map(move |i| (packet, i))
+    });
+    if let Some(p) = real::pass() {
+        // SAFETY: `m` packets of `n` lanes by the contract; the real
+        // function with the caller's arguments.
+        unsafe {
+            pass_lanes::<K>(p, scene, context, lanes, |r| {
+                (K::real_nm(r))(scene, context, base, n, m, byte_stride)
+            })
+        };
         return;
     }
-    let name = if closest {
-        "rtcIntersectNM"
-    } else {
-        "rtcOccludedNM"
-    };
     run(name, move || {
         // SAFETY: the contract.
         let s = unsafe { scn(scene) }?;
@@ -1306,27 +1246,15 @@ unsafe fn stream_nm(
             return Ok(());
         }
         null_check(base, "ray", s)?;
-        let words = if closest { 20 } else { 12 };
-        if m > 1 && byte_stride < words * 4 * n {
+        let size = K::WORDS * 4 * n_;
+        if m > 1 && byte_stride < size {
             return Err(Fail::invalid(format!(
-                "byte stride {byte_stride} < {} (a packet of {n} lanes)",
-                words * 4 * n
+                "byte stride {byte_stride} < {size} (a packet of {n} lanes)"
             ))
             .on(&s.device));
         }
-        let built = s.built()?;
-        for j in 0..m {
-            for i in 0..n {
-                // SAFETY: `m` packets of `n` lanes by the contract.
-                unsafe {
-                    if closest {
-                        packet::intersect_lane(built, context, packet(j), i)
-                    } else {
-                        packet::occluded_lane(built, context, packet(j), i)
-                    }
-                }
-            }
-        }
+        // SAFETY: `m` packets of `n` lanes by the contract.
+        unsafe { swap_lanes::<K>(s.built()?, context, lanes) };
         Ok(())
     })
 }
@@ -1341,7 +1269,7 @@ pub unsafe extern "C-unwind" fn rtcIntersectNM(
     byte_stride: usize,
 ) {
     // SAFETY: the caller's arguments, by the contract.
-    unsafe { stream_nm(true, scene, context, rayhit, n, m, byte_stride) }
+    unsafe { stream_nm::<Closest>("rtcIntersectNM", scene, context, rayhit, n, m, byte_stride) }
 }
 
 #[no_mangle]
@@ -1354,67 +1282,27 @@ pub unsafe extern "C-unwind" fn rtcOccludedNM(
     byte_stride: usize,
 ) {
     // SAFETY: the caller's arguments, by the contract.
-    unsafe { stream_nm(false, scene, context, ray, n, m, byte_stride) }
+    unsafe { stream_nm::<Any>("rtcOccludedNM", scene, context, ray, n, m, byte_stride) }
 }
 
 /// `rtcIntersectNp` / `rtcOccludedNp`: `n` rays whose fields are arrays
 /// (inactive when tnear > tfar).
-unsafe fn stream_np(
+unsafe fn stream_np<K: Kind>(
     name: &'static str,
-    closest: bool,
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     fields: *const c_void,
     n: u32,
+    forward: impl FnOnce(&Real),
 ) {
-    let lanes = Lanes::Np {
+    let np = Lanes::Np {
         fields: fields as *const *mut u32,
     };
+    let lanes = (0..n as usize).map(move |i| (np, i));
     if let Some(p) = real::pass() {
-        if !p.forwards_whole() {
-            for i in 0..n as usize {
-                // SAFETY: `n` rays by the contract; the lane's copy is a
-                // valid ray.
-                unsafe {
-                    if closest {
-                        packet::intersect_lane_with(lanes, i, |rh| p.intersect1(scene, context, rh))
-                    } else {
-                        packet::occluded_lane_with(lanes, i, |r| p.occluded1(scene, context, r))
-                    }
-                }
-            }
-            return;
-        }
-        // SAFETY: the real functions with the caller's arguments.
-        unsafe {
-            if closest {
-                (p.real.rtcIntersectNp)(scene, context, fields.cast(), n)
-            } else {
-                (p.real.rtcOccludedNp)(scene, context, fields.cast(), n)
-            }
-        }
-        if !p.counting() {
-            return;
-        }
-        let c = real::counts();
-        let mut hits = 0;
-        for i in 0..n as usize {
-            // SAFETY: `n` rays by the contract.
-            hits += unsafe {
-                if closest {
-                    packet::was_hit(lanes, i)
-                } else {
-                    packet::was_occluded(lanes, i)
-                }
-            } as u64;
-        }
-        let (q, h) = if closest {
-            (&c.closest, &c.closest_hits)
-        } else {
-            (&c.any, &c.any_hits)
-        };
-        real::add(q, n as u64);
-        real::add(h, hits);
+        // SAFETY: `n` rays by the contract; `forward` is the real function
+        // with the caller's arguments.
+        unsafe { pass_lanes::<K>(p, scene, context, lanes, forward) };
         return;
     }
     run(name, move || {
@@ -1422,20 +1310,11 @@ unsafe fn stream_np(
         let s = unsafe { scn(scene) }?;
         null_check(fields, "ray", s)?;
         // SAFETY: an RTCRayHitNp (RTCRayNp) by the contract.
-        if let Some(f) = unsafe { lanes.missing(closest) } {
+        if let Some(f) = unsafe { np.missing(K::HIT) } {
             return Err(Fail::invalid(format!("the {f} array is NULL")).on(&s.device));
         }
-        let built = s.built()?;
-        for i in 0..n as usize {
-            // SAFETY: `n` rays by the contract.
-            unsafe {
-                if closest {
-                    packet::intersect_lane(built, context, lanes, i)
-                } else {
-                    packet::occluded_lane(built, context, lanes, i)
-                }
-            }
-        }
+        // SAFETY: `n` rays by the contract.
+        unsafe { swap_lanes::<K>(s.built()?, context, lanes) };
         Ok(())
     })
 }
@@ -1447,8 +1326,13 @@ pub unsafe extern "C-unwind" fn rtcIntersectNp(
     rayhit: *const RTCRayHitNp,
     n: u32,
 ) {
-    // SAFETY: the caller's arguments, by the contract.
-    unsafe { stream_np("rtcIntersectNp", true, scene, context, rayhit.cast(), n) }
+    // SAFETY: the caller's arguments, by the contract; the real function
+    // with them.
+    unsafe {
+        stream_np::<Closest>("rtcIntersectNp", scene, context, rayhit.cast(), n, |r| {
+            (r.rtcIntersectNp)(scene, context, rayhit, n)
+        })
+    }
 }
 
 #[no_mangle]
@@ -1458,6 +1342,11 @@ pub unsafe extern "C-unwind" fn rtcOccludedNp(
     ray: *const RTCRayNp,
     n: u32,
 ) {
-    // SAFETY: the caller's arguments, by the contract.
-    unsafe { stream_np("rtcOccludedNp", false, scene, context, ray.cast(), n) }
+    // SAFETY: the caller's arguments, by the contract; the real function
+    // with them.
+    unsafe {
+        stream_np::<Any>("rtcOccludedNp", scene, context, ray.cast(), n, |r| {
+            (r.rtcOccludedNp)(scene, context, ray, n)
+        })
+    }
 }

@@ -36,6 +36,7 @@ pub mod buffer;
 pub mod device;
 pub mod exports;
 pub mod geometry;
+pub mod kind;
 pub mod packet;
 pub mod pass;
 pub mod query;

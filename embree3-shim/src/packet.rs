@@ -19,8 +19,6 @@
 //! [`query::occluded1`]: crate::query::occluded1
 
 use crate::abi::*;
-use crate::query;
-use crate::scene::Built;
 
 /// Where the 4-byte fields of lane `i` are: ray fields 0..12 in the order
 /// of `RTCRay`, hit fields 12..20 in the order of `RTCHit`.
@@ -168,23 +166,13 @@ pub unsafe fn active(valid: *const i32, i: usize) -> bool {
     unsafe { valid.add(i).read_unaligned() == -1 }
 }
 
-/// Answer lane `i` as `rtcIntersect1` would.
-///
-/// # Safety
-/// `lanes` holds lane `i` with all 20 fields (the required ones present),
-/// `ctx` is NULL or a valid context.
-pub unsafe fn intersect_lane(b: &Built, ctx: *mut RTCIntersectContext, lanes: Lanes, i: usize) {
-    // SAFETY: the caller's contract; a valid RTCRayHit of our own and the
-    // caller's context for the query.
-    unsafe { intersect_lane_with(lanes, i, |rh| query::intersect1(b, ctx, rh)) }
-}
-
 /// Answer lane `i` by `answer`, a one-ray closest-hit query with
 /// `rtcIntersect1`'s semantics (librsa's in swap mode, the passthrough's
 /// one-ray path in its modes), and copy the result back as Embree does.
 ///
 /// # Safety
-/// As [`intersect_lane`]; `answer` gets a valid `RTCRayHit` of our own.
+/// `lanes` holds lane `i` with all 20 fields (the required ones present);
+/// `answer` gets a valid `RTCRayHit` of our own.
 pub unsafe fn intersect_lane_with(lanes: Lanes, i: usize, answer: impl FnOnce(&mut RTCRayHit)) {
     let mut rh = RTCRayHit {
         // SAFETY: the caller's contract.
@@ -220,22 +208,12 @@ pub unsafe fn intersect_lane_with(lanes: Lanes, i: usize, answer: impl FnOnce(&m
     }
 }
 
-/// Answer lane `i` as `rtcOccluded1` would.
-///
-/// # Safety
-/// `lanes` holds lane `i` with the 12 ray fields (the required ones
-/// present), `ctx` is NULL or a valid context.
-pub unsafe fn occluded_lane(b: &Built, ctx: *mut RTCIntersectContext, lanes: Lanes, i: usize) {
-    // SAFETY: the caller's contract; a valid RTCRay of our own and the
-    // caller's context for the query.
-    unsafe { occluded_lane_with(lanes, i, |r| query::occluded1(b, ctx, r)) }
-}
-
 /// Answer lane `i` by `answer`, a one-ray any-hit query with
 /// `rtcOccluded1`'s semantics, as [`intersect_lane_with`].
 ///
 /// # Safety
-/// As [`occluded_lane`]; `answer` gets a valid `RTCRay` of our own.
+/// `lanes` holds lane `i` with the 12 ray fields (the required ones
+/// present); `answer` gets a valid `RTCRay` of our own.
 pub unsafe fn occluded_lane_with(lanes: Lanes, i: usize, answer: impl FnOnce(&mut RTCRay)) {
     // SAFETY: the caller's contract.
     let mut r = unsafe { lanes.ray(i) };
@@ -249,7 +227,7 @@ pub unsafe fn occluded_lane_with(lanes: Lanes, i: usize, answer: impl FnOnce(&mu
 /// Passthrough: lane `i` was hit (its geomID is set).
 ///
 /// # Safety
-/// As [`intersect_lane`].
+/// As [`intersect_lane_with`].
 pub unsafe fn was_hit(lanes: Lanes, i: usize) -> bool {
     // SAFETY: the caller's contract.
     unsafe { lanes.get(GEOM_ID, i) != RTC_INVALID_GEOMETRY_ID }
@@ -258,7 +236,7 @@ pub unsafe fn was_hit(lanes: Lanes, i: usize) -> bool {
 /// Passthrough: lane `i` was occluded (its tfar is -inf).
 ///
 /// # Safety
-/// As [`occluded_lane`].
+/// As [`occluded_lane_with`].
 pub unsafe fn was_occluded(lanes: Lanes, i: usize) -> bool {
     // SAFETY: the caller's contract.
     unsafe { f32::from_bits(lanes.get(TFAR, i)) == f32::NEG_INFINITY }

@@ -86,7 +86,8 @@ use serde_json::{json, Map, Value};
 use xxhash_rust::xxh3::Xxh3;
 
 use crate::abi::*;
-use crate::real::{add, counts, masks_open, Real, LIBRARY};
+use crate::kind::{Closest, Kind};
+use crate::real::{add, counts, masks_open, Counts, Real, LIBRARY};
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
@@ -450,6 +451,20 @@ impl Drop for Lent<'_> {
     fn drop(&mut self) {
         self.0.busy.set(false);
     }
+}
+
+/// Count one forwarded query `r` of kind `K` and its hit.
+///
+/// # Safety
+/// `r` is NULL or a valid query struct.
+#[inline(always)]
+unsafe fn counted1<K: Kind>(c: &Counts, r: *mut K::Ray) {
+    let (queries, hit) = K::counters(c);
+    add(queries, 1);
+    add(&c.forwarded, 1);
+    // SAFETY: the caller's contract.
+    let h = !r.is_null() && unsafe { K::answered(r) };
+    add(hit, h as u64);
 }
 
 // ---------------------------------------------------------------------------
@@ -844,196 +859,92 @@ impl Pass {
 
     // -- the queries -------------------------------------------------------
 
-    /// `rtcIntersect1`.
+    /// `rtcIntersect1` / `rtcOccluded1`.
     ///
     /// # Safety
-    /// The arguments of `rtcIntersect1` under Embree's contract.
+    /// The arguments of the query under Embree's contract.
     #[inline(always)]
-    pub unsafe fn intersect1(
+    pub unsafe fn query1<K: Kind>(
         &self,
         scene: RTCScene,
         ctx: *mut RTCIntersectContext,
-        rh: *mut RTCRayHit,
+        r: *mut K::Ray,
     ) {
         if self.fast {
             // SAFETY: the real function with the caller's arguments.
-            return unsafe { (self.real.rtcIntersect1)(scene, ctx, rh) };
+            return unsafe { (K::real1(&self.real))(scene, ctx, r) };
         }
         if self.timed_plain {
             // Nothing here can panic: no boundary needed.
             let c = counts();
             // SAFETY: the real function with the caller's arguments.
-            self.timed(c, 1, || unsafe {
-                (self.real.rtcIntersect1)(scene, ctx, rh)
-            });
-            add(&c.closest, 1);
-            add(&c.forwarded, 1);
-            // SAFETY: a valid RTCRayHit by the contract.
-            let hit = !rh.is_null() && unsafe { (*rh).hit.geom_id } != RTC_INVALID_GEOMETRY_ID;
-            add(&c.closest_hits, hit as u64);
+            self.timed(c, 1, || unsafe { (K::real1(&self.real))(scene, ctx, r) });
+            // SAFETY: as above.
+            unsafe { counted1::<K>(c, r) };
             return;
         }
         // SAFETY: as above.
-        unsafe { self.intersect1_modes(scene, ctx, rh) }
+        unsafe { self.query1_modes::<K>(scene, ctx, r) }
     }
 
     /// Out of line: the normal path is then a tail call into Embree.
     ///
     /// # Safety
-    /// As [`Pass::intersect1`].
+    /// As [`Pass::query1`].
     #[inline(never)]
-    unsafe fn intersect1_modes(
+    unsafe fn query1_modes<K: Kind>(
         &self,
         scene: RTCScene,
         ctx: *mut RTCIntersectContext,
-        rh: *mut RTCRayHit,
+        r: *mut K::Ray,
     ) {
         if self.mode == PMode::Normal {
             // SAFETY: the real function with the caller's arguments, one
-            // RTCRayHit (or NULL) by the contract.
+            // query struct (or NULL) by the contract.
             return unsafe {
-                masks_open(rh.cast(), 1, 0, || {
-                    (self.real.rtcIntersect1)(scene, ctx, rh)
-                })
+                masks_open(K::ray(r), 1, 0, || (K::real1(&self.real))(scene, ctx, r))
             };
         }
         if self.mode == PMode::Timed {
             // Nothing here can panic: no boundary needed.
             let c = counts();
             // SAFETY: the real function with the caller's arguments, one
-            // RTCRayHit (or NULL) by the contract.
+            // query struct (or NULL) by the contract.
             self.timed(c, 1, || unsafe {
-                masks_open(rh.cast(), 1, 0, || {
-                    (self.real.rtcIntersect1)(scene, ctx, rh)
-                })
+                masks_open(K::ray(r), 1, 0, || (K::real1(&self.real))(scene, ctx, r))
             });
-            add(&c.closest, 1);
-            add(&c.forwarded, 1);
-            // SAFETY: a valid RTCRayHit by the contract.
-            let hit = !rh.is_null() && unsafe { (*rh).hit.geom_id } != RTC_INVALID_GEOMETRY_ID;
-            add(&c.closest_hits, hit as u64);
+            // SAFETY: as above.
+            unsafe { counted1::<K>(c, r) };
             return;
         }
         // SAFETY: as above.
-        self.guarded(|| unsafe { self.stream_closest(scene, ctx, rh, 1, None) });
+        self.guarded(|| unsafe { self.stream::<K>(scene, ctx, r, 1, None) });
     }
 
-    /// `rtcOccluded1`.
+    /// `rtcIntersect1M` / `rtcOccluded1M`.
     ///
     /// # Safety
-    /// The arguments of `rtcOccluded1` under Embree's contract.
-    #[inline(always)]
-    pub unsafe fn occluded1(
+    /// The arguments of the stream under Embree's contract.
+    pub unsafe fn query1m<K: Kind>(
         &self,
         scene: RTCScene,
         ctx: *mut RTCIntersectContext,
-        ray: *mut RTCRay,
-    ) {
-        if self.fast {
-            // SAFETY: the real function with the caller's arguments.
-            return unsafe { (self.real.rtcOccluded1)(scene, ctx, ray) };
-        }
-        if self.timed_plain {
-            let c = counts();
-            // SAFETY: the real function with the caller's arguments.
-            self.timed(c, 1, || unsafe {
-                (self.real.rtcOccluded1)(scene, ctx, ray)
-            });
-            add(&c.any, 1);
-            add(&c.forwarded, 1);
-            // SAFETY: a valid RTCRay by the contract.
-            let hit = !ray.is_null() && unsafe { (*ray).tfar } == f32::NEG_INFINITY;
-            add(&c.any_hits, hit as u64);
-            return;
-        }
-        // SAFETY: as above.
-        unsafe { self.occluded1_modes(scene, ctx, ray) }
-    }
-
-    /// Out of line, as [`Pass::intersect1_modes`].
-    ///
-    /// # Safety
-    /// As [`Pass::occluded1`].
-    #[inline(never)]
-    unsafe fn occluded1_modes(
-        &self,
-        scene: RTCScene,
-        ctx: *mut RTCIntersectContext,
-        ray: *mut RTCRay,
-    ) {
-        if self.mode == PMode::Normal {
-            // SAFETY: the real function with the caller's arguments, one
-            // RTCRay (or NULL) by the contract.
-            return unsafe { masks_open(ray, 1, 0, || (self.real.rtcOccluded1)(scene, ctx, ray)) };
-        }
-        if self.mode == PMode::Timed {
-            let c = counts();
-            // SAFETY: the real function with the caller's arguments, one
-            // RTCRay (or NULL) by the contract.
-            self.timed(c, 1, || unsafe {
-                masks_open(ray, 1, 0, || (self.real.rtcOccluded1)(scene, ctx, ray))
-            });
-            add(&c.any, 1);
-            add(&c.forwarded, 1);
-            // SAFETY: a valid RTCRay by the contract.
-            let hit = !ray.is_null() && unsafe { (*ray).tfar } == f32::NEG_INFINITY;
-            add(&c.any_hits, hit as u64);
-            return;
-        }
-        // SAFETY: as above.
-        self.guarded(|| unsafe { self.stream_any(scene, ctx, ray, 1, None) });
-    }
-
-    /// `rtcIntersect1M`.
-    ///
-    /// # Safety
-    /// The arguments of `rtcIntersect1M` under Embree's contract.
-    pub unsafe fn intersect1m(
-        &self,
-        scene: RTCScene,
-        ctx: *mut RTCIntersectContext,
-        rh: *mut RTCRayHit,
+        r: *mut K::Ray,
         m: u32,
         stride: usize,
     ) {
         if self.mode == PMode::Normal {
             // SAFETY: the real function with the caller's arguments, `m`
-            // RTCRayHits at `stride` by the contract.
+            // query structs at `stride` by the contract.
             unsafe {
-                masks_open(rh.cast(), m as usize, stride, || {
-                    (self.real.rtcIntersect1M)(scene, ctx, rh, m, stride)
+                masks_open(K::ray(r), m as usize, stride, || {
+                    (K::real1m(&self.real))(scene, ctx, r, m, stride)
                 })
             };
             return;
         }
         // SAFETY: the caller's contract.
-        self.guarded(|| unsafe { self.stream_closest(scene, ctx, rh, m, Some(stride)) });
-    }
-
-    /// `rtcOccluded1M`.
-    ///
-    /// # Safety
-    /// The arguments of `rtcOccluded1M` under Embree's contract.
-    pub unsafe fn occluded1m(
-        &self,
-        scene: RTCScene,
-        ctx: *mut RTCIntersectContext,
-        ray: *mut RTCRay,
-        m: u32,
-        stride: usize,
-    ) {
-        if self.mode == PMode::Normal {
-            // SAFETY: the real function with the caller's arguments, `m`
-            // RTCRays at `stride` by the contract.
-            unsafe {
-                masks_open(ray, m as usize, stride, || {
-                    (self.real.rtcOccluded1M)(scene, ctx, ray, m, stride)
-                })
-            };
-            return;
-        }
-        // SAFETY: the caller's contract.
-        self.guarded(|| unsafe { self.stream_any(scene, ctx, ray, m, Some(stride)) });
+        self.guarded(|| unsafe { self.stream::<K>(scene, ctx, r, m, Some(stride)) });
     }
 
     /// Run `f` inside a panic boundary: a panic never crosses the C ABI,
@@ -1101,92 +1012,92 @@ impl Pass {
         c.gap.set(gap);
     }
 
-    /// `m` closest-hit queries at `stride` (`m` = 1: `rtcIntersect1`).
+    /// `m` queries at `stride` (`m` = 1: `rtcIntersect1` / `rtcOccluded1`).
     ///
     /// # Safety
-    /// As for `rtcIntersect1M`.
-    unsafe fn stream_closest(
+    /// As for `rtcIntersect1M` / `rtcOccluded1M`.
+    unsafe fn stream<K: Kind>(
         &self,
         scene: RTCScene,
         ctx: *mut RTCIntersectContext,
-        rh: *mut RTCRayHit,
+        r: *mut K::Ray,
         m: u32,
         stride: Option<usize>,
     ) {
         let step = stride.unwrap_or(0);
-        let at = |i: u32| (rh as *mut u8).wrapping_add(i as usize * step) as *mut RTCRayHit;
+        let at = |i: u32| (r as *mut u8).wrapping_add(i as usize * step) as *mut K::Ray;
         let c = counts();
         self.timed(c, m as u64, || match self.mode {
             PMode::Replay => {
                 for i in 0..m {
-                    // SAFETY: `m` RTCRayHits at `stride` by the contract.
-                    unsafe { self.replay_closest(scene, &mut *at(i)) };
+                    // SAFETY: `m` query structs at `stride` by the contract.
+                    K::replay(self, scene, unsafe { &mut *at(i) });
                 }
             }
             PMode::Record | PMode::Verify => {
-                // The queries as asked, before Embree writes the answers.
+                // The rays as asked, before Embree writes the answers.
                 // SAFETY: as above.
-                let rays: Vec<(Ray, u32)> = (0..m)
-                    .map(|i| {
-                        // SAFETY: as above.
-                        let r = unsafe { &(*at(i)).ray };
-                        (ray_of(r), r.mask)
-                    })
-                    .collect();
+                let rays: Vec<RTCRay> = (0..m).map(|i| unsafe { *K::ray(at(i)) }).collect();
                 // SAFETY: the real function with the caller's arguments.
-                unsafe { self.forward_closest(scene, ctx, rh, m, stride) };
+                unsafe { self.forward::<K>(scene, ctx, r, m, stride) };
                 self.with_table(c, scene, |table| {
-                    for (i, (ray, mask)) in rays.iter().enumerate() {
-                        // SAFETY: as above.
-                        let r = unsafe { &*at(i as u32) };
-                        self.answered_closest(table, ray, *mask, r);
+                    for (i, before) in rays.iter().enumerate() {
+                        // SAFETY: as above; the caller's scene and context.
+                        unsafe { K::record(self, table, scene, ctx, before, at(i as u32)) };
                     }
                 });
             }
             _ => {
                 // SAFETY: as above.
-                unsafe { self.forward_closest(scene, ctx, rh, m, stride) };
+                unsafe { self.forward::<K>(scene, ctx, r, m, stride) };
             }
         });
-        add(&c.closest, m as u64);
+        let (queries, hit) = K::counters(c);
+        add(queries, m as u64);
         if self.mode != PMode::Replay {
             let mut hits = 0;
             for i in 0..m {
                 // SAFETY: as above.
-                hits += (unsafe { (*at(i)).hit.geom_id } != RTC_INVALID_GEOMETRY_ID) as u64;
+                hits += unsafe { K::answered(at(i)) } as u64;
             }
-            add(&c.closest_hits, hits);
+            add(hit, hits);
         }
     }
 
     /// # Safety
-    /// As for `rtcIntersect1M`.
-    unsafe fn forward_closest(
+    /// As for `rtcIntersect1M` / `rtcOccluded1M`.
+    unsafe fn forward<K: Kind>(
         &self,
         scene: RTCScene,
         ctx: *mut RTCIntersectContext,
-        rh: *mut RTCRayHit,
+        r: *mut K::Ray,
         m: u32,
         stride: Option<usize>,
     ) {
         add(&counts().forwarded, 1);
         // SAFETY: the real functions with the caller's arguments: `m`
-        // RTCRayHits at `stride` (one without).
+        // query structs at `stride` (one without).
         unsafe {
             masks_open(
-                rh.cast(),
+                K::ray(r),
                 m as usize,
                 stride.unwrap_or(0),
                 || match stride {
-                    None => (self.real.rtcIntersect1)(scene, ctx, rh),
-                    Some(stride) => (self.real.rtcIntersect1M)(scene, ctx, rh, m, stride),
+                    None => (K::real1(&self.real))(scene, ctx, r),
+                    Some(stride) => (K::real1m(&self.real))(scene, ctx, r, m, stride),
                 },
             )
         }
     }
 
     /// Record or verify Embree's answer `r` to the query `ray`.
-    fn answered_closest(&self, table: Option<&Table>, ray: &Ray, mask: u32, r: &RTCRayHit) {
+    pub(crate) fn answered_closest(
+        &self,
+        table: Option<&Table>,
+        ray: &Ray,
+        mask: u32,
+        r: &RTCRayHit,
+    ) {
         let hit = r.hit.geom_id != RTC_INVALID_GEOMETRY_ID;
         let key = query_key(ray, QueryKind::Closest, mask, table);
         let id = match table {
@@ -1217,7 +1128,7 @@ impl Pass {
     }
 
     /// The ideal RSA's answer to one closest-hit query.
-    fn replay_closest(&self, scene: RTCScene, r: &mut RTCRayHit) {
+    pub(crate) fn replay_closest(&self, scene: RTCScene, r: &mut RTCRayHit) {
         let c = counts();
         let Some(Shim::Replay(rep)) = self.shim.get() else {
             self.not_replayable();
@@ -1287,79 +1198,6 @@ impl Pass {
         }
     }
 
-    /// `m` any-hit queries at `stride` (`m` = 1: `rtcOccluded1`).
-    ///
-    /// # Safety
-    /// As for `rtcOccluded1M`.
-    unsafe fn stream_any(
-        &self,
-        scene: RTCScene,
-        ctx: *mut RTCIntersectContext,
-        ray: *mut RTCRay,
-        m: u32,
-        stride: Option<usize>,
-    ) {
-        let step = stride.unwrap_or(0);
-        let at = |i: u32| (ray as *mut u8).wrapping_add(i as usize * step) as *mut RTCRay;
-        let c = counts();
-        self.timed(c, m as u64, || match self.mode {
-            PMode::Replay => {
-                for i in 0..m {
-                    // SAFETY: `m` RTCRays at `stride` by the contract.
-                    unsafe { self.replay_any(scene, &mut *at(i)) };
-                }
-            }
-            PMode::Record | PMode::Verify => {
-                // SAFETY: as above.
-                let rays: Vec<RTCRay> = (0..m).map(|i| unsafe { *at(i) }).collect();
-                // SAFETY: the real function with the caller's arguments.
-                unsafe { self.forward_any(scene, ctx, ray, m, stride) };
-                self.with_table(c, scene, |table| {
-                    for (i, before) in rays.iter().enumerate() {
-                        // SAFETY: as above.
-                        let blocked = unsafe { (*at(i as u32)).tfar } == f32::NEG_INFINITY;
-                        // SAFETY: the caller's scene and context.
-                        unsafe { self.answered_any(table, scene, ctx, before, blocked) };
-                    }
-                });
-            }
-            _ => {
-                // SAFETY: as above.
-                unsafe { self.forward_any(scene, ctx, ray, m, stride) };
-            }
-        });
-        add(&c.any, m as u64);
-        if self.mode != PMode::Replay {
-            let mut hits = 0;
-            for i in 0..m {
-                // SAFETY: as above.
-                hits += (unsafe { (*at(i)).tfar } == f32::NEG_INFINITY) as u64;
-            }
-            add(&c.any_hits, hits);
-        }
-    }
-
-    /// # Safety
-    /// As for `rtcOccluded1M`.
-    unsafe fn forward_any(
-        &self,
-        scene: RTCScene,
-        ctx: *mut RTCIntersectContext,
-        ray: *mut RTCRay,
-        m: u32,
-        stride: Option<usize>,
-    ) {
-        add(&counts().forwarded, 1);
-        // SAFETY: the real functions with the caller's arguments: `m`
-        // RTCRays at `stride` (one without).
-        unsafe {
-            masks_open(ray, m as usize, stride.unwrap_or(0), || match stride {
-                None => (self.real.rtcOccluded1)(scene, ctx, ray),
-                Some(stride) => (self.real.rtcOccluded1M)(scene, ctx, ray, m, stride),
-            })
-        }
-    }
-
     /// Record or verify Embree's answer to the any-hit query `before`. A
     /// blocked ray's recorded object is its closest blocker (one more
     /// Embree query, on a copy), so that the ideal RSA has a triangle to
@@ -1367,7 +1205,7 @@ impl Pass {
     ///
     /// # Safety
     /// `scene` and `ctx` are the query's.
-    unsafe fn answered_any(
+    pub(crate) unsafe fn answered_any(
         &self,
         table: Option<&Table>,
         scene: RTCScene,
@@ -1389,7 +1227,7 @@ impl Pass {
                 };
                 if blocked {
                     // SAFETY: the query's scene and context, a local ray.
-                    unsafe { self.forward_closest(scene, ctx, &mut rh, 1, None) };
+                    unsafe { self.forward::<Closest>(scene, ctx, &mut rh, 1, None) };
                 }
                 let found = blocked && rh.hit.geom_id != RTC_INVALID_GEOMETRY_ID;
                 let id = match table {
@@ -1422,7 +1260,7 @@ impl Pass {
     }
 
     /// The ideal RSA's answer to one any-hit query.
-    fn replay_any(&self, scene: RTCScene, r: &mut RTCRay) {
+    pub(crate) fn replay_any(&self, scene: RTCScene, r: &mut RTCRay) {
         let c = counts();
         let Some(Shim::Replay(rep)) = self.shim.get() else {
             self.not_replayable();

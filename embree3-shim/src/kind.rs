@@ -1,0 +1,225 @@
+//! The two kinds of Embree ray query: closest hit (`rtcIntersect*`, on an
+//! `RTCRayHit`) and any hit (`rtcOccluded*`, on an `RTCRay`). Every
+//! export, stream and passthrough path is the same for both but for what
+//! is listed here, so each is written once, generic over [`Kind`], and
+//! monomorphised: the code of each kind is what it was when written out
+//! twice, with no run-time branch on the kind.
+
+use std::cell::Cell;
+use std::ffi::c_void;
+
+use crate::abi::*;
+use crate::packet::{self, Lanes};
+use crate::pass::{Pass, Table};
+use crate::real::{Counts, Real};
+use crate::scene::Built;
+
+/// A forwarded one-ray query (`rtcIntersect1`, `rtcOccluded1`).
+pub type Real1<R> = unsafe extern "C-unwind" fn(RTCScene, *mut RTCIntersectContext, *mut R);
+/// A forwarded `1M` stream.
+pub type Real1M<R> =
+    unsafe extern "C-unwind" fn(RTCScene, *mut RTCIntersectContext, *mut R, u32, usize);
+/// A forwarded `1Mp` stream.
+pub type Real1Mp<R> =
+    unsafe extern "C-unwind" fn(RTCScene, *mut RTCIntersectContext, *mut *mut R, u32);
+/// A forwarded `NM` stream.
+pub type RealNM =
+    unsafe extern "C-unwind" fn(RTCScene, *mut RTCIntersectContext, *mut c_void, u32, u32, usize);
+
+/// What tells a closest-hit query from an any-hit one.
+pub trait Kind {
+    /// The one-ray struct the query answers in place.
+    type Ray;
+    /// The name of the query's ray argument in the header, for errors.
+    const ARG: &'static str;
+    /// Whether the struct carries a hit after its ray.
+    const HIT: bool;
+    /// Its size in 4-byte words (a lane of an SOA packet holds as many).
+    const WORDS: usize;
+
+    /// The ray of a query (an `RTCRayHit` starts with its `RTCRay`).
+    fn ray(r: *mut Self::Ray) -> *mut RTCRay {
+        r.cast()
+    }
+
+    /// Whether the answered query hit (closest: its geomID is set) or
+    /// was blocked (any: its tfar is -inf).
+    ///
+    /// # Safety
+    /// `r` is a valid query struct.
+    unsafe fn answered(r: *const Self::Ray) -> bool;
+
+    /// The thread's counters of this kind: queries and hits.
+    fn counters(c: &Counts) -> (&Cell<u64>, &Cell<u64>);
+
+    /// librsa's answer (swap mode), as `rtcIntersect1` / `rtcOccluded1`.
+    ///
+    /// # Safety
+    /// `r` is a valid query struct; `ctx` NULL or a valid context.
+    unsafe fn query(b: &Built, ctx: *mut RTCIntersectContext, r: *mut Self::Ray);
+
+    /// Answer lane `i` by `answer`, a one-ray query of this kind, and copy
+    /// the result back as Embree does ([`packet`]).
+    ///
+    /// # Safety
+    /// `lanes` holds lane `i` with the fields of this kind (the required
+    /// ones present); `answer` gets a valid query struct of our own.
+    unsafe fn lane_with(lanes: Lanes, i: usize, answer: impl FnOnce(&mut Self::Ray));
+
+    /// Passthrough: whether lane `i` was hit (blocked).
+    ///
+    /// # Safety
+    /// As [`Kind::lane_with`].
+    unsafe fn lane_answered(lanes: Lanes, i: usize) -> bool;
+
+    fn real1(r: &Real) -> Real1<Self::Ray>;
+    fn real1m(r: &Real) -> Real1M<Self::Ray>;
+    fn real1mp(r: &Real) -> Real1Mp<Self::Ray>;
+    fn real_nm(r: &Real) -> RealNM;
+
+    /// Passthrough replay: the ideal RSA's answer to one query.
+    fn replay(p: &Pass, scene: RTCScene, r: &mut Self::Ray);
+
+    /// Passthrough record or verify: Embree's answer `after` to the query
+    /// whose ray was `before`.
+    ///
+    /// # Safety
+    /// `scene` and `ctx` are the query's; `after` a valid query struct.
+    unsafe fn record(
+        p: &Pass,
+        table: Option<&Table>,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        before: &RTCRay,
+        after: *const Self::Ray,
+    );
+}
+
+/// `rtcIntersect*`.
+pub enum Closest {}
+
+/// `rtcOccluded*`.
+pub enum Any {}
+
+impl Kind for Closest {
+    type Ray = RTCRayHit;
+    const ARG: &'static str = "rayhit";
+    const HIT: bool = true;
+    const WORDS: usize = 20;
+
+    unsafe fn answered(r: *const RTCRayHit) -> bool {
+        // SAFETY: the caller's contract.
+        unsafe { (*r).hit.geom_id != RTC_INVALID_GEOMETRY_ID }
+    }
+
+    fn counters(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
+        (&c.closest, &c.closest_hits)
+    }
+
+    unsafe fn query(b: &Built, ctx: *mut RTCIntersectContext, r: *mut RTCRayHit) {
+        // SAFETY: the caller's contract.
+        unsafe { crate::query::intersect1(b, ctx, r) }
+    }
+
+    unsafe fn lane_with(lanes: Lanes, i: usize, answer: impl FnOnce(&mut RTCRayHit)) {
+        // SAFETY: the caller's contract.
+        unsafe { packet::intersect_lane_with(lanes, i, answer) }
+    }
+
+    unsafe fn lane_answered(lanes: Lanes, i: usize) -> bool {
+        // SAFETY: the caller's contract.
+        unsafe { packet::was_hit(lanes, i) }
+    }
+
+    fn real1(r: &Real) -> Real1<RTCRayHit> {
+        r.rtcIntersect1
+    }
+    fn real1m(r: &Real) -> Real1M<RTCRayHit> {
+        r.rtcIntersect1M
+    }
+    fn real1mp(r: &Real) -> Real1Mp<RTCRayHit> {
+        r.rtcIntersect1Mp
+    }
+    fn real_nm(r: &Real) -> RealNM {
+        r.rtcIntersectNM
+    }
+
+    fn replay(p: &Pass, scene: RTCScene, r: &mut RTCRayHit) {
+        p.replay_closest(scene, r)
+    }
+
+    unsafe fn record(
+        p: &Pass,
+        table: Option<&Table>,
+        _scene: RTCScene,
+        _ctx: *mut RTCIntersectContext,
+        before: &RTCRay,
+        after: *const RTCRayHit,
+    ) {
+        let ray = crate::query::ray_of(before);
+        // SAFETY: the caller's contract.
+        p.answered_closest(table, &ray, before.mask, unsafe { &*after })
+    }
+}
+
+impl Kind for Any {
+    type Ray = RTCRay;
+    const ARG: &'static str = "ray";
+    const HIT: bool = false;
+    const WORDS: usize = 12;
+
+    unsafe fn answered(r: *const RTCRay) -> bool {
+        // SAFETY: the caller's contract.
+        unsafe { (*r).tfar == f32::NEG_INFINITY }
+    }
+
+    fn counters(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
+        (&c.any, &c.any_hits)
+    }
+
+    unsafe fn query(b: &Built, ctx: *mut RTCIntersectContext, r: *mut RTCRay) {
+        // SAFETY: the caller's contract.
+        unsafe { crate::query::occluded1(b, ctx, r) }
+    }
+
+    unsafe fn lane_with(lanes: Lanes, i: usize, answer: impl FnOnce(&mut RTCRay)) {
+        // SAFETY: the caller's contract.
+        unsafe { packet::occluded_lane_with(lanes, i, answer) }
+    }
+
+    unsafe fn lane_answered(lanes: Lanes, i: usize) -> bool {
+        // SAFETY: the caller's contract.
+        unsafe { packet::was_occluded(lanes, i) }
+    }
+
+    fn real1(r: &Real) -> Real1<RTCRay> {
+        r.rtcOccluded1
+    }
+    fn real1m(r: &Real) -> Real1M<RTCRay> {
+        r.rtcOccluded1M
+    }
+    fn real1mp(r: &Real) -> Real1Mp<RTCRay> {
+        r.rtcOccluded1Mp
+    }
+    fn real_nm(r: &Real) -> RealNM {
+        r.rtcOccludedNM
+    }
+
+    fn replay(p: &Pass, scene: RTCScene, r: &mut RTCRay) {
+        p.replay_any(scene, r)
+    }
+
+    unsafe fn record(
+        p: &Pass,
+        table: Option<&Table>,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        before: &RTCRay,
+        after: *const RTCRay,
+    ) {
+        // SAFETY: the caller's contract.
+        let blocked = unsafe { Self::answered(after) };
+        // SAFETY: the query's scene and context.
+        unsafe { p.answered_any(table, scene, ctx, before, blocked) }
+    }
+}
