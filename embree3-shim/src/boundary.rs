@@ -107,17 +107,6 @@ fn report_guarded(device: Option<&Device>, code: RTCError, msg: &str) {
     }
 }
 
-pub fn error_name(code: RTCError) -> &'static str {
-    match code {
-        RTC_ERROR_NONE => "RTC_ERROR_NONE",
-        RTC_ERROR_UNKNOWN => "RTC_ERROR_UNKNOWN",
-        RTC_ERROR_INVALID_ARGUMENT => "RTC_ERROR_INVALID_ARGUMENT",
-        RTC_ERROR_INVALID_OPERATION => "RTC_ERROR_INVALID_OPERATION",
-        RTC_ERROR_OUT_OF_MEMORY => "RTC_ERROR_OUT_OF_MEMORY",
-        _ => "RTCError",
-    }
-}
-
 /// A message without NUL bytes, for C.
 pub fn c_message(msg: &str) -> CString {
     CString::new(msg.replace('\0', "\\0")).unwrap_or_default()

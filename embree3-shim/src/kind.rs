@@ -8,9 +8,11 @@
 use std::cell::Cell;
 use std::ffi::c_void;
 
+use rsa::stats::QueryKind;
+
 use crate::abi::*;
 use crate::packet::{self, Lanes};
-use crate::pass::{Pass, Table};
+use crate::pass::{Answer, Pass, Table};
 use crate::real::{Counts, Real};
 use crate::scene::Built;
 
@@ -77,8 +79,18 @@ pub trait Kind {
     fn real1mp(r: &Real) -> Real1Mp<Self::Ray>;
     fn real_nm(r: &Real) -> RealNM;
 
-    /// Passthrough replay: the ideal RSA's answer to one query.
-    fn replay(p: &Pass, scene: RTCScene, r: &mut Self::Ray);
+    /// librsa's kind of the query, for the trace's keys.
+    const QUERY: QueryKind;
+
+    /// The query's ray.
+    fn ray_ref(r: &Self::Ray) -> &RTCRay;
+
+    /// The thread's counters of the ideal RSA's tests for this kind
+    /// (replay): succeeded and failed.
+    fn tests(c: &Counts) -> (&Cell<u64>, &Cell<u64>);
+
+    /// Write a recorded answer that hit (blocked) into the query (replay).
+    fn take(r: &mut Self::Ray, a: &Answer);
 
     /// Passthrough record or verify: Embree's answer `after` to the query
     /// whose ray was `before`.
@@ -144,8 +156,19 @@ impl Kind for Closest {
         r.rtcIntersectNM
     }
 
-    fn replay(p: &Pass, scene: RTCScene, r: &mut RTCRayHit) {
-        p.replay_closest(scene, r)
+    const QUERY: QueryKind = QueryKind::Closest;
+
+    fn ray_ref(r: &RTCRayHit) -> &RTCRay {
+        &r.ray
+    }
+
+    fn tests(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
+        (&c.closest_succ, &c.closest_fail)
+    }
+
+    fn take(r: &mut RTCRayHit, a: &Answer) {
+        r.ray.tfar = a.tfar;
+        r.hit = a.hit_record;
     }
 
     unsafe fn record(
@@ -205,8 +228,18 @@ impl Kind for Any {
         r.rtcOccludedNM
     }
 
-    fn replay(p: &Pass, scene: RTCScene, r: &mut RTCRay) {
-        p.replay_any(scene, r)
+    const QUERY: QueryKind = QueryKind::Any;
+
+    fn ray_ref(r: &RTCRay) -> &RTCRay {
+        r
+    }
+
+    fn tests(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
+        (&c.any_succ, &c.any_fail)
+    }
+
+    fn take(r: &mut RTCRay, _a: &Answer) {
+        r.tfar = f32::NEG_INFINITY;
     }
 
     unsafe fn record(

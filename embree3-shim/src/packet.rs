@@ -188,21 +188,10 @@ pub unsafe fn intersect_lane_with(lanes: Lanes, i: usize, answer: impl FnOnce(&m
     if rh.hit.geom_id == RTC_INVALID_GEOMETRY_ID {
         return;
     }
-    let h = &rh.hit;
-    let words = [
-        h.ng_x.to_bits(),
-        h.ng_y.to_bits(),
-        h.ng_z.to_bits(),
-        h.u.to_bits(),
-        h.v.to_bits(),
-        h.prim_id,
-        h.geom_id,
-        h.inst_id[0],
-    ];
     // SAFETY: the caller's contract: lane `i` has these fields.
     unsafe {
         lanes.set(TFAR, i, rh.ray.tfar.to_bits());
-        for (k, w) in words.into_iter().enumerate() {
+        for (k, w) in rh.hit.words().into_iter().enumerate() {
             lanes.set(HIT + k, i, w);
         }
     }

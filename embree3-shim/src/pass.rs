@@ -1031,7 +1031,7 @@ impl Pass {
             PMode::Replay => {
                 for i in 0..m {
                     // SAFETY: `m` query structs at `stride` by the contract.
-                    K::replay(self, scene, unsafe { &mut *at(i) });
+                    self.replay::<K>(scene, unsafe { &mut *at(i) });
                 }
             }
             PMode::Record | PMode::Verify => {
@@ -1127,8 +1127,8 @@ impl Pass {
         }
     }
 
-    /// The ideal RSA's answer to one closest-hit query.
-    pub(crate) fn replay_closest(&self, scene: RTCScene, r: &mut RTCRayHit) {
+    /// The ideal RSA's answer to one query.
+    pub(crate) fn replay<K: Kind>(&self, scene: RTCScene, r: &mut K::Ray) {
         let c = counts();
         let Some(Shim::Replay(rep)) = self.shim.get() else {
             self.not_replayable();
@@ -1138,20 +1138,21 @@ impl Pass {
             return;
         }
         self.with_table(c, scene, |table| {
-            let ray = ray_of(&r.ray);
-            let key = query_key(&ray, QueryKind::Closest, r.ray.mask, table);
-            let Ok(e) = rep.next_entry_keyed(key, &ray, QueryKind::Closest) else {
+            let asked = K::ray_ref(r);
+            let ray = ray_of(asked);
+            let key = query_key(&ray, K::QUERY, asked.mask, table);
+            let Ok(e) = rep.next_entry_keyed(key, &ray, K::QUERY) else {
                 return;
             };
             let a = Answer::decode(rep.extra(e));
             let id = rep.id(e);
-            if id != NO_HIT && !self.test(rep, table, id, &ray, &c.closest_succ, &c.closest_fail) {
+            let (succ, fail) = K::tests(c);
+            if id != NO_HIT && !self.test(rep, table, id, &ray, succ, fail) {
                 return;
             }
             if a.hit {
-                r.ray.tfar = a.tfar;
-                r.hit = a.hit_record;
-                add(&c.closest_hits, 1);
+                K::take(r, &a);
+                add(K::counters(c).1, 1);
             }
         })
     }
@@ -1257,34 +1258,6 @@ impl Pass {
             ),
             _ => {}
         }
-    }
-
-    /// The ideal RSA's answer to one any-hit query.
-    pub(crate) fn replay_any(&self, scene: RTCScene, r: &mut RTCRay) {
-        let c = counts();
-        let Some(Shim::Replay(rep)) = self.shim.get() else {
-            self.not_replayable();
-            return;
-        };
-        if self.refused.load(Ordering::Relaxed) {
-            return;
-        }
-        self.with_table(c, scene, |table| {
-            let ray = ray_of(r);
-            let key = query_key(&ray, QueryKind::Any, r.mask, table);
-            let Ok(e) = rep.next_entry_keyed(key, &ray, QueryKind::Any) else {
-                return;
-            };
-            let a = Answer::decode(rep.extra(e));
-            let id = rep.id(e);
-            if id != NO_HIT && !self.test(rep, table, id, &ray, &c.any_succ, &c.any_fail) {
-                return;
-            }
-            if a.hit {
-                r.tfar = f32::NEG_INFINITY;
-                add(&c.any_hits, 1);
-            }
-        })
     }
 
     // -- the report --------------------------------------------------------
@@ -1452,19 +1425,7 @@ mod tests {
         assert_eq!((b.scene, b.mask), (a.scene, a.mask));
         assert_eq!(b.hit, a.hit);
         assert_eq!(b.tfar.to_bits(), a.tfar.to_bits());
-        let bits = |h: &RTCHit| {
-            [
-                h.ng_x.to_bits(),
-                h.ng_y.to_bits(),
-                h.ng_z.to_bits(),
-                h.u.to_bits(),
-                h.v.to_bits(),
-                h.prim_id,
-                h.geom_id,
-                h.inst_id[0],
-            ]
-        };
-        assert_eq!(bits(&b.hit_record), bits(&a.hit_record));
+        assert_eq!(b.hit_record.words(), a.hit_record.words());
         assert!(!Answer::decode(&[0; ANSWER_BYTES as usize]).hit);
     }
 }

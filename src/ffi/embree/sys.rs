@@ -2,17 +2,17 @@
 //!
 //! Every type mirrors `/usr/include/embree3/rtcore_*.h` of Embree 3.13 as
 //! Debian builds it (`RTC_MAX_INSTANCE_LEVEL_COUNT` 1, `RTC_MIN_WIDTH` 0);
-//! the layout assertions at the end of this file check sizes, alignments and
-//! offsets against the headers. C enums are passed as `u32` (they are
-//! `int`-sized and all values used are non-negative).
+//! the layout assertions at the end of this file (and of `abi`, for what
+//! the shim shares) check sizes, alignments and offsets against the
+//! headers. C enums are passed as `u32` (they are `int`-sized and all
+//! values used are non-negative).
 
 use std::ffi::{c_char, c_void};
 
 use libloading::Library;
 
-pub use super::abi::{
-    RTCBounds, RTCHit, RTCRay, RTCRayHit, RTC_INVALID_GEOMETRY_ID, RTC_MAX_INSTANCE_LEVEL_COUNT,
-};
+/// The value types, enums and context, shared with the shim.
+pub use super::abi::*;
 
 /// The soname Debian's `libembree3-3` installs.
 pub const LIBRARY: &str = "libembree3.so.3";
@@ -33,98 +33,6 @@ pub struct RTCGeometryTy {
 pub type RTCDevice = *mut RTCDeviceTy;
 pub type RTCScene = *mut RTCSceneTy;
 pub type RTCGeometry = *mut RTCGeometryTy;
-
-// enum RTCError
-pub type RTCError = u32;
-pub const RTC_ERROR_NONE: RTCError = 0;
-pub const RTC_ERROR_UNKNOWN: RTCError = 1;
-pub const RTC_ERROR_INVALID_ARGUMENT: RTCError = 2;
-pub const RTC_ERROR_INVALID_OPERATION: RTCError = 3;
-pub const RTC_ERROR_OUT_OF_MEMORY: RTCError = 4;
-pub const RTC_ERROR_UNSUPPORTED_CPU: RTCError = 5;
-pub const RTC_ERROR_CANCELLED: RTCError = 6;
-
-/// The name of an `RTCError` code, as the header spells it.
-pub fn error_name(code: RTCError) -> &'static str {
-    match code {
-        RTC_ERROR_NONE => "RTC_ERROR_NONE",
-        RTC_ERROR_UNKNOWN => "RTC_ERROR_UNKNOWN",
-        RTC_ERROR_INVALID_ARGUMENT => "RTC_ERROR_INVALID_ARGUMENT",
-        RTC_ERROR_INVALID_OPERATION => "RTC_ERROR_INVALID_OPERATION",
-        RTC_ERROR_OUT_OF_MEMORY => "RTC_ERROR_OUT_OF_MEMORY",
-        RTC_ERROR_UNSUPPORTED_CPU => "RTC_ERROR_UNSUPPORTED_CPU",
-        RTC_ERROR_CANCELLED => "RTC_ERROR_CANCELLED",
-        _ => "unknown RTCError",
-    }
-}
-
-// enum RTCDeviceProperty (the ones used)
-pub type RTCDeviceProperty = u32;
-pub const RTC_DEVICE_PROPERTY_VERSION: RTCDeviceProperty = 0;
-pub const RTC_DEVICE_PROPERTY_RAY_MASK_SUPPORTED: RTCDeviceProperty = 64;
-pub const RTC_DEVICE_PROPERTY_TASKING_SYSTEM: RTCDeviceProperty = 128;
-
-// enum RTCBuildQuality
-pub type RTCBuildQuality = u32;
-pub const RTC_BUILD_QUALITY_LOW: RTCBuildQuality = 0;
-pub const RTC_BUILD_QUALITY_MEDIUM: RTCBuildQuality = 1;
-pub const RTC_BUILD_QUALITY_HIGH: RTCBuildQuality = 2;
-
-// enum RTCSceneFlags
-pub type RTCSceneFlags = u32;
-pub const RTC_SCENE_FLAG_NONE: RTCSceneFlags = 0;
-pub const RTC_SCENE_FLAG_ROBUST: RTCSceneFlags = 1 << 2;
-
-// enum RTCGeometryType
-pub type RTCGeometryType = u32;
-pub const RTC_GEOMETRY_TYPE_TRIANGLE: RTCGeometryType = 0;
-pub const RTC_GEOMETRY_TYPE_USER: RTCGeometryType = 120;
-
-// enum RTCBufferType
-pub type RTCBufferType = u32;
-pub const RTC_BUFFER_TYPE_INDEX: RTCBufferType = 0;
-pub const RTC_BUFFER_TYPE_VERTEX: RTCBufferType = 1;
-
-// enum RTCFormat
-pub type RTCFormat = u32;
-pub const RTC_FORMAT_UINT3: RTCFormat = 0x5003;
-pub const RTC_FORMAT_FLOAT3: RTCFormat = 0x9003;
-
-// enum RTCIntersectContextFlags
-pub type RTCIntersectContextFlags = u32;
-pub const RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT: RTCIntersectContextFlags = 0;
-
-/// `RTCFilterFunctionN`; never set by rayshoot, present for the layout of
-/// the context. The argument is `const struct RTCFilterFunctionNArguments*`.
-pub type RTCFilterFunctionN = Option<unsafe extern "C" fn(args: *const c_void)>;
-
-/// `struct RTCIntersectContext` (rtcore_common.h) with
-/// `RTC_MAX_INSTANCE_LEVEL_COUNT` 1 (no `instStackSize`) and `RTC_MIN_WIDTH`
-/// 0 (no `minWidthDistanceFactor`).
-#[repr(C)]
-#[derive(Debug, Clone, Copy)]
-pub struct RTCIntersectContext {
-    pub flags: RTCIntersectContextFlags,
-    pub filter: RTCFilterFunctionN,
-    pub inst_id: [u32; RTC_MAX_INSTANCE_LEVEL_COUNT],
-}
-
-impl RTCIntersectContext {
-    /// `rtcInitIntersectContext`, an inline function of the header.
-    pub fn new() -> Self {
-        RTCIntersectContext {
-            flags: RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT,
-            filter: None,
-            inst_id: [RTC_INVALID_GEOMETRY_ID; RTC_MAX_INSTANCE_LEVEL_COUNT],
-        }
-    }
-}
-
-impl Default for RTCIntersectContext {
-    fn default() -> Self {
-        Self::new()
-    }
-}
 
 /// `struct RTCBoundsFunctionArguments` (rtcore_geometry.h).
 #[repr(C)]
@@ -295,9 +203,7 @@ impl Api {
 // The layouts of the headers, checked at compile time.
 const _: () = {
     use std::mem::{offset_of, size_of};
-    assert!(size_of::<RTCIntersectContext>() == 24);
-    assert!(offset_of!(RTCIntersectContext, filter) == 8);
-    assert!(offset_of!(RTCIntersectContext, inst_id) == 16);
+    // (RTCIntersectContext is checked where it is defined, in `abi`.)
     assert!(size_of::<RTCBoundsFunctionArguments>() == 24);
     assert!(offset_of!(RTCBoundsFunctionArguments, bounds_o) == 16);
     assert!(size_of::<RTCIntersectFunctionNArguments>() == 48);
