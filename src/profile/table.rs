@@ -26,10 +26,12 @@ use super::driver::{
 };
 use super::spd::SpdRunner;
 
-/// A row of the paper's Table 1: N_OBJ, Sigma, Delta, Theta, T_B, T_R.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PaperRow {
-    pub scene: &'static str,
+/// The paper's parameters of one RSA on one scene, in the order of its
+/// Table 1: N_OBJ, Sigma, Delta, Theta, T_B, T_R. The paper's rows and
+/// ours hold them alike, so that each list of them (the cells of the
+/// tables, the CSV columns) is written once.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Params {
     pub n_obj: u64,
     pub n_g: u64,
     pub n_e: u64,
@@ -46,10 +48,53 @@ pub struct PaperRow {
     pub t_r: f64,
 }
 
+impl Params {
+    /// Their names, the JSON keys and CSV columns.
+    pub const KEYS: [&'static str; 14] = [
+        "n_obj", "n_g", "n_e", "n_ee", "n_er", "r_itm", "n_ts", "n_ets", "n_eets", "theta_a",
+        "theta_it", "theta_ts", "t_b", "t_r",
+    ];
+
+    /// The values as text, in the order of [`Params::KEYS`]: the counts as
+    /// integers, each of the others by `real` given its key.
+    fn cells(&self, real: impl Fn(&str, f64) -> String) -> Vec<String> {
+        let counts = [self.n_obj, self.n_g, self.n_e, self.n_ee, self.n_er];
+        let reals = [
+            self.r_itm,
+            self.n_ts,
+            self.n_ets,
+            self.n_eets,
+            self.theta_a,
+            self.theta_it,
+            self.theta_ts,
+            self.t_b,
+            self.t_r,
+        ];
+        counts
+            .iter()
+            .map(|c| c.to_string())
+            .chain(
+                reals
+                    .iter()
+                    .zip(&Self::KEYS[counts.len()..])
+                    .map(|(&x, k)| real(k, x)),
+            )
+            .collect()
+    }
+}
+
+/// A row of the paper's Table 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaperRow {
+    pub scene: &'static str,
+    pub params: Params,
+}
+
 macro_rules! paper {
     ($($s:literal $o:literal $g:literal $e:literal $ee:literal $er:literal $itm:literal $ts:literal $ets:literal $eets:literal $a:literal $it:literal $tts:literal $tb:literal $tr:literal;)*) => {
-        &[$(PaperRow { scene: $s, n_obj: $o, n_g: $g, n_e: $e, n_ee: $ee, n_er: $er, r_itm: $itm, n_ts: $ts,
-            n_ets: $ets, n_eets: $eets, theta_a: $a, theta_it: $it, theta_ts: $tts, t_b: $tb, t_r: $tr }),*]
+        &[$(PaperRow { scene: $s, params: Params { n_obj: $o, n_g: $g, n_e: $e, n_ee: $ee, n_er: $er,
+            r_itm: $itm, n_ts: $ts, n_ets: $ets, n_eets: $eets, theta_a: $a, theta_it: $it,
+            theta_ts: $tts, t_b: $tb, t_r: $tr } }),*]
     };
 }
 
@@ -111,20 +156,9 @@ pub struct Row {
     pub accel: String,
     /// The RSA with every option in effect, as its report names it.
     pub rsa: String,
-    pub n_obj: u64,
-    pub n_g: u64,
-    pub n_e: u64,
-    pub n_ee: u64,
-    pub n_er: u64,
-    pub r_itm: f64,
-    pub n_ts: f64,
-    pub n_ets: f64,
-    pub n_eets: f64,
-    pub theta_a: f64,
-    pub theta_it: f64,
-    pub theta_ts: f64,
-    pub t_b: f64,
-    pub t_r: f64,
+    /// N_OBJ, Sigma, Delta, Theta, T_B and T_R, as the JSON's keys.
+    #[serde(flatten)]
+    pub params: Params,
     pub t_rsa_min: f64,
     pub t_app: f64,
     /// T_app by the in-library clock: `T_R - t_inside`.
@@ -171,20 +205,22 @@ impl Row {
             scene: scene.to_string(),
             accel: accel.to_string(),
             rsa: p.accel.clone(),
-            n_obj: r.n_obj,
-            n_g: r.n_g,
-            n_e: r.n_e,
-            n_ee: r.n_ee,
-            n_er: r.n_er,
-            r_itm: r.r_itm,
-            n_ts: r.n_ts,
-            n_ets: r.n_ets,
-            n_eets: r.n_eets,
-            theta_a: s.theta_a,
-            theta_it: s.theta_it,
-            theta_ts: s.theta_ts,
-            t_b: p.t_b,
-            t_r: p.times.t_r,
+            params: Params {
+                n_obj: r.n_obj,
+                n_g: r.n_g,
+                n_e: r.n_e,
+                n_ee: r.n_ee,
+                n_er: r.n_er,
+                r_itm: r.r_itm,
+                n_ts: r.n_ts,
+                n_ets: r.n_ets,
+                n_eets: r.n_eets,
+                theta_a: s.theta_a,
+                theta_it: s.theta_it,
+                theta_ts: s.theta_ts,
+                t_b: p.t_b,
+                t_r: p.times.t_r,
+            },
             t_rsa_min: s.t_rsa_min,
             t_app: s.t_app,
             t_app_inside: p.t_app_inside,
@@ -217,7 +253,7 @@ impl Row {
     }
 
     pub fn theta_rsa(&self) -> f64 {
-        self.theta_it + self.theta_ts
+        self.params.theta_it + self.params.theta_ts
     }
 
     /// The RSA's name without its options.
@@ -515,43 +551,17 @@ const HEAD: [&str; 15] = [
 ];
 
 fn cells(r: &Row) -> Vec<String> {
-    vec![
-        r.scene.clone(),
-        r.n_obj.to_string(),
-        r.n_g.to_string(),
-        r.n_e.to_string(),
-        r.n_ee.to_string(),
-        r.n_er.to_string(),
-        f2(r.r_itm),
-        f2(r.n_ts),
-        f2(r.n_ets),
-        f2(r.n_eets),
-        f2(r.theta_a),
-        f2(r.theta_it),
-        f2(r.theta_ts),
-        f3(r.t_b),
-        f3(r.t_r),
-    ]
+    // Our times to the millisecond; the paper gives them to 10 ms.
+    let time = |k: &str| k == "t_b" || k == "t_r";
+    let mut v = vec![r.scene.clone()];
+    v.extend(r.params.cells(|k, x| if time(k) { f3(x) } else { f2(x) }));
+    v
 }
 
 fn paper_cells(p: &PaperRow) -> Vec<String> {
-    vec![
-        p.scene.to_string(),
-        p.n_obj.to_string(),
-        p.n_g.to_string(),
-        p.n_e.to_string(),
-        p.n_ee.to_string(),
-        p.n_er.to_string(),
-        f2(p.r_itm),
-        f2(p.n_ts),
-        f2(p.n_ets),
-        f2(p.n_eets),
-        f2(p.theta_a),
-        f2(p.theta_it),
-        f2(p.theta_ts),
-        f2(p.t_b),
-        f2(p.t_r),
-    ]
+    let mut v = vec![p.scene.to_string()];
+    v.extend(p.params.cells(|_, x| f2(x)));
+    v
 }
 
 fn md_table(out: &mut String, head: &[&str], body: &[Vec<String>]) {
@@ -685,7 +695,7 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
         let body: Vec<Vec<String>> = papers
             .iter()
             .map(|p| {
-                let paper = p.theta_it + p.theta_ts;
+                let paper = p.params.theta_it + p.params.theta_ts;
                 let mut row = vec![p.scene.to_string(), f2(paper)];
                 for a in &accels {
                     match rows.iter().find(|r| &r.accel == a && r.scene == p.scene) {
@@ -754,23 +764,7 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
 /// The rows as CSV (the JSON keys, spreads as lo and hi columns).
 pub fn csv(rows: &[Row]) -> Result<String> {
     let mut w = ::csv::Writer::from_writer(Vec::new());
-    let head = [
-        "scene",
-        "accel",
-        "n_obj",
-        "n_g",
-        "n_e",
-        "n_ee",
-        "n_er",
-        "r_itm",
-        "n_ts",
-        "n_ets",
-        "n_eets",
-        "theta_a",
-        "theta_it",
-        "theta_ts",
-        "t_b",
-        "t_r",
+    let head = ["scene", "accel"].into_iter().chain(Params::KEYS).chain([
         "t_rsa_min",
         "t_app",
         "t_app_inside",
@@ -785,7 +779,7 @@ pub fn csv(rows: &[Row]) -> Result<String> {
         "t_r_lo",
         "t_r_hi",
         "replay_cost_per_query",
-    ];
+    ]);
     let bad = |e: ::csv::Error| Error::new(Status::ErrIo, format!("CSV: {e}"));
     w.write_record(head).map_err(bad)?;
     for r in rows {
@@ -796,23 +790,9 @@ pub fn csv(rows: &[Row]) -> Result<String> {
                 format!("{x}")
             }
         };
-        let rec = vec![
-            r.scene.clone(),
-            r.accel.clone(),
-            r.n_obj.to_string(),
-            r.n_g.to_string(),
-            r.n_e.to_string(),
-            r.n_ee.to_string(),
-            r.n_er.to_string(),
-            num(r.r_itm),
-            num(r.n_ts),
-            num(r.n_ets),
-            num(r.n_eets),
-            num(r.theta_a),
-            num(r.theta_it),
-            num(r.theta_ts),
-            num(r.t_b),
-            num(r.t_r),
+        let mut rec = vec![r.scene.clone(), r.accel.clone()];
+        rec.extend(r.params.cells(|_, x| num(x)));
+        rec.extend([
             num(r.t_rsa_min),
             num(r.t_app),
             num(r.t_app_inside),
@@ -827,7 +807,7 @@ pub fn csv(rows: &[Row]) -> Result<String> {
             num(r.t_r_spread.0),
             num(r.t_r_spread.1),
             num(r.replay_cost_per_query),
-        ];
+        ]);
         w.write_record(rec).map_err(bad)?;
     }
     let bytes = w
@@ -876,7 +856,7 @@ pub fn chart_svg(rows: &[Row]) -> Result<String> {
     }
     let top = rows
         .iter()
-        .map(|r| r.theta_a + r.theta_it + r.theta_ts)
+        .map(|r| r.params.theta_a + r.params.theta_it + r.params.theta_ts)
         .filter(|x| x.is_finite())
         .fold(1.0f64, f64::max)
         * 1.1;
@@ -932,7 +912,7 @@ pub fn chart_svg(rows: &[Row]) -> Result<String> {
                     else {
                         continue;
                     };
-                    let v = [r.theta_a, r.theta_it, r.theta_ts].map(|x| {
+                    let v = [r.params.theta_a, r.params.theta_it, r.params.theta_ts].map(|x| {
                         if x.is_finite() {
                             x.max(0.0)
                         } else {

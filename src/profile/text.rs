@@ -335,7 +335,7 @@ impl TableProgress for Bar {
             r.accel_name(),
             r.theta_rsa(),
             r.predict_error * 100.0,
-            r.t_r
+            r.params.t_r
         ));
     }
 }
