@@ -291,27 +291,13 @@ unsafe extern "C" fn intersect_cb(args: *const RTCIntersectFunctionNArguments) {
     let n = args.n as usize;
     let rh = args.rayhit as *mut f32;
     for i in 0..n {
-        // SAFETY: `valid` has N entries; -1 marks an active lane.
-        if unsafe { *args.valid.add(i) } != -1 {
-            continue;
-        }
-        // SAFETY: `rayhit` is an RTCRayHitN of N lanes.
-        let ray = unsafe { read_ray(rh, n, i) };
-        let prim = args.prim_id as usize;
-        let hit = match catch_unwind(AssertUnwindSafe(|| {
-            let id = q.shared.user_ids[prim];
-            q.test(id, &ray)
-        })) {
-            Ok(h) => h,
-            Err(p) => {
-                q.panic = Some(p);
-                return;
-            }
+        // SAFETY: `valid` has N entries; `rayhit` is an RTCRayHitN of N
+        // lanes, which starts with its RTCRayN.
+        let h = match unsafe { test_lane(q, args.valid, rh, n, i, args.prim_id) } {
+            Lane::Hit(h) => h,
+            Lane::Inactive | Lane::Missed => continue,
+            Lane::Panicked => return,
         };
-        let Some(h) = hit else { continue };
-        if !(h.t > ray.tmin && h.t < ray.tmax) {
-            continue;
-        }
         // SAFETY: writes stay inside lane i of the RTCRayHitN: the ray's
         // tfar, then the hit fields, which start 12 * N floats in.
         unsafe {
@@ -345,26 +331,60 @@ unsafe extern "C" fn occluded_cb(args: *const RTCOccludedFunctionNArguments) {
     let n = args.n as usize;
     let r = args.ray as *mut f32;
     for i in 0..n {
-        // SAFETY: `valid` has N entries.
-        if unsafe { *args.valid.add(i) } != -1 {
-            continue;
-        }
-        // SAFETY: lane i of an RTCRayN of N lanes.
-        let ray = unsafe { read_ray(r, n, i) };
-        let prim = args.prim_id as usize;
-        match catch_unwind(AssertUnwindSafe(|| {
-            let id = q.shared.user_ids[prim];
-            q.test(id, &ray)
-        })) {
-            Ok(Some(h)) if h.t > ray.tmin && h.t < ray.tmax => {
+        // SAFETY: `valid` has N entries; `ray` is an RTCRayN of N lanes.
+        match unsafe { test_lane(q, args.valid, r, n, i, args.prim_id) } {
+            Lane::Hit(_) => {
                 // SAFETY: lane i's tfar; -inf is Embree's "occluded".
                 unsafe { *r.add(soa::TFAR * n + i) = f32::NEG_INFINITY };
             }
-            Ok(_) => {}
-            Err(p) => {
-                q.panic = Some(p);
-                return;
-            }
+            Lane::Inactive | Lane::Missed => {}
+            Lane::Panicked => return,
+        }
+    }
+}
+
+/// What the test of one lane of a user-geometry callback found.
+enum Lane {
+    /// Not active in `valid` (-1 marks an active lane).
+    Inactive,
+    /// No hit within the lane's ray interval.
+    Missed,
+    /// A hit within it.
+    Hit(Hit),
+    /// The test panicked: the panic is kept in the query's context, to be
+    /// resumed once Embree has returned, and the callback returns.
+    Panicked,
+}
+
+/// Test lane `i` of a user-geometry callback's rays against its primitive
+/// `prim` (the tester of the query, or the library's own test).
+///
+/// # Safety
+/// `valid` has `n` entries and `rays` is an `RTCRayN` of `n` lanes (or the
+/// start of an `RTCRayHitN`).
+unsafe fn test_lane(
+    q: &mut QueryCtx,
+    valid: *const i32,
+    rays: *const f32,
+    n: usize,
+    i: usize,
+    prim: u32,
+) -> Lane {
+    // SAFETY: the caller's contract.
+    if unsafe { *valid.add(i) } != -1 {
+        return Lane::Inactive;
+    }
+    // SAFETY: as above.
+    let ray = unsafe { read_ray(rays, n, i) };
+    match catch_unwind(AssertUnwindSafe(|| {
+        let id = q.shared.user_ids[prim as usize];
+        q.test(id, &ray)
+    })) {
+        Ok(Some(h)) if h.t > ray.tmin && h.t < ray.tmax => Lane::Hit(h),
+        Ok(_) => Lane::Missed,
+        Err(p) => {
+            q.panic = Some(p);
+            Lane::Panicked
         }
     }
 }
