@@ -16,21 +16,7 @@ use rsa::scene::Scene;
 use rsa::stats::{Counting, Ctx, NoCount};
 
 mod common;
-use common::rays_for;
-
-struct Rng(u64);
-
-impl Rng {
-    fn f(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn v(&mut self, lo: f32, hi: f32) -> Vec3 {
-        Vec3::new(self.f(), self.f(), self.f()) * (hi - lo) + Vec3::splat(lo)
-    }
-}
+use common::{rays_for, Rng};
 
 /// The application's own objects: spheres of radius 0.3, tested by the
 /// user callback (through `Ctx::test`).
@@ -59,10 +45,10 @@ fn mixed_scene(seed: u64, n: usize) -> Scene {
     let mut r = Rng(seed | 1);
     let mut s = Scene::new();
     for i in 0..n {
-        let c = r.v(0.0, 10.0);
+        let c = r.v_in(0.0, 10.0);
         match i % 5 {
             0 | 1 => {
-                let p = [c, c + r.v(-1.0, 1.0), c + r.v(-1.0, 1.0)].map(|v| v.to_array());
+                let p = [c, c + r.v_in(-1.0, 1.0), c + r.v_in(-1.0, 1.0)].map(|v| v.to_array());
                 s.add_triangles(&p, &[[0, 1, 2]]).unwrap();
             }
             2 => {
@@ -71,12 +57,12 @@ fn mixed_scene(seed: u64, n: usize) -> Scene {
             }
             3 => {
                 // A planar quad.
-                let (a, b) = (r.v(-0.8, 0.8), r.v(-0.8, 0.8));
+                let (a, b) = (r.v_in(-0.8, 0.8), r.v_in(-0.8, 0.8));
                 let q = [c, c + a, c + a + b, c + b].map(|v| v.to_array());
                 s.add_polygon(&q).unwrap();
             }
             _ => {
-                let a = c + r.v(-1.0, 1.0);
+                let a = c + r.v_in(-1.0, 1.0);
                 s.add_cones(&[[
                     c.x,
                     c.y,
@@ -92,9 +78,23 @@ fn mixed_scene(seed: u64, n: usize) -> Scene {
         }
     }
     add_grid_mesh(&mut s, Vec3::new(2.0, 2.0, 5.0), 8, 0.75);
-    let user = (0..(n / 20).max(2)).map(|_| r.v(0.0, 10.0)).collect();
+    let user = (0..(n / 20).max(2)).map(|_| r.v_in(0.0, 10.0)).collect();
     s.add_user(Arc::new(UserSpheres(user))).unwrap();
     s
+}
+
+/// The triangles of an `n` x `n` grid of quads whose `(n + 1)^2`
+/// vertices are numbered row by row, two a quad.
+fn grid_triangles(n: u32) -> Vec<[u32; 3]> {
+    let mut idx = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            idx.push([a, a + 1, a + n + 2]);
+            idx.push([a, a + n + 2, a + n + 1]);
+        }
+    }
+    idx
 }
 
 /// A flat `n` x `n` grid of quads split into triangles at height `o.z`.
@@ -105,14 +105,7 @@ fn add_grid_mesh(s: &mut Scene, o: Vec3, n: u32, cell: f32) {
             xyz.push([o.x + i as f32 * cell, o.y + j as f32 * cell, o.z]);
         }
     }
-    let mut idx = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i;
-            idx.push([a, a + 1, a + n + 2]);
-            idx.push([a, a + n + 2, a + n + 1]);
-        }
-    }
+    let idx = grid_triangles(n);
     s.add_triangles(&xyz, &idx).unwrap();
 }
 
@@ -163,20 +156,7 @@ fn check_invariants(a: &Accel, n_obj: usize, what: &str) {
     let o = a.output();
     assert_eq!(o.n_obj, n_obj as u64, "{what}");
     assert_eq!(o.n_ee, 0, "{what}: a BVH has no empty leaves");
-    assert!(o.n_ee <= o.n_e, "{what}: N_EE {} > N_E {}", o.n_ee, o.n_e);
-    assert!(
-        o.n_er >= o.n_obj,
-        "{what}: N_ER {} < N_OBJ {}",
-        o.n_er,
-        o.n_obj
-    );
-    assert!(o.n_ts >= 1.0, "{what}: N_TS {} < 1", o.n_ts);
-    assert!(
-        o.n_ets <= o.n_ts,
-        "{what}: N_ETS {} > N_TS {}",
-        o.n_ets,
-        o.n_ts
-    );
+    common::assert_method_invariants(what, &o);
     assert_eq!(o.n_eets, 0.0, "{what}");
     assert!(o.r_itm >= 1.0, "{what}: r_ITM {} < 1", o.r_itm);
     assert!(
@@ -404,14 +384,7 @@ fn shared_edges_are_watertight() {
             xyz.push([x, y, 0.3 * x + 0.2 * y]);
         }
     }
-    let mut idx = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i;
-            idx.push([a, a + 1, a + n + 2]);
-            idx.push([a, a + n + 2, a + n + 1]);
-        }
-    }
+    let idx = grid_triangles(n);
     scene.add_triangles(&xyz, &idx).unwrap();
     let naive = accel(&scene, "naive");
     for k in kernels() {
@@ -530,7 +503,7 @@ fn random_rays(scene: &Scene, n: usize) -> Vec<Ray> {
         .map(|_| {
             let o = b.lo + Vec3::new(r.f(), r.f(), r.f()) * b.extent();
             let d = loop {
-                let d = r.v(-1.0, 1.0);
+                let d = r.v_in(-1.0, 1.0);
                 if d.length_squared() > 1e-3 && d.length_squared() <= 1.0 {
                     break d.normalize();
                 }

@@ -10,6 +10,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rsa::ffi::*;
 
+mod common;
+
 const INF: f32 = f32::INFINITY;
 
 fn last_error() -> String {
@@ -70,6 +72,36 @@ fn build(scene: *const rsa_scene, accel: &str) -> Result<*mut rsa_accel, rsa_sta
         assert!(out.is_null(), "a failed rsa_build leaves *out NULL");
         Err(s)
     }
+}
+
+/// A live scene of one sphere (id 0) of radius 1 at x = 5.
+fn one_sphere() -> *mut rsa_scene {
+    let s = rsa_scene_new();
+    let sph = [5.0f32, 0.0, 0.0, 1.0];
+    // SAFETY: a live scene and a sphere.
+    unsafe {
+        assert_eq!(
+            rsa_scene_add_spheres(s, sph.as_ptr(), 1, null_mut()),
+            rsa_status::RSA_OK
+        )
+    };
+    s
+}
+
+/// Run test `name` of this executable alone in a child process, with
+/// `var` set to `value` (which tells it it is the child): what the library
+/// does at the process's exit is seen by the parent.
+fn in_child(name: &str, var: &str, value: &std::path::Path) {
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", name, "--test-threads=1"])
+        .env(var, value)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
 }
 
 fn shoot(accel: *mut rsa_accel, r: &rsa_ray) -> Option<rsa_hit> {
@@ -460,15 +492,7 @@ fn null_arrays_and_callbacks_are_errors() {
 
 #[test]
 fn invalid_queries_are_counted_misses_with_messages() {
-    let s = rsa_scene_new();
-    let sph = [5.0f32, 0.0, 0.0, 1.0];
-    // SAFETY: a live scene and a sphere.
-    unsafe {
-        assert_eq!(
-            rsa_scene_add_spheres(s, sph.as_ptr(), 1, null_mut()),
-            rsa_status::RSA_OK
-        )
-    };
+    let s = one_sphere();
     for name in ["naive", "grid"] {
         let a = build(s, name).unwrap();
         let good = ray([0.0; 3], [1.0, 0.0, 0.0]);
@@ -916,15 +940,7 @@ fn freed_and_wrong_handles_are_caught_by_their_tag() {
 
 #[test]
 fn report_honours_the_callers_size() {
-    let s = rsa_scene_new();
-    let sph = [5.0f32, 0.0, 0.0, 1.0];
-    // SAFETY: a live scene and a sphere.
-    unsafe {
-        assert_eq!(
-            rsa_scene_add_spheres(s, sph.as_ptr(), 1, null_mut()),
-            rsa_status::RSA_OK
-        )
-    };
+    let s = one_sphere();
     let a = build(s, "naive").unwrap();
     assert!(shoot(a, &ray([0.0; 3], [1.0, 0.0, 0.0])).is_some());
 
@@ -1089,22 +1105,7 @@ fn report_json_fits_or_says_how_much_it_needs() {
         .unwrap()
         .to_owned();
     let json: serde_json::Value = serde_json::from_str(&text).expect("the report is JSON");
-    for key in [
-        "accel",
-        "n_obj",
-        "n_g",
-        "n_e",
-        "n_ee",
-        "n_er",
-        "r_itm",
-        "n_ts",
-        "n_ets",
-        "n_eets",
-        "theta_a",
-        "theta_it",
-        "theta_ts",
-        "t_b",
-        "t_r",
+    for key in ["accel"].into_iter().chain(common::PARAMS).chain([
         "n_rays",
         "n_hits",
         "n_it_succ",
@@ -1115,7 +1116,7 @@ fn report_json_fits_or_says_how_much_it_needs() {
         "k",
         "t_inside",
         "queries",
-    ] {
+    ]) {
         assert!(
             json.get(key).is_some(),
             "the JSON report lacks {key}: {text}"
@@ -1133,15 +1134,7 @@ fn report_json_fits_or_says_how_much_it_needs() {
 fn report_file_is_written_at_report_and_at_free() {
     let path = tmp("report.json");
     let _ = std::fs::remove_file(&path);
-    let s = rsa_scene_new();
-    let sph = [5.0f32, 0.0, 0.0, 1.0];
-    // SAFETY: a live scene and a sphere.
-    unsafe {
-        assert_eq!(
-            rsa_scene_add_spheres(s, sph.as_ptr(), 1, null_mut()),
-            rsa_status::RSA_OK
-        )
-    };
+    let s = one_sphere();
     let a = build(s, &format!("naive;report={}", path.display())).unwrap();
     // SAFETY: the scene may go now.
     unsafe { rsa_scene_free(s) };
@@ -1336,15 +1329,7 @@ fn report_file_is_written_at_exit_for_live_accels() {
     const CHILD: &str = "C_ABI_EXIT_CHILD_REPORT";
     if let Some(path) = std::env::var_os(CHILD) {
         // In the child process: an accel that is never freed.
-        let s = rsa_scene_new();
-        let sph = [5.0f32, 0.0, 0.0, 1.0];
-        // SAFETY: a live scene and a sphere.
-        unsafe {
-            assert_eq!(
-                rsa_scene_add_spheres(s, sph.as_ptr(), 1, null_mut()),
-                rsa_status::RSA_OK
-            )
-        };
+        let s = one_sphere();
         let a = build(s, &format!("grid;report={}", path.to_str().unwrap())).unwrap();
         for _ in 0..5 {
             assert!(shoot(a, &ray([0.0; 3], [1.0, 0.0, 0.0])).is_some());
@@ -1353,19 +1338,10 @@ fn report_file_is_written_at_exit_for_live_accels() {
     }
     let path = tmp("at-exit.json");
     let _ = std::fs::remove_file(&path);
-    let out = std::process::Command::new(std::env::current_exe().unwrap())
-        .args([
-            "--exact",
-            "report_file_is_written_at_exit_for_live_accels",
-            "--test-threads=1",
-        ])
-        .env(CHILD, &path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
+    in_child(
+        "report_file_is_written_at_exit_for_live_accels",
+        CHILD,
+        &path,
     );
     let text = std::fs::read_to_string(&path).expect("the report is written at exit");
     let j: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -1380,15 +1356,7 @@ fn traces_of_live_accels_and_probes_are_closed_at_exit() {
         // In the child process: a recording accel and a recording probe,
         // neither ever freed.
         let dir = PathBuf::from(dir);
-        let s = rsa_scene_new();
-        let sph = [5.0f32, 0.0, 0.0, 1.0];
-        // SAFETY: a live scene and a sphere.
-        unsafe {
-            assert_eq!(
-                rsa_scene_add_spheres(s, sph.as_ptr(), 1, null_mut()),
-                rsa_status::RSA_OK
-            )
-        };
+        let s = one_sphere();
         let spec = format!(
             "grid;mode=record;trace={}",
             dir.join("accel.trace").display()
@@ -1419,19 +1387,10 @@ fn traces_of_live_accels_and_probes_are_closed_at_exit() {
     let dir = tmp("at-exit-traces");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let out = std::process::Command::new(std::env::current_exe().unwrap())
-        .args([
-            "--exact",
-            "traces_of_live_accels_and_probes_are_closed_at_exit",
-            "--test-threads=1",
-        ])
-        .env(CHILD, &dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
+    in_child(
+        "traces_of_live_accels_and_probes_are_closed_at_exit",
+        CHILD,
+        &dir,
     );
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()

@@ -6,49 +6,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Where cargo put this profile's `librsa.so`. The test executable is
-/// `target/<profile>/deps/NAME`; `cargo test` builds the cdylib (a crate
-/// type of the lib) into that same `deps/` folder, while the copy in
-/// `target/<profile>/` is refreshed only by `cargo build`: the one in
-/// `deps/` is the library of this very build, so it comes first.
-fn lib_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("the test executable's path");
-    let deps = exe.parent().expect("the test executable has a folder");
-    if deps.join("librsa.so").is_file() {
-        return deps.to_path_buf();
-    }
-    deps.parent()
-        .expect("the test executable lives in target/<profile>/deps")
-        .to_path_buf()
-}
-
-fn librsa_so() -> PathBuf {
-    let so = lib_dir().join("librsa.so");
-    assert!(
-        so.is_file(),
-        "{} is missing: cargo builds it with the tests (crate-type cdylib)",
-        so.display()
-    );
-    so
-}
+#[path = "common/cbuild.rs"]
+mod cbuild;
+use cbuild::{lib_dir, librsa_so, root, text};
 
 fn work_dir() -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("c_examples");
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn text(out: &Output) -> String {
-    format!(
-        "status {:?}\n--- stdout\n{}\n--- stderr\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
+    cbuild::work_dir("c_examples")
 }
 
 /// The dynamic section of an ELF file, as `readelf -d` (or `objdump -p`)

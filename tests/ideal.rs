@@ -13,6 +13,7 @@ use rsa::geometry::user::UserGeometry;
 use rsa::geometry::{Aabb, Hit, Ray, Vec3, NO_HIT};
 use rsa::ideal::Probe;
 use rsa::scene::Scene;
+use rsa::spd::generate::TABLE1;
 use rsa::spd::nff::NffScene;
 use rsa::spd::{load, tracer};
 use rsa::stats::{NodeKind, QueryKind};
@@ -498,20 +499,6 @@ fn probes_record_replay_and_verify() {
     let bad = Probe::new(None, &env).unwrap();
     assert_eq!(bad.answer(0, 1.0).unwrap_err().status, Status::ErrState);
 }
-
-/// The ten scenes of the paper's Table 1.
-const TABLE1: [&str; 10] = [
-    "balls4",
-    "gears4",
-    "jacks4",
-    "lattice12",
-    "mount6",
-    "rings7",
-    "sombrero2",
-    "teapot12",
-    "tetra6",
-    "tree11",
-];
 
 /// Record with grid, verify with kdtree and bvh, on every Table 1 scene
 /// with the full testing procedure (513 x 513 eye rays): no difference;

@@ -27,26 +27,7 @@ fn invariants_hold_on_every_scene() {
             let o = accel.output();
             let what = format!("{name} / {}", o.accel);
             assert_eq!(o.n_obj, scene.len() as u64, "{what}");
-            assert!(o.n_ee <= o.n_e, "{what}: N_EE {} > N_E {}", o.n_ee, o.n_e);
-            assert!(
-                o.n_er >= o.n_obj,
-                "{what}: N_ER {} < N_OBJ {}",
-                o.n_er,
-                o.n_obj
-            );
-            assert!(o.n_ts >= 1.0, "{what}: N_TS {} < 1", o.n_ts);
-            assert!(
-                o.n_ets <= o.n_ts,
-                "{what}: N_ETS {} > N_TS {}",
-                o.n_ets,
-                o.n_ts
-            );
-            assert!(
-                o.n_eets <= o.n_ets,
-                "{what}: N_EETS {} > N_ETS {}",
-                o.n_eets,
-                o.n_ets
-            );
+            common::assert_method_invariants(&what, &o);
             assert!(o.n_hits > 0, "{what}: no ray hit");
             assert!(o.r_itm >= 1.0, "{what}: r_ITM {} < 1", o.r_itm);
             assert_eq!(o.n_rays, rays.len() as u64, "{what}");

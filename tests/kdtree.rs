@@ -13,7 +13,7 @@ use rsa::geometry::{Hit, Ray, Vec3};
 use rsa::scene::Scene;
 
 mod common;
-use common::{rays_for, TABLE1};
+use common::{rays_for, Rng, TABLE1};
 
 fn no_env(_: &str) -> Option<String> {
     None
@@ -107,50 +107,13 @@ fn check_invariants(what: &str, a: &Accel) {
         o.n_e,
         o.n_g
     );
-    assert!(o.n_ee <= o.n_e, "{what}: N_EE {} > N_E {}", o.n_ee, o.n_e);
-    assert!(
-        o.n_er >= o.n_obj,
-        "{what}: N_ER {} < N_OBJ {}",
-        o.n_er,
-        o.n_obj
-    );
-    assert!(o.n_ts >= 1.0, "{what}: N_TS {} < 1", o.n_ts);
-    assert!(
-        o.n_ets <= o.n_ts,
-        "{what}: N_ETS {} > N_TS {}",
-        o.n_ets,
-        o.n_ts
-    );
-    assert!(
-        o.n_eets <= o.n_ets,
-        "{what}: N_EETS {} > N_ETS {}",
-        o.n_eets,
-        o.n_ets
-    );
+    common::assert_method_invariants(what, &o);
     if o.n_hits > 0 {
         assert!(o.r_itm >= 1.0, "{what}: r_ITM {} < 1", o.r_itm);
     }
 }
 
 // ---------------------------------------------------------------- scenes
-
-struct Rng(u64);
-
-impl Rng {
-    fn f(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn v(&mut self) -> Vec3 {
-        Vec3::new(self.f(), self.f(), self.f())
-    }
-    /// A coordinate on a coarse grid, so that many objects share planes.
-    fn g(&mut self) -> f32 {
-        (self.f() * 8.0).floor() / 8.0
-    }
-}
 
 /// Triangles (small, large, axis-aligned, coplanar), spheres, cones and
 /// polygons (convex and concave, some in shared axis planes) in [0, 1]^3.
@@ -740,6 +703,92 @@ fn cpu_ns() -> u64 {
         })
 }
 
+/// The names in `var`, space separated, or `default`.
+fn env_names(var: &str, default: &[&str]) -> Vec<String> {
+    std::env::var(var)
+        .map(|v| v.split(' ').map(String::from).collect())
+        .unwrap_or_else(|_| default.iter().map(|s| s.to_string()).collect())
+}
+
+/// `var` as a number, or `default`.
+fn env_num<T: std::str::FromStr>(var: &str, default: T) -> T {
+    std::env::var(var)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+/// `KD_SPEC`: the kd-tree with its options.
+fn kd_spec() -> String {
+    std::env::var("KD_SPEC").unwrap_or_else(|_| "kdtree".into())
+}
+
+/// `spec` and each of `others` on `scene`, uncounted, to be timed.
+fn uncounted(scene: &Scene, spec: &str, others: &[String]) -> Vec<Accel> {
+    std::iter::once(spec)
+        .chain(others.iter().map(String::as_str))
+        .map(|s| accel(scene, &format!("{s};count=off")))
+        .collect()
+}
+
+/// The CPU time per query of each of `timed`, the best of five
+/// interleaved rounds (the machine is shared: the least disturbed round
+/// counts), each `reps` runs of `pass` over `n` queries.
+fn best_ns(timed: &[Accel], reps: usize, n: usize, pass: impl Fn(&Accel)) -> Vec<f64> {
+    let mut best = vec![f64::INFINITY; timed.len()];
+    for _ in 0..5 {
+        for (a, b) in timed.iter().zip(best.iter_mut()) {
+            let t = cpu_ns();
+            for _ in 0..reps {
+                pass(a);
+            }
+            *b = b.min((cpu_ns() - t) as f64 / (reps * n) as f64);
+        }
+    }
+    best
+}
+
+/// One query of the testing procedure, answered as its kind asks.
+fn answer(a: &Accel, q: &rsa::spd::tracer::TracedRay) {
+    if q.kind.is_any_hit() {
+        std::hint::black_box(a.occluded(&q.ray).unwrap());
+    } else {
+        std::hint::black_box(a.closest(&q.ray).unwrap());
+    }
+}
+
+/// The geometric mean of each column of times over the scenes.
+struct GeoMeans {
+    log_sum: Vec<f64>,
+    rows: usize,
+}
+
+impl GeoMeans {
+    fn new(columns: usize) -> GeoMeans {
+        GeoMeans {
+            log_sum: vec![0.0; columns],
+            rows: 0,
+        }
+    }
+
+    fn add(&mut self, row: &[f64]) {
+        for (l, t) in self.log_sum.iter_mut().zip(row) {
+            *l += t.ln();
+        }
+        self.rows += 1;
+    }
+
+    /// The means, as whole numbers.
+    fn text(&self) -> String {
+        let n = self.rows as f64;
+        self.log_sum
+            .iter()
+            .map(|l| format!("{:.0}", (l / n).exp()))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+}
+
 /// The build table of the report: build time, Sigma, depth, SAH cost and
 /// the counters of 50k random rays per scene, and the time per ray beside
 /// other RSAs' (`KD_VS="grid embree:geometry=user"`; `KD_SPEC` for the
@@ -748,10 +797,8 @@ fn cpu_ns() -> u64 {
 #[test]
 #[ignore]
 fn table1_build_report() {
-    let spec = std::env::var("KD_SPEC").unwrap_or_else(|_| "kdtree".into());
-    let others: Vec<String> = std::env::var("KD_VS")
-        .map(|v| v.split(' ').map(String::from).collect())
-        .unwrap_or_else(|_| vec!["grid".into()]);
+    let spec = kd_spec();
+    let others = env_names("KD_VS", &["grid"]);
     println!(
         "{spec}; ns per closest-hit query (count=off) of: kdtree {}",
         others.join(", ")
@@ -773,7 +820,7 @@ fn table1_build_report() {
         "N_ETS",
         "N_EETS"
     );
-    let mut log_sum = vec![0.0; others.len() + 1];
+    let mut means = GeoMeans::new(others.len() + 1);
     for name in TABLE1 {
         let scene = table1_scene(name);
         let rays = rays_for(&scene, 50_000);
@@ -789,26 +836,14 @@ fn table1_build_report() {
             kd.closest(r).unwrap();
         }
         let o = kd.output();
-        let mut timed: Vec<Accel> = vec![accel(&scene, &format!("{spec};count=off"))];
-        timed.extend(
-            others
-                .iter()
-                .map(|s| accel(&scene, &format!("{s};count=off"))),
-        );
+        let timed = uncounted(&scene, &spec, &others);
         // Each measure shoots the rays 20 times (a million queries), so the
         // clock's tick (4 ms) is well under 1% of it.
-        let mut best = vec![f64::INFINITY; timed.len()];
-        for _ in 0..5 {
-            for (a, b) in timed.iter().zip(best.iter_mut()) {
-                let t = cpu_ns();
-                for _ in 0..20 {
-                    for r in &rays {
-                        std::hint::black_box(a.closest(r).unwrap());
-                    }
-                }
-                *b = b.min((cpu_ns() - t) as f64 / (20 * rays.len()) as f64);
+        let best = best_ns(&timed, 20, rays.len(), |a| {
+            for r in &rays {
+                std::hint::black_box(a.closest(r).unwrap());
             }
-        }
+        });
         println!(
             "{:<10} {:>6} {:>8.1} {:>7} {:>7} {:>7} {:>7} {:>5} {:>7} {:>8.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {}",
             name,
@@ -830,19 +865,9 @@ fn table1_build_report() {
             o.n_eets,
             best.iter().map(|t| format!("{t:>6.0}")).collect::<Vec<_>>().join(" ")
         );
-        for (l, t) in log_sum.iter_mut().zip(&best) {
-            *l += t.ln();
-        }
+        means.add(&best);
     }
-    let n = TABLE1.len() as f64;
-    println!(
-        "geometric mean of ns/ray: {}",
-        log_sum
-            .iter()
-            .map(|l| format!("{:.0}", (l / n).exp()))
-            .collect::<Vec<_>>()
-            .join(" ")
-    );
+    println!("geometric mean of ns/ray: {}", means.text());
 }
 
 /// A mesh of about a million triangles (a bumpy, folded sheet): the build
@@ -906,7 +931,7 @@ fn million_triangle_mesh() {
 #[ignore]
 fn profile_workload() {
     let name = std::env::var("KD_SCENE").unwrap_or_else(|_| "teapot12".into());
-    let spec = std::env::var("KD_SPEC").unwrap_or_else(|_| "kdtree".into());
+    let spec = kd_spec();
     let scene = table1_scene(&name);
     let rays = rays_for(&scene, 100_000);
     let a = accel(&scene, &format!("{spec};count=off"));
@@ -917,11 +942,7 @@ fn profile_workload() {
         let t = cpu_ns();
         for _ in 0..reps {
             for q in &tp {
-                if q.kind.is_any_hit() {
-                    std::hint::black_box(a.occluded(&q.ray).unwrap());
-                } else {
-                    std::hint::black_box(a.closest(&q.ray).unwrap());
-                }
+                answer(&a, q);
             }
         }
         let per = (cpu_ns() - t) as f64 / (reps * tp.len()) as f64;
@@ -946,48 +967,25 @@ fn profile_workload() {
 #[test]
 #[ignore]
 fn table1_testing_procedure_times() {
-    let size: u32 = std::env::var("KD_SIZE")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(128);
-    let spec = std::env::var("KD_SPEC").unwrap_or_else(|_| "kdtree".into());
-    let others: Vec<String> = std::env::var("KD_VS")
-        .map(|v| v.split(' ').map(String::from).collect())
-        .unwrap_or_else(|_| vec!["embree".into()]);
+    let size: u32 = env_num("KD_SIZE", 128);
+    let spec = kd_spec();
+    let others = env_names("KD_VS", &["embree"]);
     println!(
         "TP queries at {size}x{size}; ns per query of: {spec} {}",
         others.join(", ")
     );
-    let mut log_sum = vec![0.0; others.len() + 1];
-    let scenes: Vec<String> = std::env::var("KD_SCENES")
-        .map(|v| v.split(' ').map(String::from).collect())
-        .unwrap_or_else(|_| TABLE1.iter().map(|s| s.to_string()).collect());
+    let mut means = GeoMeans::new(others.len() + 1);
+    let scenes = env_names("KD_SCENES", &TABLE1);
     for name in &scenes {
         let scene = table1_scene(name);
         let rays = tp_rays(name, &scene, size);
-        let mut timed: Vec<Accel> = vec![accel(&scene, &format!("{spec};count=off"))];
-        timed.extend(
-            others
-                .iter()
-                .map(|s| accel(&scene, &format!("{s};count=off"))),
-        );
+        let timed = uncounted(&scene, &spec, &others);
         let reps = (1_000_000 / rays.len()).max(1);
-        let mut best = vec![f64::INFINITY; timed.len()];
-        for _ in 0..5 {
-            for (a, b) in timed.iter().zip(best.iter_mut()) {
-                let t = cpu_ns();
-                for _ in 0..reps {
-                    for q in &rays {
-                        if q.kind.is_any_hit() {
-                            std::hint::black_box(a.occluded(&q.ray).unwrap());
-                        } else {
-                            std::hint::black_box(a.closest(&q.ray).unwrap());
-                        }
-                    }
-                }
-                *b = b.min((cpu_ns() - t) as f64 / (reps * rays.len()) as f64);
+        let best = best_ns(&timed, reps, rays.len(), |a| {
+            for q in &rays {
+                answer(a, q);
             }
-        }
+        });
         println!(
             "{:<10} {:>8} queries {}",
             name,
@@ -997,19 +995,9 @@ fn table1_testing_procedure_times() {
                 .collect::<Vec<_>>()
                 .join(" ")
         );
-        for (l, t) in log_sum.iter_mut().zip(&best) {
-            *l += t.ln();
-        }
+        means.add(&best);
     }
-    let n = scenes.len() as f64;
-    println!(
-        "geometric mean of ns/query: {}",
-        log_sum
-            .iter()
-            .map(|l| format!("{:.0}", (l / n).exp()))
-            .collect::<Vec<_>>()
-            .join(" ")
-    );
+    println!("geometric mean of ns/query: {}", means.text());
 }
 
 /// The counters of the testing procedure's queries (`KD_SCENES`, `KD_SPEC`,
@@ -1017,14 +1005,9 @@ fn table1_testing_procedure_times() {
 #[test]
 #[ignore]
 fn table1_testing_procedure_counters() {
-    let size: u32 = std::env::var("KD_SIZE")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(128);
-    let spec = std::env::var("KD_SPEC").unwrap_or_else(|_| "kdtree".into());
-    let scenes: Vec<String> = std::env::var("KD_SCENES")
-        .map(|v| v.split(' ').map(String::from).collect())
-        .unwrap_or_else(|_| TABLE1.iter().map(|s| s.to_string()).collect());
+    let size: u32 = env_num("KD_SIZE", 128);
+    let spec = kd_spec();
+    let scenes = env_names("KD_SCENES", &TABLE1);
     println!("{spec}, TP queries at {size}x{size}");
     println!(
         "{:<10} {:>8} {:>6} {:>6} {:>6} {:>7} {:>6} {:>6}",
@@ -1035,11 +1018,7 @@ fn table1_testing_procedure_counters() {
         let rays = tp_rays(name, &scene, size);
         let a = accel(&scene, &spec);
         for q in &rays {
-            if q.kind.is_any_hit() {
-                a.occluded(&q.ray).unwrap();
-            } else {
-                a.closest(&q.ray).unwrap();
-            }
+            answer(&a, q);
         }
         let o = a.output();
         println!(
@@ -1063,19 +1042,14 @@ fn table1_testing_procedure_counters() {
 #[test]
 #[ignore]
 fn teapot_mesh_times() {
-    let tris: u64 = std::env::var("KD_TRIS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(1_000_000);
-    let others: Vec<String> = std::env::var("KD_VS")
-        .map(|v| v.split(' ').map(String::from).collect())
-        .unwrap_or_else(|_| vec!["embree".into()]);
+    let tris: u64 = env_num("KD_TRIS", 1_000_000);
+    let others = env_names("KD_VS", &["embree"]);
     let n = *rsa::bench::sweep::sizes(tris, tris, 1).last().unwrap();
     let (scene, view) = rsa::bench::sweep::mesh(n).unwrap();
     let list =
         rsa::bench::rays::RayList::camera_and_random(view.as_ref(), scene.bounds(), 200_000, 1)
             .unwrap();
-    let mut specs = vec![std::env::var("KD_SPEC").unwrap_or_else(|_| "kdtree".into())];
+    let mut specs = vec![kd_spec()];
     specs.extend(others);
     let mut timed = Vec::new();
     for s in &specs {
@@ -1114,22 +1088,15 @@ fn teapot_mesh_times() {
         o.n_eets,
         (o.n_it_succ + o.n_it_fail) as f64 / o.n_rays as f64
     );
-    let mut best = vec![f64::INFINITY; timed.len()];
-    for _ in 0..5 {
-        for (a, b) in timed.iter().zip(best.iter_mut()) {
-            let t = cpu_ns();
-            for _ in 0..3 {
-                for q in &list.queries {
-                    if q.any {
-                        std::hint::black_box(a.occluded(&q.ray).unwrap());
-                    } else {
-                        std::hint::black_box(a.closest(&q.ray).unwrap());
-                    }
-                }
+    let best = best_ns(&timed, 3, list.queries.len(), |a| {
+        for q in &list.queries {
+            if q.any {
+                std::hint::black_box(a.occluded(&q.ray).unwrap());
+            } else {
+                std::hint::black_box(a.closest(&q.ray).unwrap());
             }
-            *b = b.min((cpu_ns() - t) as f64 / (3 * list.queries.len()) as f64);
         }
-    }
+    });
     for (s, b) in specs.iter().zip(&best) {
         println!("{s}: {b:.0} ns per query");
     }

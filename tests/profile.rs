@@ -8,14 +8,12 @@
 mod apt;
 #[path = "common/cbuild.rs"]
 mod cbuild;
+mod common;
+use cbuild::{lib_dir, root, text};
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::sync::OnceLock;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn rayshoot() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_rayshoot"));
@@ -28,28 +26,7 @@ fn rayshoot() -> Command {
 }
 
 fn work() -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("profile");
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn text(out: &Output) -> String {
-    format!(
-        "status {:?}\n--- stdout\n{}\n--- stderr\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
-}
-
-/// This profile's `librsa.so` (as `tests/c_examples.rs` finds it).
-fn lib_dir() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    if deps.join("librsa.so").is_file() {
-        return deps.to_path_buf();
-    }
-    deps.parent().unwrap().to_path_buf()
+    cbuild::work_dir("profile")
 }
 
 /// `probe_grid` built once, with a `librsa.so.0` beside it (rpath
@@ -269,23 +246,7 @@ fn rayshoot_table_in_every_format() {
     let rows: serde_json::Value = serde_json::from_str(&json).unwrap();
     let rows = rows.as_array().unwrap();
     assert_eq!(rows.len(), 4);
-    for key in [
-        "scene",
-        "accel",
-        "n_obj",
-        "n_g",
-        "n_e",
-        "n_ee",
-        "n_er",
-        "r_itm",
-        "n_ts",
-        "n_ets",
-        "n_eets",
-        "theta_a",
-        "theta_it",
-        "theta_ts",
-        "t_b",
-        "t_r",
+    for key in ["scene", "accel"].into_iter().chain(common::PARAMS).chain([
         "t_rsa_min",
         "t_app",
         "c_succ",
@@ -294,7 +255,7 @@ fn rayshoot_table_in_every_format() {
         "predict_error",
         "theta_rsa_spread",
         "t_r_spread",
-    ] {
+    ]) {
         assert!(rows[0].get(key).is_some(), "no {key} in {:#}", rows[0]);
     }
     assert_eq!(rows[0]["scene"], "balls1");

@@ -12,7 +12,7 @@ mod shim;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use shim::{compile_with, require, run_program as run, work, ACCELS};
+use shim::{compare_ppm, compile_with, require, run_program as run, work, ACCELS};
 
 fn compile(dir: &Path, source: &str, exe: &str) -> PathBuf {
     compile_with(dir, source, &[], exe)
@@ -64,37 +64,6 @@ fn the_conformance_program_answers_as_under_stock_embree() {
     assert!(text.contains("after unsupported: device error 3"), "{text}");
 }
 
-/// Pixels of a binary PPM.
-fn pixels(path: &Path) -> (String, Vec<u8>) {
-    let d = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut parts = d.splitn(4, |&b| b == b'\n');
-    let magic = parts.next().unwrap();
-    assert_eq!(magic, b"P6");
-    let size = String::from_utf8_lossy(parts.next().unwrap()).into_owned();
-    parts.next();
-    (size, parts.next().unwrap().to_vec())
-}
-
-/// (% of pixels equal, % off by more than 2/255).
-fn compare(a: &Path, b: &Path) -> (f64, f64) {
-    let (sa, pa) = pixels(a);
-    let (sb, pb) = pixels(b);
-    assert_eq!(sa, sb, "image sizes");
-    let n = pa.len() / 3;
-    let (mut equal, mut far) = (0, 0);
-    for (x, y) in pa.chunks(3).zip(pb.chunks(3)) {
-        if x == y {
-            equal += 1;
-        } else if x.iter().zip(y).any(|(p, q)| p.abs_diff(*q) > 2) {
-            far += 1;
-        }
-    }
-    (
-        100.0 * equal as f64 / n as f64,
-        100.0 * far as f64 / n as f64,
-    )
-}
-
 /// The bounds this shim meets: the issue's 99.9 % equal, and 0.05 % off
 /// by more than 2/255 where the issue asks 0.02 %. Every differing pixel
 /// was traced (both answers checked in exact rational arithmetic): each
@@ -122,7 +91,7 @@ fn same_images(test: &str, dir: &Path, program: &str, args: &[&str]) {
         let mut a: Vec<&str> = args.to_vec();
         a.extend(["-o", ours.to_str().unwrap()]);
         run(dir, program, &a, Some(accel), &[]);
-        let (equal, far) = compare(&stock, &ours);
+        let (equal, far) = compare_ppm(&stock, &ours);
         println!("{test}: {program} RSA_ACCEL={accel}: {equal:.4} % equal, {far:.4} % off by more than 2/255");
         assert!(
             equal >= MIN_EQUAL && far <= MAX_FAR,
@@ -164,6 +133,26 @@ fn triangle_geometry_renders_the_same_image_with_the_hit_counts_of_stock_embree(
             "{accel}: {any_hits} occluded"
         );
     }
+}
+
+/// The arguments of `viewer` and `viewer_stream` that render `obj` from
+/// (0, 0, 3) towards the origin in a square image of `size` pixels.
+fn viewer_args<'a>(obj: &'a Path, size: &'a str) -> [&'a str; 13] {
+    [
+        "-i",
+        obj.to_str().unwrap(),
+        "--vp",
+        "0",
+        "0",
+        "3",
+        "--vi",
+        "0",
+        "0",
+        "0",
+        "--size",
+        size,
+        size,
+    ]
 }
 
 /// A bumpy sphere as an OBJ file (3968 triangles).
@@ -208,21 +197,7 @@ fn viewer_and_viewer_stream_render_a_mesh_as_under_stock_embree() {
     }
     let dir = work("viewer");
     let obj = mesh(&dir);
-    let args = [
-        "-i",
-        obj.to_str().unwrap(),
-        "--vp",
-        "0",
-        "0",
-        "3",
-        "--vi",
-        "0",
-        "0",
-        "0",
-        "--size",
-        "256",
-        "256",
-    ];
+    let args = viewer_args(&obj, "256");
     same_images(test, &dir, "viewer", &args);
     same_images(test, &dir, "viewer_stream", &args);
 }
@@ -243,21 +218,7 @@ fn passthrough_records_and_replays_embree_bit_for_bit() {
     }
     let dir = work("passthrough");
     let obj = mesh(&dir);
-    let viewer_args = [
-        "-i",
-        obj.to_str().unwrap(),
-        "--vp",
-        "0",
-        "0",
-        "3",
-        "--vi",
-        "0",
-        "0",
-        "0",
-        "--size",
-        "128",
-        "128",
-    ];
+    let viewer_args = viewer_args(&obj, "128");
     for (program, args) in [
         ("triangle_geometry", &["--size", "128", "128"][..]),
         ("viewer_stream", &viewer_args[..]),

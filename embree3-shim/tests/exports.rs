@@ -11,7 +11,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use shim::{compile, compile_with, require, run, text, work, ACCELS};
+use shim::{compare_ppm, compile, compile_with, require, run, text, work, ACCELS};
 
 /// The `rtc*` functions a shared library defines (`nm -D`).
 fn defined(lib: &Path) -> BTreeSet<String> {
@@ -392,33 +392,6 @@ fn a_bind_now_program_runs_on_the_shim_in_place_of_libembree3() {
     let hits = |s: &str| answers(s).values().filter(|a| a.0.is_some()).count();
     assert!(ours.contains("rtcIntersect4: 0 lanes differ"), "{ours}");
     assert_eq!(hits(&ours), hits(&stock));
-}
-
-/// (% of pixels equal, % off by more than 2/255) of two binary PPMs.
-fn compare_ppm(a: &Path, b: &Path) -> (f64, f64) {
-    let read = |p: &Path| {
-        let d = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-        let mut parts = d.splitn(4, |&c| c == b'\n');
-        assert_eq!(parts.next(), Some(&b"P6"[..]), "{}", p.display());
-        let size = parts.next().unwrap().to_vec();
-        parts.next();
-        (size, parts.next().unwrap().to_vec())
-    };
-    let ((sa, pa), (sb, pb)) = (read(a), read(b));
-    assert_eq!(sa, sb, "image sizes");
-    let n = pa.len() / 3;
-    let (mut equal, mut far) = (0, 0);
-    for (x, y) in pa.chunks(3).zip(pb.chunks(3)) {
-        if x == y {
-            equal += 1;
-        } else if x.iter().zip(y).any(|(p, q)| p.abs_diff(*q) > 2) {
-            far += 1;
-        }
-    }
-    (
-        100.0 * equal as f64 / n as f64,
-        100.0 * far as f64 / n as f64,
-    )
 }
 
 /// The `intersection_filter` tutorial (filter functions written for any

@@ -30,19 +30,9 @@ pub fn reference_scene(name: &str) -> Option<PathBuf> {
     }
 }
 
-/// The ten scenes of the paper's Table 1.
-pub const TABLE1: [&str; 10] = [
-    "balls4",
-    "gears4",
-    "jacks4",
-    "lattice12",
-    "mount6",
-    "rings7",
-    "sombrero2",
-    "teapot12",
-    "tetra6",
-    "tree11",
-];
+/// The ten scenes of the paper's Table 1 (not every test uses them).
+#[allow(unused_imports)]
+pub use rsa::spd::generate::TABLE1;
 
 /// Rays from around a scene's box towards random points in it.
 pub fn rays_for(scene: &Scene, n: usize) -> Vec<Ray> {
@@ -67,4 +57,68 @@ pub fn rays_for(scene: &Scene, n: usize) -> Vec<Ray> {
             )
         })
         .collect()
+}
+
+/// The invariants of METHOD.md between the parameters of one run: an
+/// elementary node is empty or not, every object is referenced at least
+/// once, a query visits at least one node, and the elementary (empty)
+/// nodes visited are among those visited.
+pub fn assert_method_invariants(what: &str, o: &rsa::report::Output) {
+    assert!(o.n_ee <= o.n_e, "{what}: N_EE {} > N_E {}", o.n_ee, o.n_e);
+    assert!(
+        o.n_er >= o.n_obj,
+        "{what}: N_ER {} < N_OBJ {}",
+        o.n_er,
+        o.n_obj
+    );
+    assert!(o.n_ts >= 1.0, "{what}: N_TS {} < 1", o.n_ts);
+    assert!(
+        o.n_ets <= o.n_ts,
+        "{what}: N_ETS {} > N_TS {}",
+        o.n_ets,
+        o.n_ts
+    );
+    assert!(
+        o.n_eets <= o.n_ets,
+        "{what}: N_EETS {} > N_ETS {}",
+        o.n_eets,
+        o.n_ets
+    );
+}
+
+/// The paper's parameters as a run report's JSON and a table row's name
+/// them, in the order of its Table 1: N_OBJ, Sigma, Delta, Theta, T_B and
+/// T_R.
+pub const PARAMS: [&str; 14] = [
+    "n_obj", "n_g", "n_e", "n_ee", "n_er", "r_itm", "n_ts", "n_ets", "n_eets", "theta_a",
+    "theta_it", "theta_ts", "t_b", "t_r",
+];
+
+/// A xorshift generator of the tests' random scenes: the same scene for
+/// the same seed (not 0), on every machine.
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// Uniform in [0, 1), on a grid of 2^-24.
+    pub fn f(&mut self) -> f32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    /// A point in the unit cube.
+    pub fn v(&mut self) -> Vec3 {
+        Vec3::new(self.f(), self.f(), self.f())
+    }
+
+    /// A point in the cube [lo, hi]^3.
+    pub fn v_in(&mut self, lo: f32, hi: f32) -> Vec3 {
+        self.v() * (hi - lo) + Vec3::splat(lo)
+    }
+
+    /// A coordinate on a coarse grid, so that many objects share planes.
+    pub fn g(&mut self) -> f32 {
+        (self.f() * 8.0).floor() / 8.0
+    }
 }

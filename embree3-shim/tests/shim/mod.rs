@@ -132,3 +132,30 @@ pub fn compile_with(dir: &Path, source: &str, flags: &[&str], exe: &str) -> Path
 pub fn text(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
+
+/// (% of pixels equal, % off by more than 2/255) of two binary PPMs.
+pub fn compare_ppm(a: &Path, b: &Path) -> (f64, f64) {
+    let read = |p: &Path| {
+        let d = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        let mut parts = d.splitn(4, |&c| c == b'\n');
+        assert_eq!(parts.next(), Some(&b"P6"[..]), "{}", p.display());
+        let size = parts.next().unwrap().to_vec();
+        parts.next();
+        (size, parts.next().unwrap().to_vec())
+    };
+    let ((sa, pa), (sb, pb)) = (read(a), read(b));
+    assert_eq!(sa, sb, "image sizes");
+    let n = pa.len() / 3;
+    let (mut equal, mut far) = (0, 0);
+    for (x, y) in pa.chunks(3).zip(pb.chunks(3)) {
+        if x == y {
+            equal += 1;
+        } else if x.iter().zip(y).any(|(p, q)| p.abs_diff(*q) > 2) {
+            far += 1;
+        }
+    }
+    (
+        100.0 * equal as f64 / n as f64,
+        100.0 * far as f64 / n as f64,
+    )
+}
