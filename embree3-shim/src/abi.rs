@@ -3,8 +3,9 @@
 //! are plain pointers here: in swap mode they point to this library's own
 //! objects, in passthrough mode to the real library's. C enums are `int`
 //! sized; every value used is non-negative, so they are `u32`.
-//! `tests/layout.rs` compiles a C file that includes the real header and
-//! static-asserts every size and offset given here.
+//! `tests/embree_programs.rs` compiles a C file (`tests/c/layout.c`) that
+//! includes the real header and static-asserts every size, offset and
+//! value used here and in librsa's `ffi::embree::abi`.
 
 use std::ffi::{c_char, c_void};
 

@@ -113,57 +113,84 @@ pub enum Closest {}
 /// `rtcOccluded*`.
 pub enum Any {}
 
+/// The items of [`Kind`] whose code is the same for both kinds but for
+/// the names it uses: the query struct, the thread's counters, librsa's
+/// one-ray query, the lane copy and check of [`packet`], the real
+/// functions. (A function cannot name fields and items; each impl below
+/// gives its names once.)
+macro_rules! named_items {
+    (
+        ray: $ray:ty,
+        counters: $q:ident $h:ident,
+        tests: $succ:ident $fail:ident,
+        query: $query:path,
+        lane: $lane:path, $lane_answered:path,
+        real: $one:ident $m:ident $mp:ident $nm:ident $(,)?
+    ) => {
+        fn counters(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
+            (&c.$q, &c.$h)
+        }
+
+        fn tests(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
+            (&c.$succ, &c.$fail)
+        }
+
+        unsafe fn query(b: &Built, ctx: *mut RTCIntersectContext, r: *mut $ray) {
+            // SAFETY: the caller's contract.
+            unsafe { $query(b, ctx, r) }
+        }
+
+        unsafe fn lane_with(lanes: Lanes, i: usize, answer: impl FnOnce(&mut $ray)) {
+            // SAFETY: the caller's contract.
+            unsafe { $lane(lanes, i, answer) }
+        }
+
+        unsafe fn lane_answered(lanes: Lanes, i: usize) -> bool {
+            // SAFETY: the caller's contract.
+            unsafe { $lane_answered(lanes, i) }
+        }
+
+        fn real1(r: &Real) -> Real1<$ray> {
+            r.$one
+        }
+
+        fn real1m(r: &Real) -> Real1M<$ray> {
+            r.$m
+        }
+
+        fn real1mp(r: &Real) -> Real1Mp<$ray> {
+            r.$mp
+        }
+
+        fn real_nm(r: &Real) -> RealNM {
+            r.$nm
+        }
+    };
+}
+
 impl Kind for Closest {
     type Ray = RTCRayHit;
     const ARG: &'static str = "rayhit";
     const HIT: bool = true;
     const WORDS: usize = 20;
+    const QUERY: QueryKind = QueryKind::Closest;
+
+    named_items! {
+        ray: RTCRayHit,
+        counters: closest closest_hits,
+        tests: closest_succ closest_fail,
+        query: crate::query::intersect1,
+        lane: packet::intersect_lane_with, packet::was_hit,
+        real: rtcIntersect1 rtcIntersect1M rtcIntersect1Mp rtcIntersectNM,
+    }
 
     unsafe fn answered(r: *const RTCRayHit) -> bool {
         // SAFETY: the caller's contract.
         unsafe { (*r).hit.geom_id != RTC_INVALID_GEOMETRY_ID }
     }
 
-    fn counters(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
-        (&c.closest, &c.closest_hits)
-    }
-
-    unsafe fn query(b: &Built, ctx: *mut RTCIntersectContext, r: *mut RTCRayHit) {
-        // SAFETY: the caller's contract.
-        unsafe { crate::query::intersect1(b, ctx, r) }
-    }
-
-    unsafe fn lane_with(lanes: Lanes, i: usize, answer: impl FnOnce(&mut RTCRayHit)) {
-        // SAFETY: the caller's contract.
-        unsafe { packet::intersect_lane_with(lanes, i, answer) }
-    }
-
-    unsafe fn lane_answered(lanes: Lanes, i: usize) -> bool {
-        // SAFETY: the caller's contract.
-        unsafe { packet::was_hit(lanes, i) }
-    }
-
-    fn real1(r: &Real) -> Real1<RTCRayHit> {
-        r.rtcIntersect1
-    }
-    fn real1m(r: &Real) -> Real1M<RTCRayHit> {
-        r.rtcIntersect1M
-    }
-    fn real1mp(r: &Real) -> Real1Mp<RTCRayHit> {
-        r.rtcIntersect1Mp
-    }
-    fn real_nm(r: &Real) -> RealNM {
-        r.rtcIntersectNM
-    }
-
-    const QUERY: QueryKind = QueryKind::Closest;
-
     fn ray_ref(r: &RTCRayHit) -> &RTCRay {
         &r.ray
-    }
-
-    fn tests(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
-        (&c.closest_succ, &c.closest_fail)
     }
 
     fn take(r: &mut RTCRayHit, a: &Answer) {
@@ -190,52 +217,24 @@ impl Kind for Any {
     const ARG: &'static str = "ray";
     const HIT: bool = false;
     const WORDS: usize = 12;
+    const QUERY: QueryKind = QueryKind::Any;
+
+    named_items! {
+        ray: RTCRay,
+        counters: any any_hits,
+        tests: any_succ any_fail,
+        query: crate::query::occluded1,
+        lane: packet::occluded_lane_with, packet::was_occluded,
+        real: rtcOccluded1 rtcOccluded1M rtcOccluded1Mp rtcOccludedNM,
+    }
 
     unsafe fn answered(r: *const RTCRay) -> bool {
         // SAFETY: the caller's contract.
         unsafe { (*r).tfar == f32::NEG_INFINITY }
     }
 
-    fn counters(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
-        (&c.any, &c.any_hits)
-    }
-
-    unsafe fn query(b: &Built, ctx: *mut RTCIntersectContext, r: *mut RTCRay) {
-        // SAFETY: the caller's contract.
-        unsafe { crate::query::occluded1(b, ctx, r) }
-    }
-
-    unsafe fn lane_with(lanes: Lanes, i: usize, answer: impl FnOnce(&mut RTCRay)) {
-        // SAFETY: the caller's contract.
-        unsafe { packet::occluded_lane_with(lanes, i, answer) }
-    }
-
-    unsafe fn lane_answered(lanes: Lanes, i: usize) -> bool {
-        // SAFETY: the caller's contract.
-        unsafe { packet::was_occluded(lanes, i) }
-    }
-
-    fn real1(r: &Real) -> Real1<RTCRay> {
-        r.rtcOccluded1
-    }
-    fn real1m(r: &Real) -> Real1M<RTCRay> {
-        r.rtcOccluded1M
-    }
-    fn real1mp(r: &Real) -> Real1Mp<RTCRay> {
-        r.rtcOccluded1Mp
-    }
-    fn real_nm(r: &Real) -> RealNM {
-        r.rtcOccludedNM
-    }
-
-    const QUERY: QueryKind = QueryKind::Any;
-
     fn ray_ref(r: &RTCRay) -> &RTCRay {
         r
-    }
-
-    fn tests(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
-        (&c.any_succ, &c.any_fail)
     }
 
     fn take(r: &mut RTCRay, _a: &Answer) {

@@ -23,9 +23,11 @@
 //!
 //! The exports, all 101 `rtc*` functions of `libembree3.so.3` (so that no
 //! call of a preloaded program reaches the real Embree with one of this
-//! library's handles), are in [`exports`]; the ABI types, checked against
-//! the real header by `tests/c/layout.c`, in [`abi`]; errors and handles in
-//! [`boundary`].
+//! library's handles), are in [`exports`], every query path written once
+//! for closest-hit and any-hit queries ([`kind`]); the ABI types (the
+//! value types, enums and context shared with librsa's own Embree
+//! binding), checked against the real header by `tests/c/layout.c`, in
+//! [`abi`]; errors and handles in [`boundary`].
 
 // `!(a <= b)` is how this crate says "not ordered, or NaN", as in librsa.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

@@ -143,18 +143,21 @@ pub const ANSWER_BYTES_RAY_KEYED: u32 = 40;
 
 impl Answer {
     fn encode(&self) -> [u8; ANSWER_BYTES as usize] {
-        let h = &self.hit_record;
+        // The record's words in the header's order: Ng, u, v, primID,
+        // geomID, instID; the trace's order is u, v, Ng, geomID, primID,
+        // instID.
+        let [ng_x, ng_y, ng_z, u, v, prim_id, geom_id, inst_id] = self.hit_record.words();
         let words = [
             self.hit as u32,
             self.tfar.to_bits(),
-            h.u.to_bits(),
-            h.v.to_bits(),
-            h.ng_x.to_bits(),
-            h.ng_y.to_bits(),
-            h.ng_z.to_bits(),
-            h.geom_id,
-            h.prim_id,
-            h.inst_id[0],
+            u,
+            v,
+            ng_x,
+            ng_y,
+            ng_z,
+            geom_id,
+            prim_id,
+            inst_id,
             self.scene,
             self.mask,
         ];
