@@ -627,7 +627,7 @@ fn answers_recorded_under_a_callers_keys_are_found_by_them() {
     let ray = probe_rays()[0];
     let kind = QueryKind::Closest;
     let keys = [0x1111_2222_3333_4444u64, 0x5555_6666_7777_8888];
-    let path = trace_file("keyed.trace");
+    let path = trace_file("callers-keys.trace");
     let r = Recorder::create_extra(Path::new(&path), 7, 2, "hand", 4).unwrap();
     r.push_keyed(keys[0], 0, 1.0, &[1, 0, 0, 0]);
     r.push_keyed(keys[1], NO_HIT, f32::NAN, &[2, 0, 0, 0]);
