@@ -13,6 +13,7 @@ use rsa::geometry::user::UserGeometry;
 use rsa::geometry::{Aabb, Hit, Ray, Vec3, NO_HIT};
 use rsa::ideal::Probe;
 use rsa::scene::Scene;
+use rsa::spd::generate::TABLE1;
 use rsa::spd::nff::NffScene;
 use rsa::spd::{load, tracer};
 use rsa::stats::{NodeKind, QueryKind};
@@ -499,20 +500,6 @@ fn probes_record_replay_and_verify() {
     assert_eq!(bad.answer(0, 1.0).unwrap_err().status, Status::ErrState);
 }
 
-/// The ten scenes of the paper's Table 1.
-const TABLE1: [&str; 10] = [
-    "balls4",
-    "gears4",
-    "jacks4",
-    "lattice12",
-    "mount6",
-    "rings7",
-    "sombrero2",
-    "teapot12",
-    "tetra6",
-    "tree11",
-];
-
 /// Record with grid, verify with kdtree and bvh, on every Table 1 scene
 /// with the full testing procedure (513 x 513 eye rays): no difference;
 /// ties (another object at the same distance) are printed apart.
@@ -640,7 +627,7 @@ fn answers_recorded_under_a_callers_keys_are_found_by_them() {
     let ray = probe_rays()[0];
     let kind = QueryKind::Closest;
     let keys = [0x1111_2222_3333_4444u64, 0x5555_6666_7777_8888];
-    let path = trace_file("keyed.trace");
+    let path = trace_file("callers-keys.trace");
     let r = Recorder::create_extra(Path::new(&path), 7, 2, "hand", 4).unwrap();
     r.push_keyed(keys[0], 0, 1.0, &[1, 0, 0, 0]);
     r.push_keyed(keys[1], NO_HIT, f32::NAN, &[2, 0, 0, 0]);
