@@ -120,8 +120,21 @@ fn bench_runs_and_prints_every_column() {
     let balls = &report.scenes[0];
     assert_eq!(balls.embree.user_primitives as usize, balls.kinds.spheres);
 
+    // What two threads get at all here, beside what the RSAs get.
+    assert_eq!(report.two_thread_ceiling.len(), 2);
+    assert!(text.contains("pointer chase"), "{text}");
+    for c in &report.two_thread_ceiling {
+        assert!(c.two_over_one.is_finite() && c.two_over_one > 0.0, "{c:?}");
+    }
     let sweep = report.sweep.as_ref().expect("the sweep ran");
     assert_eq!(sweep.points.len(), 3);
+    // Two threads on the largest mesh only.
+    let last = sweep.points.len() - 1;
+    for (k, p) in sweep.points.iter().enumerate() {
+        for r in &p.rows {
+            assert_eq!(r.two_threads.is_some(), k == last, "mesh {k} {}", r.rsa);
+        }
+    }
     assert!(sweep
         .points
         .windows(2)

@@ -23,6 +23,7 @@
 //!
 //! [`Accel`]: crate::accel::Accel
 
+pub mod ceiling;
 pub mod check;
 pub mod fit;
 pub mod machine;
@@ -265,6 +266,13 @@ pub fn run(cfg: &Config, progress: &mut dyn FnMut(&str)) -> Result<Report> {
     let machine = machine::Machine::detect();
     progress(&format!("machine: {}", machine.summary()));
     progress(&format!("embree {} ({})", embree.version, embree.library));
+    let two_thread_ceiling = if cfg.threads_check {
+        let c = ceiling::probe();
+        progress(&format!("machine: {}", text::ceiling(&c)));
+        c
+    } else {
+        Vec::new()
+    };
 
     let plan = Plan {
         rounds: cfg.rounds,
@@ -345,6 +353,7 @@ pub fn run(cfg: &Config, progress: &mut dyn FnMut(&str)) -> Result<Report> {
     Ok(Report {
         command: cfg.command.clone(),
         machine,
+        two_thread_ceiling,
         embree,
         settings: Settings {
             rounds: cfg.rounds,
@@ -369,7 +378,8 @@ pub fn run(cfg: &Config, progress: &mut dyn FnMut(&str)) -> Result<Report> {
 }
 
 /// The mesh sweep: naive is left out (N tests per ray), counting is off,
-/// no 2-thread runs.
+/// and 2-thread runs (with `--threads-check`) on the largest mesh only,
+/// whose structures do not fit in a core's cache as the SPD scenes' do.
 fn run_sweep(
     cfg: &Config,
     subjects: &[Subject],
@@ -381,16 +391,16 @@ fn run_sweep(
         .filter(|s| s.name() != "naive")
         .cloned()
         .collect();
-    let plan = Plan {
-        rounds: cfg.rounds,
-        build_rounds: cfg.rounds,
-        counting: false,
-        two_threads: false,
-        direct: true,
-    };
     let sizes = sweep::sizes(cfg.sweep_min, cfg.sweep_max, cfg.sweep_points);
     let mut points = Vec::new();
     for (k, &n) in sizes.iter().enumerate() {
+        let plan = Plan {
+            rounds: cfg.rounds,
+            build_rounds: cfg.rounds,
+            counting: false,
+            two_threads: cfg.threads_check && k + 1 == sizes.len(),
+            direct: true,
+        };
         let (scene, view) = sweep::mesh(n)?;
         let list =
             RayList::camera_and_random(view.as_ref(), scene.bounds(), cfg.sweep_rays, n as u64)?;

@@ -16,6 +16,9 @@ pub struct Report {
     /// The command line that produced it.
     pub command: String,
     pub machine: Machine,
+    /// Two threads / one of a pointer chase, per array size (measured with
+    /// `--threads-check`): what the machine gives two threads at all.
+    pub two_thread_ceiling: Vec<super::ceiling::Ceiling>,
     pub embree: EmbreeInfo,
     pub settings: Settings,
     pub scenes: Vec<SceneResult>,

@@ -282,10 +282,20 @@ pub fn judge(scenes: &[SceneResult], sweep: Option<&Sweep>) -> Vec<TargetCheck> 
     });
     for name in ["bvh", "kdtree"] {
         out.push(target(
-            format!("{name} throughput from 2 threads at once / from 1"),
+            format!("{name} throughput from 2 threads at once / from 1, SPD scenes"),
             false,
             1.8,
             j.scene_rows(name)
+                .into_iter()
+                .filter(|(_, r)| r.two_threads.is_some())
+                .collect(),
+            |r| med(&r.two_threads),
+        ));
+        out.push(target(
+            format!("{name} throughput from 2 threads at once / from 1, the largest mesh"),
+            false,
+            1.8,
+            j.largest_rows(name)
                 .into_iter()
                 .filter(|(_, r)| r.two_threads.is_some())
                 .collect(),

@@ -29,12 +29,35 @@ fn bytes(r: &Row) -> String {
     }
 }
 
+/// The machine's own two threads / one, one line.
+pub fn ceiling(c: &[super::ceiling::Ceiling]) -> String {
+    let parts: Vec<String> = c
+        .iter()
+        .map(|c| {
+            format!(
+                "{:.2} ({:.2}-{:.2}) in {} MiB",
+                c.two_over_one,
+                c.min,
+                c.max,
+                c.bytes >> 20
+            )
+        })
+        .collect();
+    format!(
+        "2 threads / 1 of a pointer chase through one array, no ray shooting (the most two threads can get here): {}",
+        parts.join(", ")
+    )
+}
+
 /// The whole report.
 pub fn render(rep: &Report) -> String {
     let mut s = String::new();
     let st = &rep.settings;
     let _ = writeln!(s, "rayshoot bench: {}", rep.command);
     let _ = writeln!(s, "machine: {}", rep.machine.summary());
+    if !rep.two_thread_ceiling.is_empty() {
+        let _ = writeln!(s, "         {}", ceiling(&rep.two_thread_ceiling));
+    }
     let _ = writeln!(
         s,
         "embree:  Debian's Embree {} ({}, tasking {}), as the RSA `{}`: one ray per rtcIntersect1 / rtcOccluded1",
