@@ -4,7 +4,11 @@
 //!
 //! - [`rays`]: the ray lists (the SPD testing procedure's queries, or
 //!   camera and random rays for the sweep), generated once, kept in memory.
-//! - [`shoot`]: the timed loop, through an [`Accel`] or straight Embree.
+//! - [`shoot`]: the timed loop, through an [`Accel`] or straight Embree,
+//!   and the ratios timed chunk by chunk (counting on / off, two threads
+//!   / one).
+//! - [`ceiling`]: what two threads get from the machine at all (a pointer
+//!   chase, no ray shooting).
 //! - [`check`]: every answer against Embree's before anything is timed.
 //! - [`timing`]: the clock, medians with min-max, the interleaved order.
 //! - [`measure`]: builds, checks and interleaved rounds on one list.

@@ -55,7 +55,9 @@
 //! | 1M triangles    | 1.58 | 2.21 | 1.66 | 2.39 |
 //!
 //! (An idle machine gives Embree about 7.7 Mrays/s at 200k, CLIENTS.md; a
-//! loaded one slows both.) Counting on costs 0-5%, within the noise. The
+//! loaded one slows both.) Counting on costs 0-2% on the SPD scenes
+//! (`rayshoot bench`, both sides timed chunk by chunk; 8 % more
+//! instructions by `callgrind`, but they are independent adds). The
 //! single-threaded build of the 1M mesh takes 0.57-0.60 s of CPU
 //! (Embree's: 0.45-0.66 s).
 //!
