@@ -186,6 +186,23 @@ struct Slot {
 }
 
 impl Slot {
+    /// Keep the seconds of the two sides of a paired run (`a`, `b`: seconds
+    /// and hits) in the series `into` picks; a side whose hits are not the
+    /// checked answers' marks the run unstable.
+    fn record_pair(
+        &mut self,
+        a: (f64, u64),
+        b: (f64, u64),
+        into: fn(&mut Samples) -> (&mut Vec<f64>, &mut Vec<f64>),
+    ) {
+        if self.hits.is_some_and(|h| h != a.1 || h != b.1) {
+            self.unstable += 1;
+        }
+        let (sa, sb) = into(&mut self.samples);
+        sa.push(a.0);
+        sb.push(b.0);
+    }
+
     fn new(label: &str, spec: Option<String>, reference: bool) -> Slot {
         Slot {
             label: label.to_string(),
@@ -401,33 +418,27 @@ pub fn measure(
             let ((t, cpu), hits) = match run {
                 Run::Off => timed(|| s.off.as_ref().map_or(0, |t| t.shoot(&list.queries))),
                 Run::On => {
-                    let Some(p) = s
+                    if let Some(p) = s
                         .off
                         .as_mut()
                         .and_then(|t| t.shoot_counting_paired(&list.queries))
-                    else {
-                        continue;
-                    };
-                    if s.hits.is_some_and(|h| h != p.on.1 || h != p.off.1) {
-                        s.unstable += 1;
+                    {
+                        s.record_pair(p.on, p.off, |x| {
+                            (&mut x.count_on, &mut x.count_on_paired_off)
+                        });
                     }
-                    s.samples.count_on.push(p.on.0);
-                    s.samples.count_on_paired_off.push(p.off.0);
                     continue;
                 }
                 Run::Two => {
-                    let Some(p) = s
+                    if let Some(p) = s
                         .off
                         .as_ref()
                         .map(|t| t.shoot_threads_paired(&list.queries, &halves))
-                    else {
-                        continue;
-                    };
-                    if s.hits.is_some_and(|h| h != p.one.1 || h != p.two.1) {
-                        s.unstable += 1;
+                    {
+                        s.record_pair(p.two, p.one, |x| {
+                            (&mut x.two_threads, &mut x.two_threads_paired_one)
+                        });
                     }
-                    s.samples.two_threads.push(p.two.0);
-                    s.samples.two_threads_paired_one.push(p.one.0);
                     continue;
                 }
             };

@@ -1075,31 +1075,56 @@ mod tests {
         assert!(p.replay_cost_per_query.abs() < 1e-15);
     }
 
-    #[test]
-    fn the_check_takes_its_differences_like_the_solution() {
-        // The application is slower in every T_R(3) run (2 ms instead of
-        // 1 ms: the noise of a shared machine, outside the library). The
-        // in-library solution and its check do not see it; the paper's
-        // check, whole runs, does: T_R(3) is 4 ms against the 3 ms predicted.
-        struct SlowApp(Model);
-        impl Runner for SlowApp {
-            fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
-                let mut r = self.0.run(accel, spec)?;
-                if spec.kind == RunKind::Normal && spec.k == 3 {
-                    r.t_r += 1e-3;
-                }
-                Ok(r)
+    /// The exact model with the application `extra(spec)` seconds slower
+    /// in some runs: the noise of a shared machine, outside the library.
+    struct SlowApp {
+        model: Model,
+        extra: fn(&RunSpec) -> f64,
+    }
+
+    impl SlowApp {
+        fn new(extra: fn(&RunSpec) -> f64) -> SlowApp {
+            SlowApp {
+                model: Model {
+                    round_noise: vec![0.0],
+                    calls: 0,
+                },
+                extra,
             }
         }
-        let mut m = SlowApp(Model {
-            round_noise: vec![0.0],
-            calls: 0,
-        });
-        let cfg = Config {
-            rounds: 3,
-            ..Config::default()
+
+        /// Profiled in three rounds, the differences taken as given.
+        fn profile(&mut self, differences: Differences) -> Profile {
+            let cfg = Config {
+                rounds: 3,
+                differences,
+                ..Config::default()
+            };
+            profile(self, "", &cfg, &mut |_: &str| {}).unwrap()
+        }
+    }
+
+    impl Runner for SlowApp {
+        fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
+            let mut r = self.model.run(accel, spec)?;
+            r.t_r += (self.extra)(spec);
+            Ok(r)
+        }
+    }
+
+    #[test]
+    fn the_check_takes_its_differences_like_the_solution() {
+        // The application is 1 ms slower in every T_R(3) run. The
+        // in-library solution and its check do not see it; the paper's
+        // check, whole runs, does: T_R(3) is 4 ms against the 3 ms predicted.
+        let slow_check = |s: &RunSpec| {
+            if s.kind == RunKind::Normal && s.k == 3 {
+                1e-3
+            } else {
+                0.0
+            }
         };
-        let p = profile(&mut m, "", &cfg, &mut |_: &str| {}).unwrap();
+        let p = SlowApp::new(slow_check).profile(Differences::Library);
         assert!(p.check.predict_error < 1e-9, "{:?}", p.check);
         assert!((p.check.t_r_measured - 3e-3).abs() < 1e-12, "{:?}", p.check);
         let by_run = 1.0 - 3.0 / 4.0;
@@ -1108,11 +1133,7 @@ mod tests {
             "{:?}",
             p.check
         );
-        let run = Config {
-            differences: Differences::Run,
-            ..cfg
-        };
-        let p = profile(&mut m, "", &run, &mut |_: &str| {}).unwrap();
+        let p = SlowApp::new(slow_check).profile(Differences::Run);
         assert!(
             (p.check.predict_error - by_run).abs() < 1e-9,
             "{:?}",
@@ -1126,42 +1147,15 @@ mod tests {
         // times T_RSA_MIN is unchanged (a difference of replays) but T_app
         // grows by 0.5 ms and Theta_IT + Theta_TS = (T_R - T_app) /
         // T_RSA_MIN falls; by the in-library clock nothing changes.
-        struct SlowReplays(Model);
-        impl Runner for SlowReplays {
-            fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
-                let mut r = self.0.run(accel, spec)?;
-                if spec.kind == RunKind::Replay {
-                    r.t_r += 0.5e-3;
-                }
-                Ok(r)
+        let slow_replays = |s: &RunSpec| {
+            if s.kind == RunKind::Replay {
+                0.5e-3
+            } else {
+                0.0
             }
-        }
-        let run = |differences| {
-            let mut m = SlowReplays(Model {
-                round_noise: vec![0.0],
-                calls: 0,
-            });
-            let cfg = Config {
-                rounds: 3,
-                differences,
-                ..Config::default()
-            };
-            profile(&mut m, "", &cfg, &mut |_: &str| {}).unwrap()
         };
-        let exact = |differences| {
-            let mut m = Model {
-                round_noise: vec![0.0],
-                calls: 0,
-            };
-            let cfg = Config {
-                rounds: 3,
-                differences,
-                ..Config::default()
-            };
-            profile(&mut m, "", &cfg, &mut |_: &str| {}).unwrap()
-        };
-        let want = exact(Differences::Run).solution;
-        let lib = run(Differences::Library);
+        let want = SlowApp::new(|_| 0.0).profile(Differences::Run).solution;
+        let lib = SlowApp::new(slow_replays).profile(Differences::Library);
         for (a, b) in [
             (lib.solution.theta_rsa, want.theta_rsa),
             (lib.solution.t_app, want.t_app),
@@ -1171,7 +1165,9 @@ mod tests {
             assert!((a / b - 1.0).abs() < 1e-9, "{a} {b}");
         }
         assert!(lib.check.predict_error < 1e-9, "{:?}", lib.check);
-        let by_run = run(Differences::Run).solution;
+        let by_run = SlowApp::new(slow_replays)
+            .profile(Differences::Run)
+            .solution;
         assert!((by_run.t_app - want.t_app - 0.5e-3).abs() < 1e-12);
         assert!(by_run.theta_rsa < 0.9 * want.theta_rsa);
     }
