@@ -1,5 +1,7 @@
-/* The layouts of src/abi.rs against the real header: compiled (never
- * run) by tests/layout.rs. */
+/* The layouts the Rust definitions assert for themselves (librsa's
+ * src/ffi/embree/abi.rs, re-exported by the shim's src/abi.rs), checked
+ * against the real header: compiled (never run) by
+ * tests/embree_programs.rs. */
 #include <embree3/rtcore.h>
 #include <stddef.h>
 
