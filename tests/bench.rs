@@ -124,7 +124,10 @@ fn bench_runs_and_prints_every_column() {
     assert_eq!(report.two_thread_ceiling.len(), 2);
     assert!(text.contains("pointer chase"), "{text}");
     for c in &report.two_thread_ceiling {
-        assert!(c.two_over_one.is_finite() && c.two_over_one > 0.0, "{c:?}");
+        assert!(
+            c.two_over_one.median.is_finite() && c.two_over_one.median > 0.0,
+            "{c:?}"
+        );
     }
     let sweep = report.sweep.as_ref().expect("the sweep ran");
     assert_eq!(sweep.points.len(), 3);

@@ -6,24 +6,22 @@
 //! the code and of the machine. A ray shooting query is a chain of
 //! dependent loads through a structure of a few megabytes (the SPD scenes)
 //! or of hundreds (a million triangles); a pointer chase is the same
-//! chain with nothing of this library in it. Where the chase itself does
-//! not reach 1.8 x, no RSA can, and the benchmark says so beside its
-//! two-thread figures.
+//! chain with nothing of this library in it, printed beside the RSAs'
+//! two-thread figures so that a reader can tell the code's share from the
+//! machine's.
 
 use serde::Serialize;
 
 use super::rays::Rng;
-use super::timing::{median, seconds};
+use super::timing::{seconds, Spread};
 
 /// Two threads / one for a pointer chase in an array of `bytes` bytes.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Ceiling {
     pub bytes: usize,
-    /// Median over the rounds of (one thread's time for 2 L steps) / (the
-    /// time two threads take for L steps each).
-    pub two_over_one: f64,
-    pub min: f64,
-    pub max: f64,
+    /// Over the rounds: (one thread's time for 2 L steps) / (the time two
+    /// threads take for L steps each).
+    pub two_over_one: Spread,
 }
 
 /// The array sizes probed: within one core's L2 of the project's machine
@@ -85,13 +83,9 @@ pub fn measure(bytes: usize) -> Ceiling {
         };
         ratios.push(t1 / t2);
     }
-    let lo = ratios.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     Ceiling {
         bytes,
-        two_over_one: median(&ratios),
-        min: lo,
-        max: hi,
+        two_over_one: Spread::of(&ratios).expect("finite times"),
     }
 }
 
@@ -119,8 +113,8 @@ mod tests {
 
     #[test]
     fn a_small_probe_gives_a_finite_ratio() {
-        let c = measure(64 << 10);
-        assert!(c.two_over_one.is_finite() && c.two_over_one > 0.0, "{c:?}");
-        assert!(c.min <= c.two_over_one && c.two_over_one <= c.max);
+        let c = measure(64 << 10).two_over_one;
+        assert!(c.median.is_finite() && c.median > 0.0, "{c:?}");
+        assert!(c.min <= c.median && c.median <= c.max && c.n == ROUNDS);
     }
 }

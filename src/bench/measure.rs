@@ -110,8 +110,6 @@ pub struct Samples {
     /// timed at once, for T_RSA).
     pub count_on: Vec<f64>,
     pub count_on_paired_off: Vec<f64>,
-    /// Wall-clock time of the same runs as `count_off`.
-    pub count_off_wall: Vec<f64>,
     /// From two threads at once, and from one in the same run:
     /// [`Target::shoot_threads_paired`] (wall-clock time, the only one
     /// that can measure two threads).
@@ -415,8 +413,15 @@ pub fn measure(
         }
         for (i, run) in runs {
             let s = &mut slots[i];
-            let ((t, cpu), hits) = match run {
-                Run::Off => timed(|| s.off.as_ref().map_or(0, |t| t.shoot(&list.queries))),
+            match run {
+                Run::Off => {
+                    let ((_, cpu), hits) =
+                        timed(|| s.off.as_ref().map_or(0, |t| t.shoot(&list.queries)));
+                    if s.hits.is_some_and(|h| h != hits) {
+                        s.unstable += 1;
+                    }
+                    s.samples.count_off.push(cpu);
+                }
                 Run::On => {
                     if let Some(p) = s
                         .off
@@ -427,7 +432,6 @@ pub fn measure(
                             (&mut x.count_on, &mut x.count_on_paired_off)
                         });
                     }
-                    continue;
                 }
                 Run::Two => {
                     if let Some(p) = s
@@ -439,19 +443,7 @@ pub fn measure(
                             (&mut x.two_threads, &mut x.two_threads_paired_one)
                         });
                     }
-                    continue;
                 }
-            };
-            if s.hits.is_some_and(|h| h != hits) {
-                s.unstable += 1;
-            }
-            match run {
-                Run::Off => {
-                    s.samples.count_off.push(cpu);
-                    s.samples.count_off_wall.push(t);
-                }
-                Run::On => unreachable!("the paired runs are recorded above"),
-                Run::Two => unreachable!("the paired runs are recorded above"),
             }
         }
         progress(&format!("round {}/{} done", round + 1, plan.rounds));

@@ -36,15 +36,15 @@ pub fn ceiling(c: &[super::ceiling::Ceiling]) -> String {
         .map(|c| {
             format!(
                 "{:.2} ({:.2}-{:.2}) in {} MiB",
-                c.two_over_one,
-                c.min,
-                c.max,
+                c.two_over_one.median,
+                c.two_over_one.min,
+                c.two_over_one.max,
                 c.bytes >> 20
             )
         })
         .collect();
     format!(
-        "2 threads / 1 of a pointer chase through one array, no ray shooting (the most two threads can get here): {}",
+        "2 threads / 1 of a pointer chase through one array, no ray shooting (what two chains of dependent loads get here): {}",
         parts.join(", ")
     )
 }

@@ -16,7 +16,8 @@ pub enum QueryKind {
 
 /// The fields of a slot: what one query adds, as the instrument keeps it
 /// (node counts by kind, tests and successes), so that flushing a query
-/// is a copy of its counts; the model's totals are derived when merged.
+/// adds its counts and derives nothing; the model's totals are derived
+/// when merged.
 const FIELDS: usize = 7;
 const QUERIES: usize = 0;
 const HITS: usize = 1;

@@ -46,8 +46,7 @@ impl Instrument for NoCount {
 /// the successes. The totals of the model (all steps, elementary nodes
 /// with the empty ones, failures) are differences and sums taken when
 /// reported, not kept up to date at every node: that was two or three adds
-/// per step and the larger part of what counting cost the kd-tree, whose
-/// traversal meets many empty leaves.
+/// per step, and the kd-tree's traversal meets many empty leaves.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
 pub struct Counting {
     /// Nodes visited, by [`NodeKind`] (empty ones apart from the other

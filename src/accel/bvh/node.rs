@@ -140,8 +140,9 @@ impl Block {
     }
 
     /// Lanes in use of a triangle block. Only the counting traversal asks,
-    /// once per block tested, and a filtered count over the ids was a
-    /// fifth of all that counting cost: here it is two mask counts. Unused
+    /// once per block tested, and a filtered count over the ids was about a
+    /// fifth of the instructions counting added: here it is two mask
+    /// counts. Unused
     /// lanes are `PAD`, whose bit 31 is set, and the ids of a triangle
     /// block never have it (`OTHER` is clear, ids are below 2^31).
     #[inline(always)]
