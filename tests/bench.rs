@@ -121,8 +121,9 @@ fn bench_runs_and_prints_every_column() {
     assert_eq!(balls.embree.user_primitives as usize, balls.kinds.spheres);
 
     // What two threads get at all here, beside what the RSAs get.
-    assert_eq!(report.two_thread_ceiling.len(), 2);
-    assert!(text.contains("pointer chase"), "{text}");
+    assert_eq!(report.two_thread_ceiling.len(), 3);
+    assert!(text.contains("pointer chase in 2 MiB"), "{text}");
+    assert!(text.contains("arithmetic"), "{text}");
     for c in &report.two_thread_ceiling {
         assert!(
             c.two_over_one.median.is_finite() && c.two_over_one.median > 0.0,

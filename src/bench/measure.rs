@@ -373,11 +373,6 @@ pub fn measure(
     }
 
     // 4. The timed runs, interleaved.
-    let halves = if plan.two_threads {
-        list.halves()
-    } else {
-        [Vec::new(), Vec::new()]
-    };
     // The runs of one subject are kept together, as one block a round.
     // Its ratios (counting on / off, two threads / one) each come from one
     // run that times both sides chunk by chunk, a moment apart
@@ -437,7 +432,7 @@ pub fn measure(
                     if let Some(p) = s
                         .off
                         .as_ref()
-                        .map(|t| t.shoot_threads_paired(&list.queries, &halves))
+                        .map(|t| t.shoot_threads_paired(&list.queries))
                     {
                         s.record_pair(p.two, p.one, |x| {
                             (&mut x.two_threads, &mut x.two_threads_paired_one)

@@ -100,14 +100,6 @@ impl RayList {
         }
         Ok(list)
     }
-
-    /// The list cut in two interleaved halves (even and odd positions), for
-    /// two threads shooting at once.
-    pub fn halves(&self) -> [Vec<Query>; 2] {
-        let even = self.queries.iter().step_by(2).copied().collect();
-        let odd = self.queries.iter().skip(1).step_by(2).copied().collect();
-        [even, odd]
-    }
 }
 
 /// A small seeded generator (SplitMix64): the lists must be the same from
@@ -152,16 +144,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn random_lists_are_reproducible_and_split_in_halves() {
+    fn random_lists_are_reproducible() {
         let b = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
         let a = RayList::camera_and_random(None, b, 101, 7).unwrap();
         let c = RayList::camera_and_random(None, b, 101, 7).unwrap();
         assert_eq!(a.queries, c.queries);
         assert_eq!(a.len(), 101);
         assert_eq!(a.kinds["random"] + a.kinds["random occlusion"], 101);
-        let [e, o] = a.halves();
-        assert_eq!((e.len(), o.len()), (51, 50));
-        assert_eq!(o[0], a.queries[1]);
         assert!(a.queries.iter().all(|q| q.ray.invalid_reason().is_none()));
     }
 }

@@ -57,33 +57,54 @@ impl Target {
     }
 
     /// The list shot from one thread and from two at once, chunk by chunk:
-    /// each chunk of [`THREAD_CHUNK`] queries (`list[2cH..2(c+1)H]`, H half
-    /// a chunk) is shot by this thread alone, then by this thread and a
-    /// helper at once, `halves[0]` and `halves[1]` of it (the even and odd
-    /// queries), or the other way round every other chunk. Both sides see
-    /// the machine within milliseconds of each other, as in
-    /// [`Target::shoot_counting_paired`]. The helper sleeps (parked) while
-    /// this thread shoots alone, so that the lone thread has the machine to
-    /// itself as a one-threaded program would, and is woken and spinning
-    /// before a two-thread chunk's clock starts, so that its wake-up is
-    /// not timed. Wall-clock seconds; the hits of each side.
-    pub fn shoot_threads_paired(&self, list: &[Query], halves: &[Vec<Query>; 2]) -> PairedThreads {
-        const H: usize = THREAD_CHUNK / 2;
-        let chunks = halves[0].len().div_ceil(H);
-        let part = |h: usize, c: usize| {
-            let v = &halves[h];
-            &v[(c * H).min(v.len())..((c + 1) * H).min(v.len())]
+    /// each chunk of [`THREAD_CHUNK`] queries is shot by this thread alone,
+    /// then by this thread and a helper at once, or the other way round
+    /// every other chunk, so that both sides see the machine within
+    /// milliseconds of each other, as in [`Target::shoot_counting_paired`].
+    ///
+    /// Two threads take the chunk's queries from one queue, [`THREAD_BATCH`]
+    /// at a time, as a renderer's threads take tiles. A fixed split (the
+    /// even queries to one thread, the odd to the other) made the pair as
+    /// slow as its slower thread, and one thread was steadily slower: the
+    /// helper, whichever half it shot, by 10-30 % on rings7, whose
+    /// structure is about one core's L2. The lone thread had just shot the
+    /// chunk (or was about to), so its cache held the chunk's nodes and the
+    /// helper's did not. That measured the bench's own hand-over, not the
+    /// RSA: with the queue, the warmer thread takes more batches and the
+    /// two finish within one batch of each other.
+    ///
+    /// The helper sleeps (parked) while this thread shoots alone, so that
+    /// the lone thread has the machine to itself as a one-threaded program
+    /// would, and is woken and spinning before a two-thread chunk's clock
+    /// starts, so that its wake-up is not timed. Wall-clock seconds; the
+    /// hits of each side.
+    pub fn shoot_threads_paired(&self, list: &[Query]) -> PairedThreads {
+        let chunks = list.len().div_ceil(THREAD_CHUNK);
+        let chunk = |c: usize| {
+            &list[(c * THREAD_CHUNK).min(list.len())..((c + 1) * THREAD_CHUNK).min(list.len())]
         };
         // The helper's state: `wake` is the chunk (+ 1) it is to get ready
         // for, `ready` the chunk it spins for, `go` the chunk to shoot,
-        // `done` the last one shot; `wake` = `STOP` ends it.
+        // `done` the last one shot; `wake` = `STOP` ends it. `next` is the
+        // first query of the chunk not yet taken.
         const STOP: usize = usize::MAX;
-        let (wake, ready, go, done) = (
+        let (wake, ready, go, done, next) = (
+            AtomicUsize::new(0),
             AtomicUsize::new(0),
             AtomicUsize::new(0),
             AtomicUsize::new(0),
             AtomicUsize::new(0),
         );
+        let take = |queries: &[Query]| -> u64 {
+            let mut hits = 0;
+            loop {
+                let i = next.fetch_add(THREAD_BATCH, Relaxed);
+                if i >= queries.len() {
+                    return hits;
+                }
+                hits += self.shoot(&queries[i..(i + THREAD_BATCH).min(queries.len())]);
+            }
+        };
         let helper_hits = AtomicU64::new(0);
         let mut p = PairedThreads::default();
         std::thread::scope(|s| {
@@ -98,8 +119,7 @@ impl Target {
                 }
                 ready.store(w, Release);
                 wait_for(&go, w);
-                let hits = self.shoot(part(1, w - 1));
-                helper_hits.fetch_add(hits, Relaxed);
+                helper_hits.fetch_add(take(chunk(w - 1)), Relaxed);
                 done.store(w, Release);
             });
             for c in 0..chunks {
@@ -109,16 +129,16 @@ impl Target {
                         wake.store(c + 1, Release);
                         helper.thread().unpark();
                         wait_for(&ready, c + 1);
+                        // Published to the helper by the store of `go`.
+                        next.store(0, Relaxed);
                         let start = Instant::now();
                         go.store(c + 1, Release);
-                        let hits = self.shoot(part(0, c));
+                        let hits = take(chunk(c));
                         wait_for(&done, c + 1);
                         p.two.0 += start.elapsed().as_secs_f64();
                         p.two.1 += hits;
                     } else {
-                        let lo = (2 * c * H).min(list.len());
-                        let hi = (2 * (c + 1) * H).min(list.len());
-                        let (t, hits) = super::timing::seconds(|| self.shoot(&list[lo..hi]));
+                        let (t, hits) = super::timing::seconds(|| self.shoot(chunk(c)));
                         p.one.0 += t;
                         p.one.1 += hits;
                     }
@@ -209,6 +229,12 @@ fn wait_for(a: &AtomicUsize, v: usize) {
 /// milliseconds from one thread, long beside the thread hand-over around a
 /// two-thread chunk (some microseconds).
 pub const THREAD_CHUNK: usize = 16384;
+
+/// Queries two threads take from the queue at a time: some tens of
+/// microseconds of work, so that the two finish within that of each other
+/// (a percent of a two-thread chunk), and the queue's one shared counter
+/// is touched every few microseconds per thread at most.
+pub const THREAD_BATCH: usize = 64;
 
 /// Wall-clock seconds and hits of one list from one thread and from two.
 #[derive(Debug, Clone, Copy, Default)]

@@ -34,17 +34,16 @@ pub fn ceiling(c: &[super::ceiling::Ceiling]) -> String {
     let parts: Vec<String> = c
         .iter()
         .map(|c| {
-            format!(
-                "{:.2} ({:.2}-{:.2}) in {} MiB",
-                c.two_over_one.median,
-                c.two_over_one.min,
-                c.two_over_one.max,
-                c.bytes >> 20
-            )
+            let r = &c.two_over_one;
+            let what = match c.bytes {
+                0 => c.probe.to_string(),
+                b => format!("{} in {} MiB", c.probe, b >> 20),
+            };
+            format!("{what} {:.2} ({:.2}-{:.2})", r.median, r.min, r.max)
         })
         .collect();
     format!(
-        "2 threads / 1 of a pointer chase through one array, no ray shooting (what two chains of dependent loads get here): {}",
+        "2 threads / 1 with no ray shooting (what two threads get here at all): {}",
         parts.join(", ")
     )
 }

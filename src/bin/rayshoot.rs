@@ -85,7 +85,7 @@ struct BenchArgs {
     /// Rays per mesh of the sweep (default 200000; 20000 with --quick)
     #[arg(long, value_name = "R", value_parser = clap::value_parser!(u64).range(100..=100_000_000))]
     sweep_rays: Option<u64>,
-    /// Also shoot each list from 2 threads at once (interleaved halves) and compare the throughput with 1
+    /// Also shoot each list from 2 threads at once (taking the queries from one queue) and compare the throughput with 1
     #[arg(long)]
     threads_check: bool,
     /// Write everything measured as JSON
