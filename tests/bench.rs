@@ -78,7 +78,8 @@ fn bench_runs_and_prints_every_column() {
                     sc.name,
                     r.rsa
                 );
-                assert_eq!(s.n, 2);
+                // Two threads / one twice a round.
+                assert_eq!(s.n, if what == "2T/1T" { 4 } else { 2 }, "{what}");
             }
             if r.rsa != bench::measure::DIRECT {
                 // Counting on / off: both sides timed chunk by chunk in
@@ -93,10 +94,11 @@ fn bench_runs_and_prints_every_column() {
                 assert_eq!(r.unstable_runs, 0, "{} {}", sc.name, r.rsa);
             }
             {
-                // Two threads / one: both sides timed chunk by chunk too.
+                // Two threads / one: both sides timed chunk by chunk too,
+                // twice a round.
                 let (one, two) = (&r.samples.two_threads_paired_one, &r.samples.two_threads);
                 assert!(
-                    one.len() == 2 && two.len() == 2 && one.iter().chain(two).all(|&t| t > 0.0),
+                    one.len() == 4 && two.len() == 4 && one.iter().chain(two).all(|&t| t > 0.0),
                     "{} {}: {one:?} {two:?}",
                     sc.name,
                     r.rsa

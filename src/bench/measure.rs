@@ -379,13 +379,21 @@ pub fn measure(
     // (`Target::shoot_counting_paired`, `Target::shoot_threads_paired`),
     // so that a slow spell of the shared machine falls on both sides of
     // them rather than on one. The blocks rotate from round to
-    // round, and each block's order reverses (on, off, two; two, off, on).
+    // round, and each block's order reverses (two, on, off, two; two,
+    // off, on, two). Two threads / one is timed twice a round, at the two
+    // ends of the block, for a median of twice as many samples: it needs
+    // both cores free of other tenants at once, and a slow spell that
+    // took one core for a whole run took it down by a fifth in 2 of 5
+    // rounds of the same subject.
     let blocks: Vec<(usize, Vec<Run>)> = slots
         .iter()
         .enumerate()
         .filter(|(_, s)| s.off.is_some())
         .map(|(i, s)| {
             let mut b = Vec::new();
+            if plan.two_threads {
+                b.push(Run::Two);
+            }
             if s.counting {
                 b.push(Run::On);
             }
