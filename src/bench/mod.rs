@@ -8,7 +8,7 @@
 //!   and the ratios timed chunk by chunk (counting on / off, two threads
 //!   / one).
 //! - [`ceiling`]: what two threads get from the machine at all (a pointer
-//!   chase, no ray shooting).
+//!   chase and arithmetic, no ray shooting).
 //! - [`check`]: every answer against Embree's before anything is timed.
 //! - [`timing`]: the clock, medians with min-max, the interleaved order.
 //! - [`measure`]: builds, checks and interleaved rounds on one list.
