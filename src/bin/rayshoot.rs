@@ -597,10 +597,14 @@ struct ProfileArgs {
     #[arg(long, value_name = "N", default_value_t = 5,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     runs: u32,
-    /// K of the T_R(K) and T_R_MIN(K) runs: every intersection test performed K times
+    /// K of the T_R(K) runs: every intersection test performed K times
     #[arg(long, value_name = "K", default_value_t = 2,
           value_parser = clap::value_parser!(u32).range(2..=1000))]
     k: u32,
+    /// K of the T_R_MIN(K) runs, the ideal RSA's (eq. 9): their difference from T_R_MIN is K - 1 successful tests per hit, the smallest of the method
+    #[arg(long = "k-min", value_name = "K", default_value_t = rsa::profile::DEFAULT_K_MIN,
+          value_parser = clap::value_parser!(u32).range(2..=1000))]
+    k_min: u32,
     /// K2 of the two check runs whose times the solved costs predict
     #[arg(long = "check-k", value_name = "K2", default_value_t = 3,
           value_parser = clap::value_parser!(u32).range(2..=1000))]
@@ -656,10 +660,14 @@ struct TableArgs {
     #[arg(long, value_name = "N", default_value_t = 5,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     runs: u32,
-    /// K of the T_R(K) and T_R_MIN(K) runs
+    /// K of the T_R(K) runs
     #[arg(long, value_name = "K", default_value_t = 2,
           value_parser = clap::value_parser!(u32).range(2..=1000))]
     k: u32,
+    /// K of the T_R_MIN(K) runs, the ideal RSA's (eq. 9): their difference from T_R_MIN is K - 1 successful tests per hit, the smallest of the method
+    #[arg(long = "k-min", value_name = "K", default_value_t = rsa::profile::DEFAULT_K_MIN,
+          value_parser = clap::value_parser!(u32).range(2..=1000))]
+    k_min: u32,
     /// K2 of the two check runs
     #[arg(long = "check-k", value_name = "K2", default_value_t = 3,
           value_parser = clap::value_parser!(u32).range(2..=1000))]
@@ -834,6 +842,7 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
     let cfg = Config {
         rounds: a.runs as usize,
         k: a.k,
+        k_min: a.k_min,
         check_k: a.check_k,
         corrections: parse_corrections(a.r_corr.as_deref())?,
         replays: a.replays as usize,
@@ -917,6 +926,7 @@ fn table(a: TableArgs) -> Result<(), Fail> {
         profile: Config {
             rounds: a.runs as usize,
             k: a.k,
+            k_min: a.k_min,
             check_k: a.check_k,
             corrections: parse_corrections(a.r_corr.as_deref())?,
             replays: a.replays as usize,
@@ -943,7 +953,7 @@ fn table(a: TableArgs) -> Result<(), Fail> {
     let rows = rows.map_err(|e| Fail::failure(e.message))?;
     let cmd = std::env::args().collect::<Vec<_>>().join(" ");
     let line = format!(
-        "`{cmd}`: {} scenes x {} RSAs, SPD procedure at {s} x {s} pixels on 1 thread, T_R as {}; record + {} rounds of T_R, T_R(K), T_R(K2) (each run {} to {} times, for {} s) and {} to {} triples of T_R_MIN, T_R_MIN(K), T_R_MIN(K2) (for {} s), the fastest of each kind in a round, medians over rounds (K = {}, K2 = {}); {:.0} s; load average {} before, {} after",
+        "`{cmd}`: {} scenes x {} RSAs, SPD procedure at {s} x {s} pixels on 1 thread, T_R as {}; record + {} rounds of T_R, T_R(K), T_R(K2) (each run {} to {} times, for {} s) and {} to {} triples of T_R_MIN, T_R_MIN(K), T_R_MIN(K2) (for {} s), the fastest of each kind in a round, medians over rounds (K = {}, the replays' K = {}, K2 = {}); {:.0} s; load average {} before, {} after",
         cfg.scenes.len(),
         cfg.accels.len(),
         if a.wall { "wall-clock time" } else { "CPU time of the tracing thread" },
@@ -955,6 +965,7 @@ fn table(a: TableArgs) -> Result<(), Fail> {
         cfg.profile.replays,
         cfg.profile.replay_seconds,
         cfg.profile.k,
+        cfg.profile.k_min,
         cfg.profile.check_k,
         started.elapsed().as_secs_f64(),
         load_before,

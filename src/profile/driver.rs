@@ -269,13 +269,28 @@ pub enum Differences {
     Run,
 }
 
+/// The default K of the ideal RSA's runs ([`Config::k_min`]): seven
+/// repetitions of each successful test, seven times the difference that
+/// K = 2 gives, for a few milliseconds more per replay.
+pub const DEFAULT_K_MIN: u32 = 8;
+
 /// How to profile.
 #[derive(Debug, Clone, Serialize)]
 pub struct Config {
     /// Rounds of the four timed runs.
     pub rounds: usize,
-    /// K of the `T_R(K)` and `T_R_MIN(K)` runs (the paper's is 2).
+    /// K of the `T_R(K)` runs (the paper's is 2).
     pub k: u32,
+    /// K of the `T_R_MIN(K)` runs, the ideal RSA's (eq. 9). The paper
+    /// takes the same K for both; the equations do not need it. Their
+    /// difference from `T_R_MIN`, `N_rays r_SI C_succ (K - 1)`, is the
+    /// smallest of the method: with K = 2 a few hundredths of a run on
+    /// scenes where few queries hit (tetra6: 0.8 ms of a 31 ms replay),
+    /// so that two invocations of `rayshoot table` gave `T_RSA_MIN`s 7 %
+    /// apart there. The replays are the cheap runs; a larger K makes the
+    /// difference K - 1 times that of one test, while the noise of a run
+    /// stays what it was.
+    pub k_min: u32,
     /// K' of the check runs.
     pub check_k: u32,
     pub corrections: Corrections,
@@ -311,6 +326,7 @@ impl Default for Config {
         Config {
             rounds: 5,
             k: 2,
+            k_min: DEFAULT_K_MIN,
             check_k: 3,
             corrections: Corrections::default(),
             replays: 1,
@@ -595,10 +611,10 @@ pub fn profile(
     cfg: &Config,
     progress: &mut dyn Progress,
 ) -> Result<Profile> {
-    if cfg.k < 2 || cfg.check_k < 2 {
+    if cfg.k < 2 || cfg.k_min < 2 || cfg.check_k < 2 {
         return Err(Error::invalid(format!(
-            "K and K2 must be at least 2 (K {}, K2 {})",
-            cfg.k, cfg.check_k
+            "K, the replays' K and K2 must be at least 2 (K {}, replays' K {}, K2 {})",
+            cfg.k, cfg.k_min, cfg.check_k
         )));
     }
     if cfg.rounds == 0 {
@@ -662,7 +678,7 @@ pub fn profile(
         RunSpec::t_r(cfg.k),
         RunSpec::t_r(cfg.check_k),
         RunSpec::t_rmin(1),
-        RunSpec::t_rmin(cfg.k),
+        RunSpec::t_rmin(cfg.k_min),
         RunSpec::t_rmin(cfg.check_k),
     ];
     // A round: T_R, T_R(K), T_R(K2), and triples of T_R_MIN, T_R_MIN(K),
@@ -814,12 +830,12 @@ pub fn analyse(
         .map(|f| pooled_times(f, cfg.differences))
         .collect();
     let corr = &cfg.corrections;
-    let solution = equations::solve(&counts, &times, cfg.k, corr);
+    let solution = equations::solve(&counts, &times, cfg.k, cfg.k_min, corr);
     let times_by_run = pooled_times(&pooled, Differences::Run);
-    let solution_by_run = equations::solve(&counts, &times_by_run, cfg.k, corr);
+    let solution_by_run = equations::solve(&counts, &times_by_run, cfg.k, cfg.k_min, corr);
     let sols: Vec<Solution> = per_round
         .iter()
-        .map(|t| equations::solve(&counts, t, cfg.k, corr))
+        .map(|t| equations::solve(&counts, t, cfg.k, cfg.k_min, corr))
         .collect();
     let inside_app: Vec<f64> = per_kind.iter().map(|f| f[0].t_r - f[0].t_inside).collect();
     let t_app_inside = pooled[0].t_r - pooled[0].t_inside;
@@ -921,7 +937,7 @@ pub fn with_shared_replays(p: &Profile, others: &[(&str, &Profile)]) -> Profile 
     let mut runs = p.runs.clone();
     let mut with = Vec::new();
     for (name, o) in others {
-        if o.config.k != p.config.k || o.config.check_k != p.config.check_k {
+        if o.config.k_min != p.config.k_min || o.config.check_k != p.config.check_k {
             continue;
         }
         with.push(name.to_string());
@@ -984,6 +1000,7 @@ fn bootstrap(runs: &[RunRecord], counts: &Counts, cfg: &Config) -> Intervals {
             counts,
             &pooled_times(&f, cfg.differences),
             cfg.k,
+            cfg.k_min,
             &cfg.corrections,
         );
         theta.push(s.theta_rsa);

@@ -113,11 +113,12 @@ fn term(count: f64, cost: f64) -> f64 {
 /// only: `C_fail`, `C_TS`, the test and traversal times and their Thetas
 /// are NaN (unknown), never a made-up split, and `theta_rsa` is
 /// `(T_R - T_app) / T_RSA_MIN`.
-pub fn solve(c: &Counts, t: &Times, k: u32, corr: &Corrections) -> Solution {
+pub fn solve(c: &Counts, t: &Times, k: u32, k_min: u32, corr: &Corrections) -> Solution {
     let n = c.n_rays;
     let km1 = k as f64 - 1.0;
-    // eq. 9
-    let c_succ = (t.t_rmin_k - t.t_rmin) / (n * c.r_si * corr.rep * km1 * corr.hit);
+    // eq. 9, with the K of the ideal RSA's runs
+    let c_succ =
+        (t.t_rmin_k - t.t_rmin) / (n * c.r_si * corr.rep * (k_min as f64 - 1.0) * corr.hit);
     // eq. 10
     let t_app = t.t_rmin - n * c.r_si * corr.rep * c_succ;
     // eq. 4 (with the correction: the ideal run's own time)
@@ -299,7 +300,7 @@ mod tests {
     #[test]
     fn the_plain_equations_give_back_the_costs() {
         let (c, t) = example();
-        let s = solve(&c, &t, 2, &Corrections::default());
+        let s = solve(&c, &t, 2, 2, &Corrections::default());
         assert!(close(s.c_succ, 100e-9), "{s:?}");
         assert!(close(s.c_fail, 50e-9), "{s:?}");
         assert!(close(s.c_ts, 10e-9), "{s:?}");
@@ -330,8 +331,23 @@ mod tests {
         let (c, mut t) = example();
         t.t_r_k = 3.0e-3;
         t.t_rmin_k = 1.15e-3;
-        let s = solve(&c, &t, 3, &Corrections::default());
+        let s = solve(&c, &t, 3, 3, &Corrections::default());
         assert!(close(s.c_succ, 100e-9) && close(s.c_fail, 50e-9) && close(s.c_ts, 10e-9));
+    }
+
+    #[test]
+    fn the_ideal_rsas_runs_take_a_k_of_their_own() {
+        // T_R(2) as in the example, T_R_MIN(8) = 1.05 ms + 7 * 1000 * 0.5 *
+        // 100 ns = 1.4 ms: the same costs.
+        let (c, mut t) = example();
+        t.t_rmin_k = 1.4e-3;
+        let s = solve(&c, &t, 2, 8, &Corrections::default());
+        assert!(close(s.c_succ, 100e-9), "{s:?}");
+        assert!(close(s.c_fail, 50e-9) && close(s.c_ts, 10e-9), "{s:?}");
+        assert!(close(s.t_rsa_min, 0.05e-3) && close(s.theta_it, 12.0));
+        // Read with the K of T_R(K), T_R_MIN(8) would be seven times C_succ.
+        let wrong = solve(&c, &t, 2, 2, &Corrections::default());
+        assert!(close(wrong.c_succ, 700e-9), "{wrong:?}");
     }
 
     /// Corrected measuring, by hand, with rep = 0.8, hit = 0.5, fail = 0.25
@@ -351,7 +367,7 @@ mod tests {
             hit: 0.5,
             fail: 0.25,
         };
-        let s = solve(&c, &t, 2, &corr);
+        let s = solve(&c, &t, 2, 2, &corr);
         assert!(close(s.c_succ, 100e-9), "{s:?}");
         assert!(close(s.t_app, 1e-3), "{s:?}");
         assert!(close(s.c_fail, 50e-9), "{s:?}");
@@ -366,7 +382,7 @@ mod tests {
     fn unknown_steps_still_give_the_traversal_time() {
         let (mut c, t) = example();
         c.n_ts = None;
-        let s = solve(&c, &t, 2, &Corrections::default());
+        let s = solve(&c, &t, 2, 2, &Corrections::default());
         assert!(s.c_ts.is_nan());
         assert!(close(s.t_ts, 0.2e-3));
         assert!(close(s.theta_ts, 4.0));
@@ -384,7 +400,7 @@ mod tests {
         c.it_fail = 0.0;
         c.n_ts = None;
         t.t_r_k = f64::NAN;
-        let s = solve(&c, &t, 2, &Corrections::default());
+        let s = solve(&c, &t, 2, 2, &Corrections::default());
         assert!(close(s.c_succ, 100e-9) && close(s.t_app, 1e-3), "{s:?}");
         assert!(close(s.theta_a, 20.0));
         assert!(close(s.theta_rsa, 16.0), "{s:?}");
@@ -402,7 +418,7 @@ mod tests {
         assert!(close(predict_error(p, (3.0e-3, 1.15e-3 * 1.1)), 0.1 / 1.1));
         // With known tests theta_rsa is the sum of the two.
         let (c, t) = example();
-        let s = solve(&c, &t, 2, &Corrections::default());
+        let s = solve(&c, &t, 2, 2, &Corrections::default());
         assert!(close(s.theta_rsa, s.theta_it + s.theta_ts));
     }
 
@@ -425,7 +441,7 @@ mod tests {
             t_rmin: 1.05e-3,
             t_rmin_k: 1.1e-3,
         };
-        let s = solve(&c, &t, 2, &Corrections::default());
+        let s = solve(&c, &t, 2, 2, &Corrections::default());
         assert!(s.c_fail.is_nan());
         assert!(close(s.c_ts, 10e-9), "{s:?}");
         assert!(warnings(&s, &c, &t).is_empty());
@@ -435,7 +451,7 @@ mod tests {
     fn negative_solutions_are_kept_and_warned_about() {
         let (c, mut t) = example();
         t.t_rmin_k = 1.0e-3; // faster with K = 2: noise
-        let s = solve(&c, &t, 2, &Corrections::default());
+        let s = solve(&c, &t, 2, 2, &Corrections::default());
         assert!(s.c_succ < 0.0, "not clamped: {s:?}");
         let w = warnings(&s, &c, &t);
         assert!(

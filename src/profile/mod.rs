@@ -21,5 +21,7 @@ pub mod spd;
 pub mod table;
 pub mod text;
 
-pub use driver::{profile, Config, Differences, Profile, RunKind, RunReport, RunSpec, Runner};
+pub use driver::{
+    profile, Config, Differences, Profile, RunKind, RunReport, RunSpec, Runner, DEFAULT_K_MIN,
+};
 pub use equations::{Corrections, Counts, Solution, Times};

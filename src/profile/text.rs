@@ -50,7 +50,7 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     let tests = p.counts.tests_known;
     let _ = writeln!(
         o,
-        "  runs         record, {} rounds of {}T_R_MIN, T_R_MIN({k}), T_R_MIN({k2}), {} timed runs in all (each kind: the mean of its fastest fifth; differences between kinds by {}){}",
+        "  runs         record, {} rounds of {}T_R_MIN, T_R_MIN({km}), T_R_MIN({k2}), {} timed runs in all (each kind: the mean of its fastest fifth; differences between kinds by {}){}",
         c.rounds,
         if tests {
             format!("T_R, T_R({k}), T_R({k2}), ", k = c.k, k2 = c.check_k)
@@ -70,7 +70,7 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
                 c.corrections.rep, c.corrections.hit, c.corrections.fail
             )
         },
-        k = c.k,
+        km = c.k_min,
         k2 = c.check_k
     );
     // What cannot be known is printed as such, never as a number.
@@ -149,15 +149,16 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     let _ = writeln!(
         o,
         "  T_R_MIN({})   {:.6} s  {}",
-        c.k,
+        c.k_min,
         p.times.t_rmin_k,
         sr(sp.t_rmin_k)
     );
     if p.config.differences == Differences::Library {
         let _ = writeln!(
             o,
-            "               (the fastest runs of each kind; T_R_MIN as T_R less the difference of their time inside the library, T_R({k}) and T_R_MIN({k}) as T_R and T_R_MIN plus the time K = {k} added inside it)",
-            k = c.k
+            "               (the fastest runs of each kind; T_R_MIN as T_R less the difference of their time inside the library, T_R({k}) and T_R_MIN({km}) as T_R and T_R_MIN plus the time K = {k} and K = {km} added inside it)",
+            k = c.k,
+            km = c.k_min
         );
     }
     let _ = writeln!(o, "  C_succ       {}  {}", ns(s.c_succ), nsr(sp.c_succ));
