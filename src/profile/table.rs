@@ -22,7 +22,7 @@ use crate::ideal::Trace;
 use crate::spd::{load, tracer};
 
 use super::driver::{
-    profile, with_shared_replays, Config, Profile, Progress, Range, RunReport, RunSpec,
+    with_shared_replays, Config, Profile, Progress, Range, RunReport, RunSpec, Session,
 };
 use super::spd::SpdRunner;
 
@@ -393,26 +393,62 @@ pub fn measure_replay(runner: &SpdRunner, accel: &str) -> Result<ReplayCost> {
 
 /// Profile every scene with every accel.
 pub fn run(cfg: &TableConfig, progress: &mut dyn TableProgress) -> Result<Vec<Row>> {
-    let mut rows = Vec::new();
+    let mut runners = Vec::new();
     for name in &cfg.scenes {
-        let label = scene_label(name);
         let nff = load::load(name)?;
-        let mut runner = SpdRunner::new(&label, nff, cfg.tracer, &cfg.dir)?;
+        let mut runner = SpdRunner::new(&scene_label(name), nff, cfg.tracer, &cfg.dir)?;
         runner.cpu_time = cfg.cpu_time;
+        runners.push(runner);
+    }
+    // The record runs, then the rounds of every scene and RSA in turn, one
+    // round of each at a time: a slow spell of the machine (it lasts tens
+    // of seconds here, longer than all the rounds of one scene) falls on
+    // one round of many profiles, which the fastest runs of the others
+    // see through, rather than on every round of one, which nothing can.
+    // Two invocations gave one scene's Theta_IT + Theta_TS 9 % apart, with
+    // 90 % intervals of 1 % each, when a profile took its rounds alone.
+    let mut sessions: Vec<(usize, &str, Session)> = Vec::new();
+    for (i, runner) in runners.iter_mut().enumerate() {
+        for accel in &cfg.accels {
+            let what = format!("{} {accel}", runner.name);
+            let mut p = Named {
+                inner: &mut *progress,
+                prefix: what.clone(),
+            };
+            let s = Session::start(runner, accel, &cfg.profile, &mut p)
+                .map_err(|e| e.context(&format!("{}, {accel}", runner.name)))?;
+            sessions.push((i, accel, s));
+        }
+    }
+    for round in 0..=cfg.profile.rounds {
+        for (i, accel, s) in sessions.iter_mut() {
+            let runner = &mut runners[*i];
+            let what = format!("{} {accel}", runner.name);
+            let mut p = Named {
+                inner: &mut *progress,
+                prefix: what.clone(),
+            };
+            // The last pass: the runs for precision, each profile's own.
+            let done = if round < cfg.profile.rounds {
+                s.round(runner, &cfg.profile, round, &mut p)
+            } else {
+                s.refine(runner, &cfg.profile, &mut p)
+            };
+            done.map_err(|e| e.context(&format!("{}, {accel}", runner.name)))?;
+        }
+    }
+    let mut sessions = sessions.into_iter().peekable();
+    let mut rows = Vec::new();
+    for (i, runner) in runners.iter().enumerate() {
+        let label = &runner.name;
         let mut replay = None;
         let mut profs: Vec<Profile> = Vec::new();
         let mut answers: Vec<Option<Vec<u32>>> = Vec::new();
-        for accel in &cfg.accels {
-            let mut p = Named {
-                inner: &mut *progress,
-                prefix: format!("{label} {accel}"),
-            };
-            let prof = profile(&mut runner, accel, &cfg.profile, &mut p)
-                .map_err(|e| e.context(&format!("{label}, {accel}")))?;
+        while let Some((_, accel, s)) = sessions.next_if(|(j, _, _)| *j == i) {
             if cfg.replay_cost && replay.is_none() {
                 progress.note(&format!("{label}: measuring the replay machinery"));
                 replay = Some(
-                    measure_replay(&runner, accel)
+                    measure_replay(runner, accel)
                         .map_err(|e| e.context(&format!("{label}, replay cost")))?,
                 );
             }
@@ -420,7 +456,7 @@ pub fn run(cfg: &TableConfig, progress: &mut dyn TableProgress) -> Result<Vec<Ro
             // same program (an unreadable trace shares nothing).
             answers.push(Trace::read(&runner.trace(accel)).ok().map(|t| t.ids));
             let _ = std::fs::remove_file(runner.trace(accel));
-            profs.push(prof);
+            profs.push(s.finish(&cfg.profile));
         }
         for (i, accel) in cfg.accels.iter().enumerate() {
             let same: Vec<(&str, &Profile)> = (0..profs.len())
@@ -438,7 +474,7 @@ pub fn run(cfg: &TableConfig, progress: &mut dyn TableProgress) -> Result<Vec<Ro
             } else {
                 with_shared_replays(&profs[i], &same)
             };
-            let row = Row::new(&label, accel, prof, replay);
+            let row = Row::new(label, accel, prof, replay);
             progress.row_done(&row);
             rows.push(row);
         }
