@@ -15,6 +15,17 @@ use crate::geometry::triangle::Triangle;
 use crate::geometry::user::UserGeometry;
 use crate::geometry::{Aabb, Primitive};
 
+/// Which test a triangle gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TriangleTest {
+    /// The library's own, watertight (API.md).
+    #[default]
+    Watertight,
+    /// Embree 3's, bit for bit ([`crate::geometry::moeller`]): the Embree 3
+    /// shim's, so that programs see Embree's answers at shared edges.
+    Embree,
+}
+
 /// Primitives in the order they were added; the index is the id.
 #[derive(Debug, Clone, Default)]
 pub struct Scene {
@@ -57,6 +68,17 @@ impl Scene {
 
     /// Indexed triangles; returns the id of the first.
     pub fn add_triangles(&mut self, xyz: &[[f32; 3]], indices: &[[u32; 3]]) -> Result<u32> {
+        self.add_triangles_tested(xyz, indices, TriangleTest::Watertight)
+    }
+
+    /// As [`Scene::add_triangles`], with the intersection test of the
+    /// triangles chosen.
+    pub fn add_triangles_tested(
+        &mut self,
+        xyz: &[[f32; 3]],
+        indices: &[[u32; 3]],
+        test: TriangleTest,
+    ) -> Result<u32> {
         let first = self.next_id(indices.len())?;
         if let Some(i) = xyz.iter().position(|p| !Vec3::from(*p).is_finite()) {
             return Err(Error::invalid(format!(
@@ -81,7 +103,10 @@ impl Scene {
                     idx[0], idx[1], idx[2]
                 )));
             }
-            new.push(Primitive::Triangle(tri));
+            new.push(match test {
+                TriangleTest::Watertight => Primitive::Triangle(tri),
+                TriangleTest::Embree => Primitive::Moeller(tri),
+            });
         }
         self.prims.extend(new);
         Ok(first)
@@ -216,8 +241,12 @@ impl Scene {
         };
         for p in &self.prims {
             match p {
-                Primitive::Triangle(t) => {
-                    put(&[1.0]);
+                Primitive::Triangle(t) | Primitive::Moeller(t) => {
+                    put(&[if matches!(p, Primitive::Triangle(_)) {
+                        1.0
+                    } else {
+                        6.0
+                    }]);
                     for v in t.v {
                         put(&v.to_array());
                     }

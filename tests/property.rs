@@ -1,5 +1,6 @@
-//! Property test: random scenes of mixed primitives (triangles, spheres,
-//! convex and concave polygons, cones) and random rays; every RSA of the
+//! Property test: random scenes of mixed primitives (triangles with the
+//! library's test and with Embree's, spheres, convex and concave polygons,
+//! cones) and random rays; every RSA of the
 //! registry (Embree aside, which has its own comparison) gives the answers
 //! of the naive RSA: the same object or a tie at the same distance, the
 //! distance within 1e-4 relative, and the same occlusion answers.
@@ -7,12 +8,14 @@
 use proptest::prelude::*;
 use rsa::accel::Accel;
 use rsa::geometry::{Hit, Ray, Vec3};
-use rsa::scene::Scene;
+use rsa::scene::{Scene, TriangleTest};
 
 /// One primitive, from coordinates in [0, 8]^3.
 #[derive(Debug, Clone)]
 enum Prim {
     Triangle([[f32; 3]; 3]),
+    /// A triangle tested as Embree tests it (the Embree 3 shim's).
+    EmbreeTriangle([[f32; 3]; 3]),
     Sphere([f32; 3], f32),
     /// A star polygon in a plane z = const: concave when `inner < 1`.
     Star([f32; 3], f32, f32, u32),
@@ -26,6 +29,7 @@ fn p3() -> impl Strategy<Value = [f32; 3]> {
 fn prim() -> impl Strategy<Value = Prim> {
     prop_oneof![
         4 => [p3(), p3(), p3()].prop_map(Prim::Triangle),
+        2 => [p3(), p3(), p3()].prop_map(Prim::EmbreeTriangle),
         2 => (p3(), 0.05f32..1.5).prop_map(|(c, r)| Prim::Sphere(c, r)),
         1 => (p3(), 0.2f32..2.0, 0.3f32..1.0, 3u32..9)
             .prop_map(|(c, r, inner, n)| Prim::Star(c, r, inner, n)),
@@ -41,6 +45,9 @@ fn scene_of(prims: &[Prim]) -> Scene {
         // refused by the scene, which is the behaviour under test elsewhere.
         let _ = match p {
             Prim::Triangle(v) => s.add_triangles(v, &[[0, 1, 2]]),
+            Prim::EmbreeTriangle(v) => {
+                s.add_triangles_tested(v, &[[0, 1, 2]], TriangleTest::Embree)
+            }
             Prim::Sphere(c, r) => s.add_spheres(&[[c[0], c[1], c[2], *r]]),
             Prim::Star(c, r, inner, n) => {
                 let k = 2 * n;

@@ -31,15 +31,18 @@ pub(crate) fn ray_of(r: &RTCRay) -> Ray {
 /// Embree's hit record for librsa's hit `h`.
 fn embree_hit(b: &Built, h: &Hit, ctx: &RTCIntersectContext) -> RTCHit {
     let r = b.refs[h.id as usize];
-    let (u, v) = match r.part {
-        Part::Triangle | Part::QuadFirst => (h.u, h.v),
+    let (u, v, ng) = match r.part {
+        Part::Triangle | Part::QuadFirst => (h.u, h.v, h.normal),
         // Triangle (v2, v3, v1): Embree's quad coordinates run from v2 back.
-        Part::QuadSecond => (1.0 - h.u, 1.0 - h.v),
+        Part::QuadSecond => (1.0 - h.u, 1.0 - h.v, h.normal),
+        // Triangle (v2, v1, v3): the same, with the barycentrics swapped
+        // and the normal turned back to the quad's side, as Embree does.
+        Part::QuadSecondReversed => (1.0 - h.v, 1.0 - h.u, -h.normal),
     };
     RTCHit {
-        ng_x: h.normal.x,
-        ng_y: h.normal.y,
-        ng_z: h.normal.z,
+        ng_x: ng.x,
+        ng_y: ng.y,
+        ng_z: ng.z,
         // No negative zeros (Embree gives +0 on an edge).
         u: u + 0.0,
         v: v + 0.0,
@@ -143,6 +146,11 @@ pub unsafe fn intersect1(b: &Built, ctx: *mut RTCIntersectContext, rayhit: *mut 
                         )
                     });
             if rejected {
+                if !(h.t > ray.tmin) {
+                    // No progress (an RSA answering outside its segment):
+                    // a miss rather than a loop without end.
+                    return;
+                }
                 ray.tmin = h.t;
                 continue;
             }
@@ -197,6 +205,10 @@ pub unsafe fn occluded1(b: &Built, ctx: *mut RTCIntersectContext, ray_p: *mut RT
                 });
         if ok {
             r.tfar = f32::NEG_INFINITY;
+            return;
+        }
+        if !(h.t > ray.tmin) {
+            // As in `intersect1`: never a loop without end.
             return;
         }
         ray.tmin = h.t;

@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use rsa::accel::Accel;
 use rsa::geometry::triangle::Triangle;
 use rsa::geometry::{Aabb, Vec3};
-use rsa::scene::Scene as RsaScene;
+use rsa::scene::{Scene as RsaScene, TriangleTest};
 
 use crate::abi::*;
 use crate::boundary::{Fail, Res, Tagged, DEAD, SCENE_TAG};
@@ -26,6 +26,10 @@ pub enum Part {
     QuadFirst,
     /// Triangle (v2, v3, v1) of a quad.
     QuadSecond,
+    /// Triangle (v2, v1, v3) of a quad: the second half as Embree's AVX
+    /// kernels test it (in the order of the first, reversed), for
+    /// Embree's test of triangles ([`triangle_test`]).
+    QuadSecondReversed,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -235,6 +239,7 @@ impl Scene {
         let mut geoms = vec![None; s.geoms.len()];
         let (mut mask_and, mut mask_or) = (u32::MAX, 0u32);
         let (mut any_if, mut any_of) = (false, false);
+        let test = triangle_test(s.flags);
         for (gid, g) in s.geoms.iter().enumerate() {
             let Some(g) = g else { continue };
             let st = g.state();
@@ -275,7 +280,11 @@ impl Scene {
                     // SAFETY: p < count, as above.
                     let q: [u32; 4] = unsafe { index.read::<u32, 4>(p) };
                     push([q[0], q[1], q[3]], p, Part::QuadFirst, &mut refs);
-                    push([q[2], q[3], q[1]], p, Part::QuadSecond, &mut refs);
+                    if test == TriangleTest::Embree {
+                        push([q[2], q[1], q[3]], p, Part::QuadSecondReversed, &mut refs);
+                    } else {
+                        push([q[2], q[3], q[1]], p, Part::QuadSecond, &mut refs);
+                    }
                 } else {
                     // SAFETY: p < count, as above.
                     let t: [u32; 3] = unsafe { index.read::<u32, 3>(p) };
@@ -284,7 +293,7 @@ impl Scene {
             }
             if refs.len() > start {
                 scene
-                    .add_triangles(&xyz, &tris)
+                    .add_triangles_tested(&xyz, &tris, test)
                     .map_err(|e| Fail::invalid(e.message).on(&self.device))?;
                 mask_and &= st.mask;
                 mask_or |= st.mask;
@@ -329,4 +338,26 @@ impl Scene {
             memory,
         })
     }
+}
+
+/// The test the scene's triangles get: Embree's own for the scene's flags,
+/// so that the answers are Embree's where rounding decides them (at shared
+/// edges). Without `RTC_SCENE_FLAG_ROBUST` Embree tests triangles with its
+/// Möller-Trumbore variant, reproduced bit for bit by
+/// `rsa::geometry::moeller`; with it, Embree's robust (watertight) test,
+/// for which librsa's watertight test stands in. `RSA_EMBREE_TRIANGLES`
+/// overrides: `moeller` or `watertight` for every scene (`auto`, the
+/// default, chooses as above). Anything else is taken as `auto`.
+fn triangle_test(flags: RTCSceneFlags) -> TriangleTest {
+    static CHOICE: std::sync::OnceLock<Option<TriangleTest>> = std::sync::OnceLock::new();
+    let choice = *CHOICE.get_or_init(|| match std::env::var("RSA_EMBREE_TRIANGLES").as_deref() {
+        Ok("moeller") => Some(TriangleTest::Embree),
+        Ok("watertight") => Some(TriangleTest::Watertight),
+        _ => None,
+    });
+    choice.unwrap_or(if flags & RTC_SCENE_FLAG_ROBUST != 0 {
+        TriangleTest::Watertight
+    } else {
+        TriangleTest::Embree
+    })
 }

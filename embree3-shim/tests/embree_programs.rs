@@ -64,22 +64,35 @@ fn the_conformance_program_answers_as_under_stock_embree() {
     assert!(text.contains("after unsupported: device error 3"), "{text}");
 }
 
-/// The bounds this shim meets: the issue's 99.9 % equal, and 0.05 % off
-/// by more than 2/255 where the issue asks 0.02 %. Every differing pixel
-/// was traced (both answers checked in exact rational arithmetic): each
-/// is a primary ray through a shared edge or vertex, or within rounding
-/// of one, which Embree's Moeller test and librsa's watertight one give
-/// to different triangles. `triangle_geometry`'s camera lies in the plane
-/// of the cube's front-right edge (26-27 pixels: 14-19 exact ties, the
-/// rest decided by rounding either way, plus one ray that leaks through
-/// that edge to the cube's bottom under Embree): 0.043-0.044 %. The
-/// mesh's equator and meridian vertices lie 6e-17 off the planes of the
-/// camera's middle row and column; there, for every differing ray, the
-/// triangle librsa reports is exactly hit and Embree's exactly missed:
-/// viewer 0.0015 %, viewer_stream 0.024 % (stock viewer against stock
-/// viewer_stream: 0.023 %).
+/// The bounds this shim meets: the issue's 99.9 % equal, and at most
+/// `max_far` (per program, below) of the pixels off by more than 2/255.
+/// The shim tests triangles with Embree's own test, bit for bit (the
+/// `moeller` test of the workspace root checks that against Embree), so
+/// what differs is what no test can decide: a ray through an edge or
+/// vertex that two or more triangles claim at the same distance goes to
+/// the one its structure tests first, and Embree's traversal (not
+/// robust) sometimes culls a box that such a ray touches only on its
+/// boundary, so that the ray leaks through to what lies behind.
+/// Measured at 256 x 256 (bvh, kdtree, grid, naive):
+/// `triangle_geometry` 0.018, 0.020, 0.018, 0.018 % (its camera lies in
+/// the plane of the cube's front-right edge); `viewer` 0.0015, 0.023,
+/// 0.034, 0.034 % (the mesh's equator and meridian vertices lie 6e-17 off
+/// the planes of the camera's middle row and column); `viewer_stream`
+/// 0.024, 0.009, 0.017, 0.017 % (its stream calls go to Embree's packet
+/// kernels, whose edge test rounds otherwise: stock `viewer` and stock
+/// `viewer_stream` differ by 0.023 %). With librsa's watertight test
+/// (`RSA_EMBREE_TRIANGLES=watertight`) `triangle_geometry` was 0.044 %.
 const MIN_EQUAL: f64 = 99.9;
-const MAX_FAR: f64 = 0.05;
+
+fn max_far(program: &str, accel: &str) -> f64 {
+    match (program, accel) {
+        // The issue's bound, for the default accel.
+        ("viewer", "bvh") => 0.02,
+        ("triangle_geometry", _) => 0.025,
+        ("viewer", _) => 0.04,
+        _ => 0.03,
+    }
+}
 
 fn same_images(test: &str, dir: &Path, program: &str, args: &[&str]) {
     let stock = dir.join(format!("{program}-stock.ppm"));
@@ -93,9 +106,10 @@ fn same_images(test: &str, dir: &Path, program: &str, args: &[&str]) {
         run(dir, program, &a, Some(accel), &[]);
         let (equal, far) = compare_ppm(&stock, &ours);
         println!("{test}: {program} RSA_ACCEL={accel}: {equal:.4} % equal, {far:.4} % off by more than 2/255");
+        let bound = max_far(program, accel);
         assert!(
-            equal >= MIN_EQUAL && far <= MAX_FAR,
-            "{program} {accel}: {equal} % equal, {far} % far"
+            equal >= MIN_EQUAL && far <= bound,
+            "{program} {accel}: {equal} % equal, {far} % far (bound {bound} %)"
         );
     }
 }
@@ -108,10 +122,28 @@ fn triangle_geometry_renders_the_same_image_with_the_hit_counts_of_stock_embree(
     }
     let dir = work("triangle_geometry");
     same_images(test, &dir, "triangle_geometry", &["--size", "256", "256"]);
-    // The counts of CLIENTS.md, in passthrough mode exactly, with a librsa
-    // accel for the camera rays exactly (shadow rays may differ by grazing
-    // rays).
-    for (accel, any_tolerance) in [("embree", 0), ("bvh", 4)] {
+    // librsa's own watertight test instead of Embree's: the same image
+    // but for the edge rays that the two tests give to different
+    // triangles.
+    let stock = dir.join("triangle_geometry-stock.ppm");
+    let ours = dir.join("triangle_geometry-watertight.ppm");
+    run(
+        &dir,
+        "triangle_geometry",
+        &["--size", "256", "256", "-o", ours.to_str().unwrap()],
+        Some("bvh"),
+        &[("RSA_EMBREE_TRIANGLES", "watertight")],
+    );
+    let (equal, far) = compare_ppm(&stock, &ours);
+    println!("{test}: triangle_geometry RSA_ACCEL=bvh RSA_EMBREE_TRIANGLES=watertight: {equal:.4} % equal, {far:.4} % off by more than 2/255");
+    assert!(
+        equal >= MIN_EQUAL && far <= 0.05,
+        "watertight: {equal} % equal, {far} % far"
+    );
+    // The counts of CLIENTS.md exactly, in passthrough mode and with a
+    // librsa accel (whose triangles get Embree's test: the shadow rays
+    // start from the same hit points, bit for bit).
+    for accel in ["embree", "bvh"] {
         let report = dir.join(format!("report-{accel}.json"));
         let out = dir.join("x.ppm");
         run(
@@ -128,10 +160,8 @@ fn triangle_geometry_renders_the_same_image_with_the_hit_counts_of_stock_embree(
         assert_eq!(q["closest"]["hits"], 45344, "{accel}: {r}");
         assert_eq!(q["any"]["queries"], 45344, "{accel}: {r}");
         let any_hits = q["any"]["hits"].as_i64().unwrap();
-        assert!(
-            (any_hits - 13995).abs() <= any_tolerance,
-            "{accel}: {any_hits} occluded"
-        );
+        println!("{test}: RSA_ACCEL={accel}: {any_hits} occluded shadow rays (stock: 13995)");
+        assert!(any_hits == 13995, "{accel}: {any_hits} occluded");
     }
 }
 

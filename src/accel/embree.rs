@@ -125,6 +125,8 @@ impl Embree {
     fn finish(&self, ray: &Ray, mut h: Hit) -> Hit {
         match &self.scene.primitives()[h.id as usize] {
             Primitive::Triangle(t) => h.normal = t.normal(),
+            // Embree's own test, whose normal is the one Embree gives.
+            Primitive::Moeller(_) => {}
             Primitive::Polygon(p) => {
                 let v = p.vertices();
                 let n = p.normal().as_dvec3().normalize();
@@ -150,7 +152,7 @@ pub fn layout(prims: &[Primitive], geometry: Geometry) -> (Layout, usize) {
     for (id, p) in prims.iter().enumerate() {
         let id = id as u32;
         match (geometry, p) {
-            (Geometry::Native, Primitive::Triangle(t)) => {
+            (Geometry::Native, Primitive::Triangle(t) | Primitive::Moeller(t)) => {
                 out.triangles.push(t.v);
                 out.triangle_ids.push(id);
             }

@@ -75,7 +75,7 @@ impl Kinds {
         let mut k = Kinds::default();
         for p in prims {
             match p {
-                P::Triangle(_) => k.triangles += 1,
+                P::Triangle(_) | P::Moeller(_) => k.triangles += 1,
                 P::Polygon(_) => k.polygons += 1,
                 P::Sphere(_) => k.spheres += 1,
                 P::Cone(_) => k.cones += 1,

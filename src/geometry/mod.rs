@@ -4,6 +4,7 @@
 
 mod aabb;
 pub mod cone;
+pub mod moeller;
 pub mod polygon;
 mod primitive;
 mod ray;

@@ -12,6 +12,9 @@ use super::{Aabb, Hit, Ray};
 #[derive(Clone)]
 pub enum Primitive {
     Triangle(Triangle),
+    /// A triangle tested as Embree 3 tests it ([`super::moeller`]), for
+    /// the Embree 3 shim.
+    Moeller(Triangle),
     Sphere(Sphere),
     Polygon(Arc<Polygon>),
     Cone(Cone),
@@ -22,6 +25,7 @@ impl std::fmt::Debug for Primitive {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Primitive::Triangle(t) => t.fmt(f),
+            Primitive::Moeller(t) => write!(f, "Moeller({:?})", t.v),
             Primitive::Sphere(s) => s.fmt(f),
             Primitive::Polygon(p) => write!(f, "Polygon({:?})", p.vertices()),
             Primitive::Cone(c) => c.fmt(f),
@@ -33,7 +37,7 @@ impl std::fmt::Debug for Primitive {
 impl Primitive {
     pub fn bounds(&self) -> Aabb {
         match self {
-            Primitive::Triangle(t) => t.bounds(),
+            Primitive::Triangle(t) | Primitive::Moeller(t) => t.bounds(),
             Primitive::Sphere(s) => s.bounds(),
             Primitive::Polygon(p) => p.bounds(),
             Primitive::Cone(c) => c.bounds(),
@@ -47,6 +51,7 @@ impl Primitive {
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         match self {
             Primitive::Triangle(t) => t.intersect(ray),
+            Primitive::Moeller(t) => super::moeller::intersect(t, ray),
             Primitive::Sphere(s) => s.intersect(ray),
             Primitive::Polygon(p) => p.intersect(ray),
             Primitive::Cone(c) => c.intersect(ray),
@@ -61,6 +66,7 @@ impl Primitive {
     pub fn kind_name(&self) -> &'static str {
         match self {
             Primitive::Triangle(_) => "triangle",
+            Primitive::Moeller(_) => "triangle (Embree's test)",
             Primitive::Sphere(_) => "sphere",
             Primitive::Polygon(_) => "polygon",
             Primitive::Cone(_) => "cone",

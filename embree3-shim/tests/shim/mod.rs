@@ -87,7 +87,8 @@ pub fn run_program(
         .current_dir(dir)
         .env_remove("RSA_ACCEL")
         .env_remove("RSA_REPORT")
-        .env_remove("RSA_EMBREE_MASKS");
+        .env_remove("RSA_EMBREE_MASKS")
+        .env_remove("RSA_EMBREE_TRIANGLES");
     if let Some(a) = accel {
         c.env("LD_PRELOAD", shim()).env("RSA_ACCEL", a);
     }

@@ -31,7 +31,7 @@ impl Clipper {
     /// of `prim`; `None` when no part of it is inside.
     pub fn bounds_in(&mut self, prim: &Primitive, pbox: &Aabb, b: &Aabb) -> Option<Aabb> {
         match prim {
-            Primitive::Triangle(t) => self.polygon(&t.v, pbox, b),
+            Primitive::Triangle(t) | Primitive::Moeller(t) => self.polygon(&t.v, pbox, b),
             Primitive::Polygon(p) => self.polygon(p.vertices(), pbox, b),
             _ => intersection(pbox, b),
         }

@@ -73,7 +73,7 @@ pub fn refine(prim: &Primitive, o: DVec3, d: DVec3, t: f64) -> f64 {
         }
     };
     let refined = match prim {
-        Primitive::Triangle(tri) => {
+        Primitive::Triangle(tri) | Primitive::Moeller(tri) => {
             let [a, b, c] = tri.v.map(|v| v.as_dvec3());
             plane(a, (b - a).cross(c - a))
         }
