@@ -131,8 +131,17 @@ fn embrees_test_gives_embrees_answers_bit_for_bit_on_edge_and_vertex_rays() {
     let hits = want.iter().filter(|h| h.is_some()).count();
     assert!(hits > rays.len() / 2, "{hits} hits of {}", rays.len());
 
-    for name in rsa::accel::names() {
-        if name == "embree" {
+    // The registry's RSAs, and every kernel and width of bvh (its packed
+    // test of four lanes and its lane-by-lane one must agree bit for bit).
+    let names = rsa::accel::names()
+        .into_iter()
+        .filter(|n| *n != "embree")
+        .map(String::from)
+        .chain(["avx2", "sse2", "scalar"].map(|k| format!("bvh:simd={k}")))
+        .chain(["bvh:width=4".to_string()]);
+    for name in names {
+        let name = name.as_str();
+        if name.contains("simd=avx2") && !std::is_x86_feature_detected!("avx2") {
             continue;
         }
         let accel = Accel::build(&moeller, Some(name)).unwrap();

@@ -75,10 +75,10 @@ fn the_conformance_program_answers_as_under_stock_embree() {
 /// boundary, so that the ray leaks through to what lies behind.
 /// Measured at 256 x 256 (bvh, kdtree, grid, naive):
 /// `triangle_geometry` 0.018, 0.020, 0.018, 0.018 % (its camera lies in
-/// the plane of the cube's front-right edge); `viewer` 0.0015, 0.023,
-/// 0.034, 0.034 % (the mesh's equator and meridian vertices lie 6e-17 off
+/// the plane of the cube's front-right edge); `viewer` 0.0015, 0.021,
+/// 0.035, 0.035 % (the mesh's equator and meridian vertices lie 6e-17 off
 /// the planes of the camera's middle row and column); `viewer_stream`
-/// 0.024, 0.009, 0.017, 0.017 % (its stream calls go to Embree's packet
+/// 0.024, 0.011, 0.015, 0.015 % (its stream calls go to Embree's packet
 /// kernels, whose edge test rounds otherwise: stock `viewer` and stock
 /// `viewer_stream` differ by 0.023 %). With librsa's watertight test
 /// (`RSA_EMBREE_TRIANGLES=watertight`) `triangle_geometry` was 0.044 %.

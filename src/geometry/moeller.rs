@@ -199,9 +199,10 @@ fn test<A: Arith>(tri: &Triangle, ray: &Ray) -> Option<Hit> {
     })
 }
 
-/// Which of Embree's kernels this CPU gets, decided as Embree decides it.
+/// Which of Embree's kernels this CPU gets, decided as Embree decides it
+/// (the BVH's packed test of four lanes follows it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kernel {
+pub(crate) enum Kernel {
     #[cfg(target_arch = "x86_64")]
     Avx512,
     #[cfg(target_arch = "x86_64")]
@@ -212,7 +213,7 @@ enum Kernel {
     Portable,
 }
 
-fn kernel() -> Kernel {
+pub(crate) fn kernel() -> Kernel {
     static KERNEL: OnceLock<Kernel> = OnceLock::new();
     *KERNEL.get_or_init(|| {
         #[cfg(target_arch = "x86_64")]

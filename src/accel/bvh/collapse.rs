@@ -178,7 +178,8 @@ impl<const W: usize> Collapser<'_, W> {
             if r.id & OTHER != 0 {
                 continue;
             }
-            let Primitive::Triangle(t) = &self.prims[r.id as usize] else {
+            let (Primitive::Triangle(t) | Primitive::Moeller(t)) = &self.prims[r.id as usize]
+            else {
                 unreachable!("a reference without OTHER is a triangle")
             };
             tris.push((r.id, t.v));

@@ -23,6 +23,11 @@
 //! vertex) is decided by that scalar test itself, in double precision, as
 //! the library always does.
 //!
+//! Embree's triangle test (a scene of the Embree 3 shim's): `moeller4`,
+//! the operations of `geometry::moeller`'s lane test on four lanes, with
+//! the same fused products and reciprocal, where this kernel's instruction
+//! set has Embree's arithmetic for this CPU; lane by lane elsewhere.
+//!
 //! `unsafe` is in this file only: calling a function compiled for an
 //! instruction set (sound because the kernel's token exists only after the
 //! set was detected) and the SIMD loads and stores (in bounds by the
@@ -151,6 +156,63 @@ pub trait Kernel: Copy {
     /// `(tmin, tmax)`: the mask of the lanes hit, their distances and
     /// barycentric terms in `out` (lanes not hit are left as they were).
     fn triangles(self, b: &Block, r: &RayPre, tmax: f32, out: &mut LaneHits) -> u32;
+    /// Embree's test ([`crate::geometry::moeller`]) of the four lanes of
+    /// triangle block `b` within `(tmin, tmax)`: the mask of the lanes hit,
+    /// their hits in `out`. One lane at a time here; the AVX2 and AVX-512
+    /// kernels test the four at once when Embree's arithmetic for this CPU
+    /// is theirs.
+    #[inline(always)]
+    fn moeller(self, b: &Block, r: &RayPre, tmax: f32, out: &mut MoellerHits) -> u32 {
+        moeller_lanes(b, r, tmax, out)
+    }
+}
+
+/// What Embree's test gives of each lane it hits.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct MoellerHits {
+    pub t: [f32; LANES],
+    pub u: [f32; LANES],
+    pub v: [f32; LANES],
+    pub ng: [[f32; LANES]; 3],
+}
+
+impl MoellerHits {
+    /// The hit record of lane `lane`, for object `id`.
+    #[inline(always)]
+    pub fn hit(&self, lane: usize, id: u32) -> Hit {
+        Hit {
+            t: self.t[lane],
+            id,
+            u: self.u[lane],
+            v: self.v[lane],
+            normal: glam::Vec3::new(self.ng[0][lane], self.ng[1][lane], self.ng[2][lane]),
+        }
+    }
+}
+
+/// Embree's test of a block, one lane at a time (lanes not in use have NaN
+/// vertices and fail it).
+#[inline(never)]
+fn moeller_lanes(b: &Block, r: &RayPre, tmax: f32, out: &mut MoellerHits) -> u32 {
+    let ray = Ray { tmax, ..r.ray };
+    let mut mask = 0;
+    for lane in 0..LANES {
+        if let Some(h) = crate::geometry::moeller::intersect(
+            &Triangle {
+                v: b.vertices(lane),
+            },
+            &ray,
+        ) {
+            out.t[lane] = h.t;
+            out.u[lane] = h.u;
+            out.v[lane] = h.v;
+            for a in 0..3 {
+                out.ng[a][lane] = h.normal[a];
+            }
+            mask |= 1 << lane;
+        }
+    }
+    mask
 }
 
 /// The instruction sets there are kernels for.
@@ -350,9 +412,10 @@ fn edge_lanes(b: &Block, r: &RayPre, tmax: f32, zero: u32, out: &mut LaneHits) -
 mod x86 {
     use std::arch::x86_64::*;
 
-    use super::{edge_lanes, Kernel, LaneHits, RayPre};
+    use super::{edge_lanes, moeller_lanes, Kernel, LaneHits, MoellerHits, RayPre};
     use crate::accel::bvh::node::{Block, WideNode};
     use crate::accel::bvh::traverse::queries;
+    use crate::geometry::moeller::{kernel as embree_kernel, Kernel as EmbreeKernel};
 
     #[derive(Debug, Clone, Copy)]
     pub struct Sse2(());
@@ -578,6 +641,108 @@ mod x86 {
         mask
     }
 
+    /// Embree's test of a block's four lanes at once, with fused products
+    /// as Embree's AVX2 and AVX-512 kernels have them and their
+    /// reciprocal (`rcp14` with `RCP14`, else `rcp`), operation for
+    /// operation as `geometry::moeller`'s lane test, so the bits are the
+    /// same.
+    ///
+    /// # Safety
+    /// Only inside functions compiled for FMA (and for AVX-512F/VL with
+    /// `RCP14`), run after those were detected.
+    #[inline(always)]
+    unsafe fn moeller4<const RCP14: bool>(
+        b: &Block,
+        r: &RayPre,
+        tmax: f32,
+        out: &mut MoellerHits,
+    ) -> u32 {
+        let v = &b.v;
+        // SAFETY: every load reads one row of 4 floats of the block, every
+        // store writes one array of 4 floats of `out`; the instruction
+        // sets are the caller's promise.
+        unsafe {
+            let ld = |k: usize, a: usize| _mm_loadu_ps(v[k][a].as_ptr());
+            let cross = |ax: __m128, ay: __m128, az: __m128, bx: __m128, by: __m128, bz: __m128| {
+                (
+                    _mm_fmsub_ps(ay, bz, _mm_mul_ps(az, by)),
+                    _mm_fmsub_ps(az, bx, _mm_mul_ps(ax, bz)),
+                    _mm_fmsub_ps(ax, by, _mm_mul_ps(ay, bx)),
+                )
+            };
+            let dot = |ax: __m128, ay: __m128, az: __m128, bx: __m128, by: __m128, bz: __m128| {
+                _mm_fmadd_ps(ax, bx, _mm_fmadd_ps(ay, by, _mm_mul_ps(az, bz)))
+            };
+            let (v0x, v0y, v0z) = (ld(0, 0), ld(0, 1), ld(0, 2));
+            let e1 = (
+                _mm_sub_ps(v0x, ld(1, 0)),
+                _mm_sub_ps(v0y, ld(1, 1)),
+                _mm_sub_ps(v0z, ld(1, 2)),
+            );
+            let e2 = (
+                _mm_sub_ps(ld(2, 0), v0x),
+                _mm_sub_ps(ld(2, 1), v0y),
+                _mm_sub_ps(ld(2, 2), v0z),
+            );
+            let ng = cross(e2.0, e2.1, e2.2, e1.0, e1.1, e1.2);
+            let d = r.ray.dir;
+            let (dx, dy, dz) = (_mm_set1_ps(d.x), _mm_set1_ps(d.y), _mm_set1_ps(d.z));
+            let c = (
+                _mm_sub_ps(v0x, _mm_set1_ps(r.org[0])),
+                _mm_sub_ps(v0y, _mm_set1_ps(r.org[1])),
+                _mm_sub_ps(v0z, _mm_set1_ps(r.org[2])),
+            );
+            let rr = cross(c.0, c.1, c.2, dx, dy, dz);
+            let den = dot(ng.0, ng.1, ng.2, dx, dy, dz);
+            let sign = _mm_and_ps(den, _mm_set1_ps(-0.0));
+            let abs_den = _mm_andnot_ps(_mm_set1_ps(-0.0), den);
+            let u = _mm_xor_ps(dot(rr.0, rr.1, rr.2, e2.0, e2.1, e2.2), sign);
+            let vv = _mm_xor_ps(dot(rr.0, rr.1, rr.2, e1.0, e1.1, e1.2), sign);
+            let z = _mm_setzero_ps();
+            let edges = _mm_and_ps(
+                _mm_and_ps(_mm_cmpneq_ps(den, z), _mm_cmpge_ps(u, z)),
+                _mm_and_ps(
+                    _mm_cmpge_ps(vv, z),
+                    _mm_cmple_ps(_mm_add_ps(u, vv), abs_den),
+                ),
+            );
+            if _mm_movemask_ps(edges) == 0 {
+                return 0;
+            }
+            let t = _mm_xor_ps(dot(ng.0, ng.1, ng.2, c.0, c.1, c.2), sign);
+            let (tmin4, tmax4) = (_mm_set1_ps(r.ray.tmin), _mm_set1_ps(tmax));
+            let depth = _mm_and_ps(
+                _mm_cmplt_ps(_mm_mul_ps(abs_den, tmin4), t),
+                _mm_cmplt_ps(t, _mm_mul_ps(abs_den, tmax4)),
+            );
+            let ok = _mm_and_ps(edges, depth);
+            if _mm_movemask_ps(ok) == 0 {
+                return 0;
+            }
+            let r0 = if RCP14 {
+                _mm_rcp14_ps(abs_den)
+            } else {
+                _mm_rcp_ps(abs_den)
+            };
+            let rcp = _mm_fmadd_ps(r0, _mm_fnmadd_ps(abs_den, r0, _mm_set1_ps(1.0)), r0);
+            let tt = _mm_mul_ps(t, rcp);
+            let ok = _mm_and_ps(
+                ok,
+                _mm_and_ps(_mm_cmpgt_ps(tt, tmin4), _mm_cmplt_ps(tt, tmax4)),
+            );
+            let mask = _mm_movemask_ps(ok) as u32;
+            if mask != 0 {
+                _mm_storeu_ps(out.t.as_mut_ptr(), tt);
+                _mm_storeu_ps(out.u.as_mut_ptr(), _mm_mul_ps(u, rcp));
+                _mm_storeu_ps(out.v.as_mut_ptr(), _mm_mul_ps(vv, rcp));
+                _mm_storeu_ps(out.ng[0].as_mut_ptr(), ng.0);
+                _mm_storeu_ps(out.ng[1].as_mut_ptr(), ng.1);
+                _mm_storeu_ps(out.ng[2].as_mut_ptr(), ng.2);
+            }
+            mask
+        }
+    }
+
     impl Kernel for Sse2 {
         #[inline(always)]
         fn boxes<const W: usize>(
@@ -620,6 +785,15 @@ mod x86 {
         fn triangles(self, b: &Block, r: &RayPre, tmax: f32, out: &mut LaneHits) -> u32 {
             triangles_sse(b, r, tmax, out)
         }
+        #[inline(always)]
+        fn moeller(self, b: &Block, r: &RayPre, tmax: f32, out: &mut MoellerHits) -> u32 {
+            match embree_kernel() {
+                // SAFETY: an `Avx2` token exists only inside the functions
+                // compiled for AVX2 and FMA, run after they were detected.
+                EmbreeKernel::Avx2 => unsafe { moeller4::<false>(b, r, tmax, out) },
+                _ => moeller_lanes(b, r, tmax, out),
+            }
+        }
     }
 
     impl Kernel for Avx512 {
@@ -646,6 +820,17 @@ mod x86 {
         #[inline(always)]
         fn triangles(self, b: &Block, r: &RayPre, tmax: f32, out: &mut LaneHits) -> u32 {
             triangles_sse(b, r, tmax, out)
+        }
+        #[inline(always)]
+        fn moeller(self, b: &Block, r: &RayPre, tmax: f32, out: &mut MoellerHits) -> u32 {
+            match embree_kernel() {
+                // SAFETY: an `Avx512` token exists only inside the functions
+                // compiled for AVX-512F/VL and FMA, run after they were
+                // detected.
+                EmbreeKernel::Avx512 => unsafe { moeller4::<true>(b, r, tmax, out) },
+                EmbreeKernel::Avx2 => unsafe { moeller4::<false>(b, r, tmax, out) },
+                _ => moeller_lanes(b, r, tmax, out),
+            }
         }
     }
 }

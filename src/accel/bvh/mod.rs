@@ -39,7 +39,12 @@
 //! `Triangle::intersect` exactly and a ray through a shared edge hits one
 //! of the two triangles, never neither. The box test is conservative (the
 //! far distance is widened by 2^-20 relative), so no hit is lost to
-//! rounding at a box boundary.
+//! rounding at a box boundary. A scene whose triangles all have Embree's
+//! test (`TriangleTest::Embree`, the Embree 3 shim's) gets them in the
+//! same blocks, tested four at a time with that test's arithmetic (its
+//! AVX-512 and AVX2 forms, when Embree's kernel for this CPU is one of
+//! them and so is this BVH's; lane by lane otherwise); in a scene that
+//! mixes both tests, Embree's go one at a time as other objects.
 //!
 //! Speed, measured with `cargo test --release --test bvh -- --ignored
 //! --exact --nocapture speed` (best of 5 rounds by thread CPU time; the
@@ -249,13 +254,19 @@ impl Bvh {
     fn build_tree<const W: usize>(prims: &[Primitive], cfg: &Config) -> Result<(Tree<W>, Facts)> {
         let parallel = cfg.threads > 1;
         let t0 = Instant::now();
+        // Triangle blocks hold the triangles of one test: Embree's when the
+        // scene has only those (the Embree 3 shim's scenes), else the
+        // library's, with Embree's going one at a time as other objects.
+        let moeller = prims.iter().any(|p| matches!(p, Primitive::Moeller(_)))
+            && !prims.iter().any(|p| matches!(p, Primitive::Triangle(_)));
         let prim_ref = |(i, p): (usize, &Primitive)| {
             let b = p.bounds();
-            let other = if matches!(p, Primitive::Triangle(_)) {
-                0
-            } else {
-                OTHER
+            let packed = match p {
+                Primitive::Triangle(_) => !moeller,
+                Primitive::Moeller(_) => moeller,
+                _ => false,
             };
+            let other = if packed { 0 } else { OTHER };
             PrimRef {
                 lo: b.lo.into(),
                 hi: b.hi.into(),
@@ -300,6 +311,7 @@ impl Bvh {
             nodes: wide.nodes,
             blocks: wide.blocks,
             root: wide.root,
+            moeller,
         };
         Ok((tree, facts))
     }

@@ -30,6 +30,9 @@ pub struct Tree<const W: usize> {
     pub nodes: Vec<WideNode<W>>,
     pub blocks: Vec<Block>,
     pub root: NodeRef,
+    /// Whether the triangle blocks hold triangles with Embree's test
+    /// ([`crate::geometry::moeller`]) rather than the library's.
+    pub moeller: bool,
 }
 
 /// Whether to prefetch the children entered when there are several (a
@@ -98,7 +101,7 @@ macro_rules! queries {
             ray: &$crate::geometry::Ray,
             ctx: &mut $crate::stats::Ctx<'_, I>,
         ) -> Option<$crate::geometry::Hit> {
-            use $crate::accel::bvh::kernel::{Kernel as _, LaneHits, RayPre};
+            use $crate::accel::bvh::kernel::{Kernel as _, LaneHits, MoellerHits, RayPre};
             use $crate::accel::bvh::node::{NodeRef, LANES, OTHER, PAD};
             use $crate::accel::bvh::traverse::{hit_record, pop_bit, Best, PREFETCH};
             use $crate::geometry::{Hit, Ray};
@@ -118,6 +121,7 @@ macro_rules! queries {
             // Written by the triangle test for the lanes it hits, read
             // only for those: one for the whole query.
             let mut out = LaneHits::default();
+            let mut mh = MoellerHits::default();
             let mut cur = tree.root;
             'query: loop {
                 'descend: while !cur.is_leaf() {
@@ -181,7 +185,24 @@ macro_rules! queries {
                     ctx.step(NodeKind::Elementary);
                     for bi in cur.blocks() {
                         let b = &tree.blocks[bi];
-                        if b.is_triangles() {
+                        if b.is_triangles() && tree.moeller {
+                            let lanes = if I::COUNTING { b.lanes() } else { LANES as u32 };
+                            let mut m =
+                                ctx.test_packed(lanes, || k.moeller(b, &pre, tmax, &mut mh));
+                            if ANY && m != 0 {
+                                return Some(Hit::none());
+                            }
+                            // In lane order against the block's tmax: the
+                            // first of equal distances keeps the ray, as
+                            // in Embree's leaves.
+                            while m != 0 {
+                                let l = pop_bit(&mut m) & (LANES - 1);
+                                if mh.t[l] < tmax {
+                                    tmax = mh.t[l];
+                                    best = Best::Other(mh.hit(l, b.id[l]));
+                                }
+                            }
+                        } else if b.is_triangles() {
                             let lanes = if I::COUNTING { b.lanes() } else { LANES as u32 };
                             let mut m =
                                 ctx.test_packed(lanes, || k.triangles(b, &pre, tmax, &mut out));
