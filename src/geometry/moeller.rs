@@ -42,9 +42,13 @@ use super::{Hit, Ray, NO_HIT};
 
 /// The arithmetic of one of Embree's kernels.
 trait Arith {
-    fn madd(a: f32, b: f32, c: f32) -> f32;
-    fn msub(a: f32, b: f32, c: f32) -> f32;
-    fn rcp(a: f32) -> f32;
+    /// Whether its products are fused (its AVX2, AVX-512 and NEON kernels).
+    const FUSED: bool;
+    /// Whether its reciprocal takes a Newton step after the approximation
+    /// (all but NEON, whose "approximation" is a division).
+    const NEWTON: bool = true;
+    /// The instruction set's approximate reciprocal.
+    fn approx_rcp(a: f32) -> f32;
 }
 
 /// Embree's AVX-512 kernel: fused products, `rcp14`.
@@ -65,55 +69,31 @@ struct Portable;
 
 #[cfg(target_arch = "x86_64")]
 impl Arith for Avx512 {
+    const FUSED: bool = true;
     #[inline(always)]
-    fn madd(a: f32, b: f32, c: f32) -> f32 {
-        a.mul_add(b, c)
-    }
-    #[inline(always)]
-    fn msub(a: f32, b: f32, c: f32) -> f32 {
-        a.mul_add(b, -c)
-    }
-    #[inline(always)]
-    fn rcp(a: f32) -> f32 {
+    fn approx_rcp(a: f32) -> f32 {
         use std::arch::x86_64::{_mm_cvtss_f32, _mm_rcp14_ps, _mm_set1_ps};
         // SAFETY: only reached from `intersect_avx512`, which runs only
         // once AVX-512 F and VL were detected.
-        let r = unsafe { _mm_cvtss_f32(_mm_rcp14_ps(_mm_set1_ps(a))) };
-        r.mul_add((-a).mul_add(r, 1.0), r)
+        unsafe { _mm_cvtss_f32(_mm_rcp14_ps(_mm_set1_ps(a))) }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 impl Arith for Avx2 {
+    const FUSED: bool = true;
     #[inline(always)]
-    fn madd(a: f32, b: f32, c: f32) -> f32 {
-        a.mul_add(b, c)
-    }
-    #[inline(always)]
-    fn msub(a: f32, b: f32, c: f32) -> f32 {
-        a.mul_add(b, -c)
-    }
-    #[inline(always)]
-    fn rcp(a: f32) -> f32 {
-        let r = sse_rcp(a);
-        r.mul_add((-a).mul_add(r, 1.0), r)
+    fn approx_rcp(a: f32) -> f32 {
+        sse_rcp(a)
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 impl Arith for Sse {
+    const FUSED: bool = false;
     #[inline(always)]
-    fn madd(a: f32, b: f32, c: f32) -> f32 {
-        a * b + c
-    }
-    #[inline(always)]
-    fn msub(a: f32, b: f32, c: f32) -> f32 {
-        a * b - c
-    }
-    #[inline(always)]
-    fn rcp(a: f32) -> f32 {
-        let r = sse_rcp(a);
-        r + r * (1.0 - a * r)
+    fn approx_rcp(a: f32) -> f32 {
+        sse_rcp(a)
     }
 }
 
@@ -127,32 +107,59 @@ fn sse_rcp(a: f32) -> f32 {
 
 #[cfg(not(target_arch = "x86_64"))]
 impl Arith for Portable {
+    const FUSED: bool = true;
+    const NEWTON: bool = false;
     #[inline(always)]
-    fn madd(a: f32, b: f32, c: f32) -> f32 {
-        a.mul_add(b, c)
-    }
-    #[inline(always)]
-    fn msub(a: f32, b: f32, c: f32) -> f32 {
-        a.mul_add(b, -c)
-    }
-    #[inline(always)]
-    fn rcp(a: f32) -> f32 {
+    fn approx_rcp(a: f32) -> f32 {
         1.0 / a
+    }
+}
+
+/// `a * b + c` as kernel `A` computes it.
+#[inline(always)]
+fn madd<A: Arith>(a: f32, b: f32, c: f32) -> f32 {
+    if A::FUSED {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
+/// `a * b - c` as kernel `A` computes it.
+#[inline(always)]
+fn msub<A: Arith>(a: f32, b: f32, c: f32) -> f32 {
+    if A::FUSED {
+        a.mul_add(b, -c)
+    } else {
+        a * b - c
+    }
+}
+
+/// Embree's `rcp`: the approximation and one Newton step, `r + r (1 - a r)`.
+#[inline(always)]
+fn rcp<A: Arith>(a: f32) -> f32 {
+    let r = A::approx_rcp(a);
+    if !A::NEWTON {
+        r
+    } else if A::FUSED {
+        r.mul_add((-a).mul_add(r, 1.0), r)
+    } else {
+        r + r * (1.0 - a * r)
     }
 }
 
 #[inline(always)]
 fn cross<A: Arith>(a: Vec3, b: Vec3) -> Vec3 {
     Vec3::new(
-        A::msub(a.y, b.z, a.z * b.y),
-        A::msub(a.z, b.x, a.x * b.z),
-        A::msub(a.x, b.y, a.y * b.x),
+        msub::<A>(a.y, b.z, a.z * b.y),
+        msub::<A>(a.z, b.x, a.x * b.z),
+        msub::<A>(a.x, b.y, a.y * b.x),
     )
 }
 
 #[inline(always)]
 fn dot<A: Arith>(a: Vec3, b: Vec3) -> f32 {
-    A::madd(a.x, b.x, A::madd(a.y, b.y, a.z * b.z))
+    madd::<A>(a.x, b.x, madd::<A>(a.y, b.y, a.z * b.z))
 }
 
 /// `x` with its sign bit flipped where `sign` (0 or the sign bit) has it.
@@ -181,7 +188,7 @@ fn test<A: Arith>(tri: &Triangle, ray: &Ray) -> Option<Hit> {
     if !(abs_den * ray.tmin < t && t < abs_den * ray.tmax) {
         return None;
     }
-    let rcp = A::rcp(abs_den);
+    let rcp = rcp::<A>(abs_den);
     let t = t * rcp;
     // The approximate reciprocal may put t itself a rounding outside the
     // segment that T passed; librsa's contract holds t inside (and a
@@ -262,8 +269,17 @@ unsafe fn intersect_avx2(tri: &Triangle, ray: &Ray) -> Option<Hit> {
 /// (the direction of `(v1 - v0) × (v2 - v0)`).
 #[inline]
 pub fn intersect(tri: &Triangle, ray: &Ray) -> Option<Hit> {
-    match kernel() {
-        // SAFETY: `kernel()` chose these only after detecting their sets.
+    lane_test(kernel(), tri, ray)
+}
+
+/// The test with the arithmetic of Embree's kernel `k`, which must be one
+/// this CPU has: `kernel()` itself, or one the caller checked (the tests
+/// of the BVH's packed form).
+#[inline(always)]
+pub(crate) fn lane_test(k: Kernel, tri: &Triangle, ray: &Ray) -> Option<Hit> {
+    match k {
+        // SAFETY: `kernel()` chooses these only after detecting their
+        // sets, and other callers check them first.
         #[cfg(target_arch = "x86_64")]
         Kernel::Avx512 => unsafe { intersect_avx512(tri, ray) },
         #[cfg(target_arch = "x86_64")]
