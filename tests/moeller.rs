@@ -197,3 +197,45 @@ fn embrees_test_gives_embrees_answers_bit_for_bit_on_edge_and_vertex_rays() {
         .count();
     println!("{test}: the watertight test answers {apart} of these rays otherwise than Embree");
 }
+
+/// What Embree's test costs bvh against its own: 200,000 random rays at a
+/// 159,200-triangle mesh, both trees built once, shot in 9 interleaved
+/// rounds; prints the median ratio of throughputs and its spread (a
+/// measurement, not a timed assertion). Run with
+/// `cargo test --release --test moeller -- --ignored --nocapture speed`.
+#[test]
+#[ignore]
+fn speed_of_embrees_test_in_bvh() {
+    let (xyz, tris) = mesh(200);
+    let mut rng = Rng(12345);
+    let rays: Vec<Ray> = (0..200_000)
+        .map(|_| {
+            let o = (rng.v() - Vec3::splat(0.5)).normalize_or_zero() * 3.0;
+            Ray::new(o, rng.v() - Vec3::splat(0.5) - o * 0.3, 0.0, f32::INFINITY)
+        })
+        .collect();
+    let build = |test| Accel::build(&scene(&xyz, &tris, test), Some("bvh")).unwrap();
+    let (embree, watertight) = (build(TriangleTest::Embree), build(TriangleTest::Watertight));
+    let rate = |a: &Accel| {
+        let t0 = std::time::Instant::now();
+        let hits = rays
+            .iter()
+            .filter(|r| a.closest(r).unwrap().is_some())
+            .count();
+        (rays.len() as f64 / t0.elapsed().as_secs_f64() / 1e6, hits)
+    };
+    let mut ratios = Vec::new();
+    for _ in 0..9 {
+        let ((e, he), (w, hw)) = (rate(&embree), rate(&watertight));
+        assert_eq!(he, hw, "both tests hit the same number of rays here");
+        ratios.push(e / w);
+    }
+    ratios.sort_by(f64::total_cmp);
+    println!(
+        "bvh, {} triangles: Embree's test / watertight throughput, median {:.2} ({:.2}-{:.2}) over 9 rounds",
+        tris.len(),
+        ratios[4],
+        ratios[0],
+        ratios[8]
+    );
+}
