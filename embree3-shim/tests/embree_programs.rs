@@ -64,35 +64,29 @@ fn the_conformance_program_answers_as_under_stock_embree() {
     assert!(text.contains("after unsupported: device error 3"), "{text}");
 }
 
-/// The bounds this shim meets: the 99.9 % equal, and at most
-/// `max_far` (per program, below) of the pixels off by more than 2/255.
-/// The shim tests triangles with Embree's own test, bit for bit (the
-/// `moeller` test of the workspace root checks that against Embree), so
-/// what differs is what no test can decide: a ray through an edge or
-/// vertex that two or more triangles claim at the same distance goes to
-/// the one its structure tests first, and Embree's traversal (not
-/// robust) sometimes culls a box that such a ray touches only on its
-/// boundary, so that the ray leaks through to what lies behind.
-/// Measured at 256 x 256 (bvh, kdtree, grid, naive):
-/// `triangle_geometry` 0.018, 0.020, 0.018, 0.018 % (its camera lies in
-/// the plane of the cube's front-right edge); `viewer` 0.0015, 0.021,
-/// 0.035, 0.035 % (the mesh's equator and meridian vertices lie 6e-17 off
-/// the planes of the camera's middle row and column); `viewer_stream`
-/// 0.024, 0.011, 0.015, 0.015 % (its stream calls go to Embree's packet
-/// kernels, whose edge test rounds otherwise: stock `viewer` and stock
-/// `viewer_stream` differ by 0.023 %). With librsa's watertight test
-/// (`RSA_EMBREE_TRIANGLES=watertight`) `triangle_geometry` was 0.044 %.
+/// The bounds, for every program and accel: at least 99.9 % of
+/// the pixels equal, at most 0.02 % off by more than 2/255, at the sizes
+/// of ../shared/embree/CLIENTS.md (`triangle_geometry` 256 x 256, the
+/// viewers 512 x 512). The shim tests triangles with Embree's own test,
+/// bit for bit (the `moeller` test of the workspace root checks that
+/// against Embree), so what differs is what no test can decide: a ray
+/// through an edge or vertex that two or more triangles claim at the
+/// same distance goes to the one its structure tests first, and Embree's
+/// traversal (not robust) sometimes culls a box that such a ray touches
+/// only on its boundary, so that the ray leaks through to what lies
+/// behind. Such rays lie on a line of the image (`triangle_geometry`'s
+/// camera is in the plane of the cube's front-right edge; the mesh's
+/// meridian vertices lie 6e-17 off the plane of the viewers' middle
+/// column), so their share halves when the side doubles. Measured (bvh,
+/// kdtree, grid, naive): `triangle_geometry` 0.018, 0.020, 0.018,
+/// 0.018 %; `viewer` 0.0011, 0.0088, 0.0168, 0.0168 % (0.0015, 0.021,
+/// 0.035, 0.035 % at 256 x 256); `viewer_stream` 0.0130, 0.0061, 0.0057,
+/// 0.0057 % (its stream calls go to Embree's packet kernels, whose edge
+/// test rounds otherwise: stock `viewer` and stock `viewer_stream`
+/// differ too). With librsa's watertight test
+/// (`RSA_EMBREE_TRIANGLES=watertight`) `triangle_geometry` was 0.043 %.
 const MIN_EQUAL: f64 = 99.9;
-
-fn max_far(program: &str, accel: &str) -> f64 {
-    match (program, accel) {
-        // The bound, for the default accel.
-        ("viewer", "bvh") => 0.02,
-        ("triangle_geometry", _) => 0.025,
-        ("viewer", _) => 0.04,
-        _ => 0.03,
-    }
-}
+const MAX_FAR: f64 = 0.02;
 
 fn same_images(test: &str, dir: &Path, program: &str, args: &[&str]) {
     let stock = dir.join(format!("{program}-stock.ppm"));
@@ -106,10 +100,9 @@ fn same_images(test: &str, dir: &Path, program: &str, args: &[&str]) {
         run(dir, program, &a, Some(accel), &[]);
         let (equal, far) = compare_ppm(&stock, &ours);
         println!("{test}: {program} RSA_ACCEL={accel}: {equal:.4} % equal, {far:.4} % off by more than 2/255");
-        let bound = max_far(program, accel);
         assert!(
-            equal >= MIN_EQUAL && far <= bound,
-            "{program} {accel}: {equal} % equal, {far} % far (bound {bound} %)"
+            equal >= MIN_EQUAL && far <= MAX_FAR,
+            "{program} {accel}: {equal} % equal, {far} % far (bound {MAX_FAR} %)"
         );
     }
 }
@@ -227,7 +220,7 @@ fn viewer_and_viewer_stream_render_a_mesh_as_under_stock_embree() {
     }
     let dir = work("viewer");
     let obj = mesh(&dir);
-    let args = viewer_args(&obj, "256");
+    let args = viewer_args(&obj, "512");
     same_images(test, &dir, "viewer", &args);
     same_images(test, &dir, "viewer_stream", &args);
 }
