@@ -917,12 +917,13 @@ pub unsafe extern "C-unwind" fn rtcIntersect1(
     context: *mut RTCIntersectContext,
     rayhit: *mut RTCRayHit,
 ) {
-    if let Some(p) = real::pass() {
-        // SAFETY: the caller's arguments, whose contract is Embree's.
-        return unsafe { p.query1::<Closest>(scene, context, rayhit) };
+    if let Some(f) = real::fast_intersect1() {
+        // SAFETY: Embree's own function with the caller's arguments, whose
+        // contract is Embree's.
+        return unsafe { f(scene, context, rayhit) };
     }
     // SAFETY: the caller's arguments.
-    unsafe { swap1::<Closest>("rtcIntersect1", scene, context, rayhit) }
+    unsafe { query1::<Closest>("rtcIntersect1", scene, context, rayhit) }
 }
 
 #[no_mangle]
@@ -931,17 +932,35 @@ pub unsafe extern "C-unwind" fn rtcOccluded1(
     context: *mut RTCIntersectContext,
     ray: *mut RTCRay,
 ) {
-    if let Some(p) = real::pass() {
-        // SAFETY: the caller's arguments, whose contract is Embree's.
-        return unsafe { p.query1::<Any>(scene, context, ray) };
+    if let Some(f) = real::fast_occluded1() {
+        // SAFETY: Embree's own function with the caller's arguments, whose
+        // contract is Embree's.
+        return unsafe { f(scene, context, ray) };
     }
     // SAFETY: the caller's arguments.
-    unsafe { swap1::<Any>("rtcOccluded1", scene, context, ray) }
+    unsafe { query1::<Any>("rtcOccluded1", scene, context, ray) }
 }
 
-/// Swap mode's `rtcIntersect1` / `rtcOccluded1`. Out of line, so that
-/// passthrough's path through the export needs no stack frame (a tail
-/// call into Embree).
+/// `rtcIntersect1` / `rtcOccluded1` but for a plain passthrough
+/// ([`real::fast_intersect1`]). Out of line, so that the plain
+/// passthrough through the export is a load, a test and a jump into
+/// Embree.
+#[inline(never)]
+unsafe fn query1<K: Kind>(
+    name: &'static str,
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    r: *mut K::Ray,
+) {
+    if let Some(p) = real::pass() {
+        // SAFETY: the caller's arguments, whose contract is Embree's.
+        return unsafe { p.query1::<K>(scene, context, r) };
+    }
+    // SAFETY: the caller's arguments.
+    unsafe { swap1::<K>(name, scene, context, r) }
+}
+
+/// Swap mode's `rtcIntersect1` / `rtcOccluded1`.
 #[inline(never)]
 unsafe fn swap1<K: Kind>(
     name: &'static str,

@@ -97,9 +97,14 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 /// (`RSA_CLOCK_SAMPLE`, a power of two, sets another rate). Embree answers
 /// a camera ray in some 40 ns here, and timing every call (two reads of
 /// the time-stamp counter) halved its throughput under `viewer
-/// --benchmark` (0.49 of stock); one in 32 keeps the sampling error of
-/// `t_inside` small over the 10^5 and more queries of a run.
-pub const CLOCK_SAMPLE: u32 = 32;
+/// --benchmark` (0.47-0.49 of stock); one in 32 still cost some 3 %
+/// (0.914 of stock with a report, 0.940 with the clock all but off, in
+/// interleaved rounds), one in 128 under 1 %. A run's 10^5 and more
+/// queries still make 800 and more timed calls (`viewer --benchmark 4 40`
+/// at 512 x 512: 11.5 million queries, 90,000 timed, and the share of
+/// `T_R` inside the library the same at 32 and at 128 within the
+/// run-to-run noise, 0.70-0.82).
+pub const CLOCK_SAMPLE: u32 = 128;
 
 /// What a query does, decided once.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -566,6 +571,12 @@ impl Pass {
             refused: AtomicBool::new(false),
             finished: AtomicBool::new(false),
         })
+    }
+
+    /// Whether a one-ray query is nothing but the call to Embree (normal
+    /// mode, no report, the caller's masks as they are).
+    pub fn forwards_plain(&self) -> bool {
+        self.fast
     }
 
     /// Whether a packet or stream call goes to Embree whole (normal mode:

@@ -13,11 +13,14 @@
 //! thread's counts on a cold path the first time.
 
 use std::cell::Cell;
+use std::ptr::null_mut;
+use std::sync::atomic::{AtomicPtr, Ordering};
 use std::sync::{Mutex, OnceLock};
 
 use crossbeam_utils::CachePadded;
 
-use crate::abi::RTCRay;
+use crate::abi::{RTCRay, RTCRayHit};
+use crate::kind::Real1;
 
 pub use crate::exports::Real;
 use crate::pass::Pass;
@@ -31,6 +34,36 @@ static PASS: OnceLock<Option<Pass>> = OnceLock::new();
 pub fn accel_name() -> String {
     let v = std::env::var("RSA_ACCEL").unwrap_or_default();
     v.split([':', ';']).next().unwrap_or("").trim().to_string()
+}
+
+/// Embree's own `rtcIntersect1` and `rtcOccluded1` once a query of this
+/// process is nothing but a call to them (passthrough in normal mode
+/// without a report, the caller's masks as they are;
+/// [`Pass::forwards_plain`]), null before and otherwise. The exports jump
+/// straight there: on the way through [`pass`] (the `OnceLock`, the
+/// mode's flags) the compiler saved six registers in a prologue that the
+/// other paths share, and the shim ran 25 instructions per `rtcIntersect1`
+/// of `viewer`, whose query takes some 430 (5.8 % more in all); now 5
+/// (1.2 %; `callgrind`, README).
+static FAST_INTERSECT1: AtomicPtr<()> = AtomicPtr::new(null_mut());
+static FAST_OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(null_mut());
+
+/// Embree's `rtcIntersect1`, when a query is only a call to it.
+#[inline(always)]
+pub fn fast_intersect1() -> Option<Real1<RTCRayHit>> {
+    let p = FAST_INTERSECT1.load(Ordering::Acquire);
+    // SAFETY: non-null only as stored by `init` from the real library's
+    // `rtcIntersect1`, of this type; `PASS` keeps the library loaded to
+    // the end of the process.
+    (!p.is_null()).then(|| unsafe { std::mem::transmute::<*mut (), Real1<RTCRayHit>>(p) })
+}
+
+/// Embree's `rtcOccluded1`, when a query is only a call to it.
+#[inline(always)]
+pub fn fast_occluded1() -> Option<Real1<RTCRay>> {
+    let p = FAST_OCCLUDED1.load(Ordering::Acquire);
+    // SAFETY: as in `fast_intersect1`, for `rtcOccluded1`.
+    (!p.is_null()).then(|| unsafe { std::mem::transmute::<*mut (), Real1<RTCRay>>(p) })
 }
 
 #[cold]
@@ -53,6 +86,10 @@ fn init() -> &'static Option<Pass> {
         match Pass::new(real) {
             Ok(p) => {
                 crate::report::at_exit_once();
+                if p.forwards_plain() {
+                    FAST_INTERSECT1.store(p.real.rtcIntersect1 as *mut (), Ordering::Release);
+                    FAST_OCCLUDED1.store(p.real.rtcOccluded1 as *mut (), Ordering::Release);
+                }
                 Some(p)
             }
             Err(e) => {
