@@ -89,15 +89,28 @@ const MIN_EQUAL: f64 = 99.9;
 const MAX_FAR: f64 = 0.02;
 
 fn same_images(test: &str, dir: &Path, program: &str, args: &[&str]) {
+    same_images_in(test, dir, dir, program, args, &ACCELS);
+}
+
+/// As [`same_images`], the program run in `cwd`, its images written to
+/// `dir`, under each of `accels`.
+fn same_images_in(
+    test: &str,
+    cwd: &Path,
+    dir: &Path,
+    program: &str,
+    args: &[&str],
+    accels: &[&str],
+) {
     let stock = dir.join(format!("{program}-stock.ppm"));
     let mut a: Vec<&str> = args.to_vec();
     a.extend(["-o", stock.to_str().unwrap()]);
-    run(dir, program, &a, None, &[]);
-    for accel in ACCELS {
+    run(cwd, program, &a, None, &[]);
+    for &accel in accels {
         let ours = dir.join(format!("{program}-{accel}.ppm"));
         let mut a: Vec<&str> = args.to_vec();
         a.extend(["-o", ours.to_str().unwrap()]);
-        run(dir, program, &a, Some(accel), &[]);
+        run(cwd, program, &a, Some(accel), &[]);
         let (equal, far) = compare_ppm(&stock, &ours);
         println!("{test}: {program} RSA_ACCEL={accel}: {equal:.4} % equal, {far:.4} % off by more than 2/255");
         assert!(
@@ -155,6 +168,68 @@ fn triangle_geometry_renders_the_same_image_with_the_hit_counts_of_stock_embree(
         let any_hits = q["any"]["hits"].as_i64().unwrap();
         println!("{test}: RSA_ACCEL={accel}: {any_hits} occluded shadow rays (stock: 13995)");
         assert!(any_hits == 13995, "{accel}: {any_hits} occluded");
+    }
+}
+
+/// The other tutorials of CLIENTS.md that shoot triangles: `pathtracer`
+/// on embree-tools' Cornell box (occlusion filter functions on every
+/// geometry, shared buffers, 16 paths a pixel: 1.2 s stock, 5.5 s under
+/// the naive accel), `dynamic_scene` (its spheres moved and committed
+/// again; too many triangles for the naive accel, which took over ten
+/// minutes), in swap mode and in passthrough, and `minimal`'s two
+/// answers word for word.
+#[test]
+fn pathtracer_dynamic_scene_and_minimal_run_as_under_stock_embree() {
+    let test = "pathtracer_dynamic_scene_and_minimal_run_as_under_stock_embree";
+    if !require(test) {
+        return;
+    }
+    let dir = work("more_tutorials");
+    let models = Path::new("/usr/share/doc/embree3/models");
+    assert!(
+        models.join("cornell_box.ecs").is_file(),
+        "embree-tools installs {}",
+        models.display()
+    );
+    let every: Vec<&str> = ACCELS.iter().copied().chain(["embree"]).collect();
+    same_images_in(
+        test,
+        models,
+        &dir,
+        "pathtracer",
+        &[
+            "-c",
+            "cornell_box.ecs",
+            "--size",
+            "256",
+            "256",
+            "--spp",
+            "16",
+        ],
+        &every,
+    );
+    let not_naive: Vec<&str> = every.iter().copied().filter(|a| *a != "naive").collect();
+    same_images_in(
+        test,
+        &dir,
+        &dir,
+        "dynamic_scene",
+        &["--size", "256", "256"],
+        &not_naive,
+    );
+    let stock = run(&dir, "minimal", &[], None, &[]).stdout;
+    assert!(
+        String::from_utf8_lossy(&stock).contains("Found intersection on geometry 0, primitive 0"),
+        "{}",
+        String::from_utf8_lossy(&stock)
+    );
+    for &accel in &every {
+        let ours = run(&dir, "minimal", &[], Some(accel), &[]).stdout;
+        assert_eq!(
+            String::from_utf8_lossy(&ours),
+            String::from_utf8_lossy(&stock),
+            "minimal under RSA_ACCEL={accel}"
+        );
     }
 }
 
