@@ -922,8 +922,12 @@ pub unsafe extern "C-unwind" fn rtcIntersect1(
         // contract is Embree's.
         return unsafe { f(scene, context, rayhit) };
     }
+    if let Some(f) = real::counted_intersect1() {
+        // SAFETY: as above.
+        return unsafe { counted_query1::<Closest>(scene, context, rayhit, f, "rtcIntersect1") };
+    }
     // SAFETY: the caller's arguments.
-    unsafe { query1::<Closest>("rtcIntersect1", scene, context, rayhit) }
+    unsafe { query1::<Closest>(scene, context, rayhit, "rtcIntersect1") }
 }
 
 #[no_mangle]
@@ -937,8 +941,41 @@ pub unsafe extern "C-unwind" fn rtcOccluded1(
         // contract is Embree's.
         return unsafe { f(scene, context, ray) };
     }
+    if let Some(f) = real::counted_occluded1() {
+        // SAFETY: as above.
+        return unsafe { counted_query1::<Any>(scene, context, ray, f, "rtcOccluded1") };
+    }
     // SAFETY: the caller's arguments.
-    unsafe { query1::<Any>("rtcOccluded1", scene, context, ray) }
+    unsafe { query1::<Any>(scene, context, ray, "rtcOccluded1") }
+}
+
+/// `rtcIntersect1` / `rtcOccluded1` in a counting passthrough
+/// ([`real::counted_intersect1`]: `real` is Embree's function): an
+/// untimed call of a thread at its home place in the table is counted
+/// here ([`Pass::query1`] with [`Pass::timed`] inline), the others go
+/// the general way. Out of line, so that the plain passthrough keeps its
+/// export without a stack frame.
+#[inline(never)]
+unsafe fn counted_query1<K: Kind>(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    r: *mut K::Ray,
+    real: crate::kind::Real1<K::Ray>,
+    name: &'static str,
+) {
+    if let Some(c) = real::counts_at_home() {
+        let gap = c.gap.get();
+        if gap > 1 {
+            c.gap.set(gap - 1);
+            // SAFETY: Embree's own function with the caller's arguments.
+            unsafe { real(scene, context, r) };
+            // SAFETY: `r` was Embree's to answer.
+            unsafe { crate::pass::counted1::<K>(c, r) };
+            return;
+        }
+    }
+    // SAFETY: the caller's arguments.
+    unsafe { query1::<K>(scene, context, r, name) }
 }
 
 /// `rtcIntersect1` / `rtcOccluded1` but for a plain passthrough
@@ -947,10 +984,10 @@ pub unsafe extern "C-unwind" fn rtcOccluded1(
 /// Embree.
 #[inline(never)]
 unsafe fn query1<K: Kind>(
-    name: &'static str,
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     r: *mut K::Ray,
+    name: &'static str,
 ) {
     if let Some(p) = real::pass() {
         // SAFETY: the caller's arguments, whose contract is Embree's.

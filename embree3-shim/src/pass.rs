@@ -466,7 +466,7 @@ impl Drop for Lent<'_> {
 /// # Safety
 /// `r` is NULL or a valid query struct.
 #[inline(always)]
-unsafe fn counted1<K: Kind>(c: &Counts, r: *mut K::Ray) {
+pub(crate) unsafe fn counted1<K: Kind>(c: &Counts, r: *mut K::Ray) {
     let (queries, hit) = K::counters(c);
     add(queries, 1);
     add(&c.forwarded, 1);
@@ -577,6 +577,13 @@ impl Pass {
     /// mode, no report, the caller's masks as they are).
     pub fn forwards_plain(&self) -> bool {
         self.fast
+    }
+
+    /// Whether a one-ray query is the call to Embree, counted and
+    /// sometimes timed, and nothing else (normal mode with a report, the
+    /// caller's masks as they are).
+    pub fn counts_plain(&self) -> bool {
+        self.timed_plain
     }
 
     /// Whether a packet or stream call goes to Embree whole (normal mode:

@@ -48,6 +48,36 @@ pub fn accel_name() -> String {
 static FAST_INTERSECT1: AtomicPtr<()> = AtomicPtr::new(null_mut());
 static FAST_OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(null_mut());
 
+/// Embree's `rtcIntersect1` and `rtcOccluded1` once a query of this
+/// process is a call to them, counted and sometimes timed, and nothing
+/// else (normal mode with a report, the caller's masks as they are;
+/// [`Pass::counts_plain`]), null before and otherwise. The exports count
+/// an untimed call of a thread found at its home place in the table
+/// themselves, inline ([`counts_at_home`]); the rest goes the general
+/// way. Each instruction here is about 0.1 % of `viewer`'s throughput:
+/// through [`pass`] and [`Pass::query1`] the counting passthrough ran 53
+/// instructions a query and gave 0.936 of stock, the thread's lookup in
+/// the table alone 0.960, the call alone 0.988; inline, about 40
+/// instructions, 0.951 (interleaved rounds, README).
+static COUNTED_INTERSECT1: AtomicPtr<()> = AtomicPtr::new(null_mut());
+static COUNTED_OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(null_mut());
+
+/// Embree's `rtcIntersect1`, when a query is a counted call to it.
+#[inline(always)]
+pub fn counted_intersect1() -> Option<Real1<RTCRayHit>> {
+    let p = COUNTED_INTERSECT1.load(Ordering::Acquire);
+    // SAFETY: as in `fast_intersect1`.
+    (!p.is_null()).then(|| unsafe { std::mem::transmute::<*mut (), Real1<RTCRayHit>>(p) })
+}
+
+/// Embree's `rtcOccluded1`, when a query is a counted call to it.
+#[inline(always)]
+pub fn counted_occluded1() -> Option<Real1<RTCRay>> {
+    let p = COUNTED_OCCLUDED1.load(Ordering::Acquire);
+    // SAFETY: as in `fast_intersect1`, for `rtcOccluded1`.
+    (!p.is_null()).then(|| unsafe { std::mem::transmute::<*mut (), Real1<RTCRay>>(p) })
+}
+
 /// Embree's `rtcIntersect1`, when a query is only a call to it.
 #[inline(always)]
 pub fn fast_intersect1() -> Option<Real1<RTCRayHit>> {
@@ -89,6 +119,9 @@ fn init() -> &'static Option<Pass> {
                 if p.forwards_plain() {
                     FAST_INTERSECT1.store(p.real.rtcIntersect1 as *mut (), Ordering::Release);
                     FAST_OCCLUDED1.store(p.real.rtcOccluded1 as *mut (), Ordering::Release);
+                } else if p.counts_plain() {
+                    COUNTED_INTERSECT1.store(p.real.rtcIntersect1 as *mut (), Ordering::Release);
+                    COUNTED_OCCLUDED1.store(p.real.rtcOccluded1 as *mut (), Ordering::Release);
                 }
                 Some(p)
             }
@@ -353,6 +386,23 @@ fn counts_slow(tp: usize) -> &'static Counts {
     let c = leak_counts();
     let _ = MINE.try_with(|m| m.set(c as *const Counts));
     c
+}
+
+/// The calling thread's counts when they are at the thread's home place
+/// in the table (every thread but those whose place another took first;
+/// [`counts`] finds those): one load and one compare.
+#[inline(always)]
+pub fn counts_at_home() -> Option<&'static Counts> {
+    use std::sync::atomic::Ordering::Acquire;
+    let tp = thread_pointer();
+    let i = home(tp);
+    // (A thread pointer of 0 matches a free place, whose counts are null.)
+    if TABLE.keys[i].load(Acquire) == tp {
+        // SAFETY: as in `probe`; null for a free place.
+        unsafe { TABLE.counts[i].load(Acquire).as_ref() }
+    } else {
+        None
+    }
 }
 
 /// The calling thread's counts.
