@@ -62,38 +62,40 @@ static FAST_OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(null_mut());
 static COUNTED_INTERSECT1: AtomicPtr<()> = AtomicPtr::new(null_mut());
 static COUNTED_OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(null_mut());
 
+/// The function that `init` stored in `slot`, if any. The slots of
+/// `RTCRayHit` hold the real library's `rtcIntersect1`, those of `RTCRay`
+/// its `rtcOccluded1`, as the four functions below pair them.
+#[inline(always)]
+fn stored<R>(slot: &AtomicPtr<()>) -> Option<Real1<R>> {
+    let p = slot.load(Ordering::Acquire);
+    // SAFETY: non-null only as stored by `init` from the real library's
+    // function of this type; `PASS` keeps the library loaded to the end
+    // of the process.
+    (!p.is_null()).then(|| unsafe { std::mem::transmute::<*mut (), Real1<R>>(p) })
+}
+
 /// Embree's `rtcIntersect1`, when a query is a counted call to it.
 #[inline(always)]
 pub fn counted_intersect1() -> Option<Real1<RTCRayHit>> {
-    let p = COUNTED_INTERSECT1.load(Ordering::Acquire);
-    // SAFETY: as in `fast_intersect1`.
-    (!p.is_null()).then(|| unsafe { std::mem::transmute::<*mut (), Real1<RTCRayHit>>(p) })
+    stored(&COUNTED_INTERSECT1)
 }
 
 /// Embree's `rtcOccluded1`, when a query is a counted call to it.
 #[inline(always)]
 pub fn counted_occluded1() -> Option<Real1<RTCRay>> {
-    let p = COUNTED_OCCLUDED1.load(Ordering::Acquire);
-    // SAFETY: as in `fast_intersect1`, for `rtcOccluded1`.
-    (!p.is_null()).then(|| unsafe { std::mem::transmute::<*mut (), Real1<RTCRay>>(p) })
+    stored(&COUNTED_OCCLUDED1)
 }
 
 /// Embree's `rtcIntersect1`, when a query is only a call to it.
 #[inline(always)]
 pub fn fast_intersect1() -> Option<Real1<RTCRayHit>> {
-    let p = FAST_INTERSECT1.load(Ordering::Acquire);
-    // SAFETY: non-null only as stored by `init` from the real library's
-    // `rtcIntersect1`, of this type; `PASS` keeps the library loaded to
-    // the end of the process.
-    (!p.is_null()).then(|| unsafe { std::mem::transmute::<*mut (), Real1<RTCRayHit>>(p) })
+    stored(&FAST_INTERSECT1)
 }
 
 /// Embree's `rtcOccluded1`, when a query is only a call to it.
 #[inline(always)]
 pub fn fast_occluded1() -> Option<Real1<RTCRay>> {
-    let p = FAST_OCCLUDED1.load(Ordering::Acquire);
-    // SAFETY: as in `fast_intersect1`, for `rtcOccluded1`.
-    (!p.is_null()).then(|| unsafe { std::mem::transmute::<*mut (), Real1<RTCRay>>(p) })
+    stored(&FAST_OCCLUDED1)
 }
 
 #[cold]
