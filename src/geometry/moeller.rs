@@ -267,7 +267,13 @@ unsafe fn intersect_avx2(tri: &Triangle, ray: &Ray) -> Option<Hit> {
 /// Embree's test of `tri` against `ray`, two-sided; `u`, `v` are the
 /// barycentrics of `v1` and `v2`, `normal` is Embree's `Ng`, `e2 × e1`
 /// (the direction of `(v1 - v0) × (v2 - v0)`).
-#[inline]
+///
+/// Out of line: inline, its kernels grew [`super::Primitive::intersect`],
+/// through which every RSA tests every primitive, and the kd-tree's
+/// counting on / off went from 1.01-1.05 to 1.04-1.06 on the SPD scenes
+/// (`rayshoot bench --accel kdtree`, processes alternated), which have
+/// none of these triangles.
+#[inline(never)]
 pub fn intersect(tri: &Triangle, ray: &Ray) -> Option<Hit> {
     lane_test(kernel(), tri, ray)
 }
