@@ -911,79 +911,88 @@ fn null_check(p: *const c_void, what: impl std::fmt::Display, s: &Scene) -> Res<
     }
 }
 
+/// `rtcIntersect1`: a jump to [`real::INTERSECT1`].
+#[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+#[no_mangle]
+#[unsafe(naked)]
+pub unsafe extern "C-unwind" fn rtcIntersect1(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    rayhit: *mut RTCRayHit,
+) {
+    // The callee has this function's arguments and return address, as
+    // if called in its place.
+    std::arch::naked_asm!("jmp qword ptr [rip + {slot}]", slot = sym real::INTERSECT1)
+}
+
+/// `rtcOccluded1`: a jump to [`real::OCCLUDED1`].
+#[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+#[no_mangle]
+#[unsafe(naked)]
+pub unsafe extern "C-unwind" fn rtcOccluded1(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    ray: *mut RTCRay,
+) {
+    std::arch::naked_asm!("jmp qword ptr [rip + {slot}]", slot = sym real::OCCLUDED1)
+}
+
+#[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
 #[no_mangle]
 pub unsafe extern "C-unwind" fn rtcIntersect1(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     rayhit: *mut RTCRayHit,
 ) {
-    if let Some(f) = real::fast_intersect1() {
-        // SAFETY: Embree's own function with the caller's arguments, whose
-        // contract is Embree's.
-        return unsafe { f(scene, context, rayhit) };
-    }
-    if let Some(f) = real::counted_intersect1() {
-        // SAFETY: as above.
-        return unsafe { counted_query1::<Closest>(scene, context, rayhit, f, "rtcIntersect1") };
-    }
-    // SAFETY: the caller's arguments.
-    unsafe { query1::<Closest>(scene, context, rayhit, "rtcIntersect1") }
+    // SAFETY: [`real::INTERSECT1`]'s function with the caller's arguments,
+    // whose contract is Embree's.
+    unsafe { real::intersect1()(scene, context, rayhit) }
 }
 
+#[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
 #[no_mangle]
 pub unsafe extern "C-unwind" fn rtcOccluded1(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     ray: *mut RTCRay,
 ) {
-    if let Some(f) = real::fast_occluded1() {
-        // SAFETY: Embree's own function with the caller's arguments, whose
-        // contract is Embree's.
-        return unsafe { f(scene, context, ray) };
-    }
-    if let Some(f) = real::counted_occluded1() {
-        // SAFETY: as above.
-        return unsafe { counted_query1::<Any>(scene, context, ray, f, "rtcOccluded1") };
-    }
+    // SAFETY: as above.
+    unsafe { real::occluded1()(scene, context, ray) }
+}
+
+/// `rtcIntersect1` the general way: until passthrough mode stores a
+/// function of its own in [`real::INTERSECT1`], and in swap mode.
+///
+/// # Safety
+/// Embree's contract for `rtcIntersect1`.
+pub unsafe extern "C-unwind" fn intersect1_general(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    rayhit: *mut RTCRayHit,
+) {
+    // SAFETY: the caller's arguments.
+    unsafe { query1::<Closest>(scene, context, rayhit, "rtcIntersect1") }
+}
+
+/// `rtcOccluded1` the general way, as [`intersect1_general`].
+///
+/// # Safety
+/// Embree's contract for `rtcOccluded1`.
+pub unsafe extern "C-unwind" fn occluded1_general(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    ray: *mut RTCRay,
+) {
     // SAFETY: the caller's arguments.
     unsafe { query1::<Any>(scene, context, ray, "rtcOccluded1") }
 }
 
-/// `rtcIntersect1` / `rtcOccluded1` in a counting passthrough
-/// ([`real::counted_intersect1`]: `real` is Embree's function): an
-/// untimed call of a thread at its home place in the table is counted
-/// here ([`Pass::query1`] with [`Pass::timed`] inline), the others go
-/// the general way. Out of line, so that the plain passthrough keeps its
-/// export without a stack frame.
+/// `rtcIntersect1` / `rtcOccluded1` the general way.
+///
+/// # Safety
+/// Embree's contract for the query.
 #[inline(never)]
-unsafe fn counted_query1<K: Kind>(
-    scene: RTCScene,
-    context: *mut RTCIntersectContext,
-    r: *mut K::Ray,
-    real: crate::kind::Real1<K::Ray>,
-    name: &'static str,
-) {
-    if let Some(c) = real::counts_at_home() {
-        let gap = c.gap.get();
-        if gap > 1 {
-            c.gap.set(gap - 1);
-            // SAFETY: Embree's own function with the caller's arguments.
-            unsafe { real(scene, context, r) };
-            // SAFETY: `r` was Embree's to answer.
-            unsafe { crate::pass::counted1::<K>(c, r) };
-            return;
-        }
-    }
-    // SAFETY: the caller's arguments.
-    unsafe { query1::<K>(scene, context, r, name) }
-}
-
-/// `rtcIntersect1` / `rtcOccluded1` but for a plain passthrough
-/// ([`real::fast_intersect1`]). Out of line, so that the plain
-/// passthrough through the export is a load, a test and a jump into
-/// Embree.
-#[inline(never)]
-unsafe fn query1<K: Kind>(
+pub(crate) unsafe fn query1<K: Kind>(
     scene: RTCScene,
     context: *mut RTCIntersectContext,
     r: *mut K::Ray,
@@ -1117,7 +1126,9 @@ unsafe fn stream_1mp<K: Kind>(
             return;
         }
         // SAFETY: the real function with the caller's arguments.
-        unsafe { (K::real1mp(&p.real))(scene, context, rays, m) };
+        p.forwarded_whole::<K>(m as u64, || unsafe {
+            (K::real1mp(&p.real))(scene, context, rays, m)
+        });
         if !p.counting() {
             return;
         }
@@ -1158,7 +1169,7 @@ unsafe fn pass_lanes<K: Kind>(
     p: &Pass,
     scene: RTCScene,
     context: *mut RTCIntersectContext,
-    lanes: impl Iterator<Item = (Lanes, usize)>,
+    lanes: impl Iterator<Item = (Lanes, usize)> + Clone,
     forward: impl FnOnce(&Real),
 ) {
     if !p.forwards_whole() {
@@ -1169,7 +1180,7 @@ unsafe fn pass_lanes<K: Kind>(
         }
         return;
     }
-    forward(&p.real);
+    p.forwarded_whole::<K>(lanes.clone().count() as u64, || forward(&p.real));
     if !p.counting() {
         return;
     }
@@ -1209,7 +1220,7 @@ unsafe fn active_lanes(
     valid: *const i32,
     lanes: Lanes,
     k: usize,
-) -> impl Iterator<Item = (Lanes, usize)> {
+) -> impl Iterator<Item = (Lanes, usize)> + Clone {
     (0..k)
         // SAFETY: the caller's contract.
         .filter(move |&i| unsafe { packet::active(valid, i) })

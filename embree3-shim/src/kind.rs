@@ -13,7 +13,7 @@ use rsa::stats::QueryKind;
 use crate::abi::*;
 use crate::packet::{self, Lanes};
 use crate::pass::{Answer, Pass, Table};
-use crate::real::{Counts, Real};
+use crate::real::{Countdown, Counts, Real};
 use crate::scene::Built;
 
 /// A forwarded one-ray query (`rtcIntersect1`, `rtcOccluded1`).
@@ -53,6 +53,10 @@ pub trait Kind {
 
     /// The thread's counters of this kind: queries and hits.
     fn counters(c: &Counts) -> (&Cell<u64>, &Cell<u64>);
+
+    /// The thread's countdown to its next timed call of this kind: its
+    /// word and the rest.
+    fn countdown(c: &Counts) -> (&Cell<u64>, &Countdown);
 
     /// librsa's answer (swap mode), as `rtcIntersect1` / `rtcOccluded1`.
     ///
@@ -122,6 +126,7 @@ macro_rules! named_items {
     (
         ray: $ray:ty,
         counters: $q:ident $h:ident,
+        countdown: $cd:ident $word:ident,
         tests: $succ:ident $fail:ident,
         query: $query:path,
         lane: $lane:path, $lane_answered:path,
@@ -129,6 +134,10 @@ macro_rules! named_items {
     ) => {
         fn counters(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
             (&c.$q, &c.$h)
+        }
+
+        fn countdown(c: &Counts) -> (&Cell<u64>, &Countdown) {
+            (c.word(crate::countdown::$word), &c.$cd)
         }
 
         fn tests(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
@@ -178,6 +187,7 @@ impl Kind for Closest {
     named_items! {
         ray: RTCRayHit,
         counters: closest closest_hits,
+        countdown: closest_clock CLOSEST,
         tests: closest_succ closest_fail,
         query: crate::query::intersect1,
         lane: packet::intersect_lane_with, packet::was_hit,
@@ -222,6 +232,7 @@ impl Kind for Any {
     named_items! {
         ray: RTCRay,
         counters: any any_hits,
+        countdown: any_clock ANY,
         tests: any_succ any_fail,
         query: crate::query::occluded1,
         lane: packet::occluded_lane_with, packet::was_occluded,

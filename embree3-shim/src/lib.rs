@@ -35,6 +35,9 @@
 pub mod abi;
 pub mod boundary;
 pub mod buffer;
+pub mod countdown;
+#[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+pub mod counted1;
 pub mod device;
 pub mod exports;
 pub mod geometry;

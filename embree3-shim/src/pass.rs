@@ -5,10 +5,11 @@
 //! Θ for Embree itself:
 //!
 //! - normal: every call forwarded. With `RSA_REPORT` the queries and hits
-//!   are counted per thread and each query call timed by the in-library
-//!   clock (`t_inside`), as librsa's accels time theirs; without it
-//!   nothing would read the counts, and nothing is added to Embree's
-//!   calls but the forwarding.
+//!   are counted per thread and a sample of the query calls timed by the
+//!   in-library clock (`t_inside`; [`crate::countdown`], the one-ray
+//!   calls counted in assembly, [`crate::counted1`]); without it nothing
+//!   would read the counts, and nothing is added to Embree's calls but
+//!   the forwarding.
 //! - record: Embree answers, and every answer goes to the trace with its
 //!   query's key ([`query_key`]: the ray, the query kind, the ray's mask
 //!   and the scene asked) and, in the entry's extra bytes (trace format
@@ -86,6 +87,7 @@ use serde_json::{json, Map, Value};
 use xxhash_rust::xxh3::Xxh3;
 
 use crate::abi::*;
+use crate::countdown;
 use crate::kind::{Closest, Kind};
 use crate::real::{add, counts, masks_open, Counts, Real, LIBRARY};
 
@@ -93,18 +95,28 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// One query call in this many is timed by the in-library clock
-/// (`RSA_CLOCK_SAMPLE`, a power of two, sets another rate). Embree answers
-/// a camera ray in some 40 ns here, and timing every call (two reads of
-/// the time-stamp counter) halved its throughput under `viewer
-/// --benchmark` (0.47-0.49 of stock); one in 32 still cost some 3 %
-/// (0.914 of stock with a report, 0.940 with the clock all but off, in
-/// interleaved rounds), one in 128 under 1 %. A run's 10^5 and more
-/// queries still make 800 and more timed calls (`viewer --benchmark 4 40`
-/// at 512 x 512: 11.5 million queries, 90,000 timed, and the share of
-/// `T_R` inside the library the same at 32 and at 128 within the
-/// run-to-run noise, 0.70-0.82).
-pub const CLOCK_SAMPLE: u32 = 128;
+/// One query call in this many is timed by the in-library clock once a
+/// thread's gaps have grown to it ([`countdown::rate`]: from one in 16,
+/// doubling every 512 timed calls; `RSA_CLOCK_SAMPLE`, a power of two,
+/// sets another rate). Embree answers a camera ray in some 36 ns here,
+/// and timing every call (two reads of the time-stamp counter and the
+/// Rust path) halved its throughput under `viewer --benchmark` (0.47-0.49
+/// of stock); one in 32 cost some 3 %, one in 128 0.4-1 % (interleaved
+/// rounds, README). With the ramp a run of 10^4 calls still has over 600
+/// timed ones, one of 10^6 over 3,500 (`viewer --benchmark 4 40` at 512 x
+/// 512: 11.5 million queries, some 13,000 timed).
+pub const CLOCK_SAMPLE: u32 = 1024;
+
+/// A timed call that took longer than this a query (50 us, over a
+/// thousand times what Embree takes for a camera ray here) is taken to
+/// have been interrupted, by the scheduler or the host, and stands for
+/// nothing: weighted by the hundreds of calls it stands for, one
+/// preemption of a few milliseconds inside a timed call put `t_inside`
+/// of a run of 35 ms at 0.43 s (four threads on two cores,
+/// `tests/c/threads.c`). The calls it would have stood for are estimated
+/// from the others'. The report gives their count
+/// (`t_inside_interrupted_calls`).
+pub const INTERRUPTED_NS: u64 = 50_000;
 
 /// What a query does, decided once.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -510,6 +522,9 @@ pub struct Pass {
     run: RunOptions,
     /// One query call in `clock_mask + 1` is timed.
     clock_mask: u32,
+    /// A timed call longer than this a query was interrupted
+    /// ([`INTERRUPTED_NS`]).
+    interrupted_ticks: u64,
     loaded: (Instant, Duration),
     track: Mutex<Track>,
     /// Tables of committed scenes, until the scene is recommitted or its
@@ -553,7 +568,7 @@ impl Pass {
         let rate = std::env::var("RSA_CLOCK_SAMPLE")
             .ok()
             .and_then(|v| v.trim().parse::<u32>().ok())
-            .filter(|r| r.is_power_of_two())
+            .filter(|r| r.is_power_of_two() && *r <= countdown::MAX_RATE)
             .unwrap_or(CLOCK_SAMPLE);
         Ok(Pass {
             real,
@@ -562,6 +577,11 @@ impl Pass {
             timed_plain: mode == PMode::Timed && crate::query::masks_apply(),
             run,
             clock_mask: rate - 1,
+            interrupted_ticks: if mode == PMode::Normal {
+                u64::MAX
+            } else {
+                clock::ticks_in_ns(INTERRUPTED_NS)
+            },
             loaded: (Instant::now(), process_cpu()),
             track: Mutex::new(Track::default()),
             tables: Mutex::new(HashMap::new()),
@@ -899,7 +919,7 @@ impl Pass {
             // Nothing here can panic: no boundary needed.
             let c = counts();
             // SAFETY: the real function with the caller's arguments.
-            self.timed(c, 1, || unsafe { (K::real1(&self.real))(scene, ctx, r) });
+            self.timed::<K>(c, 1, || unsafe { (K::real1(&self.real))(scene, ctx, r) });
             // SAFETY: as above.
             unsafe { counted1::<K>(c, r) };
             return;
@@ -931,7 +951,7 @@ impl Pass {
             let c = counts();
             // SAFETY: the real function with the caller's arguments, one
             // query struct (or NULL) by the contract.
-            self.timed(c, 1, || unsafe {
+            self.timed::<K>(c, 1, || unsafe {
                 masks_open(K::ray(r), 1, 0, || (K::real1(&self.real))(scene, ctx, r))
             });
             // SAFETY: as above.
@@ -987,35 +1007,67 @@ impl Pass {
         }
     }
 
-    /// Run `f`, a call answering `queries` queries, timed by the
-    /// in-library clock when drawn: one call in `clock_mask + 1` on
-    /// average, the gaps between timed calls drawn uniformly from 1 to
-    /// twice that by a per-thread xorshift, independent of the queries (a
-    /// fixed stride would time only, say, the primary rays of a program
-    /// that alternates primary and shadow rays), the same in every mode, so
-    /// that the clock costs the `T_R` and the `T_R_MIN` runs alike and
-    /// cancels in `T_R - T_app`. An untimed call costs a countdown.
+    /// Run `f`, a call of kind `K` answering `queries` queries, timed by
+    /// the in-library clock when drawn ([`crate::countdown`]: gaps drawn
+    /// at random, their mean growing from 16 to `clock_mask + 1` calls),
+    /// the same in every mode, so that the clock costs the `T_R` and the
+    /// `T_R_MIN` runs alike and cancels in `T_R - T_app`. An untimed call
+    /// costs a countdown.
+    ///
+    /// A call nested in another of the thread (a query made by a user
+    /// geometry's or a filter function's callback) is inside that one's
+    /// time: it is never timed, nor counted down ([`crate::countdown`]).
     #[inline(always)]
-    fn timed(&self, c: &crate::real::Counts, queries: u64, f: impl FnOnce()) {
-        let gap = c.gap.get();
-        if gap > 1 {
-            c.gap.set(gap - 1);
+    fn timed<K: Kind>(&self, c: &Counts, queries: u64, f: impl FnOnce()) {
+        let flag = c.word(countdown::BUSY);
+        if countdown::busy(flag) {
+            add(&c.nested, 1);
             return f();
         }
-        self.draw_gap(c);
-        let t0 = clock::now();
-        f();
-        // The reads come off the sum at the report, not off each call:
-        // cut at zero call by call, a short call's time would not add up.
-        add(&c.inside_ticks, clock::ticks_since(t0));
+        let deeper = || {
+            countdown::set_busy(flag, true);
+            f();
+            countdown::set_busy(flag, false);
+        };
+        let (word, countdown) = K::countdown(c);
+        if countdown.untimed_other(word) {
+            return deeper();
+        }
+        let stands = countdown.restart(word, self.draw_gap(c));
         add(&c.timed_calls, 1);
         add(&c.sampled, queries);
+        let t0 = clock::now();
+        deeper();
+        // The reads come off the sum at the report, not off each call:
+        // cut at zero call by call, a short call's time would not add up.
+        let ticks = clock::ticks_since(t0);
+        if ticks > self.interrupted_ticks.saturating_mul(queries.max(1)) {
+            add(&c.stood_interrupted, stands);
+            add(&c.interrupted, 1);
+            return;
+        }
+        add(&c.inside_ticks, ticks);
+        c.inside_weighted.set(
+            c.inside_weighted
+                .get()
+                .saturating_add(ticks.saturating_mul(stands)),
+        );
+        add(&c.stood, stands);
     }
 
-    /// The calls until the next timed one: uniform in 1 ..= 2 * rate (a
-    /// mean of about `clock_mask + 1`), or 1 when every call is timed.
+    /// `f`, a packet or stream call of kind `K` forwarded whole, answering
+    /// `queries` queries, timed when drawn as a one-ray call is.
+    pub(crate) fn forwarded_whole<K: Kind>(&self, queries: u64, f: impl FnOnce()) {
+        if self.counting() {
+            self.timed::<K>(counts(), queries, f)
+        } else {
+            f()
+        }
+    }
+
+    /// The calls until the thread's next timed one of a kind.
     #[cold]
-    fn draw_gap(&self, c: &crate::real::Counts) {
+    fn draw_gap(&self, c: &Counts) -> u32 {
         let mut x = c.draw.get();
         if x == 0 {
             x = 0x9E37_79B9;
@@ -1024,13 +1076,7 @@ impl Pass {
         x ^= x >> 17;
         x ^= x << 5;
         c.draw.set(x);
-        let gap = if self.clock_mask == 0 {
-            1
-        } else {
-            let span = 2 * u64::from(self.clock_mask) + 1;
-            (1 + u64::from(x) % span).min(u64::from(u32::MAX)) as u32
-        };
-        c.gap.set(gap);
+        countdown::gap(x, countdown::rate(c.timed_calls.get(), self.clock_mask + 1))
     }
 
     /// `m` queries at `stride` (`m` = 1: `rtcIntersect1` / `rtcOccluded1`).
@@ -1048,7 +1094,7 @@ impl Pass {
         let step = stride.unwrap_or(0);
         let at = |i: u32| (r as *mut u8).wrapping_add(i as usize * step) as *mut K::Ray;
         let c = counts();
-        self.timed(c, m as u64, || match self.mode {
+        self.timed::<K>(c, m as u64, || match self.mode {
             PMode::Replay => {
                 for i in 0..m {
                     // SAFETY: `m` query structs at `stride` by the contract.
@@ -1295,8 +1341,17 @@ impl Pass {
     /// The JSON report, in librsa's form (`RunReport::from_json` reads it).
     pub fn report_json(&self) -> String {
         let s = crate::real::totals();
-        let [c, ch, a, ah, forwarded, cs, cf, as_, af, inside_ticks, timed_calls, sampled] = s;
-        let inside_ns = clock::net_ns(inside_ticks, timed_calls);
+        let (c, ch, a, ah) = (s.closest, s.closest_hits, s.any, s.any_hits);
+        let (cs, cf, as_, af) = (s.closest_succ, s.closest_fail, s.any_succ, s.any_fail);
+        let sampled = s.sampled;
+        // The timed calls' time, each standing for the calls of its gap
+        // (the clock's reads off), scaled to the calls after the last
+        // timed ones and those that interrupted calls would have stood
+        // for (the nested calls are inside these).
+        let stood = s.stood;
+        let calls = stood + s.stood_interrupted + s.tail;
+        let inside_ns =
+            clock::net_ns(s.inside_weighted, s.stood) as f64 * calls as f64 / stood.max(1) as f64;
         let counting = self.mode == PMode::Replay && self.run.count;
         let kind = |queries, hits, succ, fail| KindTotals {
             queries,
@@ -1336,11 +1391,10 @@ impl Pass {
             n_obj,
             sigma: Sigma::default(),
             totals,
-            t_inside: if self.mode == PMode::Normal || sampled == 0 {
+            t_inside: if self.mode == PMode::Normal || stood == 0 {
                 f64::NAN
             } else {
-                // Scaled from the calls timed to all.
-                inside_ns as f64 * 1e-9 * (c + a) as f64 / sampled as f64
+                inside_ns * 1e-9
             },
             counting,
             t_b,
@@ -1375,7 +1429,7 @@ impl Pass {
             _ => Map::new(),
         };
         facts.insert("t_r_cpu".into(), t_r_cpu.into());
-        facts.insert("embree_query_calls".into(), forwarded.into());
+        facts.insert("embree_query_calls".into(), s.forwarded.into());
         if self.tracks() {
             facts.insert("scene_tables_at_exit".into(), self.tables_held().into());
         }
@@ -1392,6 +1446,8 @@ impl Pass {
             facts.insert("clock_overhead_ns".into(), clock::overhead_ns().into());
             facts.insert("clock_sample".into(), (self.clock_mask + 1).into());
             facts.insert("t_inside_timed_queries".into(), sampled.into());
+            facts.insert("t_inside_interrupted_calls".into(), s.interrupted.into());
+            facts.insert("t_inside_nested_calls".into(), s.nested.into());
         }
         if let Some(e) = lock(&self.error).as_ref() {
             facts.insert("error".into(), e.clone().into());

@@ -8,9 +8,9 @@
 //! verify, the report) are in [`crate::pass`].
 //!
 //! The ray queries are counted per thread (one shared atomic would cost
-//! ~11 % of Embree's throughput), each thread finding its counts from its
-//! thread pointer without a call ([`counts`]), the allocation of a
-//! thread's counts on a cold path the first time.
+//! ~11 % of Embree's throughput), each thread finding its counts in one
+//! load from static TLS ([`counts`]; [`crate::counted1`]), the allocation
+//! of a thread's counts on a cold path the first time.
 
 use std::cell::Cell;
 use std::ptr::null_mut;
@@ -20,6 +20,8 @@ use std::sync::{Mutex, OnceLock};
 use crossbeam_utils::CachePadded;
 
 use crate::abi::{RTCRay, RTCRayHit};
+pub use crate::countdown::Countdown;
+use crate::countdown::{ANY, CLOSEST, WORDS};
 use crate::kind::Real1;
 
 pub use crate::exports::Real;
@@ -36,66 +38,51 @@ pub fn accel_name() -> String {
     v.split([':', ';']).next().unwrap_or("").trim().to_string()
 }
 
-/// Embree's own `rtcIntersect1` and `rtcOccluded1` once a query of this
-/// process is nothing but a call to them (passthrough in normal mode
-/// without a report, the caller's masks as they are;
-/// [`Pass::forwards_plain`]), null before and otherwise. The exports jump
-/// straight there: on the way through [`pass`] (the `OnceLock`, the
-/// mode's flags) the compiler saved six registers in a prologue that the
-/// other paths share, and the shim ran 25 instructions per `rtcIntersect1`
-/// of `viewer`, whose query takes some 430 (5.8 % more in all); now 5
-/// (1.2 %; `callgrind`, README).
-static FAST_INTERSECT1: AtomicPtr<()> = AtomicPtr::new(null_mut());
-static FAST_OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(null_mut());
+/// The functions the exports `rtcIntersect1` and `rtcOccluded1` jump to
+/// (on x86-64 Linux the export is that one jump):
+/// - at first, and in swap mode and the modes that need more than a call,
+///   the general way ([`crate::exports::intersect1_general`]: [`pass`],
+///   [`Pass::query1`]);
+/// - Embree's own, in passthrough in normal mode without a report, the
+///   caller's masks as they are ([`Pass::forwards_plain`]). Through
+///   [`pass`] (the `OnceLock`, the mode's flags) the compiler saved six
+///   registers in a prologue that the other paths share, and the shim ran
+///   25 instructions per `rtcIntersect1` of `viewer`, whose query takes
+///   some 430 (5.8 % more in all); by a pointer in the export 5 (1.2 %;
+///   `callgrind`, README); now 1.
+/// - The counting ones of [`crate::counted1`] (x86-64 Linux), in normal
+///   mode with a report, masks as they are ([`Pass::counts_plain`]): the
+///   call forwarded, counted and sometimes timed. Each instruction there
+///   is about 0.1-0.2 % of `viewer`'s throughput (README).
+pub static INTERSECT1: AtomicPtr<()> =
+    AtomicPtr::new(crate::exports::intersect1_general as *mut ());
+pub static OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(crate::exports::occluded1_general as *mut ());
 
-/// Embree's `rtcIntersect1` and `rtcOccluded1` once a query of this
-/// process is a call to them, counted and sometimes timed, and nothing
-/// else (normal mode with a report, the caller's masks as they are;
-/// [`Pass::counts_plain`]), null before and otherwise. The exports count
-/// an untimed call of a thread found at its home place in the table
-/// themselves, inline ([`counts_at_home`]); the rest goes the general
-/// way. Each instruction here is about 0.1 % of `viewer`'s throughput:
-/// through [`pass`] and [`Pass::query1`] the counting passthrough ran 53
-/// instructions a query and gave 0.936 of stock, the thread's lookup in
-/// the table alone 0.960, the call alone 0.988; inline, about 40
-/// instructions, 0.951 (interleaved rounds, README).
-static COUNTED_INTERSECT1: AtomicPtr<()> = AtomicPtr::new(null_mut());
-static COUNTED_OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(null_mut());
-
-/// The function that `init` stored in `slot`, if any. The slots of
-/// `RTCRayHit` hold the real library's `rtcIntersect1`, those of `RTCRay`
-/// its `rtcOccluded1`, as the four functions below pair them.
+/// The function in `slot`. The slot of `RTCRayHit` holds an
+/// `rtcIntersect1`, that of `RTCRay` an `rtcOccluded1`, as the two
+/// functions below pair them.
+#[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
 #[inline(always)]
-fn stored<R>(slot: &AtomicPtr<()>) -> Option<Real1<R>> {
+fn stored<R>(slot: &AtomicPtr<()>) -> Real1<R> {
     let p = slot.load(Ordering::Acquire);
-    // SAFETY: non-null only as stored by `init` from the real library's
-    // function of this type; `PASS` keeps the library loaded to the end
-    // of the process.
-    (!p.is_null()).then(|| unsafe { std::mem::transmute::<*mut (), Real1<R>>(p) })
+    // SAFETY: a function of this type, as initialised or stored by
+    // `init`: the real library's (which `PASS` keeps loaded to the end of
+    // the process) or this library's.
+    unsafe { std::mem::transmute::<*mut (), Real1<R>>(p) }
 }
 
-/// Embree's `rtcIntersect1`, when a query is a counted call to it.
+/// Where `rtcIntersect1` goes.
+#[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
 #[inline(always)]
-pub fn counted_intersect1() -> Option<Real1<RTCRayHit>> {
-    stored(&COUNTED_INTERSECT1)
+pub fn intersect1() -> Real1<RTCRayHit> {
+    stored(&INTERSECT1)
 }
 
-/// Embree's `rtcOccluded1`, when a query is a counted call to it.
+/// Where `rtcOccluded1` goes.
+#[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
 #[inline(always)]
-pub fn counted_occluded1() -> Option<Real1<RTCRay>> {
-    stored(&COUNTED_OCCLUDED1)
-}
-
-/// Embree's `rtcIntersect1`, when a query is only a call to it.
-#[inline(always)]
-pub fn fast_intersect1() -> Option<Real1<RTCRayHit>> {
-    stored(&FAST_INTERSECT1)
-}
-
-/// Embree's `rtcOccluded1`, when a query is only a call to it.
-#[inline(always)]
-pub fn fast_occluded1() -> Option<Real1<RTCRay>> {
-    stored(&FAST_OCCLUDED1)
+pub fn occluded1() -> Real1<RTCRay> {
+    stored(&OCCLUDED1)
 }
 
 #[cold]
@@ -118,12 +105,9 @@ fn init() -> &'static Option<Pass> {
         match Pass::new(real) {
             Ok(p) => {
                 crate::report::at_exit_once();
-                if p.forwards_plain() {
-                    FAST_INTERSECT1.store(p.real.rtcIntersect1 as *mut (), Ordering::Release);
-                    FAST_OCCLUDED1.store(p.real.rtcOccluded1 as *mut (), Ordering::Release);
-                } else if p.counts_plain() {
-                    COUNTED_INTERSECT1.store(p.real.rtcIntersect1 as *mut (), Ordering::Release);
-                    COUNTED_OCCLUDED1.store(p.real.rtcOccluded1 as *mut (), Ordering::Release);
+                if let Some((intersect, occluded)) = direct(&p) {
+                    INTERSECT1.store(intersect as *mut (), Ordering::Release);
+                    OCCLUDED1.store(occluded as *mut (), Ordering::Release);
                 }
                 Some(p)
             }
@@ -133,6 +117,20 @@ fn init() -> &'static Option<Pass> {
             }
         }
     })
+}
+
+/// The functions for [`INTERSECT1`] and [`OCCLUDED1`] in the run `p`,
+/// if other than the general ones.
+fn direct(p: &Pass) -> Option<(Real1<RTCRayHit>, Real1<RTCRay>)> {
+    let (intersect, occluded) = (p.real.rtcIntersect1, p.real.rtcOccluded1);
+    if p.forwards_plain() {
+        return Some((intersect, occluded));
+    }
+    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+    if p.counts_plain() {
+        return Some(crate::counted1::enable(intersect, occluded));
+    }
+    None
 }
 
 /// Forwards one ray query to the real library (`forward`, on `m` rays at
@@ -215,8 +213,20 @@ pub fn get() -> Option<&'static Real> {
     pass().map(|p| &p.real)
 }
 
-/// One thread's counts. Only the owning thread writes them.
+/// One thread's counts. Only the owning thread writes them (and its
+/// exit, [`Counts::word`]).
 pub struct Counts {
+    /// Where the thread's words of [`crate::countdown`] are ([`Counts::word`]):
+    /// null for `home_words`.
+    words: AtomicPtr<[Cell<u64>; WORDS]>,
+    home_words: [Cell<u64>; WORDS],
+    /// By query kind, the rest of the countdown to the next timed call,
+    /// with the calls and hits of [`crate::counted1`] (added to those
+    /// below in [`totals`]).
+    pub closest_clock: Countdown,
+    pub any_clock: Countdown,
+    /// The thread's xorshift state, drawing the calls to time.
+    pub draw: Cell<u32>,
     pub closest: Cell<u64>,
     pub closest_hits: Cell<u64>,
     pub any: Cell<u64>,
@@ -235,10 +245,17 @@ pub struct Counts {
     pub inside_ticks: Cell<u64>,
     pub timed_calls: Cell<u64>,
     pub sampled: Cell<u64>,
-    /// The thread's xorshift state, drawing the calls to time.
-    pub draw: Cell<u32>,
-    /// Query calls left before the next timed one (0: time the next).
-    pub gap: Cell<u32>,
+    /// The timed calls' ticks each times the calls it stands for, and the
+    /// sum of the latter ([`Countdown::restart`]).
+    pub inside_weighted: Cell<u64>,
+    pub stood: Cell<u64>,
+    /// The Rust path's query calls nested in another query of the
+    /// thread's, never timed ([`crate::countdown`]).
+    pub nested: Cell<u64>,
+    /// The timed calls taken to have been interrupted, and the calls they
+    /// would have stood for ([`crate::pass::INTERRUPTED_NS`]).
+    pub interrupted: Cell<u64>,
+    pub stood_interrupted: Cell<u64>,
     /// The table of the scene this thread queried last (record, replay,
     /// verify).
     pub last_table: crate::pass::TableCache,
@@ -247,6 +264,11 @@ pub struct Counts {
 impl Default for Counts {
     fn default() -> Self {
         Counts {
+            words: AtomicPtr::new(null_mut()),
+            home_words: [Cell::new(0), Cell::new(0), Cell::new(0)],
+            closest_clock: Countdown::default(),
+            any_clock: Countdown::default(),
+            draw: Cell::new(0),
             closest: Cell::new(0),
             closest_hits: Cell::new(0),
             any: Cell::new(0),
@@ -259,16 +281,39 @@ impl Default for Counts {
             inside_ticks: Cell::new(0),
             timed_calls: Cell::new(0),
             sampled: Cell::new(0),
-            draw: Cell::new(0),
-            gap: Cell::new(0),
+            inside_weighted: Cell::new(0),
+            stood: Cell::new(0),
+            nested: Cell::new(0),
+            interrupted: Cell::new(0),
+            stood_interrupted: Cell::new(0),
             last_table: Default::default(),
         }
     }
 }
 
+impl Counts {
+    /// The countdown word `k` ([`crate::countdown::CLOSEST`] or `ANY`):
+    /// in the thread's static TLS while the thread lives, where
+    /// [`crate::counted1`] counts in it (x86-64 Linux); here before and
+    /// after, and on other systems.
+    #[inline(always)]
+    pub fn word(&self, k: usize) -> &Cell<u64> {
+        let p = self.words.load(Ordering::Acquire);
+        if p.is_null() {
+            &self.home_words[k]
+        } else {
+            // SAFETY: non-null only while the thread that set it lives
+            // (`WordsHome` moves the words here at its exit, under the
+            // lock of `ALL`, which the report at exit holds as well).
+            unsafe { &(*p)[k] }
+        }
+    }
+}
+
 // SAFETY: each thread's `Counts` is written only by that thread (through
-// `counts`); other threads read them only at exit, when the counting
-// threads have finished their queries.
+// `counts`) and, at its exit, by `WordsHome` under the lock of `ALL`;
+// other threads read them only at exit, under that lock, when the
+// counting threads have finished their queries.
 unsafe impl Sync for Counts {}
 
 /// Every thread's counts, for the report at exit. Each is leaked (a few
@@ -276,147 +321,85 @@ unsafe impl Sync for Counts {}
 /// thread, and padded to cache lines of its own.
 static ALL: Mutex<Vec<&'static CachePadded<Counts>>> = Mutex::new(Vec::new());
 
+#[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
 thread_local! {
-    /// This thread's counts where the thread pointer cannot be read, or
-    /// the table of [`SLOTS`] is full: null until its first query,
-    /// `const` and without a destructor (readable while the thread's other
+    /// This thread's counts where they cannot be in static TLS
+    /// ([`crate::counted1`]): null until its first query, `const` and
+    /// without a destructor (readable while the thread's other
     /// thread-locals are destroyed).
     static MINE: Cell<*const Counts> = const { Cell::new(std::ptr::null()) };
-}
-
-fn leak_counts() -> &'static Counts {
-    let c: &'static CachePadded<Counts> = Box::leak(Box::default());
-    ALL.lock().unwrap_or_else(|e| e.into_inner()).push(c);
-    c
-}
-
-/// Threads seen, by thread pointer: on x86-64 Linux a thread finds its
-/// counts from `%fs:0` (the thread pointer, which the x86-64 TLS ABI
-/// keeps there) through this open-addressing table, with no call. A
-/// Rust `thread_local!` in a shared library goes through
-/// `__tls_get_addr` on every access (the general-dynamic TLS model; the
-/// initial-exec model needs a nightly compiler), a call per query that
-/// cost ~2 % of Embree's throughput under `viewer --threads 1
-/// --benchmark` (0.955 of stock with it, 0.983 without any counting).
-/// A thread pointer reused by a new thread after another's exit shares
-/// the dead thread's counts, which are only ever summed.
-const SLOTS: usize = 1024;
-
-struct Slots {
-    keys: [std::sync::atomic::AtomicUsize; SLOTS],
-    counts: [std::sync::atomic::AtomicPtr<Counts>; SLOTS],
-}
-
-static TABLE: Slots = Slots {
-    keys: [const { std::sync::atomic::AtomicUsize::new(0) }; SLOTS],
-    counts: [const { std::sync::atomic::AtomicPtr::new(std::ptr::null_mut()) }; SLOTS],
-};
-
-#[inline(always)]
-fn thread_pointer() -> usize {
-    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
-    {
-        let tp: usize;
-        // SAFETY: on x86-64 Linux `%fs:0` holds the thread pointer (the
-        // TCB's pointer to itself, as the x86-64 TLS ABI requires): a
-        // readable word in every thread.
-        unsafe {
-            std::arch::asm!("mov {}, fs:0", out(reg) tp, options(nostack, readonly, preserves_flags, pure));
-        }
-        tp
-    }
-    #[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
-    {
-        0
-    }
-}
-
-#[inline(always)]
-fn home(tp: usize) -> usize {
-    (tp.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 54) & (SLOTS - 1)
-}
-
-/// Where `tp`'s counts are in the table, looking at up to `SLOTS` places
-/// from its home (none: a free place, or the table is full).
-#[inline(always)]
-fn probe(tp: usize, places: usize) -> Result<&'static Counts, Option<usize>> {
-    use std::sync::atomic::Ordering::Acquire;
-    let h = home(tp);
-    for k in 0..places {
-        let i = (h + k) & (SLOTS - 1);
-        let key = TABLE.keys[i].load(Acquire);
-        if key == tp {
-            // SAFETY: the counts were published before the key, and are
-            // leaked: never freed.
-            return Ok(unsafe { &*TABLE.counts[i].load(Acquire) });
-        }
-        if key == 0 {
-            return Err(Some(i));
-        }
-    }
-    Err(None)
-}
-
-#[cold]
-#[inline(never)]
-fn counts_slow(tp: usize) -> &'static Counts {
-    use std::sync::atomic::Ordering::Release;
-    if tp != 0 {
-        let fresh: &'static CachePadded<Counts> = Box::leak(Box::default());
-        // Inserted under the lock of `ALL`, so that two new threads do
-        // not take one free place.
-        let mut all = ALL.lock().unwrap_or_else(|e| e.into_inner());
-        match probe(tp, SLOTS) {
-            // (Another thread cannot have inserted this thread's pointer:
-            // only a miss of the fast path comes here.)
-            Ok(c) => return c,
-            Err(Some(i)) => {
-                all.push(fresh);
-                TABLE.counts[i].store(&**fresh as *const Counts as *mut Counts, Release);
-                TABLE.keys[i].store(tp, Release);
-                return fresh;
-            }
-            Err(None) => {}
-        }
-    }
-    // No thread pointer, or a full table: the thread-local.
-    let p = MINE.with(|m| m.get());
-    if !p.is_null() {
-        // SAFETY: a non-null `MINE` points to leaked `Counts`.
-        return unsafe { &*p };
-    }
-    let c = leak_counts();
-    let _ = MINE.try_with(|m| m.set(c as *const Counts));
-    c
-}
-
-/// The calling thread's counts when they are at the thread's home place
-/// in the table (every thread but those whose place another took first;
-/// [`counts`] finds those): one load and one compare.
-#[inline(always)]
-pub fn counts_at_home() -> Option<&'static Counts> {
-    use std::sync::atomic::Ordering::Acquire;
-    let tp = thread_pointer();
-    let i = home(tp);
-    // (A thread pointer of 0 matches a free place, whose counts are null.)
-    if TABLE.keys[i].load(Acquire) == tp {
-        // SAFETY: as in `probe`; null for a free place.
-        unsafe { TABLE.counts[i].load(Acquire).as_ref() }
-    } else {
-        None
-    }
 }
 
 /// The calling thread's counts.
 #[inline(always)]
 pub fn counts() -> &'static Counts {
-    let tp = thread_pointer();
-    if tp != 0 {
-        if let Ok(c) = probe(tp, 4) {
-            return c;
+    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+    let p = crate::counted1::thread_counts();
+    #[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
+    let p = MINE.with(|m| m.get());
+    if p.is_null() {
+        return first_counts();
+    }
+    // SAFETY: a non-null pointer of the thread's is its leaked `Counts`.
+    unsafe { &*p }
+}
+
+#[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+thread_local! {
+    /// At the thread's exit, moves its countdown words from its static
+    /// TLS, which is about to go, into its `Counts`.
+    static WORDS_HOME: WordsHome = const { WordsHome };
+}
+
+#[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+struct WordsHome;
+
+#[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+impl Drop for WordsHome {
+    fn drop(&mut self) {
+        let p = crate::counted1::thread_counts();
+        if p.is_null() {
+            return;
+        }
+        // SAFETY: the thread's leaked `Counts`.
+        let c = unsafe { &*p };
+        let _all = ALL.lock().unwrap_or_else(|e| e.into_inner());
+        let tls = c.words.load(Ordering::Acquire);
+        if tls.is_null() {
+            return;
+        }
+        // SAFETY: this thread's own words, alive until its end.
+        let tls = unsafe { &*tls };
+        for (home, t) in c.home_words.iter().zip(tls) {
+            home.set(t.get());
+            // Nothing left: any later query of the thread takes the Rust
+            // path, which counts in the words at home.
+            t.set(0);
+        }
+        c.words.store(null_mut(), Ordering::Release);
+    }
+}
+
+/// A thread's counts at its first query: leaked, so that they outlive the
+/// thread, and listed for [`totals`].
+#[cold]
+#[inline(never)]
+fn first_counts() -> &'static Counts {
+    let c: &'static CachePadded<Counts> = Box::leak(Box::default());
+    ALL.lock().unwrap_or_else(|e| e.into_inner()).push(c);
+    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+    {
+        crate::counted1::set_thread_counts(c);
+        // The words in static TLS only if they can come home at the
+        // thread's exit.
+        if WORDS_HOME.try_with(|_| ()).is_ok() {
+            let words = crate::counted1::thread_words();
+            c.words.store(words as *mut _, Ordering::Release);
         }
     }
-    counts_slow(tp)
+    #[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
+    let _ = MINE.try_with(|m| m.set(&**c as *const Counts));
+    c
 }
 
 #[inline(always)]
@@ -424,27 +407,55 @@ pub fn add(c: &Cell<u64>, n: u64) {
     c.set(c.get() + n);
 }
 
-/// The sums over all threads, in the order of [`Counts`]' fields.
-pub fn totals() -> [u64; 12] {
-    let mut s = [0u64; 12];
+/// The sums over all threads' [`Counts`] (the countdowns' calls and hits
+/// in the kinds').
+#[derive(Default, Debug, Clone, Copy)]
+pub struct Sums {
+    pub closest: u64,
+    pub closest_hits: u64,
+    pub any: u64,
+    pub any_hits: u64,
+    pub forwarded: u64,
+    pub closest_succ: u64,
+    pub closest_fail: u64,
+    pub any_succ: u64,
+    pub any_fail: u64,
+    pub inside_ticks: u64,
+    pub timed_calls: u64,
+    pub sampled: u64,
+    pub inside_weighted: u64,
+    pub stood: u64,
+    pub nested: u64,
+    pub interrupted: u64,
+    pub stood_interrupted: u64,
+    /// Calls since each thread's last timed call of a kind, which no timed
+    /// call stands for.
+    pub tail: u64,
+}
+
+pub fn totals() -> Sums {
+    let mut s = Sums::default();
     for t in ALL.lock().unwrap_or_else(|e| e.into_inner()).iter() {
-        let v = [
-            &t.closest,
-            &t.closest_hits,
-            &t.any,
-            &t.any_hits,
-            &t.forwarded,
-            &t.closest_succ,
-            &t.closest_fail,
-            &t.any_succ,
-            &t.any_fail,
-            &t.inside_ticks,
-            &t.timed_calls,
-            &t.sampled,
-        ];
-        for (a, c) in s.iter_mut().zip(v) {
-            *a += c.get();
-        }
+        let (closest, closest_hits) = t.closest_clock.assembly(t.word(CLOSEST));
+        let (any, any_hits) = t.any_clock.assembly(t.word(ANY));
+        s.closest += t.closest.get() + closest;
+        s.closest_hits += t.closest_hits.get() + closest_hits;
+        s.any += t.any.get() + any;
+        s.any_hits += t.any_hits.get() + any_hits;
+        s.forwarded += t.forwarded.get() + closest + any;
+        s.closest_succ += t.closest_succ.get();
+        s.closest_fail += t.closest_fail.get();
+        s.any_succ += t.any_succ.get();
+        s.any_fail += t.any_fail.get();
+        s.inside_ticks += t.inside_ticks.get();
+        s.timed_calls += t.timed_calls.get();
+        s.sampled += t.sampled.get();
+        s.inside_weighted = s.inside_weighted.saturating_add(t.inside_weighted.get());
+        s.stood += t.stood.get();
+        s.nested += t.nested.get();
+        s.interrupted += t.interrupted.get();
+        s.stood_interrupted += t.stood_interrupted.get();
+        s.tail += t.closest_clock.tail(t.word(CLOSEST)) + t.any_clock.tail(t.word(ANY));
     }
     s
 }

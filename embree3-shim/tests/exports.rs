@@ -204,6 +204,69 @@ fn passthrough_forwards_the_packets_and_streams_and_counts_their_lanes() {
     assert_eq!(r["n_rays"], n[0] + n[2], "{r}");
 }
 
+/// "queries closest Q hits H any A hits B" of a test program's output.
+fn counted(out: &str) -> Vec<u64> {
+    let line = out.lines().find(|l| l.starts_with("queries ")).unwrap();
+    line.split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect()
+}
+
+#[test]
+fn passthrough_counts_every_threads_queries_nested_ones_and_those_of_threads_gone_or_alive_at_exit()
+{
+    let test = "passthrough_counts_every_threads_queries_nested_ones_and_those_of_threads_gone_or_alive_at_exit";
+    if !require(test) {
+        return;
+    }
+    let dir = work("threads");
+    let exe = compile_with(&dir, "threads.c", &["-pthread"], "threads");
+    let stock = text(&run(&dir, &exe, None, &[]));
+    let n = counted(&stock);
+    assert!(n[0] > 60_000 && n[2] > 60_000, "{stock}");
+    assert!(
+        n[1] > 1000 && n[3] > 1000 && n[1] < n[0] && n[3] < n[2],
+        "{stock}"
+    );
+    let nested = n[4];
+    assert!(nested > 10_000, "{stock}");
+    // The clock's rate: the default; every call timed (the Rust path
+    // only); gaps of 1 to 3 calls (the assembly's countdown at 1 after
+    // every other call).
+    for rate in [None, Some("1"), Some("2")] {
+        let report = dir.join("report.json");
+        let mut env = vec![("RSA_REPORT", report.to_str().unwrap())];
+        if let Some(r) = rate {
+            env.push(("RSA_CLOCK_SAMPLE", r));
+        }
+        let ours = text(&run(&dir, &exe, Some("embree"), &env));
+        assert_eq!(
+            ours, stock,
+            "rate {rate:?}: passthrough answers as Embree itself"
+        );
+        let r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+        let q = &r["queries"];
+        assert_eq!(q["closest"]["queries"], n[0], "rate {rate:?}: {r}");
+        assert_eq!(q["closest"]["hits"], n[1], "rate {rate:?}: {r}");
+        assert_eq!(q["any"]["queries"], n[2], "rate {rate:?}: {r}");
+        assert_eq!(q["any"]["hits"], n[3], "rate {rate:?}: {r}");
+        assert_eq!(r["embree_query_calls"], n[0] + n[2], "rate {rate:?}: {r}");
+        // The nested queries are never timed: their time is inside the
+        // queries they are made in.
+        assert_eq!(r["t_inside_nested_calls"], nested, "rate {rate:?}: {r}");
+        if rate == Some("1") {
+            assert_eq!(r["t_inside_timed_queries"], n[0] + n[2] - nested, "{r}");
+        }
+        let t_inside = r["t_inside"].as_f64().unwrap();
+        assert!(t_inside > 0.0, "rate {rate:?}: {r}");
+        println!(
+            "rate {rate:?}: {} timed queries, t_inside {t_inside:.4} s of T_R {:.4} s",
+            r["t_inside_timed_queries"], r["t_r"]
+        );
+    }
+}
+
 #[test]
 fn buffer_objects_answer_as_new_geometry_buffers_and_stay_alive_while_used() {
     let test = "buffer_objects_answer_as_new_geometry_buffers_and_stay_alive_while_used";

@@ -112,6 +112,13 @@ pub fn ticks_since(start: u64) -> u64 {
     clock().raw().saturating_sub(start)
 }
 
+/// About how many counter ticks `ns` nanoseconds are.
+pub fn ticks_in_ns(ns: u64) -> u64 {
+    const PROBE: u64 = 1 << 30;
+    let per_probe = calibrated().clock.delta_as_nanos(0, PROBE).max(1);
+    (u128::from(ns) * u128::from(PROBE) / u128::from(per_probe)).min(u128::from(u64::MAX)) as u64
+}
+
 /// Nanoseconds inside `calls` timed calls that took `ticks` counter
 /// ticks in all, the reads of every call taken off the sum (never below
 /// zero: only reads slower than their calibrated median can make it so).

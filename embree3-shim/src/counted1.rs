@@ -1,0 +1,227 @@
+//! The counting passthrough's `rtcIntersect1` and `rtcOccluded1` on
+//! x86-64 Linux, in assembly, and the thread's counts in static TLS.
+//!
+//! Why assembly: `viewer --threads 1 --benchmark` spends some 36 ns on a
+//! ray, and what the shim adds to a query shows: about 0.1-0.2 % of the
+//! throughput an instruction, 0.5 % an add to memory. Compiled from Rust,
+//! the counted call took about 40 instructions (a hash of the thread
+//! pointer into a table of counts, a stack frame of three registers,
+//! three counters, a countdown to the next timed call), 0.951-0.967 of
+//! stock. Here it is 16 and the export's jump, one add to memory: the countdown word in static
+//! TLS ([`crate::countdown`]), which counts the call and its hit, the
+//! flag of a query in progress set and cleared around the call, and the
+//! caller's frame kept as it is but for one push (README, "Passthrough").
+//!
+//! Why static TLS (the initial-exec model): a Rust `thread_local!` in a
+//! shared library is reached through a `__tls_get_addr` call on every
+//! access (the general-dynamic model; Rust's initial-exec model needs a
+//! nightly compiler). The 32 bytes here are in the static TLS block
+//! instead: one load from `%fs`, at the price that a `dlopen` of this
+//! library after startup takes 32 bytes of glibc's surplus static TLS
+//! (hundreds of bytes are kept for that). The shim is meant to be
+//! preloaded, which needs no surplus at all.
+//!
+//! The assembly never unwinds: Embree's `rtcIntersect1` and
+//! `rtcOccluded1` catch every exception inside (`RTC_CATCH_END`), and a
+//! call that needs anything but counting (a thread's first query, a
+//! timed call, a query nested in another, a NULL ray) jumps to the Rust
+//! path, which then is the whole call.
+
+use std::arch::{global_asm, naked_asm};
+use std::cell::Cell;
+use std::mem::offset_of;
+use std::sync::atomic::{AtomicPtr, Ordering};
+
+use crate::abi::{RTCHit, RTCIntersectContext, RTCRay, RTCRayHit, RTCScene};
+use crate::countdown::{ANY, BUSY, CALL, CLOSEST, WORDS};
+use crate::kind::Real1;
+use crate::real::Counts;
+
+// The calling thread's `Counts` (null until its first counted query), and
+// its words of `crate::countdown`: two countdowns, closest-hit and
+// any-hit (zero until then: none is counted by the assembly), and the
+// flag of a query in progress: 32 bytes of static TLS, global to
+// this library's objects and hidden from the program and other
+// libraries.
+global_asm!(
+    ".pushsection .tbss,\"awT\",@nobits",
+    ".p2align 3",
+    ".globl rsa_embree3_thread_counts",
+    ".hidden rsa_embree3_thread_counts",
+    ".type rsa_embree3_thread_counts,@object",
+    ".size rsa_embree3_thread_counts,8",
+    "rsa_embree3_thread_counts:",
+    ".zero 8",
+    ".globl rsa_embree3_thread_words",
+    ".hidden rsa_embree3_thread_words",
+    ".type rsa_embree3_thread_words,@object",
+    ".size rsa_embree3_thread_words,24",
+    "rsa_embree3_thread_words:",
+    ".zero 24",
+    ".popsection",
+);
+
+/// The calling thread's counts, null before [`set_thread_counts`].
+#[inline(always)]
+pub fn thread_counts() -> *const Counts {
+    let p: *const Counts;
+    // SAFETY: reads the 8-byte static TLS slot defined above, at its
+    // offset from the thread pointer (`%fs` on x86-64 Linux) that the
+    // dynamic linker wrote into the GOT; no other memory is touched.
+    unsafe {
+        std::arch::asm!(
+            "mov {p}, qword ptr [rip + rsa_embree3_thread_counts@GOTTPOFF]",
+            "mov {p}, qword ptr fs:[{p}]",
+            p = out(reg) p,
+            options(nostack, readonly, preserves_flags),
+        );
+    }
+    p
+}
+
+/// Makes `c` the calling thread's counts.
+pub fn set_thread_counts(c: &'static Counts) {
+    // SAFETY: writes this thread's own 8-byte TLS slot (as in
+    // `thread_counts`); nothing else.
+    unsafe {
+        std::arch::asm!(
+            "mov {t}, qword ptr [rip + rsa_embree3_thread_counts@GOTTPOFF]",
+            "mov qword ptr fs:[{t}], {p}",
+            t = out(reg) _,
+            p = in(reg) c as *const Counts,
+            options(nostack, preserves_flags),
+        );
+    }
+}
+
+/// Where the calling thread's two countdown words are: an address valid
+/// as long as the thread lives.
+pub fn thread_words() -> *const [Cell<u64>; WORDS] {
+    let p: *const [Cell<u64>; WORDS];
+    // SAFETY: computes the address of this thread's 24-byte TLS block
+    // above, the thread pointer (`%fs:0`, which the x86-64 TLS ABI keeps
+    // pointing to itself) plus the block's offset from the GOT; reads no
+    // other memory.
+    unsafe {
+        std::arch::asm!(
+            "mov {p}, qword ptr fs:[0]",
+            "add {p}, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
+            p = out(reg) p,
+            options(nostack, readonly),
+        );
+    }
+    p
+}
+
+/// Embree's `rtcIntersect1` and `rtcOccluded1`, which the functions
+/// below call (set by [`enable`] before any export jumps to them).
+static REAL_INTERSECT1: AtomicPtr<()> = AtomicPtr::new(std::ptr::null_mut());
+static REAL_OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(std::ptr::null_mut());
+
+/// Stores Embree's two functions for the assembly and gives the functions
+/// the exports are to jump to.
+pub fn enable(
+    intersect: Real1<RTCRayHit>,
+    occluded: Real1<RTCRay>,
+) -> (Real1<RTCRayHit>, Real1<RTCRay>) {
+    REAL_INTERSECT1.store(intersect as *mut (), Ordering::Release);
+    REAL_OCCLUDED1.store(occluded as *mut (), Ordering::Release);
+    (counted_intersect1, counted_occluded1)
+}
+
+/// `rtcIntersect1` of a counting passthrough: Embree's answer, counted
+/// in the thread's closest-hit countdown word ([`crate::countdown`]), a
+/// countdown step and, when `hit.geomID` is set, a hit, in one add; or, for a call the assembly
+/// does not count itself (the thread's first, a timed one, a NULL ray),
+/// [`crate::exports::intersect1_general`].
+///
+/// # Safety
+/// Embree's contract for `rtcIntersect1`; only called once [`enable`]
+/// has stored the real function.
+#[unsafe(naked)]
+pub unsafe extern "C-unwind" fn counted_intersect1(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    rayhit: *mut RTCRayHit,
+) {
+    naked_asm!(
+        // At 1 or less calls left (0 before the thread's first timed
+        // call), inside a query of the thread's, or with no ray: the Rust
+        // path.
+        "mov r10, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
+        "cmp qword ptr fs:[r10 + {mine}], {two_left}",
+        "jl 2f",
+        "cmp byte ptr fs:[r10 + {busy}], 0",
+        "jne 2f",
+        "test rdx, rdx",
+        "jz 2f",
+        // A query of the thread's in progress; the ray across the call,
+        // which also aligns the stack to 16 bytes at the call as at the
+        // caller's.
+        "mov byte ptr fs:[r10 + {busy}], 1",
+        "push rdx",
+        "call qword ptr [rip + {real}]",
+        "pop rdx",
+        "mov r10, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
+        // Carry set exactly when geomID is below RTC_INVALID_GEOMETRY_ID:
+        // the hit and one call fewer left, in one add.
+        "cmp dword ptr [rdx + {geom_id}], -1",
+        "adc qword ptr fs:[r10 + {mine}], {one_less}",
+        "mov byte ptr fs:[r10 + {busy}], 0",
+        "ret",
+        "2:",
+        "jmp {general}",
+        mine = const 8 * CLOSEST,
+        two_left = const 2 * CALL,
+        busy = const 8 * BUSY,
+        one_less = const -(CALL as i64),
+        geom_id = const offset_of!(RTCRayHit, hit) + offset_of!(RTCHit, geom_id),
+        real = sym REAL_INTERSECT1,
+        general = sym crate::exports::intersect1_general,
+    )
+}
+
+/// `rtcOccluded1` of a counting passthrough, as [`counted_intersect1`]
+/// in the any-hit word: a hit is `tfar` set to -inf.
+///
+/// # Safety
+/// Embree's contract for `rtcOccluded1`; only called once [`enable`] has
+/// stored the real function.
+#[unsafe(naked)]
+pub unsafe extern "C-unwind" fn counted_occluded1(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    ray: *mut RTCRay,
+) {
+    naked_asm!(
+        "mov r10, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
+        "cmp qword ptr fs:[r10 + {mine}], {two_left}",
+        "jl 2f",
+        "cmp byte ptr fs:[r10 + {busy}], 0",
+        "jne 2f",
+        "test rdx, rdx",
+        "jz 2f",
+        "mov byte ptr fs:[r10 + {busy}], 1",
+        "push rdx",
+        "call qword ptr [rip + {real}]",
+        "pop rdx",
+        "mov r10, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
+        // Carry set exactly when tfar's bits are those of -inf.
+        "mov eax, dword ptr [rdx + {tfar}]",
+        "xor eax, {neg_inf}",
+        "cmp eax, 1",
+        "adc qword ptr fs:[r10 + {mine}], {one_less}",
+        "mov byte ptr fs:[r10 + {busy}], 0",
+        "ret",
+        "2:",
+        "jmp {general}",
+        mine = const 8 * ANY,
+        two_left = const 2 * CALL,
+        busy = const 8 * BUSY,
+        one_less = const -(CALL as i64),
+        tfar = const offset_of!(RTCRay, tfar),
+        neg_inf = const f32::NEG_INFINITY.to_bits(),
+        real = sym REAL_OCCLUDED1,
+        general = sym crate::exports::occluded1_general,
+    )
+}
