@@ -34,8 +34,9 @@ use std::sync::atomic::{AtomicPtr, Ordering};
 
 use crate::abi::{RTCHit, RTCIntersectContext, RTCRay, RTCRayHit, RTCScene};
 use crate::countdown::{ANY, BUSY, CALL, CLOSEST, WORDS};
-use crate::kind::Real1;
+use crate::kind::{Any, Closest, Real1};
 use crate::real::Counts;
+use rsa::ideal::clock;
 
 // The calling thread's `Counts` (null until its first counted query), and
 // its words of `crate::countdown`: two countdowns, closest-hit and
@@ -119,20 +120,44 @@ static REAL_INTERSECT1: AtomicPtr<()> = AtomicPtr::new(std::ptr::null_mut());
 static REAL_OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(std::ptr::null_mut());
 
 /// Stores Embree's two functions for the assembly and gives the functions
-/// the exports are to jump to.
+/// the exports are to jump to; `None` where librsa's clock does not count
+/// the time-stamp counter, which the assembly reads.
 pub fn enable(
     intersect: Real1<RTCRayHit>,
     occluded: Real1<RTCRay>,
-) -> (Real1<RTCRayHit>, Real1<RTCRay>) {
+) -> Option<(Real1<RTCRayHit>, Real1<RTCRay>)> {
+    if !clock_is_the_tsc() {
+        return None;
+    }
     REAL_INTERSECT1.store(intersect as *mut (), Ordering::Release);
     REAL_OCCLUDED1.store(occluded as *mut (), Ordering::Release);
-    (counted_intersect1, counted_occluded1)
+    Some((counted_intersect1, counted_occluded1))
 }
 
-/// `rtcIntersect1` of a counting passthrough: Embree's answer, counted
-/// in the thread's closest-hit countdown word ([`crate::countdown`]), a
-/// countdown step and, when `hit.geomID` is set, a hit, in one add; or, for a call the assembly
-/// does not count itself (the thread's first, a timed one, a NULL ray),
+/// Whether librsa's clock ([`clock::clock`], `quanta`) reads the
+/// time-stamp counter itself, as the assembly does (it falls back to the
+/// OS's monotonic clock where the counter is not invariant): the two
+/// advance alike over a millisecond.
+fn clock_is_the_tsc() -> bool {
+    let c = clock::clock();
+    let tsc = || {
+        // SAFETY: `rdtsc` reads the counter; it touches no memory.
+        unsafe { std::arch::x86_64::_rdtsc() }
+    };
+    let (a, t) = (c.raw(), tsc());
+    std::thread::sleep(std::time::Duration::from_millis(1));
+    let (b, u) = (c.raw(), tsc());
+    let (d_clock, d_tsc) = (b.wrapping_sub(a) as f64, u.wrapping_sub(t) as f64);
+    d_tsc > 0.0 && (d_clock / d_tsc - 1.0).abs() < 0.01
+}
+
+/// `rtcIntersect1` of a counting passthrough: Embree's answer, counted in
+/// the thread's closest-hit countdown word ([`crate::countdown`]), a
+/// countdown step and, when `hit.geomID` is set, a hit, in one add; at
+/// one call left, the call timed here by two reads of the time-stamp
+/// counter around it, and the rest done by [`intersect1_timed`]; or, for
+/// a call the assembly does not count itself (the thread's first, one
+/// nested in a query of the thread's, a NULL ray),
 /// [`crate::exports::intersect1_general`].
 ///
 /// # Safety
@@ -145,16 +170,17 @@ pub unsafe extern "C-unwind" fn counted_intersect1(
     rayhit: *mut RTCRayHit,
 ) {
     naked_asm!(
-        // At 1 or less calls left (0 before the thread's first timed
-        // call), inside a query of the thread's, or with no ray: the Rust
-        // path.
+        // Inside a query of the thread's, or with no ray: the Rust path.
         "mov r10, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
-        "cmp qword ptr fs:[r10 + {mine}], {two_left}",
-        "jl 2f",
         "cmp byte ptr fs:[r10 + {busy}], 0",
         "jne 2f",
         "test rdx, rdx",
         "jz 2f",
+        // At one call left (none before the thread's first timed call:
+        // the Rust path), timed.
+        "mov rax, qword ptr fs:[r10 + {mine}]",
+        "cmp rax, {two_left}",
+        "jl 3f",
         // A query of the thread's in progress; the ray across the call,
         // which also aligns the stack to 16 bytes at the call as at the
         // caller's.
@@ -169,14 +195,39 @@ pub unsafe extern "C-unwind" fn counted_intersect1(
         "adc qword ptr fs:[r10 + {mine}], {one_less}",
         "mov byte ptr fs:[r10 + {busy}], 0",
         "ret",
+        "3:",
+        "cmp rax, {one_left}",
+        "jl 2f",
+        "mov byte ptr fs:[r10 + {busy}], 1",
+        // [rsp + 16]: the ray, [rsp + 8]: the counter at the start; the
+        // stack aligned at the calls.
+        "push rdx",
+        "rdtsc",
+        "shl rdx, 32",
+        "or rax, rdx",
+        "push rax",
+        "sub rsp, 8",
+        "mov rdx, qword ptr [rsp + 16]",
+        "call qword ptr [rip + {real}]",
+        "rdtsc",
+        "shl rdx, 32",
+        "or rax, rdx",
+        "sub rax, qword ptr [rsp + 8]",
+        "mov rdi, qword ptr [rsp + 16]",
+        "mov rsi, rax",
+        "call {timed}",
+        "add rsp, 24",
+        "ret",
         "2:",
         "jmp {general}",
         mine = const 8 * CLOSEST,
-        two_left = const 2 * CALL,
         busy = const 8 * BUSY,
+        two_left = const 2 * CALL,
+        one_left = const CALL,
         one_less = const -(CALL as i64),
         geom_id = const offset_of!(RTCRayHit, hit) + offset_of!(RTCHit, geom_id),
         real = sym REAL_INTERSECT1,
+        timed = sym intersect1_timed,
         general = sym crate::exports::intersect1_general,
     )
 }
@@ -195,12 +246,13 @@ pub unsafe extern "C-unwind" fn counted_occluded1(
 ) {
     naked_asm!(
         "mov r10, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
-        "cmp qword ptr fs:[r10 + {mine}], {two_left}",
-        "jl 2f",
         "cmp byte ptr fs:[r10 + {busy}], 0",
         "jne 2f",
         "test rdx, rdx",
         "jz 2f",
+        "mov rax, qword ptr fs:[r10 + {mine}]",
+        "cmp rax, {two_left}",
+        "jl 3f",
         "mov byte ptr fs:[r10 + {busy}], 1",
         "push rdx",
         "call qword ptr [rip + {real}]",
@@ -213,15 +265,61 @@ pub unsafe extern "C-unwind" fn counted_occluded1(
         "adc qword ptr fs:[r10 + {mine}], {one_less}",
         "mov byte ptr fs:[r10 + {busy}], 0",
         "ret",
+        "3:",
+        "cmp rax, {one_left}",
+        "jl 2f",
+        "mov byte ptr fs:[r10 + {busy}], 1",
+        "push rdx",
+        "rdtsc",
+        "shl rdx, 32",
+        "or rax, rdx",
+        "push rax",
+        "sub rsp, 8",
+        "mov rdx, qword ptr [rsp + 16]",
+        "call qword ptr [rip + {real}]",
+        "rdtsc",
+        "shl rdx, 32",
+        "or rax, rdx",
+        "sub rax, qword ptr [rsp + 8]",
+        "mov rdi, qword ptr [rsp + 16]",
+        "mov rsi, rax",
+        "call {timed}",
+        "add rsp, 24",
+        "ret",
         "2:",
         "jmp {general}",
         mine = const 8 * ANY,
-        two_left = const 2 * CALL,
         busy = const 8 * BUSY,
+        two_left = const 2 * CALL,
+        one_left = const CALL,
         one_less = const -(CALL as i64),
         tfar = const offset_of!(RTCRay, tfar),
         neg_inf = const f32::NEG_INFINITY.to_bits(),
         real = sym REAL_OCCLUDED1,
+        timed = sym occluded1_timed,
         general = sym crate::exports::occluded1_general,
     )
+}
+
+/// The rest of a call of [`counted_intersect1`] timed there, `ticks`
+/// long ([`crate::pass::Pass::assembly_timed`]).
+///
+/// # Safety
+/// `rayhit` is the query Embree just answered.
+unsafe extern "C" fn intersect1_timed(rayhit: *mut RTCRayHit, ticks: u64) {
+    if let Some(p) = crate::real::pass() {
+        // SAFETY: the caller's contract.
+        unsafe { p.assembly_timed::<Closest>(rayhit, ticks) };
+    }
+}
+
+/// The rest of a call of [`counted_occluded1`] timed there.
+///
+/// # Safety
+/// `ray` is the query Embree just answered.
+unsafe extern "C" fn occluded1_timed(ray: *mut RTCRay, ticks: u64) {
+    if let Some(p) = crate::real::pass() {
+        // SAFETY: the caller's contract.
+        unsafe { p.assembly_timed::<Any>(ray, ticks) };
+    }
 }

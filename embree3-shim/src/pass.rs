@@ -1034,18 +1034,24 @@ impl Pass {
             return deeper();
         }
         let stands = countdown.restart(word, self.draw_gap(c));
-        add(&c.timed_calls, 1);
-        add(&c.sampled, queries);
         let t0 = clock::now();
         deeper();
-        // The reads come off the sum at the report, not off each call:
-        // cut at zero call by call, a short call's time would not add up.
         let ticks = clock::ticks_since(t0);
+        self.took(c, stands, queries, ticks);
+    }
+
+    /// A timed call of `queries` queries, which stands for `stands` calls,
+    /// took `ticks`.
+    fn took(&self, c: &Counts, stands: u64, queries: u64, ticks: u64) {
+        add(&c.timed_calls, 1);
+        add(&c.sampled, queries);
         if ticks > self.interrupted_ticks.saturating_mul(queries.max(1)) {
             add(&c.stood_interrupted, stands);
             add(&c.interrupted, 1);
             return;
         }
+        // The reads come off the sum at the report, not off each call:
+        // cut at zero call by call, a short call's time would not add up.
         add(&c.inside_ticks, ticks);
         c.inside_weighted.set(
             c.inside_weighted
@@ -1053,6 +1059,27 @@ impl Pass {
                 .saturating_add(ticks.saturating_mul(stands)),
         );
         add(&c.stood, stands);
+    }
+
+    /// The rest of a one-ray call of kind `K` that [`crate::counted1`]
+    /// timed (`ticks`) once its countdown came to 1: the countdown drawn
+    /// anew, the call counted with its answer in `r`, the thread's query
+    /// over. The call is timed there, with nothing of this path before
+    /// it: timed after this path, which has gone cold in the caches a
+    /// thousand calls on, a call took longer than the others (`t_inside`
+    /// of `viewer` 0.95-1.02 of `T_R` at one call in 1,024 timed, 0.70-0.80
+    /// at one in 128; fenced reads of the clock made it worse).
+    ///
+    /// # Safety
+    /// `r` is the query struct Embree just answered.
+    pub(crate) unsafe fn assembly_timed<K: Kind>(&self, r: *mut K::Ray, ticks: u64) {
+        let c = counts();
+        let (word, countdown) = K::countdown(c);
+        let stands = countdown.restart(word, self.draw_gap(c));
+        self.took(c, stands, 1, ticks);
+        // SAFETY: the caller's contract.
+        unsafe { counted1::<K>(c, r) };
+        countdown::set_busy(c.word(countdown::BUSY), false);
     }
 
     /// `f`, a packet or stream call of kind `K` forwarded whole, answering

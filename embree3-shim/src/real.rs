@@ -128,7 +128,7 @@ fn direct(p: &Pass) -> Option<(Real1<RTCRayHit>, Real1<RTCRay>)> {
     }
     #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
     if p.counts_plain() {
-        return Some(crate::counted1::enable(intersect, occluded));
+        return crate::counted1::enable(intersect, occluded);
     }
     None
 }
