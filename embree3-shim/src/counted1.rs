@@ -151,154 +151,122 @@ fn clock_is_the_tsc() -> bool {
     d_tsc > 0.0 && (d_clock / d_tsc - 1.0).abs() < 0.01
 }
 
-/// `rtcIntersect1` of a counting passthrough: Embree's answer, counted in
-/// the thread's closest-hit countdown word ([`crate::countdown`]), a
-/// countdown step and, when `hit.geomID` is set, a hit, in one add; at
-/// one call left, the call timed here by two reads of the time-stamp
-/// counter around it, and the rest done by [`intersect1_timed`]; or, for
-/// a call the assembly does not count itself (the thread's first, one
-/// nested in a query of the thread's, a NULL ray),
-/// [`crate::exports::intersect1_general`].
-///
-/// # Safety
-/// Embree's contract for `rtcIntersect1`; only called once [`enable`]
-/// has stored the real function.
-#[unsafe(naked)]
-pub unsafe extern "C-unwind" fn counted_intersect1(
-    scene: RTCScene,
-    context: *mut RTCIntersectContext,
-    rayhit: *mut RTCRayHit,
-) {
-    naked_asm!(
-        // Inside a query of the thread's, or with no ray: the Rust path.
-        "mov r10, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
-        "cmp byte ptr fs:[r10 + {busy}], 0",
-        "jne 2f",
-        "test rdx, rdx",
-        "jz 2f",
-        // At one call left (none before the thread's first timed call:
-        // the Rust path), timed.
-        "mov rax, qword ptr fs:[r10 + {mine}]",
-        "cmp rax, {two_left}",
-        "jl 3f",
-        // A query of the thread's in progress; the ray across the call,
-        // which also aligns the stack to 16 bytes at the call as at the
-        // caller's.
-        "mov byte ptr fs:[r10 + {busy}], 1",
-        "push rdx",
-        "call qword ptr [rip + {real}]",
-        "pop rdx",
-        "mov r10, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
-        // Carry set exactly when geomID is below RTC_INVALID_GEOMETRY_ID:
-        // the hit and one call fewer left, in one add.
-        "cmp dword ptr [rdx + {geom_id}], -1",
-        "adc qword ptr fs:[r10 + {mine}], {one_less}",
-        "mov byte ptr fs:[r10 + {busy}], 0",
-        "ret",
-        "3:",
-        "cmp rax, {one_left}",
-        "jl 2f",
-        "mov byte ptr fs:[r10 + {busy}], 1",
-        // [rsp + 16]: the ray, [rsp + 8]: the counter at the start; the
-        // stack aligned at the calls.
-        "push rdx",
-        "rdtsc",
-        "shl rdx, 32",
-        "or rax, rdx",
-        "push rax",
-        "sub rsp, 8",
-        "mov rdx, qword ptr [rsp + 16]",
-        "call qword ptr [rip + {real}]",
-        "rdtsc",
-        "shl rdx, 32",
-        "or rax, rdx",
-        "sub rax, qword ptr [rsp + 8]",
-        "mov rdi, qword ptr [rsp + 16]",
-        "mov rsi, rax",
-        "call {timed}",
-        "add rsp, 24",
-        "ret",
-        "2:",
-        "jmp {general}",
-        mine = const 8 * CLOSEST,
-        busy = const 8 * BUSY,
-        two_left = const 2 * CALL,
-        one_left = const CALL,
-        one_less = const -(CALL as i64),
-        geom_id = const offset_of!(RTCRayHit, hit) + offset_of!(RTCHit, geom_id),
-        real = sym REAL_INTERSECT1,
-        timed = sym intersect1_timed,
-        general = sym crate::exports::intersect1_general,
-    )
+/// A counting passthrough's one-ray query `$name` of `$ray`, in the
+/// countdown word `$mine`: Embree's answer (`$real`), counted in the
+/// thread's word ([`crate::countdown`]), a countdown step and, when
+/// `$hit` (instructions that leave the carry set exactly for a hit of the
+/// query at `rdx`) says so, a hit, in one add; at one call left, the call
+/// timed here by two reads of the time-stamp counter around it, and the
+/// rest done by `$timed`; or, for a call the assembly does not count
+/// itself (the thread's first, one nested in a query of the thread's, a
+/// NULL ray), `$general`.
+macro_rules! counted_query {
+    (
+        $(#[$doc:meta])*
+        $name:ident($ray:ty), $mine:expr, real: $real:path, timed: $timed:path,
+        general: $general:path, hit: [$($hit:literal),*], $($operand:tt)*
+    ) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// Embree's contract for the query; only called once [`enable`]
+        /// has stored the real function.
+        #[unsafe(naked)]
+        pub unsafe extern "C-unwind" fn $name(
+            scene: RTCScene,
+            context: *mut RTCIntersectContext,
+            query: *mut $ray,
+        ) {
+            naked_asm!(
+                // Inside a query of the thread's, or with no ray: the Rust
+                // path.
+                "mov r10, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
+                "cmp byte ptr fs:[r10 + {busy}], 0",
+                "jne 2f",
+                "test rdx, rdx",
+                "jz 2f",
+                // At one call left (none before the thread's first timed
+                // call: the Rust path), timed.
+                "mov rax, qword ptr fs:[r10 + {mine}]",
+                "cmp rax, {two_left}",
+                "jl 3f",
+                // A query of the thread's in progress; the query across the
+                // call, which also aligns the stack to 16 bytes at the call
+                // as at the caller's.
+                "mov byte ptr fs:[r10 + {busy}], 1",
+                "push rdx",
+                "call qword ptr [rip + {real}]",
+                "pop rdx",
+                "mov r10, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
+                // The hit and one call fewer left, in one add.
+                $($hit,)*
+                "adc qword ptr fs:[r10 + {mine}], {one_less}",
+                "mov byte ptr fs:[r10 + {busy}], 0",
+                "ret",
+                "3:",
+                "cmp rax, {one_left}",
+                "jl 2f",
+                "mov byte ptr fs:[r10 + {busy}], 1",
+                // [rsp + 16]: the query, [rsp + 8]: the counter at the
+                // start; the stack aligned at the calls.
+                "push rdx",
+                "rdtsc",
+                "shl rdx, 32",
+                "or rax, rdx",
+                "push rax",
+                "sub rsp, 8",
+                "mov rdx, qword ptr [rsp + 16]",
+                "call qword ptr [rip + {real}]",
+                "rdtsc",
+                "shl rdx, 32",
+                "or rax, rdx",
+                "sub rax, qword ptr [rsp + 8]",
+                "mov rdi, qword ptr [rsp + 16]",
+                "mov rsi, rax",
+                "call {timed}",
+                "add rsp, 24",
+                "ret",
+                "2:",
+                "jmp {general}",
+                mine = const 8 * $mine,
+                busy = const 8 * BUSY,
+                two_left = const 2 * CALL,
+                one_left = const CALL,
+                one_less = const -(CALL as i64),
+                real = sym $real,
+                timed = sym $timed,
+                general = sym $general,
+                $($operand)*
+            )
+        }
+    };
 }
 
-/// `rtcOccluded1` of a counting passthrough, as [`counted_intersect1`]
-/// in the any-hit word: a hit is `tfar` set to -inf.
-///
-/// # Safety
-/// Embree's contract for `rtcOccluded1`; only called once [`enable`] has
-/// stored the real function.
-#[unsafe(naked)]
-pub unsafe extern "C-unwind" fn counted_occluded1(
-    scene: RTCScene,
-    context: *mut RTCIntersectContext,
-    ray: *mut RTCRay,
-) {
-    naked_asm!(
-        "mov r10, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
-        "cmp byte ptr fs:[r10 + {busy}], 0",
-        "jne 2f",
-        "test rdx, rdx",
-        "jz 2f",
-        "mov rax, qword ptr fs:[r10 + {mine}]",
-        "cmp rax, {two_left}",
-        "jl 3f",
-        "mov byte ptr fs:[r10 + {busy}], 1",
-        "push rdx",
-        "call qword ptr [rip + {real}]",
-        "pop rdx",
-        "mov r10, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
-        // Carry set exactly when tfar's bits are those of -inf.
+counted_query! {
+    /// `rtcIntersect1` of a counting passthrough (`counted_query!`): a
+    /// hit is `hit.geomID` set.
+    counted_intersect1(RTCRayHit), CLOSEST,
+    real: REAL_INTERSECT1, timed: intersect1_timed,
+    general: crate::exports::intersect1_general,
+    // Carry set exactly when geomID is below RTC_INVALID_GEOMETRY_ID.
+    hit: ["cmp dword ptr [rdx + {geom_id}], -1"],
+    geom_id = const offset_of!(RTCRayHit, hit) + offset_of!(RTCHit, geom_id),
+}
+
+counted_query! {
+    /// `rtcOccluded1` of a counting passthrough (`counted_query!`): a hit
+    /// is `tfar` set to -inf.
+    counted_occluded1(RTCRay), ANY,
+    real: REAL_OCCLUDED1, timed: occluded1_timed,
+    general: crate::exports::occluded1_general,
+    // Carry set exactly when tfar's bits are those of -inf.
+    hit: [
         "mov eax, dword ptr [rdx + {tfar}]",
         "xor eax, {neg_inf}",
-        "cmp eax, 1",
-        "adc qword ptr fs:[r10 + {mine}], {one_less}",
-        "mov byte ptr fs:[r10 + {busy}], 0",
-        "ret",
-        "3:",
-        "cmp rax, {one_left}",
-        "jl 2f",
-        "mov byte ptr fs:[r10 + {busy}], 1",
-        "push rdx",
-        "rdtsc",
-        "shl rdx, 32",
-        "or rax, rdx",
-        "push rax",
-        "sub rsp, 8",
-        "mov rdx, qword ptr [rsp + 16]",
-        "call qword ptr [rip + {real}]",
-        "rdtsc",
-        "shl rdx, 32",
-        "or rax, rdx",
-        "sub rax, qword ptr [rsp + 8]",
-        "mov rdi, qword ptr [rsp + 16]",
-        "mov rsi, rax",
-        "call {timed}",
-        "add rsp, 24",
-        "ret",
-        "2:",
-        "jmp {general}",
-        mine = const 8 * ANY,
-        busy = const 8 * BUSY,
-        two_left = const 2 * CALL,
-        one_left = const CALL,
-        one_less = const -(CALL as i64),
-        tfar = const offset_of!(RTCRay, tfar),
-        neg_inf = const f32::NEG_INFINITY.to_bits(),
-        real = sym REAL_OCCLUDED1,
-        timed = sym occluded1_timed,
-        general = sym crate::exports::occluded1_general,
-    )
+        "cmp eax, 1"
+    ],
+    tfar = const offset_of!(RTCRay, tfar),
+    neg_inf = const f32::NEG_INFINITY.to_bits(),
 }
 
 /// The rest of a call of [`counted_intersect1`] timed there, `ticks`
