@@ -25,9 +25,10 @@
 //! set, which sends every query nested in it the Rust path, where it is
 //! counted apart from the countdowns and never timed: the timed calls
 //! stand for the queries the program made itself, and only for those.
-//! (A flag set and cleared by two stores: counting the queries in
-//! progress in the countdown words, four more adds to memory a call,
-//! cost 1.5 % of `viewer`'s throughput, the stores about 0.5 %.)
+//! (A flag, tested, set and cleared by two stores: counting the queries
+//! in progress in both countdown words instead, four more adds to memory
+//! a call, gave 0.962-0.966 of stock Embree's throughput under `viewer`,
+//! against 0.965-0.974; README.)
 
 use std::cell::Cell;
 
