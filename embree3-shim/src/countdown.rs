@@ -42,8 +42,8 @@ pub const WORDS: usize = 3;
 /// A countdown word, as an `i64`: `left * CALL + hits`, where `left` is
 /// the calls left before the next timed one (1 or less: time the next
 /// one) and `hits` the hits of the assembly's calls since the last timed
-/// call. `HIT - CALL` fits the assembly's 32-bit immediate.
-pub const HIT: u64 = 1;
+/// call (the assembly adds `-CALL`, a 32-bit immediate, and its hit as
+/// the carry).
 pub const CALL: u64 = 1 << 17;
 
 /// The largest rate (`RSA_CLOCK_SAMPLE`): a gap, under twice the rate,
@@ -181,10 +181,7 @@ mod tests {
 
     fn assembly_ends(words: &[Cell<u64>; WORDS], hit: bool) {
         let w = &words[CLOSEST];
-        w.set(
-            w.get()
-                .wrapping_add((HIT * u64::from(hit)).wrapping_sub(CALL)),
-        );
+        w.set(w.get().wrapping_add(u64::from(hit).wrapping_sub(CALL)));
         set_busy(&words[BUSY], false);
     }
 

@@ -1126,9 +1126,10 @@ unsafe fn stream_1mp<K: Kind>(
             return;
         }
         // SAFETY: the real function with the caller's arguments.
-        p.forwarded_whole::<K>(m as u64, || unsafe {
-            (K::real1mp(&p.real))(scene, context, rays, m)
-        });
+        p.forwarded_whole::<K>(
+            || m as u64,
+            || unsafe { (K::real1mp(&p.real))(scene, context, rays, m) },
+        );
         if !p.counting() {
             return;
         }
@@ -1180,7 +1181,7 @@ unsafe fn pass_lanes<K: Kind>(
         }
         return;
     }
-    p.forwarded_whole::<K>(lanes.clone().count() as u64, || forward(&p.real));
+    p.forwarded_whole::<K>(|| lanes.clone().count() as u64, || forward(&p.real));
     if !p.counting() {
         return;
     }

@@ -1052,7 +1052,6 @@ impl Pass {
         }
         // The reads come off the sum at the report, not off each call:
         // cut at zero call by call, a short call's time would not add up.
-        add(&c.inside_ticks, ticks);
         c.inside_weighted.set(
             c.inside_weighted
                 .get()
@@ -1083,10 +1082,11 @@ impl Pass {
     }
 
     /// `f`, a packet or stream call of kind `K` forwarded whole, answering
-    /// `queries` queries, timed when drawn as a one-ray call is.
-    pub(crate) fn forwarded_whole<K: Kind>(&self, queries: u64, f: impl FnOnce()) {
+    /// `queries()` queries, timed when drawn as a one-ray call is (and
+    /// only a call when nothing is counted).
+    pub(crate) fn forwarded_whole<K: Kind>(&self, queries: impl FnOnce() -> u64, f: impl FnOnce()) {
         if self.counting() {
-            self.timed::<K>(counts(), queries, f)
+            self.timed::<K>(counts(), queries(), f)
         } else {
             f()
         }

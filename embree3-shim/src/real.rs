@@ -239,14 +239,12 @@ pub struct Counts {
     pub closest_fail: Cell<u64>,
     pub any_succ: Cell<u64>,
     pub any_fail: Cell<u64>,
-    /// Counter ticks inside the query calls that were timed (the clock's
-    /// reads included: they come off the sum, `clock::net_ns`), those
-    /// calls, and the queries they answered.
-    pub inside_ticks: Cell<u64>,
+    /// The query calls that were timed, and the queries they answered.
     pub timed_calls: Cell<u64>,
     pub sampled: Cell<u64>,
-    /// The timed calls' ticks each times the calls it stands for, and the
-    /// sum of the latter ([`Countdown::restart`]).
+    /// The timed calls' counter ticks (the clock's reads included: they
+    /// come off the sum, `clock::net_ns`), each times the calls it stands
+    /// for, and the sum of the latter ([`Countdown::restart`]).
     pub inside_weighted: Cell<u64>,
     pub stood: Cell<u64>,
     /// The Rust path's query calls nested in another query of the
@@ -278,7 +276,6 @@ impl Default for Counts {
             closest_fail: Cell::new(0),
             any_succ: Cell::new(0),
             any_fail: Cell::new(0),
-            inside_ticks: Cell::new(0),
             timed_calls: Cell::new(0),
             sampled: Cell::new(0),
             inside_weighted: Cell::new(0),
@@ -292,7 +289,7 @@ impl Default for Counts {
 }
 
 impl Counts {
-    /// The countdown word `k` ([`crate::countdown::CLOSEST`] or `ANY`):
+    /// The word `k` of [`crate::countdown`] (`CLOSEST`, `ANY` or `BUSY`):
     /// in the thread's static TLS while the thread lives, where
     /// [`crate::counted1`] counts in it (x86-64 Linux); here before and
     /// after, and on other systems.
@@ -420,8 +417,6 @@ pub struct Sums {
     pub closest_fail: u64,
     pub any_succ: u64,
     pub any_fail: u64,
-    pub inside_ticks: u64,
-    pub timed_calls: u64,
     pub sampled: u64,
     pub inside_weighted: u64,
     pub stood: u64,
@@ -447,8 +442,6 @@ pub fn totals() -> Sums {
         s.closest_fail += t.closest_fail.get();
         s.any_succ += t.any_succ.get();
         s.any_fail += t.any_fail.get();
-        s.inside_ticks += t.inside_ticks.get();
-        s.timed_calls += t.timed_calls.get();
         s.sampled += t.sampled.get();
         s.inside_weighted = s.inside_weighted.saturating_add(t.inside_weighted.get());
         s.stood += t.stood.get();
