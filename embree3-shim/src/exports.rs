@@ -21,6 +21,7 @@ use std::sync::Arc;
 use libloading::Library;
 
 use crate::abi::*;
+use crate::answers;
 use crate::boundary::{self as b, run, Fail, Res};
 use crate::buffer::{BufferObject, Bvh};
 use crate::device::Device;
@@ -998,12 +999,52 @@ pub(crate) unsafe fn query1<K: Kind>(
     r: *mut K::Ray,
     name: &'static str,
 ) {
+    if answers::enabled() {
+        // SAFETY: the caller's arguments; the log reads the query struct
+        // before and after the call.
+        return unsafe {
+            answers::logged::<K>(r, || query1_unlogged::<K>(scene, context, r, name))
+        };
+    }
+    // SAFETY: the caller's arguments.
+    unsafe { query1_unlogged::<K>(scene, context, r, name) }
+}
+
+/// [`query1`] without the answer log.
+///
+/// # Safety
+/// Embree's contract for the query.
+#[inline(always)]
+unsafe fn query1_unlogged<K: Kind>(
+    scene: RTCScene,
+    context: *mut RTCIntersectContext,
+    r: *mut K::Ray,
+    name: &'static str,
+) {
     if let Some(p) = real::pass() {
         // SAFETY: the caller's arguments, whose contract is Embree's.
         return unsafe { p.query1::<K>(scene, context, r) };
     }
     // SAFETY: the caller's arguments.
     unsafe { swap1::<K>(name, scene, context, r) }
+}
+
+/// The `i`th pointer of `p` (NULL when `p` is).
+///
+/// # Safety
+/// `p` is NULL or holds more than `i` pointers.
+unsafe fn nth<R>(p: *mut *mut R, i: u32) -> *mut R {
+    if p.is_null() {
+        std::ptr::null_mut()
+    } else {
+        // SAFETY: the caller's contract.
+        unsafe { *p.add(i as usize) }
+    }
+}
+
+/// The `i`th of the query structs `byte_stride` bytes apart from `r`.
+fn strided<R>(r: *mut R, i: u32, byte_stride: usize) -> *mut R {
+    (r as *mut u8).wrapping_add(i as usize * byte_stride) as *mut R
 }
 
 /// Swap mode's `rtcIntersect1` / `rtcOccluded1`.
@@ -1033,7 +1074,13 @@ pub unsafe extern "C-unwind" fn rtcIntersect1M(
     byte_stride: usize,
 ) {
     // SAFETY: the caller's arguments, by the contract.
-    unsafe { stream_1m::<Closest>("rtcIntersect1M", scene, context, rayhit, m, byte_stride) }
+    unsafe {
+        answers::logged_stream::<Closest>(
+            m,
+            |i| strided(rayhit, i, byte_stride),
+            || stream_1m::<Closest>("rtcIntersect1M", scene, context, rayhit, m, byte_stride),
+        )
+    }
 }
 
 #[no_mangle]
@@ -1045,7 +1092,13 @@ pub unsafe extern "C-unwind" fn rtcOccluded1M(
     byte_stride: usize,
 ) {
     // SAFETY: the caller's arguments, by the contract.
-    unsafe { stream_1m::<Any>("rtcOccluded1M", scene, context, ray, m, byte_stride) }
+    unsafe {
+        answers::logged_stream::<Any>(
+            m,
+            |i| strided(ray, i, byte_stride),
+            || stream_1m::<Any>("rtcOccluded1M", scene, context, ray, m, byte_stride),
+        )
+    }
 }
 
 /// The 1M streams: `m` single rays `byte_stride` bytes apart.
@@ -1090,8 +1143,14 @@ pub unsafe extern "C-unwind" fn rtcIntersect1Mp(
     rayhit: *mut *mut RTCRayHit,
     m: u32,
 ) {
-    // SAFETY: the caller's arguments, by the contract.
-    unsafe { stream_1mp::<Closest>("rtcIntersect1Mp", scene, context, rayhit, m) }
+    // SAFETY: the caller's arguments, by the contract (`m` pointers).
+    unsafe {
+        answers::logged_stream::<Closest>(
+            m,
+            |i| nth(rayhit, i),
+            || stream_1mp::<Closest>("rtcIntersect1Mp", scene, context, rayhit, m),
+        )
+    }
 }
 
 #[no_mangle]
@@ -1101,8 +1160,14 @@ pub unsafe extern "C-unwind" fn rtcOccluded1Mp(
     ray: *mut *mut RTCRay,
     m: u32,
 ) {
-    // SAFETY: the caller's arguments, by the contract.
-    unsafe { stream_1mp::<Any>("rtcOccluded1Mp", scene, context, ray, m) }
+    // SAFETY: the caller's arguments, by the contract (`m` pointers).
+    unsafe {
+        answers::logged_stream::<Any>(
+            m,
+            |i| nth(ray, i),
+            || stream_1mp::<Any>("rtcOccluded1Mp", scene, context, ray, m),
+        )
+    }
 }
 
 /// The 1Mp streams: `m` pointers to single rays.

@@ -33,6 +33,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod abi;
+pub mod answers;
 pub mod boundary;
 pub mod buffer;
 pub mod countdown;

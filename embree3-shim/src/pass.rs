@@ -570,11 +570,14 @@ impl Pass {
             .and_then(|v| v.trim().parse::<u32>().ok())
             .filter(|r| r.is_power_of_two() && *r <= countdown::MAX_RATE)
             .unwrap_or(CLOCK_SAMPLE);
+        // The direct paths leave the caller's rays alone: no masks
+        // opened, no answer logged.
+        let plain = crate::query::masks_apply() && !crate::answers::enabled();
         Ok(Pass {
             real,
             mode,
-            fast: mode == PMode::Normal && crate::query::masks_apply(),
-            timed_plain: mode == PMode::Timed && crate::query::masks_apply(),
+            fast: mode == PMode::Normal && plain,
+            timed_plain: mode == PMode::Timed && plain,
             run,
             clock_mask: rate - 1,
             interrupted_ticks: if mode == PMode::Normal {
@@ -611,7 +614,7 @@ impl Pass {
     /// through the one-ray path (record, replay and verify keep one answer
     /// per ray; masks opened).
     pub fn forwards_whole(&self) -> bool {
-        self.fast || (self.mode == PMode::Timed && crate::query::masks_apply())
+        matches!(self.mode, PMode::Normal | PMode::Timed) && crate::query::masks_apply()
     }
 
     /// Whether the queries are counted (a report was asked for).

@@ -12,7 +12,7 @@ mod shim;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use shim::{compare_ppm, compile_with, require, run_program as run, work, ACCELS};
+use shim::{compile_with, require, run_program as run, same_images_in, work, ACCELS};
 
 fn compile(dir: &Path, source: &str, exe: &str) -> PathBuf {
     compile_with(dir, source, &[], exe)
@@ -64,60 +64,23 @@ fn the_conformance_program_answers_as_under_stock_embree() {
     assert!(text.contains("after unsupported: device error 3"), "{text}");
 }
 
-/// The bounds, for every program and accel: at least 99.9 % of
-/// the pixels equal, at most 0.02 % off by more than 2/255, at the sizes
-/// of ../shared/embree/CLIENTS.md (`triangle_geometry` 256 x 256, the
-/// viewers 512 x 512). The shim tests triangles with Embree's own test,
-/// bit for bit (the `moeller` test of the workspace root checks that
-/// against Embree), so what differs is what no test can decide: a ray
-/// through an edge or vertex that two or more triangles claim at the
+/// Every program's image under every accel against stock Embree's, by
+/// their answers: each run logs its queries (`RSA_EMBREE_ANSWERS`), the
+/// stock run in passthrough (whose image must be stock's, bit for bit),
+/// and every query whose answer differs must be a ray through a shared
+/// edge or vertex or a tie at one distance ([`classify`]); a query
+/// that only one run shot must start at a hit point of such a query. A
+/// pixel is a function of its queries' answers, so every differing pixel
+/// is then accounted for, on any CPU's rounding: the shim tests triangles
+/// with Embree's own test, bit for bit (the `moeller` test of the
+/// workspace root checks that against Embree), so what differs is what no
+/// test can decide: a ray through an edge that two triangles claim at the
 /// same distance goes to the one its structure tests first, and Embree's
 /// traversal (not robust) sometimes culls a box that such a ray touches
 /// only on its boundary, so that the ray leaks through to what lies
-/// behind. Such rays lie on a line of the image (`triangle_geometry`'s
-/// camera is in the plane of the cube's front-right edge; the mesh's
-/// meridian vertices lie 6e-17 off the plane of the viewers' middle
-/// column), so their share halves when the side doubles. Measured (bvh,
-/// kdtree, grid, naive): `triangle_geometry` 0.018, 0.020, 0.018,
-/// 0.018 %; `viewer` 0.0011, 0.0088, 0.0168, 0.0168 % (0.0015, 0.021,
-/// 0.035, 0.035 % at 256 x 256); `viewer_stream` 0.0130, 0.0061, 0.0057,
-/// 0.0057 % (its stream calls go to Embree's packet kernels, whose edge
-/// test rounds otherwise: stock `viewer` and stock `viewer_stream`
-/// differ too). With librsa's watertight test
-/// (`RSA_EMBREE_TRIANGLES=watertight`) `triangle_geometry` was 0.043 %.
-const MIN_EQUAL: f64 = 99.9;
-const MAX_FAR: f64 = 0.02;
-
+/// behind. The pixel figures are printed, not bounded.
 fn same_images(test: &str, dir: &Path, program: &str, args: &[&str]) {
-    same_images_in(test, dir, dir, program, args, &ACCELS);
-}
-
-/// As [`same_images`], the program run in `cwd`, its images written to
-/// `dir`, under each of `accels`.
-fn same_images_in(
-    test: &str,
-    cwd: &Path,
-    dir: &Path,
-    program: &str,
-    args: &[&str],
-    accels: &[&str],
-) {
-    let stock = dir.join(format!("{program}-stock.ppm"));
-    let mut a: Vec<&str> = args.to_vec();
-    a.extend(["-o", stock.to_str().unwrap()]);
-    run(cwd, program, &a, None, &[]);
-    for &accel in accels {
-        let ours = dir.join(format!("{program}-{accel}.ppm"));
-        let mut a: Vec<&str> = args.to_vec();
-        a.extend(["-o", ours.to_str().unwrap()]);
-        run(cwd, program, &a, Some(accel), &[]);
-        let (equal, far) = compare_ppm(&stock, &ours);
-        println!("{test}: {program} RSA_ACCEL={accel}: {equal:.4} % equal, {far:.4} % off by more than 2/255");
-        assert!(
-            equal >= MIN_EQUAL && far <= MAX_FAR,
-            "{program} {accel}: {equal} % equal, {far} % far (bound {MAX_FAR} %)"
-        );
-    }
+    same_images_in(test, dir, dir, program, args, &ACCELS, &[]);
 }
 
 #[test]
@@ -131,20 +94,14 @@ fn triangle_geometry_renders_the_same_image_with_the_hit_counts_of_stock_embree(
     // librsa's own watertight test instead of Embree's: the same image
     // but for the edge rays that the two tests give to different
     // triangles.
-    let stock = dir.join("triangle_geometry-stock.ppm");
-    let ours = dir.join("triangle_geometry-watertight.ppm");
-    run(
+    same_images_in(
+        test,
+        &dir,
         &dir,
         "triangle_geometry",
-        &["--size", "256", "256", "-o", ours.to_str().unwrap()],
-        Some("bvh"),
+        &["--size", "256", "256"],
+        &["bvh"],
         &[("RSA_EMBREE_TRIANGLES", "watertight")],
-    );
-    let (equal, far) = compare_ppm(&stock, &ours);
-    println!("{test}: triangle_geometry RSA_ACCEL=bvh RSA_EMBREE_TRIANGLES=watertight: {equal:.4} % equal, {far:.4} % off by more than 2/255");
-    assert!(
-        equal >= MIN_EQUAL && far <= 0.05,
-        "watertight: {equal} % equal, {far} % far"
     );
     // The counts of CLIENTS.md exactly, in passthrough mode and with a
     // librsa accel (whose triangles get Embree's test: the shadow rays
@@ -173,8 +130,8 @@ fn triangle_geometry_renders_the_same_image_with_the_hit_counts_of_stock_embree(
 
 /// The other tutorials of CLIENTS.md that shoot triangles: `pathtracer`
 /// on embree-tools' Cornell box (occlusion filter functions on every
-/// geometry, shared buffers, 16 paths a pixel: 1.2 s stock, 5.5 s under
-/// the naive accel), `dynamic_scene` (its spheres moved and committed
+/// geometry, shared buffers, 4 paths a pixel at 128 x 128: every query
+/// logged, some 550,000), `dynamic_scene` (its spheres moved and committed
 /// again; too many triangles for the naive accel, which took over ten
 /// minutes), in swap mode and in passthrough, and `minimal`'s two
 /// answers word for word.
@@ -201,12 +158,13 @@ fn pathtracer_dynamic_scene_and_minimal_run_as_under_stock_embree() {
             "-c",
             "cornell_box.ecs",
             "--size",
-            "256",
-            "256",
+            "128",
+            "128",
             "--spp",
-            "16",
+            "4",
         ],
         &every,
+        &[],
     );
     let not_naive: Vec<&str> = every.iter().copied().filter(|a| *a != "naive").collect();
     same_images_in(
@@ -216,6 +174,7 @@ fn pathtracer_dynamic_scene_and_minimal_run_as_under_stock_embree() {
         "dynamic_scene",
         &["--size", "256", "256"],
         &not_naive,
+        &[],
     );
     let stock = run(&dir, "minimal", &[], None, &[]).stdout;
     assert!(

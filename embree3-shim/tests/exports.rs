@@ -11,7 +11,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use shim::{compare_ppm, compile, compile_with, require, run, text, work, ACCELS};
+use shim::{compile, compile_with, require, run, text, work, ACCELS};
 
 /// The `rtc*` functions a shared library defines (`nm -D`).
 fn defined(lib: &Path) -> BTreeSet<String> {
@@ -467,33 +467,15 @@ fn the_intersection_filter_tutorial_renders_as_under_stock_embree() {
         return;
     }
     let dir = work("intersection_filter");
-    let render = |mode: &str, accel: Option<&str>| -> PathBuf {
-        let out = dir.join(format!("{mode}-{}.ppm", accel.unwrap_or("stock")));
-        let mut c = Command::new("intersection_filter");
-        c.args(["--mode", mode, "--size", "128", "128", "-o"])
-            .arg(&out)
-            .current_dir(&dir)
-            .env_remove("RSA_ACCEL");
-        if let Some(a) = accel {
-            c.env("LD_PRELOAD", shim::shim()).env("RSA_ACCEL", a);
-        }
-        let o = c.output().unwrap();
-        assert!(
-            o.status.success(),
-            "intersection_filter --mode {mode} under {accel:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        out
-    };
     for mode in ["normal", "stream"] {
-        let stock = render(mode, None);
-        for accel in ["bvh", "kdtree"] {
-            let (equal, far) = compare_ppm(&stock, &render(mode, Some(accel)));
-            println!("intersection_filter --mode {mode} RSA_ACCEL={accel}: {equal:.3} % equal, {far:.3} % off by more than 2/255");
-            assert!(
-                equal >= 99.9 && far <= 0.02,
-                "{mode} {accel}: {equal} % equal, {far} % far"
-            );
-        }
+        shim::same_images_in(
+            test,
+            &dir,
+            &dir,
+            "intersection_filter",
+            &["--mode", mode, "--size", "128", "128"],
+            &["bvh", "kdtree"],
+            &[],
+        );
     }
 }
