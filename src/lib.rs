@@ -28,6 +28,8 @@ pub mod geometry;
 /// cbindgen:ignore
 pub mod ideal;
 /// cbindgen:ignore
+pub mod isa;
+/// cbindgen:ignore
 pub mod profile;
 /// cbindgen:ignore
 pub mod report;

@@ -701,6 +701,47 @@ fn random_rays_agree_with_naive_and_embree() {
     );
 }
 
+/// The same comparisons with the kernels of every lower instruction set
+/// this CPU has (`RSA_ISA`, read once per process: each level runs this
+/// test binary again), so that one machine checks every kernel.
+#[test]
+fn every_instruction_set_agrees_with_naive_and_embree() {
+    use rsa::isa::Level;
+    if std::env::var_os("RSA_ISA").is_some() {
+        // A child of this test, or a run with the cap set by hand: the
+        // other tests of this process run under it already.
+        return;
+    }
+    let exe = std::env::current_exe().unwrap();
+    let best = rsa::accel::bvh::Simd::best().level();
+    let mut ran = Vec::new();
+    for level in Level::ALL.into_iter().filter(|l| *l < best) {
+        for test in [
+            "random_rays_agree_with_naive_and_embree",
+            "spd_rays_agree_with_naive_and_embree",
+        ] {
+            let out = std::process::Command::new(&exe)
+                .args(["--exact", test, "--test-threads", "1", "--nocapture"])
+                .env("RSA_ISA", level.name())
+                .output()
+                .unwrap();
+            let text = String::from_utf8_lossy(&out.stdout);
+            assert!(
+                out.status.success() && text.contains("1 passed"),
+                "{test} under RSA_ISA={}: {}\n{text}\n{}",
+                level.name(),
+                out.status,
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        ran.push(level.name());
+    }
+    println!(
+        "every_instruction_set_agrees_with_naive_and_embree: best kernel {}, also ran {ran:?}",
+        best.name()
+    );
+}
+
 /// All 100,000 random rays through naive too, on the reference files and
 /// the generated scenes.
 #[test]

@@ -207,7 +207,9 @@ fn test<A: Arith>(tri: &Triangle, ray: &Ray) -> Option<Hit> {
 }
 
 /// Which of Embree's kernels this CPU gets, decided as Embree decides it
-/// (the BVH's packed test of four lanes follows it).
+/// (the BVH's packed test of four lanes follows it), at most the level
+/// `RSA_ISA` allows ([`crate::isa`]; Embree itself is not capped, so
+/// under a cap below the CPU's the test's bits may differ from Embree's).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Kernel {
     #[cfg(target_arch = "x86_64")]
@@ -237,9 +239,10 @@ pub(crate) fn kernel() -> Kernel {
                 && is_x86_feature_detected!("avx512dq")
                 && is_x86_feature_detected!("avx512bw")
                 && is_x86_feature_detected!("avx512vl");
-            if avx512 {
+            use crate::isa::{allows, Level};
+            if avx512 && allows(Level::Avx512) {
                 Kernel::Avx512
-            } else if avx2 {
+            } else if avx2 && allows(Level::Avx2) {
                 Kernel::Avx2
             } else {
                 Kernel::Sse

@@ -240,14 +240,31 @@ impl Simd {
         Simd::ALL.into_iter().find(|k| k.name() == s)
     }
 
-    /// Whether this CPU can run the kernel.
+    /// The instruction set level of the kernel.
+    pub fn level(self) -> crate::isa::Level {
+        use crate::isa::Level;
+        match self {
+            Simd::Avx512 => Level::Avx512,
+            Simd::Avx2 => Level::Avx2,
+            Simd::Sse2 => Level::Sse2,
+            Simd::Scalar => Level::Scalar,
+        }
+    }
+
+    /// Whether this CPU can run the kernel and `RSA_ISA` lets it
+    /// ([`crate::isa`]).
     pub fn available(self) -> bool {
+        crate::isa::allows(self.level()) && self.on_cpu()
+    }
+
+    /// Whether this CPU can run the kernel.
+    fn on_cpu(self) -> bool {
         match self {
             #[cfg(target_arch = "x86_64")]
             Simd::Avx512 => {
                 is_x86_feature_detected!("avx512f")
                     && is_x86_feature_detected!("avx512vl")
-                    && Simd::Avx2.available()
+                    && Simd::Avx2.on_cpu()
             }
             #[cfg(target_arch = "x86_64")]
             Simd::Avx2 => {
