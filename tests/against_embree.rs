@@ -482,12 +482,34 @@ use compare::{Comparison, Rule};
 /// Embree with every primitive in its user geometry (so with the library's
 /// tests: it must agree with naive exactly).
 fn rsas_under_test() -> Vec<&'static str> {
+    if simd_only() {
+        return vec!["bvh", "bvh:width=4"];
+    }
     let mut v: Vec<&str> = rsa::accel::names()
         .into_iter()
         .filter(|n| *n != "embree" && *n != "naive")
         .collect();
     v.push("embree:geometry=user");
     v
+}
+
+/// Whether this process checks only the RSAs with SIMD kernels (a
+/// child of [`every_instruction_set_agrees_with_naive_and_embree`]):
+/// the others' code does not change with the instruction set.
+fn simd_only() -> bool {
+    std::env::var_os(SIMD_ONLY).is_some()
+}
+
+const SIMD_ONLY: &str = "RSA_TEST_SIMD_ONLY";
+
+/// Naive answers every `every`-th query; a tenth as many when only the
+/// SIMD kernels are checked (Embree still answers every query).
+fn naive_every(every: usize) -> usize {
+    if simd_only() {
+        every * 10
+    } else {
+        every
+    }
 }
 
 fn build(scene: &Scene, name: &str) -> Accel {
@@ -595,6 +617,7 @@ fn check_queries(
     let start = Instant::now();
     let prims = scene.primitives();
     let scale = compare::scene_scale(scene);
+    let naive_every = self::naive_every(naive_every);
     let subset = |a: &[Answer]| -> Vec<Answer> { a.iter().step_by(naive_every).copied().collect() };
     let sub: Vec<Query> = queries.iter().step_by(naive_every).copied().collect();
     let embree = compare::shoot(&build(scene, "embree"), queries);
@@ -703,7 +726,9 @@ fn random_rays_agree_with_naive_and_embree() {
 
 /// The same comparisons with the kernels of every lower instruction set
 /// this CPU has (`RSA_ISA`, read once per process: each level runs this
-/// test binary again), so that one machine checks every kernel.
+/// test binary again), so that one machine checks every kernel: the
+/// bvh's (the RSA with SIMD kernels) against Embree on every query and
+/// against naive on every hundredth.
 #[test]
 fn every_instruction_set_agrees_with_naive_and_embree() {
     use rsa::isa::Level;
@@ -723,6 +748,7 @@ fn every_instruction_set_agrees_with_naive_and_embree() {
             let out = std::process::Command::new(&exe)
                 .args(["--exact", test, "--test-threads", "1", "--nocapture"])
                 .env("RSA_ISA", level.name())
+                .env(SIMD_ONLY, "1")
                 .output()
                 .unwrap();
             let text = String::from_utf8_lossy(&out.stdout);
