@@ -80,14 +80,20 @@ impl Device {
 
     /// Tell the memory monitor about `bytes` allocated (negative: freed),
     /// after the fact (`post` true). Its answer cannot cancel a build that
-    /// is done, so it is ignored.
-    pub fn memory_changed(&self, bytes: isize) {
+    /// is done, so it is ignored; a C++ exception it throws is returned,
+    /// for the call under way to report ([`crate::guarded`]).
+    pub fn memory_changed(&self, bytes: isize) -> Option<(RTCError, String)> {
         let (f, user) = *self.memory.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(f) = f {
             // SAFETY: the application registered `f` with `user` for this
             // device.
-            let _ = unsafe { f(user as *mut c_void, bytes, true) };
+            if !crate::guarded::call(|| {
+                let _ = unsafe { f(user as *mut c_void, bytes, true) };
+            }) {
+                return crate::guarded::take();
+            }
         }
+        None
     }
 }
 

@@ -1061,8 +1061,17 @@ unsafe fn swap1<K: Kind>(
         null_check(r as *const c_void, K::ARG, s)?;
         // SAFETY: a valid query struct and context by the contract.
         unsafe { K::query(s.built()?, context, r) };
-        Ok(())
+        callback_exception(s)
     })
+}
+
+/// The C++ exception a callback of the query threw, as Embree reports it
+/// ([`crate::guarded`]).
+fn callback_exception(s: &Scene) -> Res<()> {
+    match crate::guarded::take() {
+        None => Ok(()),
+        Some((code, what)) => Err(Fail::new(code, what).on(&s.device)),
+    }
 }
 
 #[no_mangle]
@@ -1131,6 +1140,7 @@ unsafe fn stream_1m<K: Kind>(
         for i in 0..m {
             // SAFETY: `m` query structs at `byte_stride` by the contract.
             unsafe { K::query(built, context, at(i)) };
+            callback_exception(s)?;
         }
         Ok(())
     })
@@ -1219,6 +1229,7 @@ unsafe fn stream_1mp<K: Kind>(
             null_check(at(i) as *const c_void, format_args!("{}[i]", K::ARG), s)?;
             // SAFETY: a valid query struct by the contract.
             unsafe { K::query(built, context, at(i)) };
+            callback_exception(s)?;
         }
         Ok(())
     })
@@ -1275,6 +1286,11 @@ unsafe fn swap_lanes<K: Kind>(
         // SAFETY: the caller's contract; a query struct of our own and the
         // caller's context for the query.
         unsafe { K::lane_with(l, i, |r| K::query(built, context, r)) }
+        if crate::guarded::pending() {
+            // A callback threw: the call ends, as in Embree; its export
+            // reports it.
+            return;
+        }
     }
 }
 
@@ -1324,7 +1340,7 @@ macro_rules! packets {
                 null_check(ray as *const c_void, "ray", s)?;
                 // SAFETY: a packet of K lanes by the contract.
                 unsafe { swap_lanes::<$kind>(s.built()?, context, lanes) };
-                Ok(())
+                callback_exception(s)
             })
         }
     )*};
@@ -1388,7 +1404,7 @@ unsafe fn stream_nm<K: Kind>(
         }
         // SAFETY: `m` packets of `n` lanes by the contract.
         unsafe { swap_lanes::<K>(s.built()?, context, lanes) };
-        Ok(())
+        callback_exception(s)
     })
 }
 
@@ -1448,7 +1464,7 @@ unsafe fn stream_np<K: Kind>(
         }
         // SAFETY: `n` rays by the contract.
         unsafe { swap_lanes::<K>(s.built()?, context, lanes) };
-        Ok(())
+        callback_exception(s)
     })
 }
 

@@ -42,6 +42,7 @@ pub mod counted1;
 pub mod device;
 pub mod exports;
 pub mod geometry;
+pub mod guarded;
 pub mod kind;
 pub mod packet;
 pub mod pass;

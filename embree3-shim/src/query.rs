@@ -10,6 +10,7 @@
 use rsa::geometry::{Hit, Ray, Vec3};
 
 use crate::abi::*;
+use crate::guarded;
 use crate::scene::{Built, Part};
 
 /// Whether ray masks apply: `RSA_EMBREE_MASKS=ignore` ignores them (which
@@ -59,7 +60,8 @@ const DEFAULT_CONTEXT: RTCIntersectContext = RTCIntersectContext {
 };
 
 /// What the filter functions decide about one candidate hit; the ray's
-/// `tfar` holds the hit distance while they run, as in Embree.
+/// `tfar` holds the hit distance while they run, as in Embree. `None`
+/// when one threw a C++ exception ([`guarded`]): the query ends there.
 ///
 /// # Safety
 /// `ray` is the application's ray of the query, `ctx` its context.
@@ -71,7 +73,7 @@ unsafe fn accepted(
     ray: *mut RTCRay,
     hit: &mut RTCHit,
     t: f32,
-) -> bool {
+) -> Option<bool> {
     let mut valid: i32 = -1;
     // SAFETY: the caller's contract.
     let old = unsafe { (*ray).tfar };
@@ -90,13 +92,17 @@ unsafe fn accepted(
         }
         // SAFETY: the application set `f` for this geometry or context;
         // the arguments are valid for the call (N = 1).
-        unsafe { f(&args) };
+        if !guarded::call(|| unsafe { f(&args) }) {
+            // SAFETY: as above.
+            unsafe { (*ray).tfar = old };
+            return None;
+        }
     }
     if valid == 0 {
         // SAFETY: as above.
         unsafe { (*ray).tfar = old };
     }
-    valid != 0
+    Some(valid != 0)
 }
 
 /// `rtcIntersect1` on a committed scene.
@@ -134,7 +140,7 @@ pub unsafe fn intersect1(b: &Built, ctx: *mut RTCIntersectContext, rayhit: *mut 
             let rejected = mask & g.mask == 0
                 || ((g.intersect_filter.is_some() || context_filter.is_some())
                     // SAFETY: the ray and context of this query.
-                    && !unsafe {
+                    && !match unsafe {
                         accepted(
                             g.intersect_filter,
                             context_filter,
@@ -144,6 +150,9 @@ pub unsafe fn intersect1(b: &Built, ctx: *mut RTCIntersectContext, rayhit: *mut 
                             &mut hit,
                             h.t,
                         )
+                    } {
+                        Some(ok) => ok,
+                        None => return,
                     });
             if rejected {
                 if !(h.t > ray.tmin) {
@@ -200,8 +209,11 @@ pub unsafe fn occluded1(b: &Built, ctx: *mut RTCIntersectContext, ray_p: *mut RT
         let ok = mask & g.mask != 0
             && (g.occluded_filter.is_none() && context_filter.is_none()
                 // SAFETY: the ray and context of this query.
-                || unsafe {
+                || match unsafe {
                     accepted(g.occluded_filter, context_filter, g.user, ctx, r, &mut hit, h.t)
+                } {
+                    Some(ok) => ok,
+                    None => return,
                 });
         if ok {
             r.tfar = f32::NEG_INFINITY;

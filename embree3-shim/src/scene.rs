@@ -109,7 +109,7 @@ impl Drop for Scene {
             // SAFETY: `built` only ever holds pointers from Box::into_raw,
             // and the last reference to the scene is going: no query runs.
             let b = unsafe { Box::from_raw(old) };
-            self.device.memory_changed(-b.memory);
+            let _ = self.device.memory_changed(-b.memory);
         }
     }
 }
@@ -214,23 +214,43 @@ impl Scene {
         }
         if let (Some(f), user) = s.progress {
             // SAFETY: the application registered `f` with `user`.
-            let _ = unsafe { f(user as *mut std::ffi::c_void, 0.0) };
+            crate::guarded::call(|| {
+                let _ = unsafe { f(user as *mut std::ffi::c_void, 0.0) };
+            });
+            self.callback_exception()?;
         }
         let built = self.build(&s, versions)?;
-        self.device.memory_changed(built.memory);
+        if let Some((code, what)) = self.device.memory_changed(built.memory) {
+            // The monitor threw: the build is not taken, as Embree's
+            // commit fails.
+            let _ = self.device.memory_changed(-built.memory);
+            return Err(Fail::new(code, what).on(&self.device));
+        }
         let new = Box::into_raw(Box::new(built));
         let old = self.built.swap(new, Ordering::AcqRel);
         if !old.is_null() {
             // SAFETY: from Box::into_raw; no query runs during a commit.
             let b = unsafe { Box::from_raw(old) };
-            self.device.memory_changed(-b.memory);
+            let _ = self.device.memory_changed(-b.memory);
         }
         s.changed = false;
         if let (Some(f), user) = s.progress {
             // SAFETY: as above.
-            let _ = unsafe { f(user as *mut std::ffi::c_void, 1.0) };
+            crate::guarded::call(|| {
+                let _ = unsafe { f(user as *mut std::ffi::c_void, 1.0) };
+            });
+            self.callback_exception()?;
         }
         Ok(())
+    }
+
+    /// The C++ exception a monitor callback of this commit threw, as
+    /// Embree's `rtcCommitScene` reports it ([`crate::guarded`]).
+    fn callback_exception(&self) -> Res<()> {
+        match crate::guarded::take() {
+            None => Ok(()),
+            Some((code, what)) => Err(Fail::new(code, what).on(&self.device)),
+        }
     }
 
     fn build(&self, s: &SceneState, versions: Vec<(u32, u64)>) -> Res<Built> {

@@ -479,3 +479,39 @@ fn the_intersection_filter_tutorial_renders_as_under_stock_embree() {
         );
     }
 }
+
+/// C++ exceptions thrown from filter functions (`tests/c/exceptions.cpp`:
+/// a `std::runtime_error`, a `std::bad_alloc`, an `int`): stock Embree
+/// catches them in the query function, reports them to the error callback
+/// (`RTC_ERROR_UNKNOWN` with the message, `RTC_ERROR_OUT_OF_MEMORY`) and
+/// returns; so does the shim, in swap mode and in passthrough, and the
+/// program runs on to its end with the same output.
+#[test]
+fn exceptions_from_callbacks_are_reported_as_embree_reports_them() {
+    let test = "exceptions_from_callbacks_are_reported_as_embree_reports_them";
+    if !require(test) {
+        return;
+    }
+    let dir = work("exceptions");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c/exceptions.cpp");
+    let exe = dir.join("exceptions");
+    let st = Command::new("g++")
+        .args(["-O1", "-std=c++17"])
+        .arg(&src)
+        .arg("-o")
+        .arg(&exe)
+        .arg("-lembree3")
+        .status()
+        .unwrap();
+    assert!(st.success(), "g++ {}", src.display());
+    let stock = text(&run(&dir, &exe, None, &[]));
+    assert!(
+        stock.contains("query 1: errors 1, code 1, says 'filter says no': yes"),
+        "{stock}"
+    );
+    assert!(stock.ends_with("survived\n"), "{stock}");
+    for accel in ACCELS.iter().copied().chain(["embree"]) {
+        let ours = text(&run(&dir, &exe, Some(accel), &[]));
+        assert_eq!(ours, stock, "RSA_ACCEL={accel}");
+    }
+}

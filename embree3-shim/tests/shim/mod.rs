@@ -19,11 +19,12 @@ fn have() -> bool {
     Path::new("/usr/include/embree3/rtcore.h").exists()
         && Path::new("/usr/bin/embree_verify").exists()
         && Command::new("gcc").arg("--version").output().is_ok()
+        && Command::new("g++").arg("--version").output().is_ok()
         && Command::new("nm").arg("--version").output().is_ok()
 }
 
 /// The Debian packages these tests need.
-const PACKAGES: &str = "gcc libembree-dev binutils embree-tools";
+const PACKAGES: &str = "gcc g++ libembree-dev binutils embree-tools";
 
 fn ensure() -> Result<(), String> {
     static STATE: OnceLock<Result<(), String>> = OnceLock::new();
