@@ -24,6 +24,8 @@ pub mod bench;
 pub mod error;
 pub mod ffi;
 /// cbindgen:ignore
+pub mod files;
+/// cbindgen:ignore
 pub mod geometry;
 /// cbindgen:ignore
 pub mod ideal;

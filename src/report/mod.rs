@@ -1,7 +1,6 @@
 //! The minimum testing output of one run, as the C struct's fields and as
 //! JSON, and writing it whole-or-nothing.
 
-use std::io::Write;
 use std::path::Path;
 
 use serde::Serialize;
@@ -66,33 +65,14 @@ impl Output {
 }
 
 /// Write `text` to `path` completely or not at all: into a temporary file
-/// beside it, renamed over `path` when complete.
+/// beside it, renamed over `path` when complete ([`crate::files`]: a
+/// failure leaves neither a partial file nor the temporary one, and
+/// anything but a regular file is never replaced).
 pub fn write_whole(path: &Path, text: &[u8]) -> Result<()> {
-    let io = |e: std::io::Error| {
+    crate::files::write_whole(path, text).map_err(|e| {
         Error::new(
             Status::ErrIo,
             format!("cannot write '{}': {e}", path.display()),
         )
-    };
-    let name = path.file_name().ok_or_else(|| {
-        Error::new(
-            Status::ErrIo,
-            format!("'{}' is not a file path", path.display()),
-        )
-    })?;
-    let tmp = path.with_file_name(format!(
-        ".{}.tmp.{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(text)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(io)
+    })
 }
