@@ -284,3 +284,301 @@ fn help_and_version_succeed() {
     assert!(stdout(&o).contains("--size"));
     assert!(run(&["--version"]).status.success());
 }
+
+/// `rayshoot` with the run environment `env` (RSA_MODE, RSA_TRACE, ...),
+/// killed and failed when it takes more than a minute: reading a FIFO
+/// with no writer would otherwise hang the test.
+fn run_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut cmd = Command::new(BIN);
+    cmd.args(args)
+        .env_remove("RSA_ACCEL")
+        .env_remove("RSA_REPORT")
+        .env_remove("RSA_MODE")
+        .env_remove("RSA_TRACE")
+        .env_remove("RSA_REPLAY")
+        .envs(env.iter().copied())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    let mut child = cmd.spawn().expect("rayshoot runs");
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > std::time::Duration::from_secs(60) {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            panic!("rayshoot {args:?} with {env:?} did not end in a minute");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// Names in `dir`, sorted (temporary files start with a dot).
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Temporary files of this library's writes left in `dir`.
+fn temporaries_in(dir: &Path) -> Vec<String> {
+    names_in(dir)
+        .into_iter()
+        .filter(|n| n.contains(".tmp."))
+        .collect()
+}
+
+/// A trace recorded from two threads is in one interleaving of their
+/// queries; replayed from two threads, without asking for anything, it
+/// replays keyed and says so.
+#[test]
+fn a_trace_recorded_by_two_threads_replays_from_two_threads() {
+    let d = scratch("two_threads");
+    let t = d.join("balls1.trace");
+    let args = ["trace", "balls1", "--size", "96", "--threads", "2"];
+    let rec = run_env(&args, &[("RSA_MODE", "record"), ("RSA_TRACE", p(&t))]);
+    assert!(rec.status.success(), "{}", stderr(&rec));
+    assert_eq!(field(&stdout(&rec), "trace_threads").as_deref(), Some("2"));
+    for _ in 0..3 {
+        let rep = run_env(&args, &[("RSA_MODE", "replay"), ("RSA_TRACE", p(&t))]);
+        let out = stdout(&rep);
+        assert!(rep.status.success(), "{}{out}", stderr(&rep));
+        assert_eq!(field(&out, "diverged_at").as_deref(), Some("null"), "{out}");
+        assert_eq!(field(&out, "replay").as_deref(), Some("\"keyed\""), "{out}");
+        assert_eq!(field(&out, "trace_threads").as_deref(), Some("2"), "{out}");
+        let why = field(&out, "replay_keyed_because").unwrap_or_default();
+        assert!(why.contains("recorded by 2 threads"), "{out}");
+        assert_eq!(field(&out, "replay_answered"), field(&out, "trace_queries"));
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A trace recorded by one thread still replays in sequence, and one that
+/// diverges names the way out.
+#[test]
+fn a_diverging_sequence_replay_names_the_way_out() {
+    let d = scratch("way_out");
+    let t = d.join("balls1.trace");
+    let one = ["trace", "balls1", "--size", "16", "--threads", "1"];
+    let rec = run_env(&one, &[("RSA_MODE", "record"), ("RSA_TRACE", p(&t))]);
+    assert!(rec.status.success(), "{}", stderr(&rec));
+    assert_eq!(field(&stdout(&rec), "trace_threads").as_deref(), Some("1"));
+    let rep = run_env(&one, &[("RSA_MODE", "replay"), ("RSA_TRACE", p(&t))]);
+    assert!(rep.status.success(), "{}", stderr(&rep));
+    assert_eq!(
+        field(&stdout(&rep), "replay").as_deref(),
+        Some("\"sequence\"")
+    );
+    let other = ["trace", "balls1", "--size", "17", "--threads", "1"];
+    let rep = run_env(&other, &[("RSA_MODE", "replay"), ("RSA_TRACE", p(&t))]);
+    assert!(!rep.status.success());
+    let e = stderr(&rep);
+    assert!(e.contains("diverged at query"), "{e}");
+    assert!(e.contains("RSA_REPLAY=keyed"), "{e}");
+    assert!(e.contains("record and replay with one thread"), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A device, a FIFO or a directory is never written over nor read from:
+/// the run fails at once with a message that says what the path is.
+#[test]
+fn special_files_are_neither_replaced_nor_read() {
+    let d = scratch("special");
+    let small = ["trace", "balls1", "--size", "8", "--threads", "1"];
+    let full = Path::new("/dev/full");
+    let is_device = || {
+        use std::os::unix::fs::FileTypeExt;
+        std::fs::symlink_metadata(full)
+            .unwrap()
+            .file_type()
+            .is_char_device()
+    };
+    assert!(is_device());
+    let dev_before = temporaries_in(Path::new("/dev"));
+
+    let rec = run_env(
+        &small,
+        &[("RSA_MODE", "record"), ("RSA_TRACE", "/dev/full")],
+    );
+    assert!(!rec.status.success());
+    assert!(
+        stderr(&rec).contains("'/dev/full': it is a character device"),
+        "{}",
+        stderr(&rec)
+    );
+    let mut json = small.to_vec();
+    json.extend(["--json", "/dev/full"]);
+    let o = run_env(&json, &[]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("character device"), "{}", stderr(&o));
+    let rep = run_env(&small, &[("RSA_REPORT", "/dev/full")]);
+    assert!(!rep.status.success());
+    assert!(
+        stderr(&rep).contains("character device"),
+        "{}",
+        stderr(&rep)
+    );
+    assert!(is_device(), "/dev/full is still the device");
+    assert_eq!(temporaries_in(Path::new("/dev")), dev_before);
+
+    let folder = d.join("folder.trace");
+    std::fs::create_dir(&folder).unwrap();
+    let rec = run_env(&small, &[("RSA_MODE", "record"), ("RSA_TRACE", p(&folder))]);
+    assert!(!rec.status.success());
+    assert!(
+        stderr(&rec).contains("it is a directory"),
+        "{}",
+        stderr(&rec)
+    );
+    assert!(folder.is_dir());
+
+    for dev in ["/dev/zero", "/dev/full", "/dev/null"] {
+        for mode in ["replay", "verify"] {
+            let o = run_env(&small, &[("RSA_MODE", mode), ("RSA_TRACE", dev)]);
+            assert!(!o.status.success());
+            assert!(stderr(&o).contains("character device"), "{}", stderr(&o));
+        }
+    }
+    let fifo = d.join("fifo.trace");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let o = run_env(&small, &[("RSA_MODE", "replay"), ("RSA_TRACE", p(&fifo))]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("a FIFO"), "{}", stderr(&o));
+    let o = run_env(&small, &[("RSA_MODE", "record"), ("RSA_TRACE", p(&fifo))]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("a FIFO"), "{}", stderr(&o));
+    let o = run_env(&small, &[("RSA_MODE", "replay"), ("RSA_TRACE", p(&folder))]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("a directory"), "{}", stderr(&o));
+    assert_eq!(names_in(&d), ["fifo.trace", "folder.trace"]);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A tmpfs of `size` mounted on `dir`, unmounted when dropped; `None`
+/// (after saying why the caller skips) when this process may not mount.
+struct Mount(PathBuf);
+
+impl Mount {
+    fn tmpfs(dir: &Path, size: &str) -> Option<Mount> {
+        std::fs::create_dir_all(dir).unwrap();
+        let o = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(dir)
+            .output();
+        match o {
+            Ok(o) if o.status.success() => Some(Mount(dir.to_path_buf())),
+            Ok(o) => {
+                println!("SKIPPED: cannot mount a tmpfs: {}", stderr(&o).trim());
+                None
+            }
+            Err(e) => {
+                println!("SKIPPED: cannot run mount: {e}");
+                None
+            }
+        }
+    }
+
+    fn read_only(&self) -> bool {
+        let o = Command::new("mount")
+            .args(["-o", "remount,ro"])
+            .arg(&self.0)
+            .output()
+            .unwrap();
+        if !o.status.success() {
+            println!("SKIPPED: cannot remount read-only: {}", stderr(&o).trim());
+        }
+        o.status.success()
+    }
+}
+
+impl Drop for Mount {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+/// A full disk: a trace larger than the file system, and a report on a
+/// file system already full, fail with the system's message and leave
+/// neither the file nor a temporary one.
+#[test]
+fn a_full_disk_leaves_no_file_behind() {
+    let d = scratch("full_disk");
+    let mnt = d.join("mnt");
+    let Some(m) = Mount::tmpfs(&mnt, "64k") else {
+        return;
+    };
+    let t = mnt.join("big.trace");
+    // About 19 000 queries of 16 bytes: more than 64 KiB.
+    let args = ["trace", "balls1", "--size", "64", "--threads", "2"];
+    let rec = run_env(&args, &[("RSA_MODE", "record"), ("RSA_TRACE", p(&t))]);
+    assert!(!rec.status.success());
+    assert!(
+        stderr(&rec).contains("No space left on device"),
+        "{}",
+        stderr(&rec)
+    );
+    assert_eq!(names_in(&mnt), Vec::<String>::new());
+
+    // Fill it, then ask for a report there.
+    let filler = mnt.join("filler");
+    let mut f = std::fs::File::create(&filler).unwrap();
+    let chunk = [0u8; 4096];
+    while std::io::Write::write_all(&mut f, &chunk).is_ok() {}
+    drop(f);
+    let json = mnt.join("report.json");
+    let a = ["trace", "balls1", "--size", "8", "--json", p(&json)];
+    let o = run_env(&a, &[]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("No space left on device"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run_env(&a[..4], &[("RSA_REPORT", p(&json))]);
+    assert!(!o.status.success());
+    assert_eq!(names_in(&mnt), ["filler"]);
+    drop(m);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A read-only file system: the trace and the report fail at once with
+/// the system's message, and nothing is left there.
+#[test]
+fn a_read_only_folder_gets_a_clear_error() {
+    let d = scratch("read_only");
+    let mnt = d.join("mnt");
+    let Some(m) = Mount::tmpfs(&mnt, "1m") else {
+        return;
+    };
+    if !m.read_only() {
+        return;
+    }
+    let small = ["trace", "balls1", "--size", "8", "--threads", "1"];
+    let t = mnt.join("t.trace");
+    let rec = run_env(&small, &[("RSA_MODE", "record"), ("RSA_TRACE", p(&t))]);
+    assert!(!rec.status.success());
+    let e = stderr(&rec);
+    assert!(
+        e.contains("cannot create trace") && e.contains("Read-only file system"),
+        "{e}"
+    );
+    let json = mnt.join("r.json");
+    let mut a = small.to_vec();
+    a.extend(["--json", p(&json)]);
+    let o = run_env(&a, &[]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("Read-only file system"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(names_in(&mnt), Vec::<String>::new());
+    drop(m);
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -233,6 +233,7 @@ fn verify_counts_differences_and_ties_apart() {
             queries: 4,
             accel: "hand".into(),
             extra: 0,
+            threads: 1,
         },
         fps: (0..4).map(|i| fingerprint(&rays[i], kinds[i])).collect(),
         ids: vec![1, 3, NO_HIT, 7],

@@ -437,6 +437,9 @@ fn mode_text(facts: &serde_json::Map<String, serde_json::Value>) -> String {
         "trace",
         "trace_accel",
         "trace_queries",
+        "trace_threads",
+        "replay",
+        "replay_keyed_because",
         "replay_answered",
         "compared",
         "differences",
@@ -446,7 +449,7 @@ fn mode_text(facts: &serde_json::Map<String, serde_json::Value>) -> String {
         "error",
     ] {
         if let Some(v) = facts.get(key) {
-            let _ = writeln!(o, "{key:<13}{v}");
+            let _ = writeln!(o, "{key:<21}{v}");
         }
     }
     o

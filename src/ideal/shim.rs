@@ -131,6 +131,7 @@ impl Recorder {
             queries: 0,
             accel: accel.to_string(),
             extra,
+            threads: 0,
         };
         let writer = TraceWriter::create(path, header)?;
         Ok(Recorder {
@@ -239,7 +240,12 @@ impl Recorder {
         }
         let writer = lock(&self.writer).take();
         let done = match writer {
-            Some(w) => w.finish(),
+            Some(mut w) => {
+                // Every thread that asked has a buffer (a thread that
+                // ended leaves its buffer to the next one started).
+                w.set_threads(self.buffers.iter().count() as u32);
+                w.finish()
+            }
             None => Err(Error::new(
                 Status::ErrState,
                 format!("trace '{}' was not written", self.path.display()),
@@ -266,6 +272,10 @@ impl Recorder {
         m.insert("trace".into(), self.path.display().to_string().into());
         m.insert("trace_queries".into(), self.recorded.load(Relaxed).into());
         m.insert("trace_complete".into(), lock(&self.result).is_some().into());
+        m.insert(
+            "trace_threads".into(),
+            (self.buffers.iter().count() as u64).into(),
+        );
         let late = self.late.load(Relaxed);
         if late > 0 {
             m.insert("queries_after_close".into(), late.into());
@@ -304,8 +314,10 @@ pub struct Replayer {
     extra_bytes: usize,
     lookup: Lookup,
     /// The next query's index in the sequence (or, keyed, the count of
-    /// queries answered). Only the shooting thread of a sequence replay
-    /// writes it: a plain load and store, not a locked increment.
+    /// queries asked). Only the shooting thread of a sequence replay
+    /// writes it: a plain load and store, not a locked increment. A keyed
+    /// replay is shot from several threads: there it is a locked
+    /// increment, so that no query goes uncounted.
     next: AtomicUsize,
     stopped: AtomicBool,
     /// The message of the first divergence.
@@ -314,11 +326,22 @@ pub struct Replayer {
     refused: AtomicU64,
     /// Keyed: fingerprints recorded twice with different answers.
     conflicts: u64,
+    /// Threads that asked the recorded queries (0: not known).
+    recorded_threads: u32,
+    /// Keyed because the trace was recorded by several threads, not
+    /// because the caller asked.
+    keyed_by_trace: bool,
 }
 
 impl Replayer {
     /// Load `trace` (read before the timed phase), keyed or in sequence.
+    /// A trace recorded by more than one thread is replayed keyed whatever
+    /// `keyed` says: its order is one interleaving of the threads' queries,
+    /// which the next run does not repeat.
     pub fn new(path: &str, trace: Trace, keyed: bool) -> Replayer {
+        let recorded_threads = trace.header.threads;
+        let keyed_by_trace = !keyed && recorded_threads > 1;
+        let keyed = keyed || keyed_by_trace;
         let mut conflicts = 0;
         let lookup = if keyed {
             let mut t: Table<usize> = Table::default();
@@ -348,6 +371,8 @@ impl Replayer {
             diverged: Mutex::new(None),
             refused: AtomicU64::new(0),
             conflicts,
+            recorded_threads,
+            keyed_by_trace,
         }
     }
 
@@ -379,14 +404,16 @@ impl Replayer {
     /// `kind` only name the query when the replay stops).
     #[inline]
     pub fn next_entry_keyed(&self, fp: u64, ray: &Ray, kind: QueryKind) -> Result<usize> {
-        let i = self.next.load(Relaxed);
-        self.next.store(i + 1, Relaxed);
-        let found = match &self.lookup {
-            Lookup::Sequence => match self.fps.get(i) {
-                Some(&rec) if rec == fp => Some(i),
-                _ => None,
-            },
-            Lookup::Keyed(t) => t.get(&fp).copied(),
+        let (i, found) = match &self.lookup {
+            Lookup::Sequence => {
+                let i = self.next.load(Relaxed);
+                self.next.store(i + 1, Relaxed);
+                match self.fps.get(i) {
+                    Some(&rec) if rec == fp => (i, Some(i)),
+                    _ => (i, None),
+                }
+            }
+            Lookup::Keyed(t) => (self.next.fetch_add(1, Relaxed), t.get(&fp).copied()),
         };
         match found {
             Some(e) if !self.stopped.load(Relaxed) => Ok(e),
@@ -447,7 +474,7 @@ impl Replayer {
                     self.fps.len()
                 ),
                 Lookup::Sequence => format!(
-                    "the program asked another query than was recorded: {} {} (fingerprint {fp:016x}, recorded {:016x})",
+                    "the program asked another query than was recorded: {} {} (fingerprint {fp:016x}, recorded {:016x}); when its queries come from several threads, their order changes from run to run: replay keyed (RSA_REPLAY=keyed, or replay=keyed in the run options), or record and replay with one thread",
                     kind_name(kind),
                     ray_json(ray),
                     self.fps[i]
@@ -483,6 +510,19 @@ impl Replayer {
             "replay".into(),
             if self.is_keyed() { "keyed" } else { "sequence" }.into(),
         );
+        if self.recorded_threads > 0 {
+            m.insert("trace_threads".into(), self.recorded_threads.into());
+        }
+        if self.keyed_by_trace {
+            m.insert(
+                "replay_keyed_because".into(),
+                format!(
+                    "the trace was recorded by {} threads, whose queries come in another order each run",
+                    self.recorded_threads
+                )
+                .into(),
+            );
+        }
         m.insert("trace_queries".into(), (self.fps.len() as u64).into());
         let answered = self.answered();
         m.insert("replay_answered".into(), answered.into());

@@ -1,7 +1,7 @@
 //! The trace file: the answers of a record run (the paper's array A_S),
 //! one entry per query, each with the fingerprint of its query.
 //!
-//! Layout (little-endian), format version 1:
+//! Layout (little-endian), format version 1 (read, no longer written):
 //!
 //! ```text
 //! header   "RSATRACE"  version u32  flags u32  scene_hash u64  n_obj u64
@@ -16,9 +16,16 @@
 //! in the header and `extra` more bytes after each entry's `t`: the
 //! answer as the RSA gave it when an id and a distance are not enough to
 //! give it back (the Embree 3 shim's passthrough mode records Embree's
-//! whole hit record, so that a replayed program sees the same bits). A
-//! trace without extra bytes is written as version 1, so that the traces
-//! of librsa's own accels are unchanged; both versions are read.
+//! whole hit record, so that a replayed program sees the same bits).
+//!
+//! Format version 3, the one written, is version 2 with `threads u32`
+//! after `extra` (which may be 0): how many threads asked the queries
+//! recorded. Threads interleave their queries differently in every run,
+//! so a trace recorded by more than one is replayed by fingerprint,
+//! never in order. A reader of versions 1 and 2 refuses a version 3
+//! trace by its version rather than replaying it in the wrong order;
+//! all three versions are read here (a version 1 or 2 trace does not
+//! know its threads: 0).
 //!
 //! `header_sum` is the XXH3 of the header bytes before it, `block_sum` the
 //! XXH3 of the block's count and entries, and `chain` the XXH3 of all the
@@ -31,22 +38,25 @@
 //! A trace is written by blocks to a temporary name beside the final one,
 //! and the header (with the query count and the complete flag) rewritten
 //! and the file renamed only when the trace is closed: a file with the
-//! final name is always complete. It is read whole, before the timed phase.
+//! final name is always complete, and a trace that fails leaves no file
+//! at all ([`crate::files`]). It is read whole, before the timed phase,
+//! and only from a regular file.
 
-use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 use xxhash_rust::xxh3::{xxh3_64, Xxh3};
 
 use crate::error::{Error, Result, Status};
+use crate::files::Staged;
 use crate::geometry::NO_HIT;
 
-/// The version of the format this library writes for a trace without
-/// extra bytes per entry (and reads).
-pub const FORMAT_VERSION: u32 = 1;
-/// The version of a trace with extra bytes per entry.
+/// The version of the format this library writes (and reads).
+pub const FORMAT_VERSION: u32 = 3;
+/// The version of an older trace with extra bytes per entry (read).
 pub const FORMAT_VERSION_EXTRA: u32 = 2;
+/// The version of an older trace without extra bytes (read).
+pub const FORMAT_VERSION_PLAIN: u32 = 1;
 /// At most this many extra bytes per entry.
 pub const MAX_EXTRA: u32 = 256;
 
@@ -84,18 +94,16 @@ pub struct Header {
     pub accel: String,
     /// Extra bytes after each entry (0 in a version 1 trace).
     pub extra: u32,
+    /// Threads that asked the queries recorded (0: not known, in a trace
+    /// of version 1 or 2).
+    pub threads: u32,
 }
 
 impl Header {
     fn encode(&self, complete: bool, blocks: u32) -> Vec<u8> {
         let mut b = Vec::with_capacity(64 + self.accel.len());
         b.extend_from_slice(MAGIC);
-        let version = if self.extra > 0 {
-            FORMAT_VERSION_EXTRA
-        } else {
-            FORMAT_VERSION
-        };
-        b.extend_from_slice(&version.to_le_bytes());
+        b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
         let flags = if complete { FLAG_COMPLETE } else { 0 };
         b.extend_from_slice(&flags.to_le_bytes());
         b.extend_from_slice(&self.scene_hash.to_le_bytes());
@@ -103,9 +111,8 @@ impl Header {
         b.extend_from_slice(&self.queries.to_le_bytes());
         b.extend_from_slice(&blocks.to_le_bytes());
         b.extend_from_slice(&BLOCK_ENTRIES.to_le_bytes());
-        if self.extra > 0 {
-            b.extend_from_slice(&self.extra.to_le_bytes());
-        }
+        b.extend_from_slice(&self.extra.to_le_bytes());
+        b.extend_from_slice(&self.threads.to_le_bytes());
         b.extend_from_slice(&(self.accel.len() as u32).to_le_bytes());
         b.extend_from_slice(self.accel.as_bytes());
         let sum = xxh3_64(&b);
@@ -122,12 +129,11 @@ fn io_error(path: &Path, what: &str, e: std::io::Error) -> Error {
 }
 
 /// A trace being written. Nothing appears under the final name until
-/// [`TraceWriter::finish`]; dropped unfinished, the temporary file is
-/// removed.
+/// [`TraceWriter::finish`]; dropped unfinished, or when finishing fails,
+/// the temporary file is removed.
 pub struct TraceWriter {
     path: PathBuf,
-    tmp: PathBuf,
-    file: Option<BufWriter<File>>,
+    file: Option<BufWriter<Staged>>,
     header: Header,
     blocks: u32,
     chain: Xxh3,
@@ -135,6 +141,8 @@ pub struct TraceWriter {
 
 impl TraceWriter {
     /// Start a trace at `path` (written to a temporary name beside it).
+    /// A `path` that exists and is not a regular file (a device, a FIFO,
+    /// a directory) is refused, before anything is written.
     pub fn create(path: &Path, header: Header) -> Result<TraceWriter> {
         if header.extra > MAX_EXTRA {
             return Err(Error::invalid(format!(
@@ -143,21 +151,9 @@ impl TraceWriter {
                 header.extra
             )));
         }
-        let name = path.file_name().ok_or_else(|| {
-            Error::new(
-                Status::ErrIo,
-                format!("trace '{}' is not a file path", path.display()),
-            )
-        })?;
-        let tmp = path.with_file_name(format!(
-            ".{}.tmp.{}",
-            name.to_string_lossy(),
-            std::process::id()
-        ));
-        let file = File::create(&tmp).map_err(|e| io_error(path, "create", e))?;
+        let file = Staged::create(path).map_err(|e| io_error(path, "create", e))?;
         let mut w = TraceWriter {
             path: path.to_path_buf(),
-            tmp,
             file: Some(BufWriter::with_capacity(1 << 20, file)),
             header: Header {
                 queries: 0,
@@ -179,6 +175,12 @@ impl TraceWriter {
     /// Queries written so far.
     pub fn queries(&self) -> u64 {
         self.header.queries
+    }
+
+    /// Note how many threads asked the queries (written by
+    /// [`TraceWriter::finish`]).
+    pub fn set_threads(&mut self, threads: u32) {
+        self.header.threads = threads;
     }
 
     fn write(&mut self, bytes: &[u8]) -> Result<()> {
@@ -235,7 +237,8 @@ impl TraceWriter {
     }
 
     /// Write the trailer and the final header, and rename the file to its
-    /// final name. Returns the number of queries written.
+    /// final name. Returns the number of queries written. On failure the
+    /// temporary file is gone and nothing is under the final name.
     pub fn finish(mut self) -> Result<u64> {
         let mut trailer = Vec::with_capacity(20);
         trailer.extend_from_slice(END);
@@ -250,18 +253,18 @@ impl TraceWriter {
             .map_err(|e| io_error(&path, "write", e.into_error()))?;
         f.seek(SeekFrom::Start(0))
             .and_then(|_| f.write_all(&header))
-            .and_then(|_| f.sync_all())
             .map_err(|e| io_error(&path, "write", e))?;
-        drop(f);
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| io_error(&path, "rename", e))?;
+        f.commit().map_err(|e| io_error(&path, "close", e))?;
         Ok(self.header.queries)
     }
 }
 
 impl Drop for TraceWriter {
     fn drop(&mut self) {
-        if self.file.take().is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
+        // What is buffered is dropped unwritten: the temporary file goes
+        // with the `Staged` it belongs to.
+        if let Some(f) = self.file.take() {
+            drop(f.into_parts());
         }
     }
 }
@@ -318,9 +321,10 @@ fn corrupt(path: &str, what: String) -> Error {
 }
 
 impl Trace {
-    /// Read and check the whole trace at `path`.
+    /// Read and check the whole trace at `path`, which must be a regular
+    /// file (a device or a FIFO is refused before it is read).
     pub fn read(path: &Path) -> Result<Trace> {
-        let bytes = std::fs::read(path).map_err(|e| io_error(path, "read", e))?;
+        let bytes = crate::files::read_regular(path).map_err(|e| io_error(path, "read", e))?;
         Trace::parse(&bytes, &path.display().to_string())
     }
 
@@ -335,11 +339,11 @@ impl Trace {
             ));
         }
         let version = r.u32("the header")?;
-        if version != FORMAT_VERSION && version != FORMAT_VERSION_EXTRA {
+        if !(FORMAT_VERSION_PLAIN..=FORMAT_VERSION).contains(&version) {
             return Err(Error::new(
                 Status::ErrParse,
                 format!(
-                    "trace '{path}' has format version {version}; this library reads versions {FORMAT_VERSION} and {FORMAT_VERSION_EXTRA}"
+                    "trace '{path}' has format version {version}; this library reads versions {FORMAT_VERSION_PLAIN} to {FORMAT_VERSION}"
                 ),
             ));
         }
@@ -349,7 +353,12 @@ impl Trace {
         let queries = r.u64("the header")?;
         let blocks = r.u32("the header")?;
         let block_entries = r.u32("the header")?;
-        let extra = if version == FORMAT_VERSION_EXTRA {
+        let extra = if version >= FORMAT_VERSION_EXTRA {
+            r.u32("the header")?
+        } else {
+            0
+        };
+        let threads = if version >= FORMAT_VERSION {
             r.u32("the header")?
         } else {
             0
@@ -382,6 +391,7 @@ impl Trace {
             queries,
             accel,
             extra,
+            threads,
         };
         let x = extra as usize;
         let entry_bytes = ENTRY_BYTES + x;
@@ -500,6 +510,7 @@ impl Trace {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::os::unix::fs::FileTypeExt;
 
     fn header() -> Header {
         Header {
@@ -509,6 +520,7 @@ mod tests {
             queries: 0,
             accel: "grid:resolution=1".into(),
             extra: 0,
+            threads: 0,
         }
     }
 
@@ -605,7 +617,7 @@ mod tests {
         w.write_block_extra(&e[100..], &extra[500..]).unwrap();
         w.finish().unwrap();
         let t = Trace::read(&p).unwrap();
-        assert_eq!(t.header.version, FORMAT_VERSION_EXTRA);
+        assert_eq!(t.header.version, FORMAT_VERSION);
         assert_eq!(t.header.extra, 5);
         assert_eq!(t.ids.len(), 300);
         assert_eq!(t.extra, extra);
@@ -616,8 +628,111 @@ mod tests {
             b[i] ^= 0x04;
             assert!(Trace::parse(&b, "flip").is_err(), "flipped byte {i}");
         }
-        // A trace without extra bytes stays version 1.
-        let p1 = write(&tmp(), "v1.trace", &entries(3));
-        assert_eq!(Trace::read(&p1).unwrap().header.version, FORMAT_VERSION);
+    }
+
+    /// The bytes of the trace at `p` rewritten with the header of an older
+    /// version (1 without extra bytes, 2 with them): the blocks and the
+    /// trailer are the same in every version.
+    fn as_older(p: &Path) -> Vec<u8> {
+        let bytes = std::fs::read(p).unwrap();
+        let t = Trace::parse(&bytes, "new").unwrap();
+        let h = &t.header;
+        let new_len = h.encode(true, 0).len();
+        let version = if h.extra > 0 {
+            FORMAT_VERSION_EXTRA
+        } else {
+            FORMAT_VERSION_PLAIN
+        };
+        let mut b = Vec::new();
+        b.extend_from_slice(MAGIC);
+        b.extend_from_slice(&version.to_le_bytes());
+        b.extend_from_slice(&bytes[12..48]);
+        if h.extra > 0 {
+            b.extend_from_slice(&h.extra.to_le_bytes());
+        }
+        b.extend_from_slice(&(h.accel.len() as u32).to_le_bytes());
+        b.extend_from_slice(h.accel.as_bytes());
+        let sum = xxh3_64(&b);
+        b.extend_from_slice(&sum.to_le_bytes());
+        b.extend_from_slice(&bytes[new_len..]);
+        b
+    }
+
+    #[test]
+    fn threads_are_written_and_older_versions_still_read() {
+        let p = tmp().join("threads.trace");
+        let mut w = TraceWriter::create(&p, header()).unwrap();
+        w.write_block(&entries(50)).unwrap();
+        w.set_threads(3);
+        w.finish().unwrap();
+        let t = Trace::read(&p).unwrap();
+        assert_eq!((t.header.version, t.header.threads), (FORMAT_VERSION, 3));
+
+        let old = Trace::parse(&as_older(&p), "v1").unwrap();
+        assert_eq!((old.header.version, old.header.threads), (1, 0));
+        assert_eq!((old.fps, old.ids), (t.fps, t.ids));
+
+        let p2 = tmp().join("threads-extra.trace");
+        let mut w = TraceWriter::create(
+            &p2,
+            Header {
+                extra: 2,
+                ..header()
+            },
+        )
+        .unwrap();
+        w.write_block_extra(&entries(4), &[1, 2, 3, 4, 5, 6, 7, 8])
+            .unwrap();
+        w.finish().unwrap();
+        let old = Trace::parse(&as_older(&p2), "v2").unwrap();
+        assert_eq!((old.header.version, old.header.extra), (2, 2));
+        assert_eq!(old.extra, [1, 2, 3, 4, 5, 6, 7, 8]);
+
+        let mut future = std::fs::read(&p).unwrap();
+        future[8] = 4;
+        let e = Trace::parse(&future, "v4").unwrap_err();
+        assert!(e.message.contains("format version 4"), "{e}");
+    }
+
+    /// A header that is consistent (its checksum matches) but claims more
+    /// queries than the file can hold is refused before anything is
+    /// allocated for them.
+    #[test]
+    fn a_header_claiming_more_than_the_file_holds_is_refused() {
+        let h = Header {
+            queries: 1_000_000_000_000,
+            accel: "bvh".into(),
+            ..header()
+        };
+        let mut bytes = h.encode(true, 1);
+        bytes.extend_from_slice(BLOCK);
+        bytes.extend_from_slice(&[0; 16]);
+        assert!(bytes.len() <= 100, "{}", bytes.len());
+        let e = Trace::parse(&bytes, "liar").unwrap_err();
+        assert_eq!(e.status, Status::ErrParse);
+        assert!(
+            e.message
+                .contains("records 1000000000000 queries, the file holds at most 1"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn special_files_are_neither_read_nor_replaced() {
+        for dev in ["/dev/zero", "/dev/null", "/dev/full"] {
+            let e = Trace::read(Path::new(dev)).unwrap_err();
+            assert_eq!(e.status, Status::ErrIo);
+            assert!(e.message.contains("character device"), "{e}");
+            let e = TraceWriter::create(Path::new(dev), header()).err().unwrap();
+            assert!(e.message.contains("character device"), "{e}");
+        }
+        let d = tmp().join("a-directory.trace");
+        std::fs::create_dir_all(&d).unwrap();
+        let e = TraceWriter::create(&d, header()).err().unwrap();
+        assert!(e.message.contains("a directory"), "{e}");
+        assert!(std::fs::metadata("/dev/full")
+            .unwrap()
+            .file_type()
+            .is_char_device());
     }
 }
