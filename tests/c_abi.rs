@@ -1403,3 +1403,75 @@ fn traces_of_live_accels_and_probes_are_closed_at_exit() {
     let probe = rsa::ideal::Trace::read(&dir.join("probe.trace")).expect("a whole trace");
     assert_eq!(probe.header.queries, 3);
 }
+
+/// A trace that cannot be written (the target a device, a FIFO, a folder)
+/// fails `rsa_build` with `RSA_ERR_IO` and a message that says what the
+/// path is; nothing is replaced.
+#[test]
+fn a_trace_or_report_to_a_special_file_is_refused() {
+    let s = one_sphere();
+    for (target, what) in [("/dev/full", "character device"), ("/tmp", "a directory")] {
+        let e = build(s, &format!("grid;mode=record;trace={target}")).unwrap_err();
+        assert_eq!(e, rsa_status::RSA_ERR_IO);
+        assert_error("rsa_build", &[target, what]);
+        let e = build(s, &format!("grid;mode=replay;trace={target}")).unwrap_err();
+        assert_eq!(e, rsa_status::RSA_ERR_IO);
+        assert_error("rsa_build", &[target, what]);
+    }
+    let a = build(s, "grid;report=/dev/full").unwrap();
+    // SAFETY: a live accel; no struct to fill.
+    assert_eq!(unsafe { rsa_report(a, null_mut()) }, rsa_status::RSA_ERR_IO);
+    assert_error("rsa_report", &["/dev/full", "character device"]);
+    // SAFETY: live handles, freed once.
+    unsafe {
+        rsa_free(a);
+        rsa_scene_free(s);
+    }
+    use std::os::unix::fs::FileTypeExt;
+    let m = std::fs::symlink_metadata("/dev/full").unwrap();
+    assert!(m.file_type().is_char_device());
+}
+
+/// A trace closed at exit on a full disk leaves neither the trace nor its
+/// temporary file.
+#[test]
+fn a_trace_closed_at_exit_on_a_full_disk_leaves_nothing() {
+    const CHILD: &str = "C_ABI_EXIT_CHILD_FULL";
+    if let Some(dir) = std::env::var_os(CHILD) {
+        // In the child process: a recording accel never freed, with more
+        // answers than the file system holds.
+        let dir = PathBuf::from(dir);
+        let s = one_sphere();
+        let spec = format!("grid;mode=record;trace={}", dir.join("t.trace").display());
+        let a = build(s, &spec).unwrap();
+        for _ in 0..10_000 {
+            assert!(shoot(a, &ray([0.0; 3], [1.0, 0.0, 0.0])).is_some());
+        }
+        return;
+    }
+    let dir = tmp("at-exit-full");
+    let Some(m) = common::Mount::tmpfs(&dir, "64k") else {
+        return;
+    };
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "a_trace_closed_at_exit_on_a_full_disk_leaves_nothing",
+            "--test-threads=1",
+        ])
+        .env(CHILD, &dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("librsa: at exit: cannot write trace") && err.contains("No space left"),
+        "the failure is told: {err}"
+    );
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.is_empty(), "left behind: {names:?}");
+    drop(m);
+}

@@ -460,49 +460,6 @@ fn special_files_are_neither_replaced_nor_read() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// A tmpfs of `size` mounted on `dir`, unmounted when dropped; `None`
-/// (after saying why the caller skips) when this process may not mount.
-struct Mount(PathBuf);
-
-impl Mount {
-    fn tmpfs(dir: &Path, size: &str) -> Option<Mount> {
-        std::fs::create_dir_all(dir).unwrap();
-        let o = Command::new("mount")
-            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
-            .arg(dir)
-            .output();
-        match o {
-            Ok(o) if o.status.success() => Some(Mount(dir.to_path_buf())),
-            Ok(o) => {
-                println!("SKIPPED: cannot mount a tmpfs: {}", stderr(&o).trim());
-                None
-            }
-            Err(e) => {
-                println!("SKIPPED: cannot run mount: {e}");
-                None
-            }
-        }
-    }
-
-    fn read_only(&self) -> bool {
-        let o = Command::new("mount")
-            .args(["-o", "remount,ro"])
-            .arg(&self.0)
-            .output()
-            .unwrap();
-        if !o.status.success() {
-            println!("SKIPPED: cannot remount read-only: {}", stderr(&o).trim());
-        }
-        o.status.success()
-    }
-}
-
-impl Drop for Mount {
-    fn drop(&mut self) {
-        let _ = Command::new("umount").arg(&self.0).status();
-    }
-}
-
 /// A full disk: a trace larger than the file system, and a report on a
 /// file system already full, fail with the system's message and leave
 /// neither the file nor a temporary one.
@@ -510,7 +467,7 @@ impl Drop for Mount {
 fn a_full_disk_leaves_no_file_behind() {
     let d = scratch("full_disk");
     let mnt = d.join("mnt");
-    let Some(m) = Mount::tmpfs(&mnt, "64k") else {
+    let Some(m) = common::Mount::tmpfs(&mnt, "64k") else {
         return;
     };
     let t = mnt.join("big.trace");
@@ -553,7 +510,7 @@ fn a_full_disk_leaves_no_file_behind() {
 fn a_read_only_folder_gets_a_clear_error() {
     let d = scratch("read_only");
     let mnt = d.join("mnt");
-    let Some(m) = Mount::tmpfs(&mnt, "1m") else {
+    let Some(m) = common::Mount::tmpfs(&mnt, "1m") else {
         return;
     };
     if !m.read_only() {

@@ -108,6 +108,11 @@ fn replay_of_another_resolution_stops_at_the_first_diverging_query() {
         "{}",
         e.message
     );
+    assert!(
+        e.message.contains("RSA_REPLAY=keyed") && e.message.contains("with one thread"),
+        "the way out is named: {}",
+        e.message
+    );
     assert!(!rep.output().valid);
     let json: serde_json::Value = serde_json::from_str(&rep.report_json()).unwrap();
     assert_eq!(json["diverged_at"], first as u64);
@@ -317,6 +322,79 @@ fn k_repeats_every_test_in_every_mode_and_counts_it_once() {
         "Delta does not change with K"
     );
     assert_eq!(outs[2].n_it_fail, 0, "the ideal RSA fails no test");
+}
+
+/// Shoot `rays` from two threads at once, half each.
+fn shoot_from_two_threads(a: &Accel, rays: &[tracer::TracedRay]) {
+    std::thread::scope(|s| {
+        for half in rays.chunks(rays.len().div_ceil(2)) {
+            s.spawn(move || {
+                for q in half {
+                    if q.kind.is_any_hit() {
+                        a.occluded(&q.ray).unwrap();
+                    } else {
+                        a.closest(&q.ray).unwrap();
+                    }
+                }
+            });
+        }
+    });
+}
+
+/// A trace says how many threads asked its queries; one recorded by two
+/// is replayed keyed without being asked, from two threads, answering
+/// every query, and the report says why it is keyed.
+#[test]
+fn a_trace_of_two_threads_replays_keyed_on_its_own() {
+    let (nff, scene) = spd("tetra1");
+    let rays: Vec<_> = {
+        let a = build(&scene, "grid").unwrap();
+        tracer::ray_list(&nff, &a, 16)
+    };
+    let t = trace_file("two-threads.trace");
+    let rec = build(&scene, &format!("grid;mode=record;trace={t}")).unwrap();
+    shoot_from_two_threads(&rec, &rays);
+    drop(rec);
+    let trace = rsa::ideal::Trace::read(Path::new(&t)).unwrap();
+    assert_eq!(trace.header.threads, 2);
+    assert_eq!(trace.header.version, rsa::ideal::FORMAT_VERSION);
+
+    let rep = build(&scene, &format!("grid;mode=replay;trace={t}")).unwrap();
+    shoot_from_two_threads(&rep, &rays);
+    assert!(rep.valid());
+    let f = rep.mode_facts();
+    assert_eq!(f["replay"], "keyed");
+    assert_eq!(f["trace_threads"], 2);
+    assert!(f["replay_keyed_because"]
+        .as_str()
+        .unwrap()
+        .contains("recorded by 2 threads"));
+    assert_eq!(
+        f["replay_answered"],
+        rays.len() as u64,
+        "no query uncounted"
+    );
+    assert_eq!(f["diverged_at"], serde_json::Value::Null);
+
+    // One thread: a sequence replay, as asked.
+    let t1 = trace_file("one-thread.trace");
+    let rec = build(&scene, &format!("grid;mode=record;trace={t1}")).unwrap();
+    for q in &rays {
+        if q.kind.is_any_hit() {
+            rec.occluded(&q.ray).unwrap();
+        } else {
+            rec.closest(&q.ray).unwrap();
+        }
+    }
+    assert_eq!(rec.mode_facts()["trace_threads"], 1);
+    drop(rec);
+    let rep = build(&scene, &format!("grid;mode=replay;trace={t1}")).unwrap();
+    let f = rep.mode_facts();
+    assert_eq!(
+        (&f["replay"], &f["trace_threads"]),
+        (&"sequence".into(), &1.into())
+    );
+    assert!(f.get("replay_keyed_because").is_none());
 }
 
 #[test]

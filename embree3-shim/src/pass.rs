@@ -12,8 +12,8 @@
 //!   the forwarding.
 //! - record: Embree answers, and every answer goes to the trace with its
 //!   query's key ([`query_key`]: the ray, the query kind, the ray's mask
-//!   and the scene asked) and, in the entry's extra bytes (trace format
-//!   version 2), Embree's whole answer: `tfar`, `u`, `v`, `Ng`, `geomID`,
+//!   and the scene asked) and, in the entry's extra bytes (read from
+//!   trace format version 2 on), Embree's whole answer: `tfar`, `u`, `v`, `Ng`, `geomID`,
 //!   `primID`, `instID` as bits, and the scene and the mask of the query
 //!   ([`Answer`]). A replayed program must see
 //!   bit-identical hits, or its shadow and reflection rays differ and the

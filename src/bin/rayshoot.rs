@@ -313,7 +313,8 @@ fn preload_library(name: &str) -> Result<PathBuf, Fail> {
 }
 
 /// Fails early, before a long run, when `path` cannot be created because
-/// its folder does not exist.
+/// its folder does not exist, or would not be replaced because it is not
+/// a regular file (a device, a FIFO, a directory).
 fn check_writable(path: &Path) -> Result<(), Fail> {
     match path.parent() {
         Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => Err(Fail::failure(format!(
@@ -321,7 +322,13 @@ fn check_writable(path: &Path) -> Result<(), Fail> {
             path.display(),
             dir.display()
         ))),
-        _ => Ok(()),
+        _ => match rsa::files::write_target(path) {
+            Ok(_) => Ok(()),
+            Err(e) => Err(Fail::failure(format!(
+                "cannot write '{}': {e}",
+                path.display()
+            ))),
+        },
     }
 }
 

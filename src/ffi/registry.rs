@@ -97,8 +97,12 @@ extern "C" fn finish_live() {
     let _ = catch_unwind(AssertUnwindSafe(|| {
         let drained = std::mem::take(&mut *live());
         for item in drained.values() {
-            // Nobody is left to hear about a failure.
-            let _ = item.finish();
+            // No caller is left to return a failure to: stderr is the one
+            // place where a trace or report lost at exit is told.
+            if let Err(e) = item.finish() {
+                use std::io::Write;
+                let _ = writeln!(std::io::stderr(), "librsa: at exit: {}", e.message);
+            }
         }
     }));
 }

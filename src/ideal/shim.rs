@@ -20,7 +20,7 @@
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::Relaxed};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering::Relaxed};
 use std::sync::Mutex;
 
 use crossbeam_utils::CachePadded;
@@ -86,8 +86,19 @@ fn id_json(id: u32) -> Value {
 // ---------------------------------------------------------------------------
 // record
 
-/// A thread's entries not yet written, and their extra bytes.
-type Buffered = (Vec<Entry>, Vec<u8>);
+/// A thread's entries not yet written, their extra bytes, and the
+/// [`thread_number`] of the thread that last wrote them (a slot is handed
+/// to the next thread started when its thread ends).
+type Buffered = (Vec<Entry>, Vec<u8>, u64);
+
+/// A number of the calling thread, never 0 and never given to another
+/// thread of the process (a `ThreadId` would cost a reference count per
+/// query).
+fn thread_number() -> u64 {
+    static NEXT: AtomicU64 = AtomicU64::new(1);
+    thread_local!(static NUMBER: u64 = NEXT.fetch_add(1, Relaxed));
+    NUMBER.with(|n| *n)
+}
 
 /// The writing side of record mode.
 pub struct Recorder {
@@ -99,6 +110,9 @@ pub struct Recorder {
     /// Extra bytes per entry.
     extra: usize,
     recorded: AtomicU64,
+    /// Threads that asked (each counted once, however its queries
+    /// interleave with the others').
+    threads: AtomicU32,
     closed: AtomicBool,
     /// Queries asked after the trace was closed (not recorded).
     late: AtomicU64,
@@ -140,6 +154,7 @@ impl Recorder {
             buffers: ThreadLocal::new(),
             extra: extra as usize,
             recorded: AtomicU64::new(0),
+            threads: AtomicU32::new(0),
             closed: AtomicBool::new(false),
             late: AtomicU64::new(0),
             error: Mutex::new(None),
@@ -152,7 +167,7 @@ impl Recorder {
     }
 
     fn flush(&self, buf: &mut Buffered) {
-        let (entries, extra) = buf;
+        let (entries, extra, _) = buf;
         if entries.is_empty() {
             return;
         }
@@ -208,9 +223,15 @@ impl Recorder {
             CachePadded::new(Mutex::new((
                 Vec::with_capacity(n),
                 Vec::with_capacity(n * x),
+                0,
             )))
         });
         let mut b = lock(buf);
+        let me = thread_number();
+        if b.2 != me {
+            b.2 = me;
+            self.threads.fetch_add(1, Relaxed);
+        }
         b.0.push(entry);
         b.1.extend_from_slice(extra);
         self.recorded.fetch_add(1, Relaxed);
@@ -241,9 +262,7 @@ impl Recorder {
         let writer = lock(&self.writer).take();
         let done = match writer {
             Some(mut w) => {
-                // Every thread that asked has a buffer (a thread that
-                // ended leaves its buffer to the next one started).
-                w.set_threads(self.buffers.iter().count() as u32);
+                w.set_threads(self.threads.load(Relaxed));
                 w.finish()
             }
             None => Err(Error::new(
@@ -272,10 +291,7 @@ impl Recorder {
         m.insert("trace".into(), self.path.display().to_string().into());
         m.insert("trace_queries".into(), self.recorded.load(Relaxed).into());
         m.insert("trace_complete".into(), lock(&self.result).is_some().into());
-        m.insert(
-            "trace_threads".into(),
-            (self.buffers.iter().count() as u64).into(),
-        );
+        m.insert("trace_threads".into(), self.threads.load(Relaxed).into());
         let late = self.late.load(Relaxed);
         if late > 0 {
             m.insert("queries_after_close".into(), late.into());

@@ -122,3 +122,52 @@ impl Rng {
         (self.f() * 8.0).floor() / 8.0
     }
 }
+
+/// A tmpfs of `size` mounted on `dir`, unmounted when dropped; `None`
+/// (after saying why the caller skips) when this process may not mount.
+pub struct Mount(PathBuf);
+
+impl Mount {
+    pub fn tmpfs(dir: &std::path::Path, size: &str) -> Option<Mount> {
+        std::fs::create_dir_all(dir).unwrap();
+        let o = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(dir)
+            .output();
+        match o {
+            Ok(o) if o.status.success() => Some(Mount(dir.to_path_buf())),
+            Ok(o) => {
+                println!(
+                    "SKIPPED: cannot mount a tmpfs: {}",
+                    String::from_utf8_lossy(&o.stderr).trim()
+                );
+                None
+            }
+            Err(e) => {
+                println!("SKIPPED: cannot run mount: {e}");
+                None
+            }
+        }
+    }
+
+    pub fn read_only(&self) -> bool {
+        let o = std::process::Command::new("mount")
+            .args(["-o", "remount,ro"])
+            .arg(&self.0)
+            .output()
+            .unwrap();
+        if !o.status.success() {
+            println!(
+                "SKIPPED: cannot remount read-only: {}",
+                String::from_utf8_lossy(&o.stderr).trim()
+            );
+        }
+        o.status.success()
+    }
+}
+
+impl Drop for Mount {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(&self.0).status();
+    }
+}
