@@ -539,3 +539,27 @@ fn a_read_only_folder_gets_a_clear_error() {
     drop(m);
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A file too large for the process's limit (`ulimit -f`, SIGXFSZ
+/// ignored so that the write fails instead of killing the process): the
+/// trace fails with the system's message and leaves nothing.
+#[test]
+fn a_file_too_large_leaves_no_file_behind() {
+    let d = scratch("too_large");
+    let t = d.join("big.trace");
+    let script =
+        format!("trap '' XFSZ; ulimit -f 16 && exec '{BIN}' trace balls1 --size 64 --threads 2");
+    let o = Command::new("sh")
+        .args(["-c", &script])
+        .env_remove("RSA_ACCEL")
+        .env_remove("RSA_REPORT")
+        .env_remove("RSA_REPLAY")
+        .env("RSA_MODE", "record")
+        .env("RSA_TRACE", &t)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("File too large"), "{}", stderr(&o));
+    assert_eq!(names_in(&d), Vec::<String>::new());
+    std::fs::remove_dir_all(&d).unwrap();
+}
