@@ -6,7 +6,8 @@
 //!   is renamed to its final name when closed.
 //! - [`Replayer`]: the trace read whole at build; each query takes the next
 //!   recorded answer (or, keyed, the answer recorded for its fingerprint)
-//!   after checking the fingerprint. The first query that does not match
+//!   after checking the fingerprint. A trace recorded by more than one
+//!   thread is replayed keyed: no other run repeats its order. The first query that does not match
 //!   stops the replay: every later query is refused too, and the run is
 //!   marked invalid.
 //! - [`IdealRsa`]: the ideal RSA over a [`Replayer`]: the recorded object is
