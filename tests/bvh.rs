@@ -733,3 +733,93 @@ fn build_speed() {
         }
     }
 }
+
+/// Rays whose numbers lie far from 1 but well inside float range (an
+/// origin at 1e19, a direction of length 1e-19, both) are answered as
+/// naive answers them, by every kernel and width and by the kdtree and
+/// the grid: the box tests' inverse directions and products must neither
+/// overflow nor clamp a distance the ray reaches.
+#[test]
+fn extreme_rays_match_naive() {
+    // A unit sphere at the origin and a triangle through it, each among
+    // small spheres far enough off the axes for the rays to miss them,
+    // so that the root is a node whose box test the ray must pass.
+    let others: Vec<[f32; 4]> = (0..64)
+        .map(|i| {
+            let a = i as f32 * 0.7;
+            [3.0 * a.cos(), 3.0 * a.sin(), (i % 7) as f32 - 3.0, 0.2]
+        })
+        .collect();
+    let mut spheres = Scene::new();
+    spheres.add_spheres(&[[0.0, 0.0, 0.0, 1.0]]).unwrap();
+    spheres.add_spheres(&others).unwrap();
+    let mut triangles = Scene::new();
+    triangles
+        .add_triangles(
+            // Tilted, around the origin seen along every axis.
+            &[[-0.8, -1.3, 0.3], [-0.6, 0.9, -1.4], [1.2, 0.6, 1.3]],
+            &[[0, 1, 2]],
+        )
+        .unwrap();
+    triangles.add_spheres(&others).unwrap();
+    let mut rays = Vec::new();
+    for far in [1e19f32, 1e30] {
+        for len in [1.0f32, 1e-19, 1e-30] {
+            if far / len > f32::MAX / 2.0 {
+                // The distance, in units of the direction, is beyond
+                // float range.
+                continue;
+            }
+            for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+                for sign in [1.0f32, -1.0] {
+                    // From far away along one axis towards the origin, and
+                    // slightly off the axis.
+                    let o = axis * (-sign * far);
+                    rays.push(Ray::new(o, axis * (sign * len), 0.0, f32::INFINITY));
+                    let d = axis * sign + Vec3::new(0.1, -0.05, 0.02) / far;
+                    rays.push(Ray::new(o, d * len, 0.0, f32::INFINITY));
+                }
+            }
+            // Near the object, with a short direction.
+            let o = Vec3::new(0.1, 0.2, -5.0);
+            rays.push(Ray::new(o, Vec3::Z * len, 0.0, f32::INFINITY));
+        }
+    }
+    let mut texts = vec!["kdtree".to_string(), "grid".to_string()];
+    for k in kernels() {
+        for width in [4, 8] {
+            texts.push(format!("bvh:width={width},simd={}", k.name()));
+        }
+    }
+    let mut wrong = Vec::new();
+    for (scene, what) in [(&spheres, "unit sphere"), (&triangles, "triangle")] {
+        let naive = accel(scene, "naive;count=off");
+        let want: Vec<Option<Hit>> = rays.iter().map(|r| naive.closest(r).unwrap()).collect();
+        for (ray, w) in rays.iter().zip(&want) {
+            // The triangle test's products overflow at distances beyond
+            // about 1e30, the sphere's do not.
+            let reach = (ray.org.length() + 5.0) / ray.dir.length();
+            if what == "unit sphere" || reach < 1e31 {
+                assert_eq!(w.map(|h| h.id), Some(0), "{what}: naive on {ray:?}");
+            }
+        }
+        for text in &texts {
+            let a = accel(scene, text);
+            for (i, (ray, want)) in rays.iter().zip(&want).enumerate() {
+                let got = a.closest(ray).unwrap();
+                let occluded = a.occluded(ray).unwrap();
+                if !same_answer(got, *want) || occluded != want.is_some() {
+                    wrong.push(format!(
+                        "{what} [{text}]: ray {i} {ray:?}: {got:?} (occluded {occluded}), naive {want:?}"
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "{} wrong answers, among them:\n{}",
+        wrong.len(),
+        wrong[..wrong.len().min(12)].join("\n")
+    );
+}

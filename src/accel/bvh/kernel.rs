@@ -13,8 +13,18 @@
 //! never entered, `(plane - org) * inv` (no fused form, whose cancellation
 //! error is unbounded), and the far distances widened by a few ulps (by a
 //! widened inverse, at no cost) so that rounding never loses a box the ray
-//! touches. A direction component that is zero (or nearly) gets a large
-//! finite inverse: no NaN ever appears.
+//! touches. The inverse is the true one, whatever the ray's scale (an
+//! origin at 1e19, a direction of length 1e-19: the distances a ray
+//! reaches are not bounded by any finite clamp). Near planes use it
+//! clamped to the largest finite float, which only ever shrinks their
+//! distances, so no NaN arises there; far planes use it as is, infinite
+//! for a zero component, so `0 * inf` gives NaN exactly when the origin
+//! lies on a far plane of an axis the ray does not move along. That NaN
+//! never reaches the comparison: `f32::min` answers the other operand,
+//! and `minps`, which answers its second operand when either is NaN, has
+//! `min(far_z, tmax)`, never NaN, as the second operand of the last
+//! minimum. A NaN plane drops out (in SIMD with, at worst, the plane it
+//! was paired with), which can only widen the box.
 //!
 //! Triangle test: the same floating-point operations, in the same order, as
 //! `geometry::triangle::Triangle::intersect` (Woop, Benthin and Wald's
@@ -46,17 +56,15 @@ use super::traverse::{queries, Tree};
 /// roundings each, 2^-24 apiece) with room to spare.
 const FAR_WIDEN: f32 = 1.0 + 1.0 / (1 << 20) as f32;
 
-/// A direction component below this in magnitude is treated as this (its
-/// inverse stays finite).
-const TINY_DIR: f32 = 1e-18;
-
 /// What both tests need of a ray, computed once per query.
 #[derive(Debug, Clone, Copy)]
 pub struct RayPre {
     ray: Ray,
     org: [f32; 3],
+    /// The inverse direction, finite, for the near planes.
     inv: [f32; 3],
-    /// `inv` widened by `FAR_WIDEN`, for the far planes.
+    /// The inverse direction widened by `FAR_WIDEN`, infinite for a zero
+    /// component, for the far planes.
     inv_far: [f32; 3],
     /// Plane index (in `WideNode::planes`) of the near and far side of a
     /// box on each axis.
@@ -72,15 +80,14 @@ impl RayPre {
     pub fn new(ray: &Ray) -> RayPre {
         let d = ray.dir;
         let mut inv = [0.0; 3];
+        let mut inv_far = [0.0; 3];
         let mut near = [0; 3];
         let mut far = [0; 3];
         for a in 0..3 {
-            let da = if d[a].abs() < TINY_DIR {
-                TINY_DIR.copysign(d[a])
-            } else {
-                d[a]
-            };
-            inv[a] = 1.0 / da;
+            // +-inf for a zero (or subnormal) component, with its sign.
+            let q = 1.0 / d[a];
+            inv[a] = q.clamp(-f32::MAX, f32::MAX);
+            inv_far[a] = q * FAR_WIDEN;
             let neg = d[a].is_sign_negative() as usize;
             near[a] = 2 * a + neg;
             far[a] = 2 * a + 1 - neg;
@@ -108,7 +115,7 @@ impl RayPre {
             ray: *ray,
             org: ray.org.to_array(),
             inv,
-            inv_far: [inv[0] * FAR_WIDEN, inv[1] * FAR_WIDEN, inv[2] * FAR_WIDEN],
+            inv_far,
             near,
             far,
             k: [kx, ky, kz],
@@ -477,6 +484,8 @@ mod x86 {
                 _mm_set1_ps(r.ray.tmin),
             ),
         );
+        // Operand order matters: a NaN far plane must not reach `tf`
+        // (module doc).
         let tf = _mm_min_ps(
             _mm_min_ps(
                 slab!(4, p, stride, r.far[0], r, inv_far, 0),
@@ -531,6 +540,8 @@ mod x86 {
                 _mm256_set1_ps(r.ray.tmin),
             ),
         );
+        // Operand order matters: a NaN far plane must not reach `tf`
+        // (module doc).
         let tf = _mm256_min_ps(
             _mm256_min_ps(
                 slab!(8, p, r.far[0], r, inv_far, 0),
