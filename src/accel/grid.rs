@@ -14,7 +14,7 @@
 //! (default 1, Havran & Sixta's choice for the SPD scenes), distributed over
 //! the axes in proportion to the scene box; or explicit `dims=XxYxZ`.
 
-use glam::{IVec3, UVec3, Vec3};
+use glam::{DVec3, IVec3, UVec3, Vec3};
 
 use crate::error::{Error, Result};
 use crate::geometry::{Aabb, Hit, Ray, NO_HIT};
@@ -32,7 +32,6 @@ pub struct Grid {
     bounds: Aabb,
     dims: UVec3,
     cell: Vec3,
-    inv_cell: Vec3,
     /// Cell `c`'s objects are `refs[offsets[c]..offsets[c + 1]]`.
     offsets: Vec<u32>,
     refs: Vec<u32>,
@@ -89,28 +88,33 @@ impl Grid {
             bounds = Aabb::new(Vec3::ZERO, Vec3::ONE);
         }
         // Give flat scenes (a single polygon) some thickness, so every axis
-        // has cells of positive size.
+        // has cells of positive size. Each side moves outwards by itself:
+        // recentring the box in float (centre -+ half extent) would round
+        // its sides by an ulp of the far end, which with one object far
+        // away is more than the rest of the scene.
         let ext = bounds.extent();
         let pad = (ext.max_element() * 1e-4).max(1e-6);
-        let ext = ext.max(Vec3::splat(pad * 2.0));
-        let center = bounds.center();
-        let bounds = Aabb::new(center - ext * 0.5, center + ext * 0.5);
+        let grow = (Vec3::splat(pad * 2.0) - ext).max(Vec3::ZERO) * 0.5;
+        let bounds = Aabb::new(bounds.lo - grow, bounds.hi + grow);
+        let ext = bounds.extent();
         let dims = dims.unwrap_or_else(|| heuristic_dims(ext, prims.len(), density));
         let cell = ext / dims.as_vec3();
-        let inv_cell = cell.recip();
         let ncells = (dims.x * dims.y * dims.z) as usize;
+        let (lo64, cell64) = (bounds.lo.as_dvec3(), cell.as_dvec3());
 
         // Each object goes into every cell its box, widened by a small part
         // of a cell, overlaps: a ray that grazes a cell corner in rounding is
-        // then still tested against it.
+        // then still tested against it. In double precision, as the
+        // traversal's cell boundaries, so that both agree to far less than
+        // that slack even where the box spans many orders of magnitude.
         let range = |b: &Aabb| -> (UVec3, UVec3) {
-            let slack = cell * 1e-4;
-            let lo = ((b.lo - slack - bounds.lo) * inv_cell).floor();
-            let hi = ((b.hi + slack - bounds.lo) * inv_cell).floor();
-            let maxc = (dims - UVec3::ONE).as_vec3();
+            let slack = cell64 * 1e-4;
+            let lo = ((b.lo.as_dvec3() - slack - lo64) / cell64).floor();
+            let hi = ((b.hi.as_dvec3() + slack - lo64) / cell64).floor();
+            let maxc = (dims - UVec3::ONE).as_dvec3();
             (
-                lo.clamp(Vec3::ZERO, maxc).as_uvec3(),
-                hi.clamp(Vec3::ZERO, maxc).as_uvec3(),
+                lo.clamp(DVec3::ZERO, maxc).as_uvec3(),
+                hi.clamp(DVec3::ZERO, maxc).as_uvec3(),
             )
         };
         let index = |c: UVec3| (c.x + dims.x * (c.y + dims.y * c.z)) as usize;
@@ -160,7 +164,6 @@ impl Grid {
             bounds,
             dims,
             cell,
-            inv_cell,
             offsets,
             refs,
             mailbox,
@@ -183,8 +186,14 @@ impl Grid {
             return;
         };
         let d = self.dims.as_ivec3();
-        let p = ray.at(t0);
-        let mut c = ((p - self.bounds.lo) * self.inv_cell)
+        // The cell of the entry point and the boundaries in double
+        // precision: in float, a boundary's coordinate is rounded to an
+        // ulp of its magnitude, which in a box stretched far from the
+        // objects is a good part of a cell (or several).
+        let (org, dir) = (ray.org.as_dvec3(), ray.dir.as_dvec3());
+        let (lo, cell) = (self.bounds.lo.as_dvec3(), self.cell.as_dvec3());
+        let p = org + dir * t0 as f64;
+        let mut c = ((p - lo) / cell)
             .floor()
             .as_ivec3()
             .clamp(IVec3::ZERO, d - IVec3::ONE);
@@ -193,7 +202,7 @@ impl Grid {
             if ray.dir.y >= 0.0 { 1 } else { -1 },
             if ray.dir.z >= 0.0 { 1 } else { -1 },
         );
-        let inv = ray.dir.recip();
+        let inv = dir.recip();
         let ahead = step.max(IVec3::ZERO);
         // Distance to the next boundary on each axis, recomputed from the
         // cell index every time so that no error accumulates.
@@ -201,8 +210,8 @@ impl Grid {
             if ray.dir[axis] == 0.0 {
                 return f32::INFINITY;
             }
-            let b = self.bounds.lo[axis] + (c[axis] + ahead[axis]) as f32 * self.cell[axis];
-            (b - ray.org[axis]) * inv[axis]
+            let b = lo[axis] + (c[axis] + ahead[axis]) as f64 * cell[axis];
+            ((b - org[axis]) * inv[axis]) as f32
         };
         loop {
             let tx = next(c, 0);
