@@ -660,3 +660,108 @@ fn answers_recorded_under_a_callers_keys_are_found_by_them() {
     assert_eq!(v.differences(), 1);
     assert_eq!(v.facts()["compared"], 3);
 }
+
+/// Two user spheres whose second one can be made to vanish (its bounds,
+/// and so the scene's hash, unchanged): an application's geometry that
+/// changed between record and replay.
+struct Vanishing(std::sync::atomic::AtomicBool);
+
+impl UserGeometry for Vanishing {
+    fn count(&self) -> u32 {
+        2
+    }
+    fn bounds(&self, i: u32) -> Aabb {
+        let c = Vec3::splat(0.5 + i as f32);
+        Aabb::new(c - Vec3::splat(0.25), c + Vec3::splat(0.25))
+    }
+    fn intersect(&self, i: u32, ray: &Ray) -> Option<Hit> {
+        if i == 1 && self.0.load(Ordering::Relaxed) {
+            return None;
+        }
+        rsa::geometry::sphere::Sphere {
+            center: Vec3::splat(0.5 + i as f32),
+            radius: 0.25,
+        }
+        .intersect(ray)
+    }
+}
+
+/// A recorded object that the one test of the replay no longer hits is a
+/// divergence at that query (not a miss in a valid run), closest and any
+/// hit alike; `verify` finds the same query.
+#[test]
+fn replay_whose_recorded_object_is_no_longer_hit_diverges() {
+    let geometry = Arc::new(Vanishing(std::sync::atomic::AtomicBool::new(false)));
+    let mut scene = Scene::new();
+    scene.add_user(geometry.clone()).unwrap();
+    // Ray 0 hits object 0, ray 1 object 1.
+    let rays = probe_rays();
+    for any in [false, true] {
+        let ask = |a: &Accel, r: &Ray| -> rsa::error::Result<bool> {
+            if any {
+                a.occluded(r)
+            } else {
+                a.closest(r).map(|h| h.is_some())
+            }
+        };
+        geometry.0.store(false, Ordering::Relaxed);
+        let t = trace_file(if any {
+            "vanish-any.trace"
+        } else {
+            "vanish.trace"
+        });
+        let rec = build(&scene, &format!("naive;mode=record;trace={t}")).unwrap();
+        for r in &rays {
+            ask(&rec, r).unwrap();
+        }
+        drop(rec);
+        geometry.0.store(true, Ordering::Relaxed);
+
+        let rep = build(&scene, &format!("naive;mode=replay;trace={t}")).unwrap();
+        assert!(ask(&rep, &rays[0]).unwrap());
+        let e = ask(&rep, &rays[1]).unwrap_err();
+        assert_eq!(e.status, Status::ErrTraceMismatch);
+        assert!(e.message.contains("diverged at query 1 "), "{}", e.message);
+        assert!(e.message.contains("recorded object 1 "), "{}", e.message);
+        assert!(!rep.output().valid);
+        let json: serde_json::Value = serde_json::from_str(&rep.report_json()).unwrap();
+        assert_eq!(json["diverged_at"], 1);
+        assert_eq!(json["valid"], false);
+        // It stays stopped, even for a query that would match.
+        assert!(ask(&rep, &rays[2]).is_err());
+
+        let ver = build(&scene, &format!("naive;mode=verify;trace={t}")).unwrap();
+        for r in &rays {
+            ask(&ver, r).unwrap();
+        }
+        let json: serde_json::Value = serde_json::from_str(&ver.report_json()).unwrap();
+        assert_eq!(json["differences"], 1, "{json}");
+    }
+}
+
+/// Through a probe the same: a replay whose application answers a miss
+/// where a hit of the recorded object was recorded diverges there.
+#[test]
+fn probe_replay_whose_recorded_object_is_no_longer_hit_diverges() {
+    let t = trace_file("probe-vanish.trace");
+    let env = |_: &str| None;
+    let rays = probe_rays();
+    let rec = Probe::new(Some(&format!("mylist;mode=record;trace={t}")), &env).unwrap();
+    let answers: Vec<u32> = rays.iter().map(|r| probe_query(&rec, r)).collect();
+    assert_eq!(answers[..2], [0, 1]);
+    rec.close_trace().unwrap();
+    drop(rec);
+
+    let rep = Probe::new(Some(&format!("mylist;mode=replay;trace={t}")), &env).unwrap();
+    assert_eq!(probe_query(&rep, &rays[0]), 0);
+    rep.begin(&rays[1], QueryKind::Closest).unwrap();
+    assert_eq!(rep.replay_next(), 1);
+    // The application's object 1 has gone: its one test misses.
+    rep.test(false);
+    let e = rep.answer(NO_HIT, f32::NAN).unwrap_err();
+    assert_eq!(e.status, Status::ErrTraceMismatch);
+    assert!(e.message.contains("diverged at query 1 "), "{}", e.message);
+    assert!(!rep.output().valid);
+    let json: serde_json::Value = serde_json::from_str(&rep.report_json()).unwrap();
+    assert_eq!(json["diverged_at"], 1);
+}

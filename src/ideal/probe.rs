@@ -50,6 +50,8 @@ struct Current {
     counts: Counting,
     start: Start,
     replay_id: u32,
+    /// The number of this query in the replay.
+    replay_query: usize,
 }
 
 impl Default for Current {
@@ -62,6 +64,7 @@ impl Default for Current {
             counts: Counting::default(),
             start: Start::none(),
             replay_id: NO_HIT,
+            replay_query: 0,
         }
     }
 }
@@ -200,10 +203,10 @@ impl Probe {
             c.refused = true;
             return Err(Error::invalid(why));
         }
-        let mut replay_id = NO_HIT;
+        let (mut replay_query, mut replay_id) = (0, NO_HIT);
         if let ProbeShim::Replay(r) = &self.shim {
-            match r.next(ray, kind) {
-                Ok(id) => replay_id = id,
+            match r.next_numbered(ray, kind) {
+                Ok(q) => (replay_query, replay_id) = q,
                 Err(e) => {
                     c.refused = true;
                     return Err(e);
@@ -218,6 +221,7 @@ impl Probe {
             counts: Counting::default(),
             start,
             replay_id,
+            replay_query,
         };
         Ok(())
     }
@@ -286,6 +290,15 @@ impl Probe {
             *cur
         };
         let hit = id != NO_HIT;
+        if let ProbeShim::Replay(r) = &self.shim {
+            // The application tested the recorded object and missed it:
+            // its geometry is no longer the recorded one.
+            if c.replay_id != NO_HIT && !hit {
+                let e = r.test_failed(c.replay_query, c.replay_id, &c.ray, c.kind);
+                self.inside.stop(c.start, 1);
+                return Err(e);
+            }
+        }
         if self.run.count {
             self.counters.add_query(c.kind, hit, &c.counts);
         } else {

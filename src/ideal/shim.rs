@@ -367,6 +367,14 @@ impl Replayer {
         self.next_entry(ray, kind).map(|e| self.ids[e])
     }
 
+    /// As [`Replayer::next`], with the number of the query (counting from
+    /// 0), for [`Replayer::test_failed`].
+    #[inline]
+    pub fn next_numbered(&self, ray: &Ray, kind: QueryKind) -> Result<(usize, u32)> {
+        self.next_query(fingerprint(ray, kind), ray, kind)
+            .map(|(i, e)| (i, self.ids[e]))
+    }
+
     /// The index of this query's recorded entry (for [`Replayer::id`] and
     /// [`Replayer::extra`]), or the error that stops the replay.
     #[inline]
@@ -379,6 +387,13 @@ impl Replayer {
     /// `kind` only name the query when the replay stops).
     #[inline]
     pub fn next_entry_keyed(&self, fp: u64, ray: &Ray, kind: QueryKind) -> Result<usize> {
+        self.next_query(fp, ray, kind).map(|(_, e)| e)
+    }
+
+    /// The number of this query and the index of its recorded entry, or
+    /// the error that stops the replay.
+    #[inline]
+    fn next_query(&self, fp: u64, ray: &Ray, kind: QueryKind) -> Result<(usize, usize)> {
         let i = self.next.load(Relaxed);
         self.next.store(i + 1, Relaxed);
         let found = match &self.lookup {
@@ -389,9 +404,44 @@ impl Replayer {
             Lookup::Keyed(t) => t.get(&fp).copied(),
         };
         match found {
-            Some(e) if !self.stopped.load(Relaxed) => Ok(e),
+            Some(e) if !self.stopped.load(Relaxed) => Ok((i, e)),
             _ => Err(self.diverge(i, fp, ray, kind)),
         }
+    }
+
+    /// Stop the replay at query `i`, whose recorded object `id` the one
+    /// intersection test no longer hits: the geometry answers otherwise
+    /// than when the trace was recorded (a user object that changed), so
+    /// a miss here would be an answer the trace does not vouch for.
+    #[cold]
+    #[inline(never)]
+    pub fn test_failed(&self, i: usize, id: u32, ray: &Ray, kind: QueryKind) -> Error {
+        self.refused.fetch_add(1, Relaxed);
+        self.record_divergence(
+            i,
+            format!(
+                "the recorded object {id} is not hit by the {} query {} (the geometry changed since the recording)",
+                kind_name(kind),
+                ray_json(ray)
+            ),
+        )
+    }
+
+    /// The first divergence stops the replay; later ones only repeat its
+    /// message.
+    fn record_divergence(&self, i: usize, why: String) -> Error {
+        let mut d = lock(&self.diverged);
+        if d.is_none() {
+            *d = Some((
+                i as u64,
+                format!(
+                    "replay of '{}' diverged at query {i} (counting from 0): {why}; the trace answers no further query and the run is invalid",
+                    self.path
+                ),
+            ));
+            self.stopped.store(true, Relaxed);
+        }
+        Error::new(Status::ErrTraceMismatch, d.as_ref().unwrap().1.clone())
     }
 
     /// The object id recorded in entry `e`.
@@ -434,8 +484,7 @@ impl Replayer {
     #[inline(never)]
     fn diverge(&self, i: usize, fp: u64, ray: &Ray, kind: QueryKind) -> Error {
         self.refused.fetch_add(1, Relaxed);
-        let mut d = lock(&self.diverged);
-        if d.is_none() {
+        if lock(&self.diverged).is_none() {
             let why = match &self.lookup {
                 Lookup::Keyed(_) => format!(
                     "the {} query {:?} (fingerprint {fp:016x}) was never recorded",
@@ -453,16 +502,9 @@ impl Replayer {
                     self.fps[i]
                 ),
             };
-            *d = Some((
-                i as u64,
-                format!(
-                    "replay of '{}' diverged at query {i} (counting from 0): {why}; the trace answers no further query and the run is invalid",
-                    self.path
-                ),
-            ));
-            self.stopped.store(true, Relaxed);
+            return self.record_divergence(i, why);
         }
-        Error::new(Status::ErrTraceMismatch, d.as_ref().unwrap().1.clone())
+        self.record_divergence(i, String::new())
     }
 
     pub fn valid(&self) -> bool {
@@ -517,12 +559,14 @@ pub fn ideal_closest<I: Instrument>(
     ray: &Ray,
     ctx: &mut Ctx<'_, I>,
 ) -> Result<Option<Hit>> {
-    let id = r.next(ray, QueryKind::Closest)?;
-    Ok(if id == NO_HIT {
-        None
-    } else {
-        ctx.test(id, ray)
-    })
+    let (i, id) = r.next_numbered(ray, QueryKind::Closest)?;
+    if id == NO_HIT {
+        return Ok(None);
+    }
+    match ctx.test(id, ray) {
+        Some(h) => Ok(Some(h)),
+        None => Err(r.test_failed(i, id, ray, QueryKind::Closest)),
+    }
 }
 
 /// The ideal RSA's any-hit query.
@@ -532,8 +576,14 @@ pub fn ideal_occluded<I: Instrument>(
     ray: &Ray,
     ctx: &mut Ctx<'_, I>,
 ) -> Result<bool> {
-    let id = r.next(ray, QueryKind::Any)?;
-    Ok(id != NO_HIT && ctx.test(id, ray).is_some())
+    let (i, id) = r.next_numbered(ray, QueryKind::Any)?;
+    if id == NO_HIT {
+        return Ok(false);
+    }
+    match ctx.test(id, ray) {
+        Some(_) => Ok(true),
+        None => Err(r.test_failed(i, id, ray, QueryKind::Any)),
+    }
 }
 
 /// The ideal RSA: answers from a trace, with no data structure.
