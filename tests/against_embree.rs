@@ -904,3 +904,81 @@ fn embree_rsa_answers_and_counts_user_tests() {
         );
     }
 }
+
+/// Rays Embree cannot take as they are (an origin beyond its bound of
+/// 1.844e18 on coordinates, which its traversal asserts, a direction
+/// beyond it or so short that its box test loses the boxes): the Embree
+/// RSA answers them as naive does, and never hands them to Embree, whose
+/// assertion would abort the process.
+#[test]
+fn rays_beyond_embrees_range_are_answered_as_naive_answers_them() {
+    if !embree_install::require("rays_beyond_embrees_range_are_answered_as_naive_answers_them") {
+        return;
+    }
+    let mut s = Scene::new();
+    // Tilted, around the origin seen along every axis, among spheres off
+    // the axes (a root node to traverse), and a unit sphere behind it.
+    s.add_triangles(
+        &[[-0.8, -1.3, 0.3], [-0.6, 0.9, -1.4], [1.2, 0.6, 1.3]],
+        &[[0, 1, 2]],
+    )
+    .unwrap();
+    let others: Vec<[f32; 4]> = (0..64)
+        .map(|i| {
+            let a = i as f32 * 0.7;
+            [3.0 * a.cos(), 3.0 * a.sin(), (i % 7) as f32 - 3.0, 0.2]
+        })
+        .collect();
+    s.add_spheres(&others).unwrap();
+    s.add_spheres(&[[0.0, 0.0, 0.0, 1.0]]).unwrap();
+    let mut rays = Vec::new();
+    for far in [5.0f32, 1e19, 1e30, 3e38] {
+        for len in [1.0f32, 1e-19, 1e-30, 1e30] {
+            for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+                for sign in [1.0f32, -1.0] {
+                    let o = axis * (-sign * far);
+                    rays.push(Ray::new(o, axis * (sign * len), 0.0, f32::INFINITY));
+                    let d = axis * sign + Vec3::new(0.1, -0.05, 0.02) / far;
+                    rays.push(Ray::new(o, d * len, 0.0, f32::INFINITY));
+                    // Starting behind the origin.
+                    rays.push(Ray::new(o, d * len, -1.0, f32::INFINITY));
+                }
+            }
+        }
+    }
+    let naive = build(&s, "naive;count=off");
+    let mut hits = 0;
+    let mut wrong = Vec::new();
+    for name in ["embree", "embree:geometry=user"] {
+        let a = build(&s, name);
+        for (i, r) in rays.iter().enumerate() {
+            let want = naive.closest(r).unwrap();
+            hits += want.is_some() as usize;
+            let got = a.closest(r).unwrap();
+            let same = match (got, want) {
+                (None, None) => true,
+                (Some(g), Some(w)) => (g.t - w.t).abs() <= 1e-4 * g.t.abs().max(w.t.abs()),
+                _ => false,
+            };
+            let occluded = a.occluded(r).unwrap();
+            if !same || occluded != want.is_some() {
+                wrong.push(format!(
+                    "[{name}] ray {i} {r:?}: {got:?} (occluded {occluded}), naive {want:?}"
+                ));
+            }
+        }
+    }
+    // Counted once for each of the two RSAs.
+    assert!(
+        hits > rays.len(),
+        "naive hit {} of {}",
+        hits / 2,
+        rays.len()
+    );
+    assert!(
+        wrong.is_empty(),
+        "{} wrong answers, among them:\n{}",
+        wrong.len(),
+        wrong[..wrong.len().min(12)].join("\n")
+    );
+}

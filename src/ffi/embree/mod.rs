@@ -142,6 +142,33 @@ pub struct Layout {
     pub user_ids: Vec<u32>,
 }
 
+/// Embree's bound on every coordinate of a ray's origin and direction
+/// (`FLT_LARGE` of its `common/math/constants.h`, which `RayK::valid()`
+/// checks).
+const EMBREE_LARGE: f32 = 1.844e18;
+
+/// Directions whose largest component is below this are scaled up before
+/// they go to Embree (see `EmbreeScene::segment`).
+const DIR_SMALL: f32 = 1.0 / (1u64 << 20) as f32;
+
+/// What Embree is given for one query.
+enum Segment {
+    /// This ray, whose `t` is `(t_embree + shift) / scale` in the caller's
+    /// units.
+    Embree {
+        org: Vec3,
+        dir: Vec3,
+        tnear: f32,
+        tfar: f32,
+        shift: f32,
+        scale: f64,
+    },
+    /// Nothing can be hit.
+    Empty,
+    /// Embree cannot take the ray.
+    Outside,
+}
+
 /// A tester: one intersection test of scene object `id` (its hit carries
 /// `id`). `None` in a query means the raw, uncounted `Primitive::intersect`.
 pub type Tester<'a> = &'a mut dyn FnMut(u32, &Ray) -> Option<Hit>;
@@ -653,26 +680,94 @@ impl EmbreeScene {
         self.check("attaching the user geometry")
     }
 
-    /// The segment Embree is given: Embree wants `tnear >= 0`, so a ray
-    /// starting behind its origin is moved back along itself (to the scene
-    /// box for an infinite `tmin`). Returns (org, tnear, tfar, shift), with
-    /// `t = t_embree + shift`; `None` when nothing can be hit.
-    fn segment(&self, ray: &Ray) -> Option<(Vec3, f32, f32, f32)> {
+    /// The ray Embree is given for `ray`, `Outside` when Embree cannot
+    /// take it, `Empty` when nothing can be hit.
+    ///
+    /// Embree wants `tnear >= 0`, so a ray starting behind its origin is
+    /// moved back along itself (to the scene box for an infinite `tmin`).
+    /// Embree's traversal asserts (`RayK::valid()`, an abort in a build
+    /// with assertions) that every coordinate of the origin and the
+    /// direction is at most `EMBREE_LARGE` in magnitude, and its box test
+    /// clamps direction components below 1e-18, so that a direction much
+    /// shorter than 1 loses boxes far along the ray: a direction outside
+    /// `[DIR_SMALL, EMBREE_LARGE]` is scaled by a power of two (exactly)
+    /// to a largest component in [1, 2). An origin beyond `EMBREE_LARGE`
+    /// cannot be given to Embree at all.
+    #[inline]
+    fn segment(&self, ray: &Ray) -> Segment {
         // Also false for a NaN bound.
         if ray.tmin.partial_cmp(&ray.tmax) != Some(std::cmp::Ordering::Less) {
-            return None;
+            return Segment::Empty;
         }
-        if ray.tmin >= 0.0 {
-            return Some((ray.org, ray.tmin, ray.tmax, 0.0));
+        let big = ray.dir.abs().max_element();
+        let mut r = *ray;
+        let mut scale = 1.0f64;
+        if !(DIR_SMALL..=EMBREE_LARGE).contains(&big) {
+            // 2^floor(log2(big)): a power of two, so that `dir / scale`,
+            // `t * scale` and back are exact (up to over- and underflow
+            // of distances no float hit can have).
+            scale = (big as f64).log2().floor().exp2();
+            r.dir = (ray.dir.as_dvec3() / scale).as_vec3();
+            r.tmin = (ray.tmin as f64 * scale) as f32;
+            r.tmax = (ray.tmax as f64 * scale) as f32;
+            if r.tmin.partial_cmp(&r.tmax) != Some(std::cmp::Ordering::Less) {
+                return Segment::Empty;
+            }
         }
-        let shift = if ray.tmin.is_finite() {
-            ray.tmin
-        } else {
-            let (tn, _) = self.bounds.clip(ray)?;
-            let tn = tn.min(0.0);
-            tn - tn.abs() * 1e-3 - 1e-3
-        };
-        Some((ray.org + ray.dir * shift, 0.0, ray.tmax - shift, shift))
+        let mut shift = 0.0;
+        if r.tmin < 0.0 {
+            shift = if r.tmin.is_finite() {
+                r.tmin
+            } else {
+                let Some((tn, _)) = self.bounds.clip(&r) else {
+                    return Segment::Empty;
+                };
+                let tn = tn.min(0.0);
+                tn - tn.abs() * 1e-3 - 1e-3
+            };
+            r.org += r.dir * shift;
+            r.tmax -= shift;
+            r.tmin = 0.0;
+        }
+        if !(r.org.abs().max_element() <= EMBREE_LARGE) {
+            return Segment::Outside;
+        }
+        Segment::Embree {
+            org: r.org,
+            dir: r.dir,
+            tnear: r.tmin,
+            tfar: r.tmax,
+            shift,
+            scale,
+        }
+    }
+
+    /// Where Embree cannot take the ray: every primitive tested, in id
+    /// order, with `test` (the library's own tests, as naive answers).
+    fn closest_by_testing_all(&self, ray: &Ray, mut test: Option<Tester<'_>>) -> Option<Hit> {
+        let mut r = *ray;
+        let mut best = None;
+        for id in 0..self.shared.prims.len() as u32 {
+            if let Some(h) = self.test_one(&mut test, id, &r) {
+                r.tmax = h.t;
+                best = Some(h);
+            }
+        }
+        best
+    }
+
+    fn occluded_by_testing_all(&self, ray: &Ray, mut test: Option<Tester<'_>>) -> bool {
+        (0..self.shared.prims.len() as u32).any(|id| self.test_one(&mut test, id, ray).is_some())
+    }
+
+    fn test_one(&self, test: &mut Option<Tester<'_>>, id: u32, ray: &Ray) -> Option<Hit> {
+        match test.as_mut() {
+            Some(t) => t(id, ray),
+            None => self.shared.prims[id as usize].intersect(ray).map(|mut h| {
+                h.id = id;
+                h
+            }),
+        }
     }
 
     fn query<R>(
@@ -699,16 +794,35 @@ impl EmbreeScene {
     /// triangle answers for; user hits are the library's own. User
     /// primitives are tested with `test` (or uncounted when `None`).
     pub fn closest_with(&self, ray: &Ray, test: Option<Tester<'_>>) -> Option<Hit> {
-        let (org, tnear, tfar, shift) = self.segment(ray)?;
+        let (org, dir, tnear, tfar, shift, scale) = match self.segment(ray) {
+            Segment::Embree {
+                org,
+                dir,
+                tnear,
+                tfar,
+                shift,
+                scale,
+            } => (org, dir, tnear, tfar, shift, scale),
+            Segment::Empty => return None,
+            Segment::Outside => return self.closest_by_testing_all(ray, test),
+        };
+        // Back in the caller's units.
+        let t = |te: f32| {
+            if scale == 1.0 {
+                te + shift
+            } else {
+                ((te + shift) as f64 / scale) as f32
+            }
+        };
         let mut rh = RTCRayHit {
             ray: RTCRay {
                 org_x: org.x,
                 org_y: org.y,
                 org_z: org.z,
                 tnear,
-                dir_x: ray.dir.x,
-                dir_y: ray.dir.y,
-                dir_z: ray.dir.z,
+                dir_x: dir.x,
+                dir_y: dir.y,
+                dir_z: dir.z,
                 time: 0.0,
                 tfar,
                 mask: u32::MAX,
@@ -730,14 +844,14 @@ impl EmbreeScene {
         let h = &rh.hit;
         match h.geom_id {
             GEOM_TRIANGLES => Some(Hit {
-                t: rh.ray.tfar + shift,
+                t: t(rh.ray.tfar),
                 id: self.triangle_ids[h.prim_id as usize],
                 u: h.u,
                 v: h.v,
                 normal: Vec3::new(h.ng_x, h.ng_y, h.ng_z),
             }),
             GEOM_USER => user_hit.map(|mut u| {
-                u.t += shift;
+                u.t = t(u.t);
                 u
             }),
             _ => None,
@@ -746,17 +860,25 @@ impl EmbreeScene {
 
     /// Whether anything is hit in `(ray.tmin, ray.tmax)`.
     pub fn occluded_with(&self, ray: &Ray, test: Option<Tester<'_>>) -> bool {
-        let Some((org, tnear, tfar, _)) = self.segment(ray) else {
-            return false;
+        let (org, dir, tnear, tfar) = match self.segment(ray) {
+            Segment::Embree {
+                org,
+                dir,
+                tnear,
+                tfar,
+                ..
+            } => (org, dir, tnear, tfar),
+            Segment::Empty => return false,
+            Segment::Outside => return self.occluded_by_testing_all(ray, test),
         };
         let mut r = RTCRay {
             org_x: org.x,
             org_y: org.y,
             org_z: org.z,
             tnear,
-            dir_x: ray.dir.x,
-            dir_y: ray.dir.y,
-            dir_z: ray.dir.z,
+            dir_x: dir.x,
+            dir_y: dir.y,
+            dir_z: dir.z,
             time: 0.0,
             tfar,
             mask: u32::MAX,
