@@ -56,3 +56,37 @@ impl fmt::Display for Error {
 impl std::error::Error for Error {}
 
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// The error of an allocation of `n` elements of `T` for `what` that the
+/// allocator refused.
+pub fn no_memory<T>(n: usize, what: &str) -> Error {
+    Error::new(
+        Status::ErrNoMemory,
+        format!(
+            "cannot allocate {} bytes for {what} ({n} of {} bytes)",
+            n.saturating_mul(std::mem::size_of::<T>()),
+            std::mem::size_of::<T>()
+        ),
+    )
+}
+
+/// A vector with room for exactly `n` elements, or `ErrNoMemory` naming
+/// `what`. Every allocation in proportion to the input goes through this
+/// or [`try_reserve`]: the standard allocation calls abort the process
+/// when memory runs out, and no entry point of the library may abort.
+pub fn try_vec<T>(n: usize, what: &str) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n)
+        .map_err(|_| no_memory::<T>(n, what))?;
+    Ok(v)
+}
+
+/// Room in `v` for `additional` more elements (growing by the usual
+/// doubling when that fits, else exactly), or `ErrNoMemory` naming `what`.
+pub fn try_reserve<T>(v: &mut Vec<T>, additional: usize, what: &str) -> Result<()> {
+    if v.try_reserve(additional).is_ok() {
+        return Ok(());
+    }
+    v.try_reserve_exact(additional)
+        .map_err(|_| no_memory::<T>(v.len().saturating_add(additional), what))
+}

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use glam::Vec3;
 use xxhash_rust::xxh3::Xxh3;
 
-use crate::error::{Error, Result};
+use crate::error::{try_reserve, try_vec, Error, Result};
 use crate::geometry::cone::Cone;
 use crate::geometry::polygon::Polygon;
 use crate::geometry::sphere::Sphere;
@@ -86,7 +86,7 @@ impl Scene {
                 xyz[i]
             )));
         }
-        let mut new = Vec::with_capacity(indices.len());
+        let mut new = try_vec(indices.len(), "the triangles")?;
         for (t, idx) in indices.iter().enumerate() {
             if let Some(&bad) = idx.iter().find(|&&i| i as usize >= xyz.len()) {
                 return Err(Error::invalid(format!(
@@ -108,6 +108,7 @@ impl Scene {
                 TriangleTest::Embree => Primitive::Moeller(tri),
             });
         }
+        try_reserve(&mut self.prims, new.len(), "the scene's primitives")?;
         self.prims.extend(new);
         Ok(first)
     }
@@ -115,7 +116,7 @@ impl Scene {
     /// Spheres as (centre, radius); returns the id of the first.
     pub fn add_spheres(&mut self, spheres: &[[f32; 4]]) -> Result<u32> {
         let first = self.next_id(spheres.len())?;
-        let mut new = Vec::with_capacity(spheres.len());
+        let mut new = try_vec(spheres.len(), "the spheres")?;
         for (i, s) in spheres.iter().enumerate() {
             if !s.iter().all(|x| x.is_finite()) {
                 return Err(Error::invalid(format!(
@@ -133,6 +134,7 @@ impl Scene {
                 radius: s[3],
             }));
         }
+        try_reserve(&mut self.prims, new.len(), "the scene's primitives")?;
         self.prims.extend(new);
         Ok(first)
     }
@@ -185,7 +187,7 @@ impl Scene {
     /// Open cones as (base xyz, base radius, apex xyz, apex radius).
     pub fn add_cones(&mut self, cones: &[[f32; 8]]) -> Result<u32> {
         let first = self.next_id(cones.len())?;
-        let mut new = Vec::with_capacity(cones.len());
+        let mut new = try_vec(cones.len(), "the cones")?;
         for (i, c) in cones.iter().enumerate() {
             let cone = Cone {
                 base: Vec3::new(c[0], c[1], c[2]),
@@ -198,6 +200,7 @@ impl Scene {
             }
             new.push(Primitive::Cone(cone));
         }
+        try_reserve(&mut self.prims, new.len(), "the scene's primitives")?;
         self.prims.extend(new);
         Ok(first)
     }
@@ -217,6 +220,7 @@ impl Scene {
                 )));
             }
         }
+        try_reserve(&mut self.prims, count as usize, "the scene's primitives")?;
         self.prims
             .extend((0..count).map(|i| Primitive::User(geom.clone(), i)));
         Ok(first)
@@ -226,6 +230,7 @@ impl Scene {
     /// the id of the first. Nothing changes on failure.
     pub fn append(&mut self, other: Scene) -> Result<u32> {
         let first = self.next_id(other.prims.len())?;
+        try_reserve(&mut self.prims, other.prims.len(), "the scene's primitives")?;
         self.prims.extend(other.prims);
         Ok(first)
     }

@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use serde_json::{Map, Value};
 
-use crate::error::{Error, Result};
+use crate::error::{try_vec, Error, Result};
 use crate::geometry::{Hit, Primitive, Ray, NO_HIT};
 use crate::ideal::clock::{self, InsideClock};
 use crate::ideal::run::{
@@ -55,7 +55,7 @@ enum Shim {
 /// counters and clocks, and its run options. Shared by any number of
 /// shooting threads.
 pub struct Accel {
-    prims: Arc<[Primitive]>,
+    prims: Vec<Primitive>,
     rsa: Box<dyn DynRsa>,
     path: Path,
     shim: Shim,
@@ -88,6 +88,9 @@ impl Accel {
         // Calibrated once per process, before anything is timed.
         clock::clock();
         let n_obj = scene.len() as u64;
+        // The accel's own copy of the primitives (the scene may be freed).
+        let mut prims = try_vec(scene.len(), "the accel's primitives")?;
+        prims.extend_from_slice(scene.primitives());
         let start = Instant::now();
         let (rsa, shim, nth): (Box<dyn DynRsa>, Shim, usize) = match run.mode {
             Mode::Replay => {
@@ -138,7 +141,7 @@ impl Accel {
             _ => Path::Shim,
         };
         Ok(Accel {
-            prims: scene.primitives().into(),
+            prims,
             rsa,
             path,
             shim,

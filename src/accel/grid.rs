@@ -16,7 +16,7 @@
 
 use glam::{DVec3, IVec3, UVec3, Vec3};
 
-use crate::error::{Error, Result};
+use crate::error::{try_vec, Error, Result};
 use crate::geometry::{Aabb, Hit, Ray, NO_HIT};
 use crate::scene::Scene;
 use crate::stats::{Ctx, Instrument, NodeKind, Sigma};
@@ -118,8 +118,14 @@ impl Grid {
             )
         };
         let index = |c: UVec3| (c.x + dims.x * (c.y + dims.y * c.z)) as usize;
-        let mut counts = vec![0u32; ncells + 1];
-        let boxes: Vec<Aabb> = prims.iter().map(|p| p.bounds()).collect();
+        let zeros = |n: usize, what: &str| -> Result<Vec<u32>> {
+            let mut v = try_vec(n, what)?;
+            v.resize(n, 0);
+            Ok(v)
+        };
+        let mut counts = zeros(ncells + 1, "the grid's cell counts")?;
+        let mut boxes: Vec<Aabb> = try_vec(prims.len(), "the grid's object boxes")?;
+        boxes.extend(prims.iter().map(|p| p.bounds()));
         let mut total: u64 = 0;
         for b in &boxes {
             let (lo, hi) = range(b);
@@ -141,12 +147,13 @@ impl Grid {
                 ),
             ));
         }
-        let mut offsets = vec![0u32; ncells + 1];
+        let mut offsets = zeros(ncells + 1, "the grid's cell offsets")?;
         for c in 0..ncells {
             offsets[c + 1] = offsets[c] + counts[c];
         }
-        let mut fill = offsets.clone();
-        let mut refs = vec![0u32; total as usize];
+        let mut fill = zeros(ncells + 1, "the grid's cell offsets")?;
+        fill.copy_from_slice(&offsets);
+        let mut refs = zeros(total as usize, "the grid's object references")?;
         for (id, b) in boxes.iter().enumerate() {
             let (lo, hi) = range(b);
             for z in lo.z..=hi.z {

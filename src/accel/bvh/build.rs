@@ -15,6 +15,7 @@
 
 use glam::Vec3A;
 
+use crate::error::{try_vec, Result};
 use crate::geometry::Aabb;
 
 use super::node::OTHER;
@@ -98,9 +99,10 @@ pub struct Params {
 
 /// The binary BVH of `refs` (reordered so that leaves index it); slot 0
 /// is the root. `refs` must not be empty.
-pub fn build(refs: &mut [PrimRef], p: &Params) -> Vec<BNode> {
+pub fn build(refs: &mut [PrimRef], p: &Params) -> Result<Vec<BNode>> {
     assert!(!refs.is_empty());
-    let mut nodes = vec![BNode::default(); 2 * refs.len() - 1];
+    let mut nodes = try_vec(2 * refs.len() - 1, "the bvh's binary nodes")?;
+    nodes.resize(2 * refs.len() - 1, BNode::default());
     let (lo, hi, clo, chi) = bounds_of(refs, p.parallel);
     let set = Set {
         lo,
@@ -111,7 +113,7 @@ pub fn build(refs: &mut [PrimRef], p: &Params) -> Vec<BNode> {
         tris: refs.iter().filter(|r| !is_other(r)).count() as u32,
     };
     node(refs, &mut nodes, 0, 0, set, p, &mut new_bins());
-    nodes
+    Ok(nodes)
 }
 
 /// Bounds and centroid bounds of the set being split.

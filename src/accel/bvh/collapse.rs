@@ -6,7 +6,7 @@
 //! blocks of its leaf children, then its inner children side by side, then
 //! their subtrees, so that one node's children share cache lines and pages.
 
-use crate::error::{Error, Result, Status};
+use crate::error::{try_reserve, try_vec, Error, Result, Status};
 use crate::geometry::Primitive;
 
 use super::build::{BNode, PrimRef};
@@ -54,8 +54,8 @@ pub fn collapse<const W: usize>(
         prims,
         cost,
         out: Wide {
-            nodes: Vec::with_capacity(refs.len() / (2 * W) + 1),
-            blocks: Vec::with_capacity(refs.len() / 3 + 1),
+            nodes: try_vec(refs.len() / (2 * W) + 1, "the bvh's wide nodes")?,
+            blocks: try_vec(refs.len() / 3 + 1, "the bvh's leaf blocks")?,
             root: NodeRef::NONE,
             depth: 0,
             stack: 1,
@@ -88,6 +88,7 @@ impl<const W: usize> Collapser<'_, W> {
                 format!("bvh: more than {} wide nodes", NodeRef::MAX_START),
             ));
         }
+        try_reserve(&mut self.out.nodes, 1, "the bvh's wide nodes")?;
         self.out.nodes.push(WideNode::empty());
         Ok(index)
     }
@@ -172,6 +173,13 @@ impl<const W: usize> Collapser<'_, W> {
     fn leaf(&mut self, bn: &BNode) -> Result<NodeRef> {
         let rs = &self.refs[bn.index as usize..(bn.index + bn.count) as usize];
         let start = self.out.blocks.len();
+        // Room for every block of this leaf: a block of up to LANES
+        // triangles, then of up to LANES others.
+        try_reserve(
+            &mut self.out.blocks,
+            rs.len().div_ceil(LANES) + 1,
+            "the bvh's leaf blocks",
+        )?;
         let mut tris = Vec::with_capacity(LANES);
         let mut others = Vec::with_capacity(LANES);
         for r in rs {

@@ -81,7 +81,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::error::{Error, Result};
+use crate::error::{try_vec, Error, Result};
 use crate::geometry::{Hit, Primitive, Ray};
 use crate::scene::Scene;
 use crate::stats::{Ctx, Instrument, NodeKind, Sigma};
@@ -273,11 +273,12 @@ impl Bvh {
                 id: i as u32 | other,
             }
         };
-        let mut refs: Vec<PrimRef> = if parallel {
-            prims.par_iter().enumerate().map(prim_ref).collect()
+        let mut refs: Vec<PrimRef> = try_vec(prims.len(), "the bvh's primitive references")?;
+        if parallel {
+            refs.par_extend(prims.par_iter().enumerate().map(prim_ref));
         } else {
-            prims.iter().enumerate().map(prim_ref).collect()
-        };
+            refs.extend(prims.iter().enumerate().map(prim_ref));
+        }
         let t1 = Instant::now();
         let cost = SahCost::default();
         let params = Params {
@@ -286,7 +287,7 @@ impl Bvh {
             parallel,
             cost,
         };
-        let bnodes = build::build(&mut refs, &params);
+        let bnodes = build::build(&mut refs, &params)?;
         let t2 = Instant::now();
         let wide = collapse::collapse::<W>(&bnodes, &refs, prims, cost)?;
         let t3 = Instant::now();

@@ -28,7 +28,7 @@
 //! references are built as rayon tasks, each with its own scratch, and
 //! joined in depth-first order: the tree is the same as the one-thread one.
 
-use crate::error::{Error, Result, Status};
+use crate::error::{try_reserve, try_vec, Error, Result, Status};
 use crate::geometry::{Aabb, Primitive};
 
 use super::clip::{intersection, Clipper};
@@ -186,11 +186,12 @@ pub fn build(prims: &[Primitive], params: Params) -> Result<Tree> {
             ),
         ));
     }
-    let boxes: Vec<Aabb> = prims.iter().map(|p| p.bounds()).collect();
+    let mut boxes: Vec<Aabb> = try_vec(prims.len(), "the kdtree's object boxes")?;
+    boxes.extend(prims.iter().map(|p| p.bounds()));
     let mut bounds = Aabb::EMPTY;
     let mut lists: Lists = Default::default();
     for e in lists.iter_mut() {
-        e.reserve(2 * prims.len());
+        try_reserve(e, 2 * prims.len(), "the kdtree's events")?;
     }
     for (i, b) in boxes.iter().enumerate() {
         // The scene checks its objects; this keeps a NaN from poisoning the
@@ -202,7 +203,7 @@ pub fn build(prims: &[Primitive], params: Params) -> Result<Tree> {
         push_events(&mut lists, i as u32, b);
     }
     let mut events = Events::default();
-    events.ev.reserve_exact(lists.iter().map(Vec::len).sum());
+    events.ev = try_vec(lists.iter().map(Vec::len).sum(), "the kdtree's events")?;
     for (k, mut l) in lists.into_iter().enumerate() {
         sort(&mut l);
         events.ev.extend_from_slice(&l);
@@ -221,7 +222,7 @@ pub fn build(prims: &[Primitive], params: Params) -> Result<Tree> {
     };
     let budget = REF_FACTOR * n as f64 + REF_SLACK;
     let run = || -> Result<Builder<'_, '_>> {
-        let mut b = Builder::new(&sh);
+        let mut b = Builder::new(&sh)?;
         b.node(events, n, bounds, 0, budget)?;
         Ok(b)
     };
@@ -282,10 +283,12 @@ fn too_many_nodes() -> Error {
 }
 
 impl<'s, 'a> Builder<'s, 'a> {
-    fn new(sh: &'s Shared<'a>) -> Self {
-        Builder {
+    fn new(sh: &'s Shared<'a>) -> Result<Self> {
+        let mut side = try_vec(sh.prims.len(), "the kdtree's object sides")?;
+        side.resize(sh.prims.len(), 0);
+        Ok(Builder {
             sh,
-            side: vec![0; sh.prims.len()],
+            side,
             clip: Clipper::new(),
             both: Vec::new(),
             new_l: Default::default(),
@@ -293,7 +296,7 @@ impl<'s, 'a> Builder<'s, 'a> {
             nodes: Vec::new(),
             refs: Vec::new(),
             stats: Stats::default(),
-        }
+        })
     }
 
     /// Append a subtree built by another task.
@@ -308,6 +311,8 @@ impl<'s, 'a> Builder<'s, 'a> {
                 "kdtree: more than 2^32 references",
             ));
         }
+        try_reserve(&mut self.nodes, sub.nodes.len(), "the kdtree's nodes")?;
+        try_reserve(&mut self.refs, sub.refs.len(), "the kdtree's references")?;
         self.nodes.extend(
             sub.nodes
                 .iter()
@@ -351,7 +356,7 @@ impl<'s, 'a> Builder<'s, 'a> {
             r.lo[split.axis] = split.pos;
             (l, r)
         };
-        let (left, n_l, right, n_r) = self.divide(&ev, &split, &left_box, &right_box);
+        let (left, n_l, right, n_r) = self.divide(&ev, &split, &left_box, &right_box)?;
         if (n_l + n_r) as f64 > budget {
             self.stats.budget_limited_leaves += 1;
             return self.leaf(ev.axis(0), depth);
@@ -359,12 +364,13 @@ impl<'s, 'a> Builder<'s, 'a> {
         drop(ev);
         let share = budget / (n_l + n_r) as f64;
         let (b_l, b_r) = (share * n_l as f64, share * n_r as f64);
+        try_reserve(&mut self.nodes, 1, "the kdtree's nodes")?;
         self.nodes.push(Node::leaf(0, 0));
         self.stats.interior += 1;
         let above = if self.sh.parallel && n_l + n_r >= PARALLEL_MIN {
             let sh = self.sh;
             let task = |ev: Events, n: usize, bx: Aabb, budget: f64| -> Result<Builder<'s, 'a>> {
-                let mut b = Builder::new(sh);
+                let mut b = Builder::new(sh)?;
                 b.node(ev, n, bx, depth + 1, budget)?;
                 Ok(b)
             };
@@ -393,6 +399,8 @@ impl<'s, 'a> Builder<'s, 'a> {
 
     fn leaf(&mut self, ev0: &[Event], depth: u32) -> Result<()> {
         let first = self.refs.len();
+        try_reserve(&mut self.refs, ev0.len(), "the kdtree's references")?;
+        try_reserve(&mut self.nodes, 1, "the kdtree's nodes")?;
         self.refs.extend(
             ev0.iter()
                 .filter(|e| e.kind() != END)
@@ -498,7 +506,7 @@ impl<'s, 'a> Builder<'s, 'a> {
         split: &Split,
         left_box: &Aabb,
         right_box: &Aabb,
-    ) -> (Events, usize, Events, usize) {
+    ) -> Result<(Events, usize, Events, usize)> {
         let k = split.axis;
         let on_axis = ev.axis(k);
         let side = &mut self.side;
@@ -524,6 +532,11 @@ impl<'s, 'a> Builder<'s, 'a> {
         }
         let (mut only_l, mut only_r) = (0usize, 0usize);
         self.both.clear();
+        try_reserve(
+            &mut self.both,
+            on_axis.len(),
+            "the kdtree's straddling objects",
+        )?;
         for e in on_axis.iter().filter(|e| e.kind() != END) {
             match side[e.prim()] {
                 LEFT => only_l += 1,
@@ -535,6 +548,7 @@ impl<'s, 'a> Builder<'s, 'a> {
         // The straddling objects, clipped to each child.
         for l in self.new_l.iter_mut().chain(self.new_r.iter_mut()) {
             l.clear();
+            try_reserve(l, 2 * self.both.len(), "the kdtree's events")?;
         }
         let (mut n_l, mut n_r) = (only_l, only_r);
         for &id in &self.both {
@@ -562,11 +576,11 @@ impl<'s, 'a> Builder<'s, 'a> {
         // At most two events an object and axis.
         let news = |lists: &Lists| lists.iter().map(Vec::len).sum::<usize>();
         let mut left = Events {
-            ev: Vec::with_capacity(6 * only_l + news(&self.new_l)),
+            ev: try_vec(6 * only_l + news(&self.new_l), "the kdtree's events")?,
             bound: [0; 4],
         };
         let mut right = Events {
-            ev: Vec::with_capacity(6 * only_r + news(&self.new_r)),
+            ev: try_vec(6 * only_r + news(&self.new_r), "the kdtree's events")?,
             bound: [0; 4],
         };
         for axis in 0..3 {
@@ -579,7 +593,7 @@ impl<'s, 'a> Builder<'s, 'a> {
             left.bound[axis + 1] = left.ev.len();
             right.bound[axis + 1] = right.ev.len();
         }
-        (left, n_l, right, n_r)
+        Ok((left, n_l, right, n_r))
     }
 }
 
