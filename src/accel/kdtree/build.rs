@@ -202,8 +202,10 @@ pub fn build(prims: &[Primitive], params: Params) -> Result<Tree> {
         bounds = bounds.union(b);
         push_events(&mut lists, i as u32, b);
     }
-    let mut events = Events::default();
-    events.ev = try_vec(lists.iter().map(Vec::len).sum(), "the kdtree's events")?;
+    let mut events = Events {
+        ev: try_vec(lists.iter().map(Vec::len).sum(), "the kdtree's events")?,
+        ..Default::default()
+    };
     for (k, mut l) in lists.into_iter().enumerate() {
         sort(&mut l);
         events.ev.extend_from_slice(&l);
