@@ -39,7 +39,7 @@ use std::path::{Path, PathBuf};
 
 use xxhash_rust::xxh3::{xxh3_64, Xxh3};
 
-use crate::error::{Error, Result, Status};
+use crate::error::{try_vec, Error, Result, Status};
 use crate::geometry::NO_HIT;
 
 /// The version of the format this library writes for a trace without
@@ -320,7 +320,13 @@ fn corrupt(path: &str, what: String) -> Error {
 impl Trace {
     /// Read and check the whole trace at `path`.
     pub fn read(path: &Path) -> Result<Trace> {
-        let bytes = std::fs::read(path).map_err(|e| io_error(path, "read", e))?;
+        // A trace is as large as the run that recorded it: its buffer is
+        // reserved fallibly, so that one too large is an error.
+        let read = |e| io_error(path, "read", e);
+        let mut file = File::open(path).map_err(read)?;
+        let len = file.metadata().map_err(read)?.len();
+        let mut bytes = try_vec(usize::try_from(len).unwrap_or(usize::MAX), "the trace file")?;
+        std::io::Read::read_to_end(&mut file, &mut bytes).map_err(read)?;
         Trace::parse(&bytes, &path.display().to_string())
     }
 
@@ -398,11 +404,11 @@ impl Trace {
         }
         let n = queries as usize;
         let (mut fps, mut ids, mut ts) = (
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
+            try_vec(n, "the trace's fingerprints")?,
+            try_vec(n, "the trace's answers")?,
+            try_vec(n, "the trace's distances")?,
         );
-        let mut extras = Vec::with_capacity(n * x);
+        let mut extras = try_vec(n * x, "the trace's extra bytes")?;
         let mut chain = Xxh3::new();
         for b in 0..blocks {
             let what = format!("block {b} of {blocks}");
