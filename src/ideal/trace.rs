@@ -47,7 +47,7 @@ use std::path::{Path, PathBuf};
 
 use xxhash_rust::xxh3::{xxh3_64, Xxh3};
 
-use crate::error::{Error, Result, Status};
+use crate::error::{try_vec, Error, Result, Status};
 use crate::files::Staged;
 use crate::geometry::NO_HIT;
 
@@ -324,7 +324,18 @@ impl Trace {
     /// Read and check the whole trace at `path`, which must be a regular
     /// file (a device or a FIFO is refused before it is read).
     pub fn read(path: &Path) -> Result<Trace> {
-        let bytes = crate::files::read_regular(path).map_err(|e| io_error(path, "read", e))?;
+        // A trace is as large as the run that recorded it: its buffer is
+        // reserved fallibly, so that one too large is an error.
+        let bytes = crate::files::read_regular(path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::OutOfMemory {
+                Error::new(
+                    Status::ErrNoMemory,
+                    format!("out of memory reading the trace '{}'", path.display()),
+                )
+            } else {
+                io_error(path, "read", e)
+            }
+        })?;
         Trace::parse(&bytes, &path.display().to_string())
     }
 
@@ -408,11 +419,11 @@ impl Trace {
         }
         let n = queries as usize;
         let (mut fps, mut ids, mut ts) = (
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
+            try_vec(n, "the trace's fingerprints")?,
+            try_vec(n, "the trace's answers")?,
+            try_vec(n, "the trace's distances")?,
         );
-        let mut extras = Vec::with_capacity(n * x);
+        let mut extras = try_vec(n * x, "the trace's extra bytes")?;
         let mut chain = Xxh3::new();
         for b in 0..blocks {
             let what = format!("block {b} of {blocks}");
