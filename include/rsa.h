@@ -181,6 +181,12 @@ typedef struct {
      */
     uint32_t mode;
     uint32_t k;
+    /**
+     * Zero-area triangles and polygons of the scene: accepted, keeping
+     * their ids, and never hit. Appended after `k`: a caller whose struct
+     * ends at `k` (a `size` of 240) gets everything else as before.
+     */
+    uint64_t n_degenerate;
 } rsa_output;
 
 #ifdef __cplusplus
@@ -224,6 +230,12 @@ size_t rsa_scene_size(const rsa_scene *scene);
 /**
  * Indexed triangles: `xyz` holds 3 floats per vertex, `indices` 3 per
  * triangle. `*first_id` (when not NULL) gets the id of the first triangle.
+ * A triangle of zero area (two or three equal vertices, or collinear
+ * ones, as at the poles of a UV sphere) is accepted, as Embree accepts
+ * it: it keeps its id, is never hit and is counted in the report's
+ * `n_degenerate`. A NaN or infinite coordinate (of any vertex, used or
+ * not) or an index >= `vertex_count` is RSA_ERR_INVALID_ARGUMENT, naming
+ * the vertex or triangle, and adds nothing.
  *
  * # Safety
  * `scene` is NULL or a scene handle; `xyz` holds `3 * vertex_count`
@@ -251,7 +263,11 @@ rsa_status rsa_scene_add_spheres(rsa_scene *scene,
 
 /**
  * One planar polygon, convex or not, of 3 or more vertices (3 floats
- * each); one id.
+ * each); one id. Inside is by the even-odd rule, so a self-intersecting
+ * polygon (a bow tie) is answered as drawn. One of zero area (all
+ * vertices collinear or equal) keeps its id, is never hit and is counted
+ * in `n_degenerate`. Fewer than 3 vertices, a NaN or infinite coordinate
+ * or vertices off one plane are RSA_ERR_INVALID_ARGUMENT.
  *
  * # Safety
  * `scene` is NULL or a scene handle; `xyz` holds `3 * vertex_count`

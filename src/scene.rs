@@ -97,13 +97,9 @@ impl Scene {
             let tri = Triangle {
                 v: idx.map(|i| Vec3::from(xyz[i as usize])),
             };
-            if tri.is_degenerate() {
-                return Err(Error::invalid(format!(
-                    "triangle {t} (indices {}, {}, {}) is degenerate (zero area)",
-                    idx[0], idx[1], idx[2]
-                )));
-            }
             new.push(match test {
+                // Kept for its id, never hit (Embree keeps such triangles).
+                _ if tri.is_degenerate() => Primitive::ZeroArea(Arc::from(tri.v)),
                 TriangleTest::Watertight => Primitive::Triangle(tri),
                 TriangleTest::Embree => Primitive::Moeller(tri),
             });
@@ -138,48 +134,37 @@ impl Scene {
     }
 
     /// One planar polygon. Three vertices become a triangle (the same
-    /// surface, with the watertight test of the meshes).
+    /// surface, with the watertight test of the meshes). A polygon of zero
+    /// area (collinear or coincident vertices: the SPD's own teapot at
+    /// size 1 has four) keeps its id and is never hit, as a zero-area
+    /// triangle is, so that a scene file's object numbering survives.
     pub fn add_polygon(&mut self, xyz: &[[f32; 3]]) -> Result<u32> {
         let id = self.next_id(1)?;
         let verts: Vec<Vec3> = xyz.iter().map(|p| Vec3::from(*p)).collect();
         let poly =
             Polygon::new(verts.clone()).map_err(|e| Error::invalid(format!("polygon {e}")))?;
-        let prim = if verts.len() == 3 {
-            let tri = Triangle {
-                v: [verts[0], verts[1], verts[2]],
-            };
-            if tri.is_degenerate() {
-                return Err(Error::invalid("polygon is degenerate (zero area)"));
+        let prim = match poly {
+            None => Primitive::ZeroArea(verts.into()),
+            Some(_) if verts.len() == 3 => {
+                let tri = Triangle {
+                    v: [verts[0], verts[1], verts[2]],
+                };
+                if tri.is_degenerate() {
+                    Primitive::ZeroArea(verts.into())
+                } else {
+                    Primitive::Triangle(tri)
+                }
             }
-            Primitive::Triangle(tri)
-        } else {
-            Primitive::Polygon(Arc::new(poly))
+            Some(poly) => Primitive::Polygon(Arc::new(poly)),
         };
         self.prims.push(prim);
         Ok(id)
     }
 
-    /// As [`Scene::add_polygon`], but a polygon of zero area (collinear
-    /// vertices: the SPD's own teapot at size 1 has four) becomes a
-    /// placeholder that keeps its id and is never hit: the triangle of its
-    /// first three vertices, which the watertight test always misses (its
-    /// determinant is zero, as it is in Embree's test). For scene files,
-    /// whose object numbering must survive loading; the API's add
-    /// functions refuse such polygons. Returns the id and whether the
-    /// polygon was a placeholder.
-    pub fn add_polygon_or_placeholder(&mut self, xyz: &[[f32; 3]]) -> Result<(u32, bool)> {
-        match self.add_polygon(xyz) {
-            Ok(id) => Ok((id, false)),
-            Err(e) if e.message.contains("degenerate (zero area)") => {
-                let id = self.next_id(1)?;
-                let v = |i: usize| Vec3::from(xyz[i]);
-                self.prims.push(Primitive::Triangle(Triangle {
-                    v: [v(0), v(1), v(2)],
-                }));
-                Ok((id, true))
-            }
-            Err(e) => Err(e),
-        }
+    /// How many primitives are of zero area (kept for their ids, never
+    /// hit): the report's `n_degenerate`.
+    pub fn degenerate_count(&self) -> u64 {
+        self.prims.iter().filter(|p| p.never_hit()).count() as u64
     }
 
     /// Open cones as (base xyz, base radius, apex xyz, apex radius).
@@ -276,6 +261,12 @@ impl Scene {
                     put(&[5.0, *i as f32]);
                     put(&b.lo.to_array());
                     put(&b.hi.to_array());
+                }
+                Primitive::ZeroArea(v) => {
+                    put(&[7.0, v.len() as f32]);
+                    for p in v.iter() {
+                        put(&p.to_array());
+                    }
                 }
             }
         }

@@ -675,13 +675,6 @@ fn failed_adds_change_nothing_and_ids_continue() {
             "rsa_scene_add_triangles",
             &["triangle 1", "index 7", "vertex_count 3"],
         );
-        // Degenerate (collinear) triangle.
-        let st = rsa_scene_add_triangles(s, xyz.as_ptr(), 4, [0u32, 1, 3].as_ptr(), 1, &mut id);
-        assert_eq!(st, rsa_status::RSA_ERR_INVALID_ARGUMENT);
-        assert_error(
-            "rsa_scene_add_triangles",
-            &["triangle 0", "0, 1, 3", "degenerate"],
-        );
         // A NaN vertex.
         let nan = [0.0f32, 0.0, 0.0, f32::NAN, 0.0, 0.0, 0.0, 1.0, 0.0];
         let st = rsa_scene_add_triangles(s, nan.as_ptr(), 3, [0u32, 1, 2].as_ptr(), 1, &mut id);
@@ -704,7 +697,7 @@ fn failed_adds_change_nothing_and_ids_continue() {
         assert_error("rsa_scene_add_spheres", &["sphere 0", "radius -2.5"]);
         assert_eq!(size(), 1);
 
-        // Polygons of fewer than 3 vertices, and a degenerate one.
+        // Polygons of fewer than 3 vertices.
         for n in 0..3 {
             assert_eq!(
                 rsa_scene_add_polygon(s, xyz.as_ptr(), n, &mut id),
@@ -712,14 +705,6 @@ fn failed_adds_change_nothing_and_ids_continue() {
             );
             assert_error("rsa_scene_add_polygon", &[&format!("has {n} vertices")]);
         }
-        let line = [
-            0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 3.0, 0.0, 0.0,
-        ];
-        assert_eq!(
-            rsa_scene_add_polygon(s, line.as_ptr(), 4, &mut id),
-            rsa_status::RSA_ERR_INVALID_ARGUMENT
-        );
-        assert_error("rsa_scene_add_polygon", &["degenerate"]);
         assert_eq!(size(), 1);
 
         // Bad cones: coincident ends, a negative radius, two zero radii.
@@ -1402,4 +1387,248 @@ fn traces_of_live_accels_and_probes_are_closed_at_exit() {
     assert_eq!(accel.header.queries, 5);
     let probe = rsa::ideal::Trace::read(&dir.join("probe.trace")).expect("a whole trace");
     assert_eq!(probe.header.queries, 3);
+}
+
+/// A UV sphere of radius 1 about the origin, `n` segments around and `n`
+/// rings, written as meshers write it: the pole rows repeat the pole
+/// vertex, so the first triangle of each pole quad has two equal vertices.
+/// Then a point triangle (three equal vertices) at x = 3 and a sliver of
+/// three collinear vertices at y = 3. Returns the
+/// vertices, the triangles and which of them have zero area.
+fn uv_sphere_with_poles(n: u32) -> (Vec<f32>, Vec<u32>, Vec<bool>) {
+    let mut xyz = Vec::new();
+    for j in 0..=n {
+        let th = std::f32::consts::PI * j as f32 / n as f32;
+        for i in 0..=n {
+            let ph = std::f32::consts::TAU * i as f32 / n as f32;
+            // The poles exactly, as a mesher writes them.
+            let s = if j == 0 || j == n { 0.0 } else { th.sin() };
+            let c = if j == 0 {
+                1.0
+            } else if j == n {
+                -1.0
+            } else {
+                th.cos()
+            };
+            xyz.extend_from_slice(&[s * ph.cos(), s * ph.sin(), c]);
+        }
+    }
+    let mut idx = Vec::new();
+    let mut zero = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            let (b, c, d) = (a + 1, a + n + 1, a + n + 2);
+            idx.extend_from_slice(&[a, b, d, a, d, c]);
+            zero.extend_from_slice(&[j == 0, j == n - 1]);
+        }
+    }
+    let v = xyz.len() as u32 / 3;
+    xyz.extend_from_slice(&[3.0, 0.0, 0.0]);
+    idx.extend_from_slice(&[v, v, v]);
+    xyz.extend_from_slice(&[0.0, 3.0, 0.0, 1.0, 3.0, 3.0, 3.0, 3.0, 9.0]);
+    idx.extend_from_slice(&[v + 1, v + 2, v + 3]);
+    zero.extend_from_slice(&[true, true]);
+    (xyz, idx, zero)
+}
+
+#[test]
+fn zero_area_triangles_keep_their_ids_are_never_hit_and_are_counted() {
+    let (xyz, idx, zero) = uv_sphere_with_poles(24);
+    let n_tri = idx.len() / 3;
+    let n_zero = zero.iter().filter(|&&z| z).count() as u64;
+    assert_eq!(n_zero, 2 * 24 + 2);
+    let s = rsa_scene_new();
+    let mut first = 77u32;
+    // SAFETY: a live scene; arrays of the lengths given.
+    let st = unsafe {
+        rsa_scene_add_triangles(
+            s,
+            xyz.as_ptr(),
+            xyz.len() / 3,
+            idx.as_ptr(),
+            n_tri,
+            &mut first,
+        )
+    };
+    assert_eq!(st, rsa_status::RSA_OK, "{}", last_error());
+    assert_eq!(first, 0);
+    // A sphere after them gets the next id: the zero-area ones kept theirs.
+    let sph = [0.0f32, 0.0, 6.0, 0.5];
+    let mut sid = 0u32;
+    // SAFETY: as above.
+    unsafe {
+        assert_eq!(
+            rsa_scene_add_spheres(s, sph.as_ptr(), 1, &mut sid),
+            rsa_status::RSA_OK
+        );
+        assert_eq!(sid as usize, n_tri);
+        assert_eq!(rsa_scene_size(s), n_tri + 1);
+    }
+
+    // The rays: an image of the sphere from the side, and rays aimed at
+    // what has zero area: down onto each pole, along the pole's axis and
+    // through the point and the sliver (where rounding of a test that
+    // looked at them could hit).
+    let mut rays = Vec::new();
+    let m = 48;
+    for py in 0..m {
+        for px in 0..m {
+            let (x, y) = (
+                -1.2 + 2.4 * (px as f32 + 0.5) / m as f32,
+                -1.2 + 2.4 * (py as f32 + 0.5) / m as f32,
+            );
+            rays.push(ray([x, -4.0, y], [0.0, 1.0, 0.0]));
+        }
+    }
+    for z in [2.0f32, -2.0] {
+        rays.push(ray([0.0, 0.0, z], [0.0, 0.0, -z]));
+        rays.push(ray([0.0, 0.0, z * 3.0], [0.0, 0.0, -z]));
+        for k in 0..16 {
+            let a = k as f32 * 0.39;
+            rays.push(ray([0.0, 0.0, z], [1e-3 * a.cos(), 1e-3 * a.sin(), -z]));
+        }
+    }
+    for (org, dir) in [
+        ([3.0f32, 0.0, -1.0], [0.0f32, 0.0, 1.0]),
+        ([3.0, -1.0, 0.0], [0.0, 1.0, 0.0]),
+        ([2.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        ([0.05, 3.0, 1.0], [0.0, 0.0, -1.0]),
+        ([0.2, 2.0, 0.6], [0.0, 1.0, 0.0]),
+        ([0.1, 3.0, 0.3], [-0.3, 0.0, 0.1]),
+        ([0.0, 3.0, 0.0], [0.1, 0.0, 0.3]),
+    ] {
+        rays.push(ray(org, dir));
+    }
+
+    let answers =
+        |a: *mut rsa_accel| -> Vec<Option<rsa_hit>> { rays.iter().map(|r| shoot(a, r)).collect() };
+    let naive = build(s, "naive").unwrap();
+    let want = answers(naive);
+    // SAFETY: freed once.
+    unsafe { rsa_free(naive) };
+    let hits = want.iter().flatten().count();
+    assert!(hits > 1200, "the image sees the sphere ({hits} hits)");
+    for accel in [
+        "naive",
+        "grid",
+        "kdtree",
+        "bvh",
+        "bvh:width=4",
+        "embree",
+        "embree:geometry=user",
+    ] {
+        let a = build(s, accel).unwrap_or_else(|e| panic!("{accel}: {e:?} {}", last_error()));
+        let got = answers(a);
+        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+            if let Some(h) = g {
+                assert!(
+                    !zero.get(h.id as usize).copied().unwrap_or(false),
+                    "{accel}: ray {i} hit zero-area triangle {}",
+                    h.id
+                );
+            }
+            match (g, w) {
+                (None, None) => {}
+                (Some(g), Some(w)) => {
+                    // A ray through an edge may take either neighbour.
+                    assert!(
+                        (g.t - w.t).abs() <= 1e-5 * w.t.abs(),
+                        "{accel}: ray {i} t {} (id {}), naive {} (id {})",
+                        g.t,
+                        g.id,
+                        w.t,
+                        w.id
+                    );
+                    if !accel.starts_with("embree") {
+                        assert!(
+                            g.id == w.id || g.t == w.t,
+                            "{accel}: ray {i} id {} not {}",
+                            g.id,
+                            w.id
+                        );
+                    }
+                }
+                _ => panic!("{accel}: ray {i} {g:?}, naive {w:?}"),
+            }
+        }
+        let out = report(a);
+        assert_eq!(out.n_obj as usize, n_tri + 1, "{accel}");
+        assert_eq!(out.n_degenerate, n_zero, "{accel}");
+        let mut buf = vec![0 as c_char; 1 << 16];
+        let mut written = 0usize;
+        // SAFETY: a live accel and a buffer of the capacity given.
+        let st = unsafe { rsa_report_json(a, buf.as_mut_ptr(), buf.len(), &mut written) };
+        assert_eq!(st, rsa_status::RSA_OK);
+        // SAFETY: NUL-terminated by rsa_report_json.
+        let json = unsafe { CStr::from_ptr(buf.as_ptr()) }.to_string_lossy();
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(v["n_degenerate"], n_zero, "{accel}");
+        // SAFETY: freed once.
+        unsafe { rsa_free(a) };
+    }
+
+    // A caller whose struct ends at `k` gets no n_degenerate written.
+    let a = build(s, "bvh").unwrap();
+    let old = std::mem::offset_of!(rsa_output, n_degenerate);
+    let mut buf = [0xABu8; std::mem::size_of::<rsa_output>()];
+    buf[..4].copy_from_slice(&(old as u32).to_ne_bytes());
+    // SAFETY: a live accel and a buffer of the whole struct.
+    assert_eq!(
+        unsafe { rsa_report(a, buf.as_mut_ptr().cast()) },
+        rsa_status::RSA_OK
+    );
+    assert!(buf[old..].iter().all(|&b| b == 0xAB));
+    // SAFETY: freed once each.
+    unsafe {
+        rsa_free(a);
+        rsa_scene_free(s);
+    }
+}
+
+#[test]
+fn zero_area_polygons_keep_their_ids_and_are_never_hit() {
+    let s = rsa_scene_new();
+    let line = [
+        0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 3.0, 0.0, 0.0,
+    ];
+    let point = [1.0f32, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+    let square = [
+        0.0f32, -1.0, 2.0, 3.0, -1.0, 2.0, 3.0, 1.0, 2.0, 0.0, 1.0, 2.0,
+    ];
+    let mut ids = [9u32; 3];
+    // SAFETY: a live scene; arrays of the lengths given.
+    unsafe {
+        for (k, (p, n)) in [(&line[..], 4), (&point[..], 3), (&square[..], 4)]
+            .into_iter()
+            .enumerate()
+        {
+            assert_eq!(
+                rsa_scene_add_polygon(s, p.as_ptr(), n, &mut ids[k]),
+                rsa_status::RSA_OK,
+                "{}",
+                last_error()
+            );
+        }
+    }
+    assert_eq!(ids, [0, 1, 2]);
+    for accel in ["naive", "grid", "kdtree", "bvh", "embree"] {
+        let a = build(s, accel).unwrap();
+        // Along the line and onto it, through the point: only the square.
+        for (org, dir) in [
+            ([1.5f32, 0.0, -1.0], [0.0f32, 0.0, 1.0]),
+            ([-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+            ([1.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
+        ] {
+            let h = shoot(a, &ray(org, dir));
+            assert!(h.is_none_or(|h| h.id == 2), "{accel}: {org:?} hit {h:?}");
+        }
+        let h = shoot(a, &ray([1.5, 0.0, -1.0], [0.0, 0.0, 1.0])).unwrap();
+        assert_eq!((h.id, h.t), (2, 3.0), "{accel}");
+        assert_eq!(report(a).n_degenerate, 2, "{accel}");
+        // SAFETY: freed once.
+        unsafe { rsa_free(a) };
+    }
+    // SAFETY: freed once.
+    unsafe { rsa_scene_free(s) };
 }

@@ -7,10 +7,9 @@
 //! primitives.
 //!
 //! The SPD's teapot at size 1 writes triangles whose three vertices are
-//! collinear (zero area). The API's add functions refuse such polygons,
-//! but a scene file keeps them, as placeholders that keep the file's
-//! numbering and that no ray hits: the test finds them on its own and
-//! checks both.
+//! collinear (zero area). The scene keeps them, as every zero-area
+//! triangle or polygon, so they keep the file's numbering, and no ray
+//! hits them: the test finds them on its own and checks both.
 
 mod common;
 

@@ -604,3 +604,51 @@ fn truncated_reference_files_never_panic() {
         }
     }
 }
+
+/// A self-intersecting `p 4`, a bow tie: its edges cross at the centre,
+/// and by the even-odd rule its inside is the two side lobes; the wedges
+/// above and below the crossing are outside. Its lobes cancel in Newell's
+/// normal, which once made it a polygon "of zero area" and the triangle of
+/// its first three vertices: a hit in the lower wedge, a miss in the left
+/// lobe. Every RSA, Embree's triangles included, answers it as drawn.
+#[test]
+fn a_bow_tie_polygon_is_answered_as_drawn() {
+    use rsa::accel::Accel;
+    use rsa::geometry::{Ray, Vec3};
+    let text = "f 1 0 0 1 0 0 0 0\np 4\n0 0 0\n1 1 0\n1 0 0\n0 1 0\n";
+    let scene = rsa::spd::load::to_scene(&nff::parse(text).unwrap()).unwrap();
+    assert_eq!(scene.len(), 1);
+    assert_eq!(scene.degenerate_count(), 0);
+    // (x, y, inside): lobes left and right, wedges below and above.
+    let probes = [
+        (0.15f32, 0.5f32, true),
+        (0.1, 0.2, true),
+        (0.85, 0.5, true),
+        (0.9, 0.8, true),
+        (0.5, 0.15, false),
+        (0.2, 0.1, false),
+        (0.5, 0.85, false),
+        (0.8, 0.9, false),
+    ];
+    for accel in [
+        "naive",
+        "grid",
+        "kdtree",
+        "bvh",
+        "embree",
+        "embree:geometry=user",
+    ] {
+        let a = Accel::build(&scene, Some(accel)).unwrap();
+        for &(x, y, inside) in &probes {
+            for dz in [-1.0f32, 1.0] {
+                let ray = Ray::new(Vec3::new(x, y, -dz), Vec3::new(0.0, 0.0, dz), 0.0, 10.0);
+                let h = a.closest(&ray).unwrap();
+                assert_eq!(h.is_some(), inside, "{accel}: ({x}, {y}) from z = {}", -dz);
+                if let Some(h) = h {
+                    assert_eq!((h.id, h.t), (0, 1.0), "{accel}");
+                }
+                assert_eq!(a.occluded(&ray).unwrap(), inside, "{accel}");
+            }
+        }
+    }
+}

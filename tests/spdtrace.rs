@@ -358,7 +358,8 @@ fn bad_command_lines_and_scenes_are_refused() {
     );
     let bad_polygon = work_dir("spdtrace").join("flat.nff");
     let mut t = nff::write(&generate::builtin("tetra1").unwrap().unwrap());
-    t.push_str("p 3\n0 0 0\n1 0 0\n2 0 0\n");
+    // Not planar (a collinear one is accepted, of zero area, never hit).
+    t.push_str("p 4\n0 0 0\n1 0 0\n1 1 0\n0 1 5\n");
     std::fs::write(&bad_polygon, t).unwrap();
     let out = run_c(&[bad_polygon.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));

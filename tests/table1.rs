@@ -117,7 +117,7 @@ fn beside_table1(size: u32) {
         }
         println!();
         assert!(
-            o.n_ee <= o.n_e && o.n_er >= o.n_obj,
+            o.n_ee <= o.n_e && o.n_er >= o.n_obj - o.n_degenerate,
             "{name}: Sigma invariants"
         );
         assert!(

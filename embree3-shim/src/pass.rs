@@ -1416,6 +1416,9 @@ impl Pass {
         let mut out = make_output(OutputParts {
             accel: accel.clone(),
             n_obj,
+            // Embree's own scene: what it makes of zero-area triangles is
+            // not seen from here.
+            n_degenerate: 0,
             sigma: Sigma::default(),
             totals,
             t_inside: if self.mode == PMode::Normal || stood == 0 {

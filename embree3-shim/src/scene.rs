@@ -259,7 +259,7 @@ impl Scene {
             let mut push = |t: [u32; 3], prim: usize, part: Part, refs: &mut Vec<PrimRef>| {
                 // Embree skips primitives with an index out of range or a
                 // vertex that is not finite; zero-area triangles can never
-                // be hit, and librsa refuses them.
+                // be hit, so they need no place in librsa's scene.
                 if t.iter().any(|&i| i as usize >= xyz.len()) {
                     return;
                 }

@@ -56,6 +56,8 @@ enum Shim {
 /// shooting threads.
 pub struct Accel {
     prims: Arc<[Primitive]>,
+    /// Zero-area primitives among `prims`, for the report.
+    n_degenerate: u64,
     rsa: Box<dyn DynRsa>,
     path: Path,
     shim: Shim,
@@ -139,6 +141,7 @@ impl Accel {
         };
         Ok(Accel {
             prims: scene.primitives().into(),
+            n_degenerate: scene.degenerate_count(),
             rsa,
             path,
             shim,
@@ -434,6 +437,7 @@ impl Accel {
         make_output(OutputParts {
             accel: self.rsa.describe(),
             n_obj: self.prims.len() as u64,
+            n_degenerate: self.n_degenerate,
             sigma: self.rsa.sigma(),
             totals,
             t_inside,

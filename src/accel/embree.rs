@@ -6,8 +6,11 @@
 //! triangles, and polygons cut into triangles by ear clipping in their
 //! plane (the concave 144-gons of gears4 included), all in one Embree
 //! triangle geometry with a table from Embree's primID to the scene id;
-//! spheres, cones and user primitives in one Embree user geometry whose
-//! callbacks run the library's own intersection tests. With
+//! spheres, cones, user primitives and self-intersecting polygons (which
+//! no triangulation of their outline covers as the even-odd rule does) in
+//! one Embree user geometry whose callbacks run the library's own
+//! intersection tests. Zero-area triangles and polygons go nowhere: they
+//! keep their ids and are never hit, as in every RSA. With
 //! `geometry=user` every primitive, triangles and polygons included, goes
 //! to the user geometry: Embree then only traverses, and every test is the
 //! library's.
@@ -156,7 +159,9 @@ pub fn layout(prims: &[Primitive], geometry: Geometry) -> (Layout, usize) {
                 out.triangles.push(t.v);
                 out.triangle_ids.push(id);
             }
-            (Geometry::Native, Primitive::Polygon(poly)) => {
+            // Never hit: Embree gets nothing that its rounding could hit.
+            (_, Primitive::ZeroArea(_)) => {}
+            (Geometry::Native, Primitive::Polygon(poly)) if poly.is_simple() => {
                 polygons += 1;
                 let v = poly.vertices();
                 for [a, b, c] in triangulate(v, poly.normal()) {

@@ -84,7 +84,14 @@ fn heuristic_dims(ext: Vec3, n: usize, density: f64) -> UVec3 {
 impl Grid {
     pub fn new(scene: &Scene, density: f64, dims: Option<UVec3>, mailbox: bool) -> Result<Grid> {
         let prims = scene.primitives();
-        let mut bounds = scene.bounds();
+        // Zero-area primitives are never hit: in no cell, and not sizing
+        // the grid.
+        let boxes: Vec<Option<Aabb>> = prims
+            .iter()
+            .map(|p| (!p.never_hit()).then(|| p.bounds()))
+            .collect();
+        let placed = boxes.iter().flatten().count();
+        let mut bounds = boxes.iter().flatten().fold(Aabb::EMPTY, |a, b| a.union(b));
         if bounds.is_empty() {
             bounds = Aabb::new(Vec3::ZERO, Vec3::ONE);
         }
@@ -95,7 +102,7 @@ impl Grid {
         let ext = ext.max(Vec3::splat(pad * 2.0));
         let center = bounds.center();
         let bounds = Aabb::new(center - ext * 0.5, center + ext * 0.5);
-        let dims = dims.unwrap_or_else(|| heuristic_dims(ext, prims.len(), density));
+        let dims = dims.unwrap_or_else(|| heuristic_dims(ext, placed, density));
         let cell = ext / dims.as_vec3();
         let inv_cell = cell.recip();
         let ncells = (dims.x * dims.y * dims.z) as usize;
@@ -115,9 +122,8 @@ impl Grid {
         };
         let index = |c: UVec3| (c.x + dims.x * (c.y + dims.y * c.z)) as usize;
         let mut counts = vec![0u32; ncells + 1];
-        let boxes: Vec<Aabb> = prims.iter().map(|p| p.bounds()).collect();
         let mut total: u64 = 0;
-        for b in &boxes {
+        for b in boxes.iter().flatten() {
             let (lo, hi) = range(b);
             total += ((hi - lo + UVec3::ONE).as_u64vec3()).element_product();
             for z in lo.z..=hi.z {
@@ -144,6 +150,7 @@ impl Grid {
         let mut fill = offsets.clone();
         let mut refs = vec![0u32; total as usize];
         for (id, b) in boxes.iter().enumerate() {
+            let Some(b) = b else { continue };
             let (lo, hi) = range(b);
             for z in lo.z..=hi.z {
                 for y in lo.y..=hi.y {

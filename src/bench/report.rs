@@ -67,6 +67,8 @@ pub struct Kinds {
     pub spheres: usize,
     pub cones: usize,
     pub user: usize,
+    /// Zero-area triangles and polygons (never hit).
+    pub zero_area: usize,
 }
 
 impl Kinds {
@@ -80,6 +82,7 @@ impl Kinds {
                 P::Sphere(_) => k.spheres += 1,
                 P::Cone(_) => k.cones += 1,
                 P::User(..) => k.user += 1,
+                P::ZeroArea(_) => k.zero_area += 1,
             }
         }
         k

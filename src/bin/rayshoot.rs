@@ -350,13 +350,14 @@ fn report_text(
         (
             "N_OBJ",
             format!(
-                "{}  ({} s, {} c, {} p, {} pp; {} lights)",
+                "{}  ({} s, {} c, {} p, {} pp; {} lights); n_degenerate {} (zero area, never hit)",
                 out.n_obj,
                 c.spheres,
                 c.cones,
                 c.polygons,
                 c.patches,
-                nff.lights.len()
+                nff.lights.len(),
+                out.n_degenerate
             ),
         ),
         ("accel", out.accel.clone()),

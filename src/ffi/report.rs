@@ -43,6 +43,7 @@ fn fill(c: &mut rsa_output, o: &Output, size: u32) {
     c.r_si = o.r_si;
     c.mode = o.mode;
     c.k = o.k;
+    c.n_degenerate = o.n_degenerate;
 }
 
 /// The caller's `out->size`, `None` for a NULL `out`; a size of 0 is an

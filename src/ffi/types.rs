@@ -131,6 +131,10 @@ pub struct rsa_output {
     /// One of RSA_MODE_NORMAL .. RSA_MODE_VERIFY.
     pub mode: u32,
     pub k: u32,
+    /// Zero-area triangles and polygons of the scene: accepted, keeping
+    /// their ids, and never hit. Appended after `k`: a caller whose struct
+    /// ends at `k` (a `size` of 240) gets everything else as before.
+    pub n_degenerate: u64,
 }
 
 /// A scene under construction: primitives with their ids.

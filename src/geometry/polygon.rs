@@ -21,8 +21,16 @@ pub struct Polygon {
 }
 
 impl Polygon {
-    /// A polygon from its vertices, or why they do not make one.
-    pub fn new(verts: Vec<Vec3>) -> Result<Polygon, String> {
+    /// A polygon from its vertices, `Ok(None)` when they bound no area
+    /// (all collinear or coincident: such a polygon can never be hit), or
+    /// why they do not make one.
+    ///
+    /// The plane comes from Newell's normal, which is the front normal of
+    /// a simple polygon; a self-intersecting one (a bow tie) can have a
+    /// Newell normal of zero or next to zero, its lobes cancelling, and
+    /// then the plane comes from the widest triangle of its vertices
+    /// instead. The even-odd test answers either kind exactly.
+    pub fn new(verts: Vec<Vec3>) -> Result<Option<Polygon>, String> {
         if verts.len() < 3 {
             return Err(format!("has {} vertices (at least 3 needed)", verts.len()));
         }
@@ -30,18 +38,29 @@ impl Polygon {
             return Err(format!("vertex {i} is NaN or infinite"));
         }
         let dv: Vec<DVec3> = verts.iter().map(|v| v.as_dvec3()).collect();
-        let mut normal = DVec3::ZERO;
+        let mut newell = DVec3::ZERO;
         for i in 0..dv.len() {
             let (a, b) = (dv[i], dv[(i + 1) % dv.len()]);
-            normal += DVec3::new(
+            newell += DVec3::new(
                 (a.y - b.y) * (a.z + b.z),
                 (a.z - b.z) * (a.x + b.x),
                 (a.x - b.x) * (a.y + b.y),
             );
         }
+        let wide = widest_triangle(&dv);
+        if wide == DVec3::ZERO {
+            return Ok(None);
+        }
+        let normal = if newell.length() > 1e-6 * wide.length() {
+            newell
+        } else if newell.dot(wide) < 0.0 {
+            -wide
+        } else {
+            wide
+        };
         let len = normal.length();
-        if len == 0.0 || !len.is_finite() {
-            return Err("is degenerate (zero area)".into());
+        if !len.is_finite() {
+            return Err("has coordinates too large for its plane to be computed".into());
         }
         let nn = normal / len;
         let origin = dv[0];
@@ -74,7 +93,7 @@ impl Polygon {
             .collect();
         let e1 = (dv[1] - dv[0]).normalize();
         let e2 = nn.cross(e1);
-        Ok(Polygon {
+        Ok(Some(Polygon {
             verts,
             normal,
             axes,
@@ -82,7 +101,7 @@ impl Polygon {
             origin,
             e1,
             e2,
-        })
+        }))
     }
 
     pub fn vertices(&self) -> &[Vec3] {
@@ -100,6 +119,50 @@ impl Polygon {
             b.grow(*v);
         }
         b
+    }
+
+    /// Whether the outline is simple: no two edges cross or touch but
+    /// neighbours at their shared vertex, and no corner turns straight
+    /// back. A triangulation by ear clipping covers exactly the even-odd
+    /// inside of a simple polygon only, so those that are not go where
+    /// this test answers them. Quadratic in the vertex count, so it is
+    /// computed only where asked. Repeated vertices count as touching:
+    /// the answer errs towards "not simple", which costs speed, not
+    /// correctness.
+    pub fn is_simple(&self) -> bool {
+        let p = &self.proj;
+        let n = p.len();
+        let orient = |a: DVec2, b: DVec2, c: DVec2| (b - a).perp_dot(c - a);
+        let on = |a: DVec2, b: DVec2, q: DVec2| {
+            q.x >= a.x.min(b.x) && q.x <= a.x.max(b.x) && q.y >= a.y.min(b.y) && q.y <= a.y.max(b.y)
+        };
+        let meet = |a: DVec2, b: DVec2, c: DVec2, d: DVec2| {
+            let (o1, o2) = (orient(a, b, c), orient(a, b, d));
+            let (o3, o4) = (orient(c, d, a), orient(c, d, b));
+            if o1 * o2 < 0.0 && o3 * o4 < 0.0 {
+                return true;
+            }
+            (o1 == 0.0 && on(a, b, c))
+                || (o2 == 0.0 && on(a, b, d))
+                || (o3 == 0.0 && on(c, d, a))
+                || (o4 == 0.0 && on(c, d, b))
+        };
+        for i in 0..n {
+            let (a, b, c) = (p[i], p[(i + 1) % n], p[(i + 2) % n]);
+            // A corner that folds back over its own edge.
+            if orient(a, b, c) == 0.0 && (b - a).dot(c - b) <= 0.0 {
+                return false;
+            }
+            for j in i + 2..n {
+                if i == 0 && j == n - 1 {
+                    continue;
+                }
+                if meet(a, b, p[j], p[(j + 1) % n]) {
+                    return false;
+                }
+            }
+        }
+        true
     }
 
     /// Two-sided. `u`, `v` are the coordinates of the hit in the polygon's
@@ -132,6 +195,23 @@ impl Polygon {
             normal: self.normal(),
         })
     }
+}
+
+/// The cross product of the widest triangle of vertex 0, the vertex
+/// farthest from it and the vertex farthest from the line of those two
+/// (within a small factor of the widest of all); zero exactly when all
+/// the vertices lie on one line.
+fn widest_triangle(v: &[DVec3]) -> DVec3 {
+    let o = v[0];
+    let far = v
+        .iter()
+        .map(|p| *p - o)
+        .max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))
+        .unwrap_or(DVec3::ZERO);
+    v.iter()
+        .map(|p| far.cross(*p - o))
+        .max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))
+        .unwrap_or(DVec3::ZERO)
 }
 
 /// Even-odd rule with half-open edges, so a point on an edge shared by two

@@ -1,5 +1,7 @@
 use std::sync::Arc;
 
+use glam::Vec3;
+
 use super::cone::Cone;
 use super::polygon::Polygon;
 use super::sphere::Sphere;
@@ -19,6 +21,12 @@ pub enum Primitive {
     Polygon(Arc<Polygon>),
     Cone(Cone),
     User(Arc<dyn UserGeometry>, u32),
+    /// A triangle or polygon of zero area (collinear or coincident
+    /// vertices), with its vertices. It keeps its id, as Embree keeps such
+    /// triangles, but bounds no surface, so it is never hit: its test
+    /// answers no without arithmetic that rounding could turn into a hit,
+    /// and the RSAs place it nowhere ([`Primitive::never_hit`]).
+    ZeroArea(Arc<[Vec3]>),
 }
 
 impl std::fmt::Debug for Primitive {
@@ -30,6 +38,7 @@ impl std::fmt::Debug for Primitive {
             Primitive::Polygon(p) => write!(f, "Polygon({:?})", p.vertices()),
             Primitive::Cone(c) => c.fmt(f),
             Primitive::User(_, i) => write!(f, "User(index {i})"),
+            Primitive::ZeroArea(v) => write!(f, "ZeroArea({v:?})"),
         }
     }
 }
@@ -42,7 +51,22 @@ impl Primitive {
             Primitive::Polygon(p) => p.bounds(),
             Primitive::Cone(c) => c.bounds(),
             Primitive::User(g, i) => g.bounds(*i),
+            Primitive::ZeroArea(v) => {
+                let mut b = Aabb::EMPTY;
+                for p in v.iter() {
+                    b.grow(*p);
+                }
+                b
+            }
         }
+    }
+
+    /// Whether no ray can hit this primitive whatever the test: builders
+    /// leave such primitives out of their structures (a point or a segment
+    /// for a box would only cost tests that never succeed).
+    #[inline]
+    pub fn never_hit(&self) -> bool {
+        matches!(self, Primitive::ZeroArea(_))
     }
 
     /// The raw intersection test. Do not call it from an RSA: go through
@@ -60,6 +84,7 @@ impl Primitive {
                 // A callback's answer is trusted only inside the segment.
                 (h.t > ray.tmin && h.t < ray.tmax).then_some(h)
             }
+            Primitive::ZeroArea(_) => None,
         }
     }
 
@@ -71,6 +96,7 @@ impl Primitive {
             Primitive::Polygon(_) => "polygon",
             Primitive::Cone(_) => "cone",
             Primitive::User(..) => "user",
+            Primitive::ZeroArea(_) => "zero-area triangle or polygon",
         }
     }
 }

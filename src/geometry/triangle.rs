@@ -26,7 +26,9 @@ impl Triangle {
     }
 
     /// Zero area, measured exactly (in `f64`): such a triangle can never be
-    /// hit and is refused when added.
+    /// hit, so the scene keeps it only for its id
+    /// ([`super::Primitive::ZeroArea`]), where no rounding of this test can
+    /// make it a hit.
     pub fn is_degenerate(&self) -> bool {
         let a = self.v[0].as_dvec3();
         let b = self.v[1].as_dvec3();

@@ -328,6 +328,8 @@ impl Probe {
         make_output(OutputParts {
             accel,
             n_obj: self.n_obj.load(Relaxed),
+            // The application's objects are its own: none known as such.
+            n_degenerate: 0,
             sigma,
             totals,
             t_inside,

@@ -87,6 +87,8 @@ impl Tp {
 pub struct OutputParts {
     pub accel: String,
     pub n_obj: u64,
+    /// Zero-area primitives among the `n_obj`.
+    pub n_degenerate: u64,
     pub sigma: Sigma,
     pub totals: Totals,
     /// Seconds inside the library answering queries.
@@ -154,6 +156,7 @@ pub fn make_output(p: OutputParts) -> Output {
         },
         mode: p.mode as u32,
         k: p.k,
+        n_degenerate: p.n_degenerate,
         mode_name: p.mode.name().to_string(),
         counting,
         t_inside: p.t_inside,

@@ -36,6 +36,9 @@ pub struct Output {
     pub r_si: f64,
     pub mode: u32,
     pub k: u32,
+    /// Zero-area triangles and polygons of the scene: kept for their ids,
+    /// never hit.
+    pub n_degenerate: u64,
     /// Name of the mode.
     pub mode_name: String,
     /// Whether the counting traversal ran (Delta is NaN when not).

@@ -8,10 +8,8 @@ use crate::scene::Scene;
 
 use super::nff::{NffScene, Shape};
 
-/// The geometry of `nff`, object `i` becoming primitive id `i`. A polygon
-/// of zero area keeps its id as a placeholder that is never hit
-/// ([`Scene::add_polygon_or_placeholder`]), so that the ids stay those of
-/// the file.
+/// The geometry of `nff`, object `i` becoming primitive id `i` (a polygon
+/// of zero area keeps its id and is never hit, [`Scene::add_polygon`]).
 pub fn to_scene(nff: &NffScene) -> Result<Scene> {
     let mut scene = Scene::new();
     let f = |p: &[f64; 3]| p.map(|x| x as f32);
@@ -41,7 +39,7 @@ pub fn to_scene(nff: &NffScene) -> Result<Scene> {
             }
             Shape::Polygon { verts } | Shape::Patch { verts, .. } => {
                 let v: Vec<[f32; 3]> = verts.iter().map(f).collect();
-                scene.add_polygon_or_placeholder(&v).map(|(id, _)| id)
+                scene.add_polygon(&v)
             }
         };
         r.map_err(|e| Error::new(e.status, format!("NFF object {i}: {}", e.message)))?;

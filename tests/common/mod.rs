@@ -60,16 +60,18 @@ pub fn rays_for(scene: &Scene, n: usize) -> Vec<Ray> {
 }
 
 /// The invariants of METHOD.md between the parameters of one run: an
-/// elementary node is empty or not, every object is referenced at least
-/// once, a query visits at least one node, and the elementary (empty)
-/// nodes visited are among those visited.
+/// elementary node is empty or not, every object that can be hit is
+/// referenced at least once (zero-area ones are placed nowhere), a query
+/// visits at least one node, and the elementary (empty) nodes visited are
+/// among those visited.
 pub fn assert_method_invariants(what: &str, o: &rsa::report::Output) {
     assert!(o.n_ee <= o.n_e, "{what}: N_EE {} > N_E {}", o.n_ee, o.n_e);
     assert!(
-        o.n_er >= o.n_obj,
-        "{what}: N_ER {} < N_OBJ {}",
+        o.n_er >= o.n_obj - o.n_degenerate,
+        "{what}: N_ER {} < N_OBJ {} - n_degenerate {}",
         o.n_er,
-        o.n_obj
+        o.n_obj,
+        o.n_degenerate
     );
     assert!(o.n_ts >= 1.0, "{what}: N_TS {} < 1", o.n_ts);
     assert!(

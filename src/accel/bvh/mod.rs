@@ -227,7 +227,9 @@ impl Bvh {
             n_obj: prims.len(),
             facts: Facts::default(),
         };
-        if prims.is_empty() {
+        // Zero-area primitives are placed nowhere (never hit); a scene of
+        // only those is the empty tree.
+        if prims.iter().all(Primitive::never_hit) {
             return Ok(bvh);
         }
         let work = || -> Result<(Trees, Facts)> {
@@ -273,10 +275,21 @@ impl Bvh {
                 id: i as u32 | other,
             }
         };
+        let placed = |(_, p): &(usize, &Primitive)| !p.never_hit();
         let mut refs: Vec<PrimRef> = if parallel {
-            prims.par_iter().enumerate().map(prim_ref).collect()
+            prims
+                .par_iter()
+                .enumerate()
+                .filter(placed)
+                .map(prim_ref)
+                .collect()
         } else {
-            prims.iter().enumerate().map(prim_ref).collect()
+            prims
+                .iter()
+                .enumerate()
+                .filter(placed)
+                .map(prim_ref)
+                .collect()
         };
         let t1 = Instant::now();
         let cost = SahCost::default();

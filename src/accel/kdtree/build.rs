@@ -193,9 +193,10 @@ pub fn build(prims: &[Primitive], params: Params) -> Result<Tree> {
         e.reserve(2 * prims.len());
     }
     for (i, b) in boxes.iter().enumerate() {
-        // The scene checks its objects; this keeps a NaN from poisoning the
+        // Zero-area primitives are never hit, so in no leaf. The scene
+        // checks its objects; the rest keeps a NaN from poisoning the
         // sort if one slips through (such an object is in no leaf).
-        if b.is_empty() || !(b.lo.is_finite() && b.hi.is_finite()) {
+        if prims[i].never_hit() || b.is_empty() || !(b.lo.is_finite() && b.hi.is_finite()) {
             continue;
         }
         bounds = bounds.union(b);

@@ -97,7 +97,7 @@ pub fn refine(prim: &Primitive, o: DVec3, d: DVec3, t: f64) -> f64 {
             let f = w.dot(w) - s * s - r * r;
             newton(f, (w - n * s - n * (k * r)) * 2.0)
         }
-        Primitive::User(..) => None,
+        Primitive::User(..) | Primitive::ZeroArea(_) => None,
     };
     match refined {
         Some(r) if r.is_finite() && (r - t).abs() <= 1e-4 * t.abs() => r,
