@@ -280,7 +280,11 @@ rsa_status rsa_scene_add_polygon(rsa_scene *scene,
 
 /**
  * Open cones (no caps), 8 floats each: base xyz, base radius, apex xyz,
- * apex radius; equal radii give a cylinder.
+ * apex radius; equal radii give a cylinder. RSA_ERR_INVALID_ARGUMENT,
+ * naming the cone: a NaN or infinite value, coincident ends, a negative
+ * radius, both radii zero, or an axis shorter than 1e-5 of the cone's
+ * largest coordinate or radius (float arithmetic cannot answer such a
+ * cone; it is refused rather than answered wrong).
  *
  * # Safety
  * `scene` is NULL or a scene handle; `cones` holds `8 * count` floats;

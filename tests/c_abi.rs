@@ -707,11 +707,17 @@ fn failed_adds_change_nothing_and_ids_continue() {
         }
         assert_eq!(size(), 1);
 
-        // Bad cones: coincident ends, a negative radius, two zero radii.
-        let bad: [([f32; 8], &str); 3] = [
+        // Bad cones: coincident ends, a negative radius, two zero radii,
+        // an axis of 1e-30 under radii of 1 and 2 (float arithmetic cannot
+        // answer it: it gave hits 5 from the axis).
+        let bad: [([f32; 8], &str); 4] = [
             ([1.0, 2.0, 3.0, 1.0, 1.0, 2.0, 3.0, 0.5], "coincident"),
             ([0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.5], "negative radius"),
             ([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0], "zero radius"),
+            (
+                [0.0, 0.0, 0.0, 1.0, 1e-30, 0.0, 0.0, 2.0],
+                "axis of length 1e-30",
+            ),
         ];
         for (c, word) in &bad {
             assert_eq!(

@@ -94,8 +94,10 @@ pub fn refine(prim: &Primitive, o: DVec3, d: DVec3, t: f64) -> f64 {
             let w = o + d * t - b;
             let s = w.dot(n);
             let r = rb + k * s;
-            let f = w.dot(w) - s * s - r * r;
-            newton(f, (w - n * s - n * (k * r)) * 2.0)
+            // Across the axis before squaring, as the cone's test does.
+            let wp = w - n * s;
+            let f = wp.dot(wp) - r * r;
+            newton(f, (wp - n * (k * r)) * 2.0)
         }
         Primitive::User(..) | Primitive::ZeroArea(_) => None,
     };
