@@ -284,3 +284,14 @@ fn help_and_version_succeed() {
     assert!(stdout(&o).contains("--size"));
     assert!(run(&["--version"]).status.success());
 }
+
+/// The SPD teapot at size 1 has four triangles of zero area: trace keeps
+/// them (the file's numbering) and says how many there are.
+#[test]
+fn trace_prints_the_zero_area_count() {
+    let d = scratch("zero_area");
+    let img = d.join("t.ppm");
+    let r = ok(&["trace", "teapot1", "-o", p(&img), "--size", "16"]);
+    let n_obj = field(&r, "N_OBJ").unwrap();
+    assert!(n_obj.contains("n_degenerate 4 "), "{n_obj}");
+}
