@@ -563,3 +563,14 @@ fn a_file_too_large_leaves_no_file_behind() {
     assert_eq!(names_in(&d), Vec::<String>::new());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The SPD teapot at size 1 has four triangles of zero area: trace keeps
+/// them (the file's numbering) and says how many there are.
+#[test]
+fn trace_prints_the_zero_area_count() {
+    let d = scratch("zero_area");
+    let img = d.join("t.ppm");
+    let r = ok(&["trace", "teapot1", "-o", p(&img), "--size", "16"]);
+    let n_obj = field(&r, "N_OBJ").unwrap();
+    assert!(n_obj.contains("n_degenerate 4 "), "{n_obj}");
+}

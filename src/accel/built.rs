@@ -56,6 +56,8 @@ enum Shim {
 /// shooting threads.
 pub struct Accel {
     prims: Vec<Primitive>,
+    /// Zero-area primitives among `prims`, for the report.
+    n_degenerate: u64,
     rsa: Box<dyn DynRsa>,
     path: Path,
     shim: Shim,
@@ -142,6 +144,7 @@ impl Accel {
         };
         Ok(Accel {
             prims,
+            n_degenerate: scene.degenerate_count(),
             rsa,
             path,
             shim,
@@ -437,6 +440,7 @@ impl Accel {
         make_output(OutputParts {
             accel: self.rsa.describe(),
             n_obj: self.prims.len() as u64,
+            n_degenerate: self.n_degenerate,
             sigma: self.rsa.sigma(),
             totals,
             t_inside,

@@ -83,7 +83,12 @@ fn heuristic_dims(ext: Vec3, n: usize, density: f64) -> UVec3 {
 impl Grid {
     pub fn new(scene: &Scene, density: f64, dims: Option<UVec3>, mailbox: bool) -> Result<Grid> {
         let prims = scene.primitives();
-        let mut bounds = scene.bounds();
+        // Zero-area primitives are never hit: in no cell, and not sizing
+        // the grid.
+        let mut boxes: Vec<Option<Aabb>> = try_vec(prims.len(), "the grid's object boxes")?;
+        boxes.extend(prims.iter().map(|p| (!p.never_hit()).then(|| p.bounds())));
+        let placed = boxes.iter().flatten().count();
+        let mut bounds = boxes.iter().flatten().fold(Aabb::EMPTY, |a, b| a.union(b));
         if bounds.is_empty() {
             bounds = Aabb::new(Vec3::ZERO, Vec3::ONE);
         }
@@ -97,7 +102,7 @@ impl Grid {
         let grow = (Vec3::splat(pad * 2.0) - ext).max(Vec3::ZERO) * 0.5;
         let bounds = Aabb::new(bounds.lo - grow, bounds.hi + grow);
         let ext = bounds.extent();
-        let dims = dims.unwrap_or_else(|| heuristic_dims(ext, prims.len(), density));
+        let dims = dims.unwrap_or_else(|| heuristic_dims(ext, placed, density));
         let cell = ext / dims.as_vec3();
         let ncells = (dims.x * dims.y * dims.z) as usize;
         let (lo64, cell64) = (bounds.lo.as_dvec3(), cell.as_dvec3());
@@ -124,10 +129,8 @@ impl Grid {
             Ok(v)
         };
         let mut counts = zeros(ncells + 1, "the grid's cell counts")?;
-        let mut boxes: Vec<Aabb> = try_vec(prims.len(), "the grid's object boxes")?;
-        boxes.extend(prims.iter().map(|p| p.bounds()));
         let mut total: u64 = 0;
-        for b in &boxes {
+        for b in boxes.iter().flatten() {
             let (lo, hi) = range(b);
             total += ((hi - lo + UVec3::ONE).as_u64vec3()).element_product();
             for z in lo.z..=hi.z {
@@ -155,6 +158,7 @@ impl Grid {
         fill.copy_from_slice(&offsets);
         let mut refs = zeros(total as usize, "the grid's object references")?;
         for (id, b) in boxes.iter().enumerate() {
+            let Some(b) = b else { continue };
             let (lo, hi) = range(b);
             for z in lo.z..=hi.z {
                 for y in lo.y..=hi.y {

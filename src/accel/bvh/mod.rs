@@ -227,7 +227,9 @@ impl Bvh {
             n_obj: prims.len(),
             facts: Facts::default(),
         };
-        if prims.is_empty() {
+        // Zero-area primitives are placed nowhere (never hit); a scene of
+        // only those is the empty tree.
+        if prims.iter().all(Primitive::never_hit) {
             return Ok(bvh);
         }
         let work = || -> Result<(Trees, Facts)> {
@@ -273,11 +275,14 @@ impl Bvh {
                 id: i as u32 | other,
             }
         };
-        let mut refs: Vec<PrimRef> = try_vec(prims.len(), "the bvh's primitive references")?;
+        // Zero-area primitives are never hit: in no leaf.
+        let placed = |(_, p): &(usize, &Primitive)| !p.never_hit();
+        let n = prims.iter().filter(|p| !p.never_hit()).count();
+        let mut refs: Vec<PrimRef> = try_vec(n, "the bvh's primitive references")?;
         if parallel {
-            refs.par_extend(prims.par_iter().enumerate().map(prim_ref));
+            refs.par_extend(prims.par_iter().enumerate().filter(placed).map(prim_ref));
         } else {
-            refs.extend(prims.iter().enumerate().map(prim_ref));
+            refs.extend(prims.iter().enumerate().filter(placed).map(prim_ref));
         }
         let t1 = Instant::now();
         let cost = SahCost::default();
