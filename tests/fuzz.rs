@@ -473,8 +473,11 @@ fn tiny_rays() -> Vec<Ray> {
         .collect()
 }
 
+/// Files the targets write, one directory a process so that a long run and
+/// the suite can run at once.
 fn sandbox() -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("fuzz-sandbox");
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("fuzz-sandbox-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
