@@ -303,6 +303,8 @@ fn check(t: &Target, input: &[u8]) -> std::result::Result<String, Failure> {
 struct Budget {
     execs: u64,
     seconds: f64,
+    /// Say how far it got every million executions.
+    progress: bool,
 }
 
 #[derive(Debug)]
@@ -391,6 +393,14 @@ fn fuzz(t: &Target, seed: u64, budget: Budget) -> Stats {
     while execs < budget.execs {
         if execs.is_multiple_of(256) && start.elapsed().as_secs_f64() > budget.seconds {
             break;
+        }
+        if budget.progress && execs.is_multiple_of(1_000_000) {
+            eprintln!(
+                "fuzz {}: {execs} executions, {:.0} s, corpus {}",
+                t.name,
+                start.elapsed().as_secs_f64(),
+                corpus.len()
+            );
         }
         let base = rng.below(corpus.len());
         let mut input = t.mutator.mutate(&mut rng, &corpus, base);
@@ -918,6 +928,15 @@ fn names_part_of<'a>(message: &str, accel: &'a str, env: &'a HashMap<String, Str
 const GRID_CELLS_BUILT: f64 = 65536.0;
 /// The largest K the accel target builds with.
 const MAX_K_BUILT: u32 = 64;
+/// The most build threads the accel target asks for.
+const MAX_THREADS_BUILT: u64 = 8;
+
+/// The class of an accel error: the start of its message, before the
+/// values of the input it quotes.
+fn accel_class(message: &str) -> String {
+    let m = class_of(message);
+    m.split('=').next().unwrap_or("").chars().take(40).collect()
+}
 
 fn exec_accel(input: &[u8]) -> Outcome {
     let (accel, env) = split_accel(input);
@@ -939,7 +958,7 @@ fn exec_accel(input: &[u8]) -> Outcome {
                     e.status, e.message
                 ));
             }
-            return Ok(class_of(&e.message));
+            return Ok(accel_class(&e.message));
         }
         Ok(s) => s,
     };
@@ -969,6 +988,12 @@ fn exec_accel(input: &[u8]) -> Outcome {
     if spec.run.k > MAX_K_BUILT {
         return Ok("ok big k".into());
     }
+    // A build pool of a thousand threads on a shared machine takes seconds
+    // to start and stop, whatever the scene.
+    let threads = spec.options.get("threads").map(|t| t.trim().parse::<u64>());
+    if threads.is_some_and(|t| matches!(t, Ok(n) if n > MAX_THREADS_BUILT)) {
+        return Ok("ok many threads".into());
+    }
     let uses_files = spec.run.trace.is_some() || spec.run.report.is_some();
     if uses_files {
         std::fs::create_dir_all(&sand).unwrap();
@@ -990,7 +1015,7 @@ fn exec_accel(input: &[u8]) -> Outcome {
                     ));
                 }
             }
-            class_of(&e.message)
+            accel_class(&e.message)
         }
         Ok(a) => {
             for r in tiny_rays() {
@@ -1975,6 +2000,7 @@ fn suite(name: &str, execs: u64) {
         Budget {
             execs,
             seconds: f64::INFINITY,
+            progress: false,
         },
     );
     eprintln!(
@@ -2026,12 +2052,23 @@ fn long_run() {
     let seed = env("RSA_FUZZ_SEED").map_or(1, |v| v.parse().expect("RSA_FUZZ_SEED"));
     for name in names.split(',').map(str::trim) {
         let t = target(name);
-        let s = fuzz(&t, seed, Budget { execs, seconds });
+        let cpu = cpu_time::ProcessTime::now();
+        let s = fuzz(
+            &t,
+            seed,
+            Budget {
+                execs,
+                seconds,
+                progress: true,
+            },
+        );
+        let cpu = cpu.elapsed().as_secs_f64();
         println!(
-            "fuzz {name}: {} executions in {:.1} s ({:.0}/s), {} outcome classes, corpus {}, seed {seed}, no failure",
+            "fuzz {name}: {} executions in {:.1} s ({:.0}/s; {cpu:.1} s of CPU, {:.0}/s of CPU), {} outcome classes, corpus {}, seed {seed}, no failure",
             s.execs,
             s.seconds,
             s.rate(),
+            s.execs as f64 / cpu.max(1e-9),
             s.classes,
             s.corpus
         );
