@@ -346,10 +346,14 @@ fn class_of(message: &str) -> String {
 /// cases), then mutants until the budget is spent. Panics with the
 /// minimised input on the first failure.
 fn fuzz(t: &Target, seed: u64, budget: Budget) -> Stats {
+    fuzz_from(t, read_corpus(t.name), seed, budget)
+}
+
+/// As [`fuzz`], from the corpus given.
+fn fuzz_from(t: &Target, mut corpus: Vec<Vec<u8>>, seed: u64, budget: Budget) -> Stats {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     start_watchdog();
     let _quiet = quiet_panics();
-    let mut corpus = read_corpus(t.name);
     assert!(!corpus.is_empty(), "no corpus for {}", t.name);
     let seeds = corpus.len();
     let mut classes: HashSet<String> = HashSet::new();
@@ -1512,7 +1516,7 @@ mod capi {
         let mut steps = 0;
         while !p.done() && steps < 64 {
             steps += 1;
-            let op = p.byte() % 18;
+            let op = p.byte() % 20;
             ops.push((b'a' + op) as char);
             sentinel();
             match op {
@@ -1743,6 +1747,50 @@ mod capi {
                         unsafe { rsa_probe_new(if named { name.as_ptr() } else { null() }) };
                     no_internal("rsa_probe_new")?;
                     m.made(probe as usize, Kind::Probe, 0)?;
+                }
+                18 => {
+                    // one query through a probe: begin, a step, a test, the answer
+                    let q = m.pick(p, Kind::Probe);
+                    let e = m.expect(q, Kind::Probe);
+                    let ray = p.ray();
+                    let id = p.byte() as u32;
+                    let probe = q as *mut rsa_probe;
+                    // SAFETY: NULL, a handle (live or freed), or junk words;
+                    // a readable ray.
+                    unsafe { rsa_probe_begin(probe, &ray) };
+                    no_internal("rsa_probe_begin")?;
+                    // SAFETY: as above.
+                    unsafe { rsa_probe_step(probe, (id % 4) as std::os::raw::c_int) };
+                    no_internal("rsa_probe_step")?;
+                    // SAFETY: as above.
+                    unsafe { rsa_probe_test(probe, id % 2 == 0) };
+                    no_internal("rsa_probe_test")?;
+                    sentinel();
+                    // SAFETY: as above.
+                    unsafe { rsa_probe_answer(probe, if id > 200 { NO_HIT } else { id }) };
+                    if e != Expect::Live {
+                        check_void("rsa_probe_answer", e, Kind::Probe, false)?;
+                    }
+                    no_internal("rsa_probe_answer")?;
+                }
+                19 => {
+                    let q = m.pick(p, Kind::Probe);
+                    let e = m.expect(q, Kind::Probe);
+                    let full = std::mem::size_of::<rsa_output>();
+                    let mut buf = vec![0u64; full / 8 + 1];
+                    let out = buf.as_mut_ptr().cast::<rsa_output>();
+                    // SAFETY: the buffer holds an rsa_output.
+                    unsafe { out.cast::<u32>().write(full as u32) };
+                    // SAFETY: NULL, a handle (live or freed), or junk words;
+                    // a writable rsa_output.
+                    let st = unsafe { rsa_probe_report(q as *mut rsa_probe, out) };
+                    check_status(
+                        "rsa_probe_report",
+                        st,
+                        e,
+                        Kind::Probe,
+                        &[RSA_OK, RSA_ERR_INVALID_ARGUMENT],
+                    )?;
                 }
                 _ => {
                     let q = m.pick(p, Kind::Probe);
@@ -2036,6 +2084,47 @@ fn fuzz_json() {
 #[test]
 fn fuzz_capi() {
     suite("capi", 120_000);
+}
+
+/// The harness finds what it is meant to: a panic planted behind a
+/// three-byte key is caught, minimised to the key, and reported.
+#[test]
+fn the_harness_catches_and_minimises_a_panic() {
+    fn planted(input: &[u8]) -> Outcome {
+        if input.windows(3).any(|w| w == b"XYZ") {
+            panic!("planted");
+        }
+        Ok(String::new())
+    }
+    let t = Target {
+        name: "selftest",
+        mutator: Mutator {
+            layout: Layout::Text,
+            keywords: &["XYZ"],
+            separators: b"",
+            max_len: 256,
+        },
+        exec: planted,
+        memory: |_| 1 << 20,
+        repair: None,
+    };
+    let corpus = vec![b"abc def".to_vec(), b"one two three".to_vec()];
+    let caught = catch_unwind(AssertUnwindSafe(|| {
+        fuzz_from(
+            &t,
+            corpus,
+            7,
+            Budget {
+                execs: 100_000,
+                seconds: 60.0,
+                progress: false,
+            },
+        )
+    }));
+    let e = caught.expect_err("the planted panic is found");
+    let msg = e.downcast_ref::<String>().cloned().unwrap_or_default();
+    assert!(msg.contains("panic (") && msg.contains("planted"), "{msg}");
+    assert!(msg.contains("on the input b\"XYZ\""), "{msg}");
 }
 
 /// Long runs: `RSA_FUZZ_TARGETS` (comma-separated, default all),
