@@ -1571,7 +1571,6 @@ mod capi {
                             let before = m.live[&s].size;
                             let added = match added {
                                 Some(n) => n,
-                                // SAFETY: a live scene handle.
                                 None => {
                                     // SAFETY: a live scene handle.
                                     let now = unsafe { rsa_scene_size(s as *const rsa_scene) };
@@ -1763,7 +1762,7 @@ mod capi {
                     unsafe { rsa_probe_step(probe, (id % 4) as std::os::raw::c_int) };
                     no_internal("rsa_probe_step")?;
                     // SAFETY: as above.
-                    unsafe { rsa_probe_test(probe, id % 2 == 0) };
+                    unsafe { rsa_probe_test(probe, id.is_multiple_of(2)) };
                     no_internal("rsa_probe_test")?;
                     sentinel();
                     // SAFETY: as above.
