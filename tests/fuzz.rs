@@ -2218,12 +2218,13 @@ fn write_seed_corpus() {
         put("trace", name, &std::fs::read(&path).unwrap());
     }
     let header = |extra: u32| Header {
-        version: if extra > 0 { 2 } else { 1 },
+        version: rsa::ideal::trace::FORMAT_VERSION,
         scene_hash: scene.hash(),
         n_obj: scene.len() as u64,
         queries: 0,
         accel: "grid:resolution=1".into(),
         extra,
+        threads: 1,
     };
     let entries: Vec<Entry> = (0..7)
         .map(|i| Entry {
