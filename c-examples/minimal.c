@@ -115,9 +115,9 @@ static rsa_scene *make_scene(user_balls *balls)
 
     /* A failed call changes nothing, and says why. */
     {
-        static const float flat[] = {0, 0, 0, 1, 0, 0, 2, 0, 0};
-        CHECK(rsa_scene_add_polygon(scene, flat, 3, &id) == RSA_ERR_INVALID_ARGUMENT,
-              "a degenerate polygon is refused");
+        const float bad[] = {0, 0, 0, 1, 0, 0, NAN, 1, 0};
+        CHECK(rsa_scene_add_polygon(scene, bad, 3, &id) == RSA_ERR_INVALID_ARGUMENT,
+              "a polygon with a NaN vertex is refused");
         printf("expected error: %s\n", rsa_last_error());
         CHECK(rsa_scene_size(scene) == 7, "still seven primitives");
     }
