@@ -98,7 +98,7 @@ macro_rules! exports {
 }
 
 /// The passthrough side of the calls whose effect the passthrough modes
-/// must know (scenes' references, geometry types, buffers, attachments,
+/// must know (scenes' and geometries' references, geometry types, buffers, attachments,
 /// masks, filters and enabling, commits): each
 /// forwards to the real function, then tells [`crate::pass::Pass`]. The
 /// noting never unwinds into C: it runs inside `catch_unwind`.
@@ -250,6 +250,19 @@ mod tracked {
         // SAFETY: as above.
         unsafe { (p.real.rtcDetachGeometry)(scene, geom_id) };
         note(|| p.detach(scene, geom_id));
+    }
+
+    pub unsafe fn rtcRetainGeometry(p: &Pass, geometry: RTCGeometry) {
+        // SAFETY: as above.
+        unsafe { (p.real.rtcRetainGeometry)(geometry) };
+        note(|| p.retain_geometry(geometry));
+    }
+
+    pub unsafe fn rtcReleaseGeometry(p: &Pass, geometry: RTCGeometry) {
+        // Noted first: once released, the address may be a new geometry's.
+        note(|| p.release_geometry(geometry));
+        // SAFETY: as above.
+        unsafe { (p.real.rtcReleaseGeometry)(geometry) };
     }
 
     pub unsafe fn rtcNewScene(p: &Pass, device: RTCDevice) -> RTCScene {
@@ -457,11 +470,9 @@ exports! {
         fn rtcGetGeometry(scene: RTCScene, geom_id: u32) -> RTCGeometry {
             // SAFETY: the contract.
             let s = unsafe { scn(scene) }?;
-            match s.geometry(geom_id) {
-                // Borrowed: the scene keeps its reference.
-                Some(g) => Ok(Arc::as_ptr(&g) as RTCGeometry),
-                None => Err(Fail::invalid(format!("invalid geometry ID {geom_id}")).on(&s.device)),
-            }
+            // Borrowed: the scene keeps its reference. A free id is NULL
+            // without an error, as in Embree.
+            Ok(s.geometry(geom_id).map_or(std::ptr::null_mut(), |g| Arc::as_ptr(&g) as RTCGeometry))
         }
         fn rtcSetSceneProgressMonitorFunction(scene: RTCScene, progress: RTCProgressMonitorFunction, ptr: *mut c_void) {
             // SAFETY: the contract.
@@ -499,14 +510,6 @@ exports! {
             // SAFETY: the contract.
             let s = unsafe { scn(scene) }?;
             Err(unsupported(&s.device, "rtcPointQuery"))
-        }
-        fn rtcRetainGeometry(geometry: RTCGeometry) {
-            // SAFETY: the contract.
-            unsafe { b::retain::<Geometry>(geometry) }
-        }
-        fn rtcReleaseGeometry(geometry: RTCGeometry) {
-            // SAFETY: the contract.
-            unsafe { b::release::<Geometry>(geometry) }
         }
         fn rtcCommitGeometry(geometry: RTCGeometry) {
             // SAFETY: the contract.
@@ -631,10 +634,7 @@ exports! {
             // The scene's table is behind a mutex: every lookup is safe.
             // SAFETY: the contract.
             let s = unsafe { scn(scene) }?;
-            match s.geometry(geom_id) {
-                Some(g) => Ok(Arc::as_ptr(&g) as RTCGeometry),
-                None => Err(Fail::invalid(format!("invalid geometry ID {geom_id}")).on(&s.device)),
-            }
+            Ok(s.geometry(geom_id).map_or(std::ptr::null_mut(), |g| Arc::as_ptr(&g) as RTCGeometry))
         }
         fn rtcGetSceneLinearBounds(scene: RTCScene, bounds_o: *mut RTCLinearBounds) {
             // SAFETY: the contract.
@@ -813,6 +813,14 @@ exports! {
             // SAFETY: the contract.
             unsafe { geo(geometry) }?.state().occluded_filter = filter;
             Ok(())
+        }
+        fn rtcRetainGeometry(geometry: RTCGeometry) {
+            // SAFETY: the contract.
+            unsafe { b::retain::<Geometry>(geometry) }
+        }
+        fn rtcReleaseGeometry(geometry: RTCGeometry) {
+            // SAFETY: the contract.
+            unsafe { b::release::<Geometry>(geometry) }
         }
         fn rtcNewScene(device: RTCDevice) -> RTCScene {
             // SAFETY: the contract.

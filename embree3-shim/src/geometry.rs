@@ -360,15 +360,11 @@ impl Geometry {
         self.buffer_data(ty, slot).map(|_| ())
     }
 
+    /// `rtcCommitGeometry`. A mesh without its index or vertex buffer (or
+    /// with zero items in one) is an empty geometry, as in Embree: it is
+    /// committed, attached and built like any other and is never hit.
     pub fn commit(&self) -> Res<()> {
-        let mut s = self.state();
-        if s.index.is_none() || s.vertex.is_none() {
-            return Err(self.fail(Fail::operation(format!(
-                "{} needs an index buffer and a vertex buffer before it is committed",
-                kind_name(self.kind)
-            ))));
-        }
-        s.version += 1;
+        self.state().version += 1;
         Ok(())
     }
 

@@ -220,6 +220,8 @@ struct Buf {
 
 #[derive(Debug)]
 pub struct GeomInfo {
+    /// The geometry's handle, its key in [`Track::geoms`].
+    handle: usize,
     kind: RTCGeometryType,
     vertex: Option<Buf>,
     index: Option<Buf>,
@@ -239,7 +241,14 @@ type GeomRef = Arc<Mutex<GeomInfo>>;
 
 #[derive(Default)]
 struct Track {
+    /// The live geometries: those the application or a scene holds. A
+    /// geometry leaves when its last reference goes, so that the map does
+    /// not grow with geometries made and deleted (and a handle's address,
+    /// reused by a new geometry, is that one's).
     geoms: HashMap<usize, GeomRef>,
+    /// The application's references to each geometry (`rtcNewGeometry` 1,
+    /// `rtcRetainGeometry` +1, `rtcReleaseGeometry` -1), while it has any.
+    geom_refs: HashMap<usize, u64>,
     scenes: HashMap<usize, BTreeMap<u32, GeomRef>>,
     /// The application's references to each scene made since the run
     /// began (`rtcNewScene` 1, `rtcRetainScene` +1, `rtcReleaseScene`
@@ -251,6 +260,25 @@ struct Track {
     /// state.
     ordinals: HashMap<usize, u32>,
     committed_scenes: u32,
+}
+
+impl Track {
+    /// Forget those of `handles` that neither the application nor a scene
+    /// holds any more: Embree has deleted them.
+    fn sweep(&mut self, handles: impl IntoIterator<Item = usize>) {
+        for key in handles {
+            if self.geom_refs.contains_key(&key) {
+                continue;
+            }
+            if self
+                .geoms
+                .get(&key)
+                .is_some_and(|g| Arc::strong_count(g) == 1)
+            {
+                self.geoms.remove(&key);
+            }
+        }
+    }
 }
 
 /// One geometry's place in a scene's [`Table`].
@@ -340,14 +368,13 @@ unsafe fn table_of(geoms: &BTreeMap<u32, GeomRef>, ordinal: u32) -> Table {
             continue;
         }
         let (Some(vb), Some(ib)) = (g.vertex, g.index) else {
-            unsupported.push(format!(
-                "geometry {gid} has {} (buffers set through rtcSetGeometryBuffer are not seen by rsa_embree3)",
-                if g.opaque_buffer {
-                    "an RTCBuffer"
-                } else {
-                    "no vertex or index buffer"
-                }
-            ));
+            // Without a buffer (and none the shim cannot see) the geometry
+            // is empty, as Embree takes it: nothing to test.
+            if g.opaque_buffer {
+                unsupported.push(format!(
+                    "geometry {gid} has an RTCBuffer (buffers set through rtcSetGeometryBuffer are not seen by rsa_embree3)"
+                ));
+            }
             continue;
         };
         if vb.format != RTC_FORMAT_FLOAT3
@@ -641,6 +668,7 @@ impl Pass {
             return;
         }
         let info = GeomInfo {
+            handle: g as usize,
             kind,
             vertex: None,
             index: None,
@@ -651,9 +679,41 @@ impl Pass {
             intersect_filter: false,
             occluded_filter: false,
         };
-        lock(&self.track)
-            .geoms
-            .insert(g as usize, Arc::new(Mutex::new(info)));
+        let mut t = lock(&self.track);
+        t.geoms.insert(g as usize, Arc::new(Mutex::new(info)));
+        t.geom_refs.insert(g as usize, 1);
+    }
+
+    pub fn retain_geometry(&self, g: RTCGeometry) {
+        if !self.tracks() {
+            return;
+        }
+        if let Some(n) = lock(&self.track).geom_refs.get_mut(&(g as usize)) {
+            *n += 1;
+        }
+    }
+
+    /// Before the real `rtcReleaseGeometry` (so that the address cannot be
+    /// a new geometry's yet).
+    pub fn release_geometry(&self, g: RTCGeometry) {
+        if !self.tracks() {
+            return;
+        }
+        let key = g as usize;
+        let mut t = lock(&self.track);
+        match t.geom_refs.get_mut(&key) {
+            Some(n) if *n > 1 => *n -= 1,
+            Some(_) => {
+                t.geom_refs.remove(&key);
+                t.sweep([key]);
+            }
+            None => {}
+        }
+    }
+
+    /// Geometries tracked (the report's `geometries_tracked_at_exit`).
+    fn geometries_tracked(&self) -> usize {
+        lock(&self.track).geoms.len()
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -714,8 +774,15 @@ impl Pass {
         if !self.tracks() {
             return;
         }
-        if let Some(s) = lock(&self.track).scenes.get_mut(&(scene as usize)) {
-            s.remove(&id);
+        let mut t = lock(&self.track);
+        let gone = t
+            .scenes
+            .get_mut(&(scene as usize))
+            .and_then(|s| s.remove(&id));
+        if let Some(g) = gone {
+            let key = lock(&g).handle;
+            drop(g);
+            t.sweep([key]);
         }
     }
 
@@ -835,7 +902,10 @@ impl Pass {
                 None => return,
             }
             t.scene_refs.remove(&key);
-            t.scenes.remove(&key);
+            let attached = t.scenes.remove(&key).unwrap_or_default();
+            let handles: Vec<usize> = attached.values().map(|g| lock(g).handle).collect();
+            drop(attached);
+            t.sweep(handles);
             t.ordinals.remove(&key);
         }
         let old = lock(&self.tables).remove(&key);
@@ -1462,6 +1532,10 @@ impl Pass {
         facts.insert("embree_query_calls".into(), s.forwarded.into());
         if self.tracks() {
             facts.insert("scene_tables_at_exit".into(), self.tables_held().into());
+            facts.insert(
+                "geometries_tracked_at_exit".into(),
+                self.geometries_tracked().into(),
+            );
         }
         facts.insert(
             "tests_repeatable".into(),

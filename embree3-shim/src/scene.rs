@@ -178,16 +178,36 @@ impl Scene {
         Ok(id as u32)
     }
 
+    /// `rtcDetachGeometry`: the scene's reference goes (the last one
+    /// deletes the geometry), and the table ends at its last attached
+    /// geometry, so that it does not grow with geometries made and
+    /// deleted. A free id is Embree's invalid operation.
     pub fn detach(&self, id: u32) -> Res<()> {
         let mut s = self.state();
         match s.geoms.get_mut(id as usize) {
             Some(slot @ Some(_)) => {
-                *slot = None;
+                let gone = slot.take();
+                let live = s
+                    .geoms
+                    .iter()
+                    .rposition(|g| g.is_some())
+                    .map_or(0, |i| i + 1);
+                s.geoms.truncate(live);
+                s.geoms.shrink_to(live.max(16));
                 s.changed = true;
+                drop(s);
+                // The geometry is dropped outside the scene's lock.
+                drop(gone);
                 Ok(())
             }
-            _ => Err(Fail::invalid(format!("invalid geometry ID {id}")).on(&self.device)),
+            _ => Err(Fail::operation(format!("invalid geometry ID {id}")).on(&self.device)),
         }
+    }
+
+    /// How many geometry slots the scene's table holds (up to the last
+    /// attached geometry).
+    pub fn slots(&self) -> usize {
+        self.state().geoms.len()
     }
 
     pub fn geometry(&self, id: u32) -> Option<Arc<Geometry>> {
@@ -360,4 +380,37 @@ fn triangle_test(flags: RTCSceneFlags) -> TriangleTest {
     } else {
         TriangleTest::Embree
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn triangles(d: &Arc<Device>) -> Arc<Geometry> {
+        Arc::new(Geometry::new(d.clone(), RTC_GEOMETRY_TYPE_TRIANGLE).unwrap_or_else(|_| panic!()))
+    }
+
+    #[test]
+    fn the_table_of_geometries_shrinks_as_they_are_detached() {
+        let d = Arc::new(Device::new(String::new()));
+        let s = Scene::new(d.clone());
+        let g = triangles(&d);
+        let a = s.attach(g.clone(), None).unwrap_or_else(|_| panic!());
+        let far = s
+            .attach(triangles(&d), Some(100_000))
+            .unwrap_or_else(|_| panic!());
+        assert_eq!(s.slots(), 100_001);
+        assert!(s.detach(far).is_ok());
+        assert_eq!(s.slots(), 1, "the table ends at its last geometry");
+        assert!(s.detach(far).is_err(), "a free id");
+        assert!(s.detach(a).is_ok());
+        assert_eq!(s.slots(), 0);
+        assert_eq!(Arc::strong_count(&g), 1, "the scene's reference went");
+        for _ in 0..1000 {
+            let id = s.attach(triangles(&d), None).unwrap_or_else(|_| panic!());
+            assert_eq!(id, 0, "the smallest free id, as Embree gives");
+            assert!(s.detach(id).is_ok());
+        }
+        assert_eq!(s.slots(), 0);
+    }
 }

@@ -479,3 +479,58 @@ fn the_intersection_filter_tutorial_renders_as_under_stock_embree() {
         );
     }
 }
+
+/// Empty geometries (committed without buffers, or with zero items),
+/// geometries disabled and enabled (effective at the scene's next commit),
+/// detached, released while attached and replaced: the same answers,
+/// errors and ids as under stock Embree, in swap mode and in passthrough
+/// mode, whose tracking of geometries ends empty when every geometry of
+/// the 20000 made has been deleted.
+#[test]
+fn geometries_are_empty_disabled_detached_and_deleted_as_in_embree() {
+    let test = "geometries_are_empty_disabled_detached_and_deleted_as_in_embree";
+    if !require(test) {
+        return;
+    }
+    let dir = work("geometries");
+    let exe = compile(&dir, "geometries.c");
+    let churn = shim::run_program(&dir, &exe, &["churn"], None, &[]);
+    let stock = text(&churn);
+    assert!(
+        stock.contains("a detached twice: device error 3"),
+        "{stock}"
+    );
+    assert!(stock.contains("c: geomID 5 primID 0"), "{stock}");
+    for accel in ACCELS {
+        let args: &[&str] = if accel == "naive" { &[] } else { &["churn"] };
+        let ours = text(&shim::run_program(&dir, &exe, args, Some(accel), &[]));
+        let want: String = if args.is_empty() {
+            stock
+                .lines()
+                .take_while(|l| !l.starts_with("after churn"))
+                .map(|l| format!("{l}\n"))
+                .collect()
+        } else {
+            stock.clone()
+        };
+        assert_eq!(ours, want, "RSA_ACCEL={accel}");
+    }
+    let report = dir.join("report.json");
+    let trace = dir.join("geometries.rsat");
+    let ours = text(&shim::run_program(
+        &dir,
+        &exe,
+        &["churn"],
+        Some("embree"),
+        &[
+            ("RSA_MODE", "record"),
+            ("RSA_TRACE", trace.to_str().unwrap()),
+            ("RSA_REPORT", report.to_str().unwrap()),
+        ],
+    ));
+    assert_eq!(ours, stock, "passthrough");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(r["geometries_tracked_at_exit"], 0, "{r:#}");
+    assert_eq!(r["scene_tables_at_exit"], 0, "{r:#}");
+}
