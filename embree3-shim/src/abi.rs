@@ -169,12 +169,34 @@ pub struct RTCRayHitNp {
     pub hit: RTCHitNp,
 }
 
+/// `struct RTCInterpolateArguments` (rtcore_geometry.h).
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct RTCInterpolateArguments {
+    pub geometry: RTCGeometry,
+    pub prim_id: u32,
+    pub u: f32,
+    pub v: f32,
+    pub buffer_type: RTCBufferType,
+    pub buffer_slot: u32,
+    pub p: *mut f32,
+    pub dpdu: *mut f32,
+    pub dpdv: *mut f32,
+    pub ddpdudu: *mut f32,
+    pub ddpdvdv: *mut f32,
+    pub ddpdudv: *mut f32,
+    pub value_count: u32,
+}
+
 const _: () = {
     // (RTCRay, RTCHit, RTCRayHit, RTCBounds, RTCIntersectContext and
     // RTCFilterFunctionNArguments are checked where they are defined, in
     // librsa's `ffi::embree::abi`.)
     use std::mem::{offset_of, size_of};
     assert!(size_of::<RTCLinearBounds>() == 64);
+    assert!(offset_of!(RTCInterpolateArguments, p) == 32);
+    assert!(offset_of!(RTCInterpolateArguments, value_count) == 80);
+    assert!(size_of::<RTCInterpolateArguments>() == 88);
     assert!(offset_of!(RTCBuildArguments, bvh) == 48);
     assert!(size_of::<RTCBuildArguments>() == 136);
     assert!(size_of::<RTCRay4>() == 192 && size_of::<RTCHit4>() == 128);

@@ -559,10 +559,16 @@ exports! {
             Ok(())
         }
         fn rtcInterpolate(args: *const c_void) {
-            // SAFETY: `args` points to an RTCInterpolateArguments, whose
-            // first field is the geometry.
-            let g = unsafe { geo(*(args as *const RTCGeometry)) }?;
-            Err(unsupported(&g.device, "rtcInterpolate"))
+            if args.is_null() {
+                return Err(Fail::invalid("args is NULL"));
+            }
+            // SAFETY: `args` points to an RTCInterpolateArguments by the
+            // contract.
+            let a = unsafe { (args as *const RTCInterpolateArguments).read_unaligned() };
+            // SAFETY: the contract.
+            let g = unsafe { geo(a.geometry) }?;
+            // SAFETY: the outputs hold valueCount floats by the contract.
+            unsafe { g.interpolate(&a) }
         }
         fn rtcSetGeometryInstancedScene(geometry: RTCGeometry, scene: RTCScene) {
             let _ = scene;

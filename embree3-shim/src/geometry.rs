@@ -49,8 +49,7 @@ impl Buffer {
 pub struct GeomState {
     pub index: Option<Buffer>,
     pub vertex: Option<Buffer>,
-    /// Vertex attribute buffers (only stored: `rtcInterpolate` is not
-    /// supported).
+    /// Vertex attribute buffers, for `rtcInterpolate`.
     pub attributes: Vec<Option<Buffer>>,
     pub mask: u32,
     pub user: usize,
@@ -98,17 +97,37 @@ pub fn kind_name(kind: RTCGeometryType) -> &'static str {
     }
 }
 
+/// `RTC_FORMAT_FLOAT16`, the widest vertex attribute.
+const RTC_FORMAT_FLOAT16: RTCFormat = RTC_FORMAT_FLOAT + 15;
+
+/// The floats of one item of a float format (`FLOAT` .. `FLOAT16`), or 0.
+fn format_floats(format: RTCFormat) -> usize {
+    if (RTC_FORMAT_FLOAT..=RTC_FORMAT_FLOAT16).contains(&format) {
+        (format - RTC_FORMAT_FLOAT + 1) as usize
+    } else {
+        0
+    }
+}
+
 /// The bytes of one item of a format this library accepts.
 fn format_bytes(format: RTCFormat) -> usize {
     match format {
         RTC_FORMAT_UINT3 => 12,
         RTC_FORMAT_UINT4 => 16,
-        RTC_FORMAT_FLOAT => 4,
-        RTC_FORMAT_FLOAT2 => 8,
-        RTC_FORMAT_FLOAT3 => 12,
-        _ => 16,
+        f => 4 * format_floats(f),
     }
 }
+
+/// The formats of vertex attributes: 1 to 16 floats.
+const FLOATS: [RTCFormat; 16] = {
+    let mut f = [0; 16];
+    let mut i = 0;
+    while i < 16 {
+        f[i] = RTC_FORMAT_FLOAT + i as RTCFormat;
+        i += 1;
+    }
+    f
+};
 
 impl Geometry {
     pub fn new(device: Arc<Device>, kind: RTCGeometryType) -> Res<Geometry> {
@@ -161,15 +180,7 @@ impl Geometry {
             }
             RTC_BUFFER_TYPE_INDEX => (&[RTC_FORMAT_UINT4][..], "RTC_FORMAT_UINT4"),
             RTC_BUFFER_TYPE_VERTEX => (&[RTC_FORMAT_FLOAT3][..], "RTC_FORMAT_FLOAT3"),
-            RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE => (
-                &[
-                    RTC_FORMAT_FLOAT,
-                    RTC_FORMAT_FLOAT2,
-                    RTC_FORMAT_FLOAT3,
-                    RTC_FORMAT_FLOAT4,
-                ][..],
-                "RTC_FORMAT_FLOAT..FLOAT4",
-            ),
+            RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE => (&FLOATS[..], "RTC_FORMAT_FLOAT..FLOAT16"),
             _ => {
                 return Err(self.fail(Fail::operation(format!(
                     "buffer type {ty} is not supported by rsa_embree3 for {} in swap mode",
@@ -365,6 +376,99 @@ impl Geometry {
     /// committed, attached and built like any other and is never hit.
     pub fn commit(&self) -> Res<()> {
         self.state().version += 1;
+        Ok(())
+    }
+
+    /// `rtcInterpolate`: the values of the vertex buffer or vertex
+    /// attribute `slot` at (u, v) of primitive `prim`, and their first
+    /// derivatives (the second are 0), as Embree interpolates triangles
+    /// (linearly) and quads (as the triangles (v0, v1, v3) and (v2, v3,
+    /// v1) that Embree cuts them into, the second where u + v > 1). Read
+    /// from the buffers as they are now, committed or not, as in Embree.
+    ///
+    /// # Safety
+    /// Each of the outputs is NULL or holds `a.value_count` floats; the
+    /// buffers are valid as for a commit.
+    pub unsafe fn interpolate(&self, a: &RTCInterpolateArguments) -> Res<()> {
+        let s = self.state();
+        let buf = match a.buffer_type {
+            RTC_BUFFER_TYPE_VERTEX if a.buffer_slot == 0 => s.vertex.as_ref(),
+            RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE => s
+                .attributes
+                .get(a.buffer_slot as usize)
+                .and_then(|b| b.as_ref()),
+            _ => None,
+        };
+        let Some(buf) = buf else {
+            return Err(self.fail(Fail::invalid(format!(
+                "no buffer of type {} in slot {} to interpolate",
+                a.buffer_type, a.buffer_slot
+            ))));
+        };
+        let Some(index) = s.index.as_ref().filter(|i| (a.prim_id as usize) < i.count) else {
+            return Err(self.fail(Fail::invalid(format!(
+                "primitive {} out of range",
+                a.prim_id
+            ))));
+        };
+        let n = a.value_count as usize;
+        if n > format_floats(buf.format) {
+            return Err(self.fail(Fail::invalid(format!(
+                "{n} values from a buffer of {} floats an item",
+                format_floats(buf.format)
+            ))));
+        }
+        let quad = self.kind == RTC_GEOMETRY_TYPE_QUAD;
+        // SAFETY: prim_id < count, checked; the buffer valid by the contract.
+        let q: [u32; 4] = unsafe {
+            if quad {
+                index.read::<u32, 4>(a.prim_id as usize)
+            } else {
+                let t = index.read::<u32, 3>(a.prim_id as usize);
+                [t[0], t[1], t[2], 0]
+            }
+        };
+        let (u, v) = (a.u, a.v);
+        // The triangle (p0, p1, p2) the point is in, its coordinates in
+        // it, and whether they run against (u, v) (the derivatives are
+        // then p0 - p1 and p0 - p2, as Embree writes them: no -0).
+        let (t, tu, tv, flip) = if !quad {
+            ([q[0], q[1], q[2]], u, v, false)
+        } else if u + v <= 1.0 {
+            ([q[0], q[1], q[3]], u, v, false)
+        } else {
+            ([q[2], q[3], q[1]], 1.0 - u, 1.0 - v, true)
+        };
+        if t.iter().any(|&i| i as usize >= buf.count) {
+            return Err(self.fail(Fail::invalid(format!(
+                "primitive {} has a vertex index out of range",
+                a.prim_id
+            ))));
+        }
+        let w = 1.0 - tu - tv;
+        let put = |out: *mut f32, j: usize, x: f32| {
+            if !out.is_null() {
+                // SAFETY: the caller's contract: `n` floats.
+                unsafe { out.add(j).write_unaligned(x) };
+            }
+        };
+        for j in 0..n {
+            // SAFETY: each index < count (checked), j < the item's floats.
+            let p = t.map(|i| unsafe {
+                (buf.ptr.add(i as usize * buf.stride + 4 * j) as *const f32).read_unaligned()
+            });
+            put(a.p, j, w * p[0] + tu * p[1] + tv * p[2]);
+            let (du, dv) = if flip {
+                (p[0] - p[1], p[0] - p[2])
+            } else {
+                (p[1] - p[0], p[2] - p[0])
+            };
+            put(a.dpdu, j, du);
+            put(a.dpdv, j, dv);
+            for out in [a.ddpdudu, a.ddpdvdv, a.ddpdudv] {
+                put(out, j, 0.0);
+            }
+        }
         Ok(())
     }
 

@@ -3,7 +3,8 @@
  * empty geometries (committed without buffers, or with buffers of zero
  * items), a geometry disabled and enabled again (which takes effect at the
  * scene's next commit), detached, released while attached, and a new
- * geometry attached in a detached one's place; the errors along the way,
+ * geometry attached in a detached one's place; rtcInterpolate on
+ * triangles, quads and a vertex attribute; the errors along the way,
  * through the error callback and rtcGetDeviceError. With "churn" as
  * argument, also makes and deletes many geometries in one scene (the
  * shim's tables must not grow with them) and prints the peak resident
@@ -184,6 +185,39 @@ int main(int argc, char** argv) {
   rtcCommitScene(s);
   shoot(s, "c", 2.25f);
   check("end");
+
+  /* rtcInterpolate on a quad's vertices and a 5-float attribute, in both
+   * of its halves, and on a triangle. */
+  RTCGeometry q = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_QUAD);
+  rtcSetGeometryVertexAttributeCount(q, 1);
+  float qv[12] = {0, 0, 0, 2, 0, 0, 2, 3, 1, 0, 3, 0};
+  float qa[20];
+  for (int k = 0; k < 20; k++) qa[k] = (float)(k * k % 7) - 0.5f * k;
+  unsigned qi[4] = {0, 1, 2, 3};
+  rtcSetSharedGeometryBuffer(q, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, qv, 0, 12, 4);
+  rtcSetSharedGeometryBuffer(q, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, qi, 0, 16, 1);
+  rtcSetSharedGeometryBuffer(q, RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE, 0, RTC_FORMAT_FLOAT5, qa, 0,
+                             20, 4);
+  rtcCommitGeometry(q);
+  check("quad with a 5-float attribute");
+  RTCGeometry t = triangle(1, 2);
+  float uv[3][2] = {{0.3f, 0.2f}, {0.8f, 0.7f}, {0.5f, 0.5f}};
+  for (int k = 0; k < 3; k++) {
+    for (int which = 0; which < 3; which++) {
+      float P[5], du[5], dv[5];
+      RTCGeometry g = which == 2 ? t : q;
+      enum RTCBufferType bt = which == 1 ? RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE : RTC_BUFFER_TYPE_VERTEX;
+      unsigned n = which == 1 ? 5 : 3;
+      rtcInterpolate1(g, 0, uv[k][0], uv[k][1], bt, 0, P, du, dv, n);
+      printf("interpolate %s at %.1f %.1f:", which == 2 ? "triangle" : which ? "attribute" : "quad",
+             uv[k][0], uv[k][1]);
+      for (unsigned j = 0; j < n; j++) printf(" %.3f/%.3f/%.3f", P[j], du[j], dv[j]);
+      printf("\n");
+    }
+  }
+  check("interpolated");
+  rtcReleaseGeometry(q);
+  rtcReleaseGeometry(t);
 
   if (argc > 1 && strcmp(argv[1], "churn") == 0) {
     /* Many geometries made, attached, committed, detached and released. */
