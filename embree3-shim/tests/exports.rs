@@ -350,15 +350,20 @@ fn unsupported_functions_name_themselves_through_the_error_callback() {
 /// The `embree_verify` tests (Debian's `embree-tools`) of triangles and
 /// quads without motion blur, through every query form (1, 4, 8, 16, 1M,
 /// 1Mp, NM with N = 1, 3, 4, 8, 16, Np), filters, inactive rays, ray
-/// alignment, buffer strides, bounds and interpolation. The selection's regular
+/// alignment, buffer strides, bounds and interpolation; and the ids of
+/// geometries (empty triangle meshes, in the test named for user
+/// geometries) attached, detached and deleted. The selection's regular
 /// expressions are `embree_verify`'s own (no groups; one `--run` each).
 /// The SSE2 variants run on any x86-64; under the shim the ISA changes
 /// nothing. Left out: `watertight_*` (they pass, but take 45 s a run),
 /// and naive (minutes); every test that mixes in grids, subdivision
 /// surfaces, curves, instances or motion blur fails with the shim's
-/// "not supported" error, and `ray_masks` fails under stock Debian Embree
-/// too (built without ray masks).
-const VERIFY: [&str; 14] = [
+/// "not supported" error, `ray_masks` fails under stock Debian Embree
+/// too (built without ray masks), and `geometry_state_tests` and
+/// `scene_modified_geometry_tests` call methods of Embree's internal C++
+/// objects through the handles (`embree_verify` is built with Embree's
+/// kernel headers), which no other library's handles can stand in for.
+const VERIFY: [&str; 15] = [
     r"SSE2\.triangle_hit\..*",
     r"SSE2\.quad_hit\..*",
     r"SSE2\.inactive_rays\..*",
@@ -373,6 +378,7 @@ const VERIFY: [&str; 14] = [
     r"SSE2\.get_linear_bounds\.quads",
     r"SSE2\.empty_scene\..*",
     r"SSE2\.interpolate\.triangles\..*",
+    r"SSE2\.user_geometry_id\..*",
 ];
 
 /// (passed, failed) of one `embree_verify` run.
