@@ -169,6 +169,34 @@ pub struct RTCRayHitNp {
     pub hit: RTCHitNp,
 }
 
+/// `struct RTCBoundsFunctionArguments` (rtcore_geometry.h).
+#[repr(C)]
+pub struct RTCBoundsFunctionArguments {
+    pub geometry_user_ptr: *mut c_void,
+    pub prim_id: u32,
+    pub time_step: u32,
+    pub bounds_o: *mut RTCBounds,
+}
+
+/// `struct RTCIntersectFunctionNArguments`, and
+/// `RTCOccludedFunctionNArguments`, the same but for the name of its
+/// `RTCRayN*` (here `rayhit`).
+#[repr(C)]
+pub struct RTCIntersectFunctionNArguments {
+    pub valid: *mut i32,
+    pub geometry_user_ptr: *mut c_void,
+    pub prim_id: u32,
+    pub context: *mut RTCIntersectContext,
+    pub rayhit: *mut c_void,
+    pub n: u32,
+    pub geom_id: u32,
+}
+
+/// A non-NULL `RTCBoundsFunction`.
+pub type BoundsFn = unsafe extern "C-unwind" fn(args: *const RTCBoundsFunctionArguments);
+/// A non-NULL `RTCIntersectFunctionN` or `RTCOccludedFunctionN`.
+pub type UserFn = unsafe extern "C-unwind" fn(args: *const RTCIntersectFunctionNArguments);
+
 /// `struct RTCInterpolateArguments` (rtcore_geometry.h).
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
@@ -197,6 +225,10 @@ const _: () = {
     assert!(offset_of!(RTCInterpolateArguments, p) == 32);
     assert!(offset_of!(RTCInterpolateArguments, value_count) == 80);
     assert!(size_of::<RTCInterpolateArguments>() == 88);
+    assert!(size_of::<RTCBoundsFunctionArguments>() == 24);
+    assert!(offset_of!(RTCIntersectFunctionNArguments, rayhit) == 32);
+    assert!(offset_of!(RTCIntersectFunctionNArguments, geom_id) == 44);
+    assert!(size_of::<RTCIntersectFunctionNArguments>() == 48);
     assert!(offset_of!(RTCBuildArguments, bvh) == 48);
     assert!(size_of::<RTCBuildArguments>() == 136);
     assert!(size_of::<RTCRay4>() == 192 && size_of::<RTCHit4>() == 128);

@@ -358,6 +358,27 @@ fn no_device_message(name: &str, feature: &str) -> String {
     )
 }
 
+/// `rtcFilterIntersection` / `rtcFilterOcclusion`: the filters of the
+/// user geometry whose callback is running ([`crate::user::filter`]).
+/// Outside a callback there is no device to report to: the thread's error
+/// (`rtcGetDeviceError(NULL)`).
+fn filter_in_callback(name: &str, filter_args: *const RTCFilterFunctionNArguments) -> Res<()> {
+    let outside = || {
+        Fail::operation(format!(
+            "{name} is not supported outside a user geometry's intersect or occluded callback"
+        ))
+    };
+    if filter_args.is_null() {
+        return Err(outside());
+    }
+    // SAFETY: the callback's arguments for the filters, by the contract.
+    if unsafe { crate::user::filter(filter_args) } {
+        Ok(())
+    } else {
+        Err(outside())
+    }
+}
+
 /// The committed scene's bounds, as Embree gives them.
 fn scene_bounds(s: &Scene) -> Res<RTCBounds> {
     let bb = s.built()?.bounds;
@@ -707,24 +728,33 @@ exports! {
             Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryPointQueryFunction"))
         }
         fn rtcSetGeometryUserPrimitiveCount(geometry: RTCGeometry, count: u32) {
-            let _ = count;
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryUserPrimitiveCount (user geometries)"))
+            unsafe { geo(geometry) }?.user_state("rtcSetGeometryUserPrimitiveCount")?.user_count = count;
+            Ok(())
         }
         fn rtcSetGeometryBoundsFunction(geometry: RTCGeometry, bounds: RTCBoundsFunction, user_ptr: *mut c_void) {
-            let _ = (bounds, user_ptr);
+            // The callback gets the geometry's user data, as in Embree.
+            let _ = user_ptr;
+            // SAFETY: the contract: NULL or an RTCBoundsFunction.
+            let f = unsafe { std::mem::transmute::<RTCBoundsFunction, Option<BoundsFn>>(bounds) };
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryBoundsFunction (user geometries)"))
+            unsafe { geo(geometry) }?.user_state("rtcSetGeometryBoundsFunction")?.bounds_fn = f;
+            Ok(())
         }
         fn rtcSetGeometryIntersectFunction(geometry: RTCGeometry, intersect: RTCIntersectFunctionN) {
-            let _ = intersect;
+            // SAFETY: the contract: NULL or an RTCIntersectFunctionN.
+            let f = unsafe { std::mem::transmute::<RTCIntersectFunctionN, Option<UserFn>>(intersect) };
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryIntersectFunction (user geometries)"))
+            unsafe { geo(geometry) }?.user_state("rtcSetGeometryIntersectFunction")?.intersect_fn = f;
+            Ok(())
         }
         fn rtcSetGeometryOccludedFunction(geometry: RTCGeometry, occluded: RTCOccludedFunctionN) {
-            let _ = occluded;
+            // SAFETY: the contract: NULL or an RTCOccludedFunctionN, whose
+            // arguments have the layout of RTCIntersectFunctionNArguments.
+            let f = unsafe { std::mem::transmute::<RTCOccludedFunctionN, Option<UserFn>>(occluded) };
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryOccludedFunction (user geometries)"))
+            unsafe { geo(geometry) }?.user_state("rtcSetGeometryOccludedFunction")?.occluded_fn = f;
+            Ok(())
         }
         fn rtcSetGeometryDisplacementFunction(geometry: RTCGeometry, displacement: RTCDisplacementFunctionN) {
             let _ = displacement;
@@ -746,15 +776,12 @@ exports! {
             Err(unsupported(&g.device, "rtcInterpolateN"))
         }
         fn rtcFilterIntersection(args: *const c_void, filter_args: *const RTCFilterFunctionNArguments) {
-            let _ = (args, filter_args);
-            // Only a user geometry's intersect callback may call it, and
-            // swap mode has no user geometries, so there is no device to
-            // report to: the thread's error (rtcGetDeviceError(NULL)).
-            Err(Fail::operation(no_device_message("rtcFilterIntersection", "user geometries")))
+            let _ = args;
+            filter_in_callback("rtcFilterIntersection", filter_args)
         }
         fn rtcFilterOcclusion(args: *const c_void, filter_args: *const RTCFilterFunctionNArguments) {
-            let _ = (args, filter_args);
-            Err(Fail::operation(no_device_message("rtcFilterOcclusion", "user geometries")))
+            let _ = args;
+            filter_in_callback("rtcFilterOcclusion", filter_args)
         }
         fn rtcNewBVH(device: RTCDevice) -> RTCBVH {
             // A handle, so that rtcBuildBVH can report to the device.

@@ -1,7 +1,8 @@
 //! Geometries: triangle and quad meshes with their index and vertex
-//! buffers (shared with the application or owned here), mask, user data
-//! and filter functions. Nothing is read from the buffers until the scene
-//! is committed, as in Embree.
+//! buffers (shared with the application or owned here), and user
+//! geometries with their primitive count and callbacks; mask, user data
+//! and filter functions. Nothing is read from the buffers, nor any bounds
+//! asked, until the scene is committed, as in Embree.
 
 use std::ffi::c_void;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -56,6 +57,12 @@ pub struct GeomState {
     pub intersect_filter: RTCFilterFunctionN,
     pub occluded_filter: RTCFilterFunctionN,
     pub enabled: bool,
+    /// A user geometry's primitives and callbacks (Embree's: the bounds
+    /// read at the scene's commit, the others called by its queries).
+    pub user_count: u32,
+    pub bounds_fn: Option<BoundsFn>,
+    pub intersect_fn: Option<UserFn>,
+    pub occluded_fn: Option<UserFn>,
     /// Bumped by every `rtcCommitGeometry` (and enable/disable): the scene
     /// rebuilds when one of its geometries has a new version.
     pub version: u64,
@@ -131,11 +138,17 @@ const FLOATS: [RTCFormat; 16] = {
 
 impl Geometry {
     pub fn new(device: Arc<Device>, kind: RTCGeometryType) -> Res<Geometry> {
-        if kind != RTC_GEOMETRY_TYPE_TRIANGLE && kind != RTC_GEOMETRY_TYPE_QUAD {
+        if ![
+            RTC_GEOMETRY_TYPE_TRIANGLE,
+            RTC_GEOMETRY_TYPE_QUAD,
+            RTC_GEOMETRY_TYPE_USER,
+        ]
+        .contains(&kind)
+        {
             return Err(Fail::operation(format!(
                 "geometry type {kind} ({}) is not supported by rsa_embree3 in swap mode \
-                 (only RTC_GEOMETRY_TYPE_TRIANGLE and RTC_GEOMETRY_TYPE_QUAD; \
-                 RSA_ACCEL=embree forwards everything to Embree)",
+                 (only RTC_GEOMETRY_TYPE_TRIANGLE, RTC_GEOMETRY_TYPE_QUAD and \
+                 RTC_GEOMETRY_TYPE_USER; RSA_ACCEL=embree forwards everything to Embree)",
                 kind_name(kind)
             ))
             .on(&device));
@@ -153,6 +166,10 @@ impl Geometry {
                 intersect_filter: None,
                 occluded_filter: None,
                 enabled: true,
+                user_count: 0,
+                bounds_fn: None,
+                intersect_fn: None,
+                occluded_fn: None,
                 version: 0,
             }),
         })
@@ -470,6 +487,18 @@ impl Geometry {
             }
         }
         Ok(())
+    }
+
+    /// The state of a user geometry, for the calls that only a user
+    /// geometry takes (an invalid operation on any other, as in Embree).
+    pub fn user_state(&self, what: &str) -> Res<MutexGuard<'_, GeomState>> {
+        if self.kind != RTC_GEOMETRY_TYPE_USER {
+            return Err(self.fail(Fail::operation(format!(
+                "{what} is not supported for {} (only user geometries have user primitives)",
+                kind_name(self.kind)
+            ))));
+        }
+        Ok(self.state())
     }
 
     pub fn set_enabled(&self, on: bool) {

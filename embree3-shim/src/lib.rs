@@ -7,7 +7,8 @@
 //! ```
 //!
 //! - swap mode (`RSA_ACCEL` names a librsa accel, or is unset): devices,
-//!   scenes and triangle and quad geometries are this library's own; at
+//!   scenes and triangle, quad and user geometries are this library's
+//!   own ([`user`]); at
 //!   `rtcCommitScene` the scene becomes one librsa [`rsa::accel::Accel`],
 //!   built through the Rust API with the environment (modes, K, reports
 //!   as in librsa), which answers `rtcIntersect1`, `rtcOccluded1` and their
@@ -49,3 +50,4 @@ pub mod query;
 pub mod real;
 pub mod report;
 pub mod scene;
+pub mod user;

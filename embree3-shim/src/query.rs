@@ -11,6 +11,23 @@ use rsa::geometry::{Hit, Ray, Vec3};
 
 use crate::abi::*;
 use crate::scene::{Built, Part};
+use crate::user::Reported;
+
+/// The hit record of librsa's hit `h`: for a user primitive, the one its
+/// intersect callback wrote.
+fn hit_record(b: &Built, h: &Hit, ctx: &RTCIntersectContext, user: Option<Reported>) -> RTCHit {
+    let r = b.refs[h.id as usize];
+    match user {
+        Some(u)
+            if r.part == Part::User
+                && u.t.to_bits() == h.t.to_bits()
+                && (u.geom, u.prim) == (r.geom, r.prim) =>
+        {
+            u.hit
+        }
+        _ => embree_hit(b, h, ctx),
+    }
+}
 
 /// Whether ray masks apply: `RSA_EMBREE_MASKS=ignore` ignores them (which
 /// makes Debian's Open3D, sending mask 0, usable).
@@ -32,7 +49,7 @@ pub(crate) fn ray_of(r: &RTCRay) -> Ray {
 fn embree_hit(b: &Built, h: &Hit, ctx: &RTCIntersectContext) -> RTCHit {
     let r = b.refs[h.id as usize];
     let (u, v, ng) = match r.part {
-        Part::Triangle | Part::QuadFirst => (h.u, h.v, h.normal),
+        Part::Triangle | Part::QuadFirst | Part::User => (h.u, h.v, h.normal),
         // Triangle (v2, v3, v1): Embree's quad coordinates run from v2 back.
         Part::QuadSecond => (1.0 - h.u, 1.0 - h.v, h.normal),
         // Triangle (v2, v1, v3): the same, with the barycentrics swapped
@@ -99,6 +116,29 @@ unsafe fn accepted(
     valid != 0
 }
 
+/// Run `f`, a query of `ray` on `b`, as the thread's current query when
+/// `b` has user geometries (whose callbacks need the query's context and
+/// ray).
+fn as_query<R>(
+    b: &Built,
+    ctx: *mut RTCIntersectContext,
+    ray: &RTCRay,
+    any: bool,
+    context_filter: RTCFilterFunctionN,
+    f: impl FnOnce() -> R,
+) -> (R, Option<Reported>) {
+    if !b.user {
+        return (f(), None);
+    }
+    let cur = crate::user::Current {
+        ctx,
+        ray: *ray,
+        any,
+        context_filter,
+    };
+    crate::user::with_query(cur, f)
+}
+
 /// `rtcIntersect1` on a committed scene.
 ///
 /// # Safety
@@ -124,15 +164,22 @@ pub unsafe fn intersect1(b: &Built, ctx: *mut RTCIntersectContext, rayhit: *mut 
     let context_filter = if b.context_filter { c.filter } else { None };
     let mut ray = ray_of(&rh.ray);
     let simple = mask & b.mask_and != 0 && !b.any_intersect_filter && context_filter.is_none();
+    let query = rh.ray;
     loop {
-        let Ok(Some(h)) = accel.closest(&ray) else {
+        let (found, reported) = as_query(b, ctx, &query, false, context_filter, || {
+            accel.closest(&ray)
+        });
+        let Ok(Some(h)) = found else {
             return;
         };
-        let mut hit = embree_hit(b, &h, c);
+        let mut hit = hit_record(b, &h, c, reported);
         if !simple {
-            let g = b.geoms[hit.geom_id as usize].expect("a hit geometry is in the snapshot");
+            let r = b.refs[h.id as usize];
+            let g = b.geoms[r.geom as usize].expect("a hit geometry is in the snapshot");
+            // A user geometry's callbacks run its filters themselves.
+            let user = r.part == Part::User;
             let rejected = mask & g.mask == 0
-                || ((g.intersect_filter.is_some() || context_filter.is_some())
+                || (!user && (g.intersect_filter.is_some() || context_filter.is_some())
                     // SAFETY: the ray and context of this query.
                     && !unsafe {
                         accepted(
@@ -184,21 +231,28 @@ pub unsafe fn occluded1(b: &Built, ctx: *mut RTCIntersectContext, ray_p: *mut RT
     }
     let context_filter = if b.context_filter { c.filter } else { None };
     let mut ray = ray_of(r);
+    let query = *r;
     if mask & b.mask_and != 0 && !b.any_occluded_filter && context_filter.is_none() {
-        if let Ok(true) = accel.occluded(&ray) {
+        if let (Ok(true), _) = as_query(b, ctx, &query, true, context_filter, || {
+            accel.occluded(&ray)
+        }) {
             r.tfar = f32::NEG_INFINITY;
         }
         return;
     }
     // Any accepted hit blocks: visit them front to back.
     loop {
-        let Ok(Some(h)) = accel.closest(&ray) else {
+        let (found, _) = as_query(b, ctx, &query, true, context_filter, || accel.closest(&ray));
+        let Ok(Some(h)) = found else {
             return;
         };
         let mut hit = embree_hit(b, &h, c);
-        let g = b.geoms[hit.geom_id as usize].expect("a hit geometry is in the snapshot");
+        let pr = b.refs[h.id as usize];
+        let g = b.geoms[pr.geom as usize].expect("a hit geometry is in the snapshot");
+        // A user geometry's callbacks run its filters themselves.
+        let user = pr.part == Part::User;
         let ok = mask & g.mask != 0
-            && (g.occluded_filter.is_none() && context_filter.is_none()
+            && (user || g.occluded_filter.is_none() && context_filter.is_none()
                 // SAFETY: the ray and context of this query.
                 || unsafe {
                     accepted(g.occluded_filter, context_filter, g.user, ctx, r, &mut hit, h.t)

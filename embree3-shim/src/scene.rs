@@ -2,7 +2,8 @@
 //! of them: one librsa [`Accel`] (built through the Rust API with the
 //! environment, so `RSA_ACCEL`, `RSA_MODE`, `RSA_REPORT` ... apply) over
 //! the triangles of every enabled geometry, quads cut into two triangles,
-//! and the table from librsa's ids back to Embree's geomID and primID.
+//! and the primitives of its user geometries ([`crate::user`]), with the
+//! table from librsa's ids back to Embree's geomID and primID.
 
 use std::sync::atomic::{AtomicPtr, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -15,8 +16,9 @@ use rsa::scene::{Scene as RsaScene, TriangleTest};
 use crate::abi::*;
 use crate::boundary::{Fail, Res, Tagged, DEAD, SCENE_TAG};
 use crate::device::Device;
-use crate::geometry::Geometry;
+use crate::geometry::{GeomState, Geometry};
 use crate::report;
+use crate::user::EmbreeUser;
 
 /// Which part of an Embree primitive a librsa triangle is.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -30,6 +32,8 @@ pub enum Part {
     /// kernels test it (in the order of the first, reversed), for
     /// Embree's test of triangles ([`triangle_test`]).
     QuadSecondReversed,
+    /// A primitive of a user geometry ([`crate::user`]).
+    User,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -61,6 +65,9 @@ pub struct Built {
     pub any_intersect_filter: bool,
     pub any_occluded_filter: bool,
     pub context_filter: bool,
+    /// Whether a user geometry is in the build: its queries run as the
+    /// thread's current query ([`crate::user::with_query`]).
+    pub user: bool,
     pub bounds: Aabb,
     versions: Vec<(u32, u64)>,
     flags: RTCSceneFlags,
@@ -260,10 +267,36 @@ impl Scene {
         let (mut mask_and, mut mask_or) = (u32::MAX, 0u32);
         let (mut any_if, mut any_of) = (false, false);
         let test = triangle_test(s.flags);
+        let mut user = false;
         for (gid, g) in s.geoms.iter().enumerate() {
             let Some(g) = g else { continue };
             let st = g.state();
             if !st.enabled {
+                continue;
+            }
+            if g.kind == RTC_GEOMETRY_TYPE_USER {
+                let u = user_prims(gid as u32, &st);
+                if !u.prims.is_empty() {
+                    refs.extend(u.prims.iter().map(|&prim| PrimRef {
+                        geom: gid as u32,
+                        prim,
+                        part: Part::User,
+                    }));
+                    scene
+                        .add_user(Arc::new(u))
+                        .map_err(|e| Fail::invalid(e.message).on(&self.device))?;
+                    mask_and &= st.mask;
+                    mask_or |= st.mask;
+                    user = true;
+                }
+                // Its filters run only when its callbacks call
+                // rtcFilterIntersection / rtcFilterOcclusion.
+                geoms[gid] = Some(GeomSnap {
+                    mask: st.mask,
+                    user: st.user,
+                    intersect_filter: None,
+                    occluded_filter: None,
+                });
                 continue;
             }
             let (Some(index), Some(vertex)) = (&st.index, &st.vertex) else {
@@ -352,12 +385,59 @@ impl Scene {
             any_intersect_filter: any_if,
             any_occluded_filter: any_of,
             context_filter: s.flags & RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION != 0,
+            user,
             bounds,
             versions,
             flags: s.flags,
             memory,
         })
     }
+}
+
+/// A user geometry's primitives with valid bounds (finite, not empty:
+/// Embree leaves out the others), from its bounds callback.
+fn user_prims(geom_id: u32, st: &GeomState) -> EmbreeUser {
+    let mut u = EmbreeUser {
+        geom_id,
+        prims: Vec::new(),
+        boxes: Vec::new(),
+        user: st.user,
+        intersect: st.intersect_fn,
+        occluded: st.occluded_fn,
+        intersect_filter: st.intersect_filter,
+        occluded_filter: st.occluded_filter,
+    };
+    let Some(f) = st.bounds_fn else { return u };
+    for prim in 0..st.user_count {
+        let mut b = RTCBounds {
+            lower_x: f32::INFINITY,
+            lower_y: f32::INFINITY,
+            lower_z: f32::INFINITY,
+            align0: 0.0,
+            upper_x: f32::NEG_INFINITY,
+            upper_y: f32::NEG_INFINITY,
+            upper_z: f32::NEG_INFINITY,
+            align1: 0.0,
+        };
+        let args = RTCBoundsFunctionArguments {
+            geometry_user_ptr: st.user as *mut std::ffi::c_void,
+            prim_id: prim,
+            time_step: 0,
+            bounds_o: &mut b,
+        };
+        // SAFETY: the application's bounds callback for this geometry,
+        // with valid arguments.
+        unsafe { f(&args) };
+        let bb = Aabb {
+            lo: Vec3::new(b.lower_x, b.lower_y, b.lower_z),
+            hi: Vec3::new(b.upper_x, b.upper_y, b.upper_z),
+        };
+        if bb.lo.is_finite() && bb.hi.is_finite() && !bb.is_empty() {
+            u.prims.push(prim);
+            u.boxes.push(bb);
+        }
+    }
+    u
 }
 
 /// The test the scene's triangles get: Embree's own for the scene's flags,

@@ -541,3 +541,53 @@ fn geometries_are_empty_disabled_detached_and_deleted_as_in_embree() {
     assert_eq!(r["geometries_tracked_at_exit"], 0, "{r:#}");
     assert_eq!(r["scene_tables_at_exit"], 0, "{r:#}");
 }
+
+/// A user geometry (spheres, beside a triangle) with Embree's callbacks:
+/// the bounds callback's boxes, the intersect callback writing the hit,
+/// the occluded callback blocking, both through `rtcFilterIntersection` /
+/// `rtcFilterOcclusion` and the geometry's filter: the same answers as
+/// under stock Embree with every accel, and in passthrough mode.
+#[test]
+fn user_geometries_answer_through_their_callbacks_as_under_stock_embree() {
+    let test = "user_geometries_answer_through_their_callbacks_as_under_stock_embree";
+    if !require(test) {
+        return;
+    }
+    let dir = work("user");
+    let exe = compile(&dir, "user.c");
+    let stock = text(&run(&dir, &exe, None, &[]));
+    assert!(stock.contains("geomID 0 primID 2"), "{stock}");
+    assert!(
+        stock.contains("filter called: yes, device error 0"),
+        "{stock}"
+    );
+    for accel in ACCELS.iter().copied().chain(["embree"]) {
+        let ours = text(&run(&dir, &exe, Some(accel), &[]));
+        assert_eq!(ours, stock, "RSA_ACCEL={accel}");
+    }
+}
+
+/// The `user_geometry` tutorial (spheres as user primitives, and user
+/// instances whose callbacks query other scenes with the instance's id in
+/// the context, shadows through occluded callbacks) renders the image of
+/// stock Embree, byte for byte. (Its answer logs are not compared: the
+/// instances' callbacks are queries themselves, whose rays depend on the
+/// order in which the accel reaches the instances.)
+#[test]
+fn the_user_geometry_tutorial_renders_as_under_stock_embree() {
+    let test = "the_user_geometry_tutorial_renders_as_under_stock_embree";
+    if !require(test) {
+        return;
+    }
+    let dir = work("user_geometry");
+    let render = |name: &str, accel: Option<&str>| {
+        let image = dir.join(format!("user_geometry-{name}.ppm"));
+        let args = ["--size", "128", "128", "-o", image.to_str().unwrap()];
+        shim::run_program(&dir, "user_geometry", &args, accel, &[]);
+        std::fs::read(&image).unwrap()
+    };
+    let stock = render("stock", None);
+    for accel in ["bvh", "kdtree", "grid"] {
+        assert!(render(accel, Some(accel)) == stock, "RSA_ACCEL={accel}");
+    }
+}
