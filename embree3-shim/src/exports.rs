@@ -485,6 +485,11 @@ exports! {
                 // calling thread.
                 128 => 0,
                 129 | 130 => 1,
+                // Embree's internal regression tests, which embree_verify
+                // lists through these properties (a pointer each, NULL
+                // past the last): they are code of libembree3, of which
+                // swap mode has none.
+                2_000_000..=2_999_999 => 0,
                 _ => return Err(Fail::invalid(format!("unknown readable property {prop}")).on(&d)),
             })
         }
