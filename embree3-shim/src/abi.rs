@@ -169,12 +169,66 @@ pub struct RTCRayHitNp {
     pub hit: RTCHitNp,
 }
 
+/// `struct RTCBoundsFunctionArguments` (rtcore_geometry.h).
+#[repr(C)]
+pub struct RTCBoundsFunctionArguments {
+    pub geometry_user_ptr: *mut c_void,
+    pub prim_id: u32,
+    pub time_step: u32,
+    pub bounds_o: *mut RTCBounds,
+}
+
+/// `struct RTCIntersectFunctionNArguments`, and
+/// `RTCOccludedFunctionNArguments`, the same but for the name of its
+/// `RTCRayN*` (here `rayhit`).
+#[repr(C)]
+pub struct RTCIntersectFunctionNArguments {
+    pub valid: *mut i32,
+    pub geometry_user_ptr: *mut c_void,
+    pub prim_id: u32,
+    pub context: *mut RTCIntersectContext,
+    pub rayhit: *mut c_void,
+    pub n: u32,
+    pub geom_id: u32,
+}
+
+/// A non-NULL `RTCBoundsFunction`.
+pub type BoundsFn = unsafe extern "C-unwind" fn(args: *const RTCBoundsFunctionArguments);
+/// A non-NULL `RTCIntersectFunctionN` or `RTCOccludedFunctionN`.
+pub type UserFn = unsafe extern "C-unwind" fn(args: *const RTCIntersectFunctionNArguments);
+
+/// `struct RTCInterpolateArguments` (rtcore_geometry.h).
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct RTCInterpolateArguments {
+    pub geometry: RTCGeometry,
+    pub prim_id: u32,
+    pub u: f32,
+    pub v: f32,
+    pub buffer_type: RTCBufferType,
+    pub buffer_slot: u32,
+    pub p: *mut f32,
+    pub dpdu: *mut f32,
+    pub dpdv: *mut f32,
+    pub ddpdudu: *mut f32,
+    pub ddpdvdv: *mut f32,
+    pub ddpdudv: *mut f32,
+    pub value_count: u32,
+}
+
 const _: () = {
     // (RTCRay, RTCHit, RTCRayHit, RTCBounds, RTCIntersectContext and
     // RTCFilterFunctionNArguments are checked where they are defined, in
     // librsa's `ffi::embree::abi`.)
     use std::mem::{offset_of, size_of};
     assert!(size_of::<RTCLinearBounds>() == 64);
+    assert!(offset_of!(RTCInterpolateArguments, p) == 32);
+    assert!(offset_of!(RTCInterpolateArguments, value_count) == 80);
+    assert!(size_of::<RTCInterpolateArguments>() == 88);
+    assert!(size_of::<RTCBoundsFunctionArguments>() == 24);
+    assert!(offset_of!(RTCIntersectFunctionNArguments, rayhit) == 32);
+    assert!(offset_of!(RTCIntersectFunctionNArguments, geom_id) == 44);
+    assert!(size_of::<RTCIntersectFunctionNArguments>() == 48);
     assert!(offset_of!(RTCBuildArguments, bvh) == 48);
     assert!(size_of::<RTCBuildArguments>() == 136);
     assert!(size_of::<RTCRay4>() == 192 && size_of::<RTCHit4>() == 128);

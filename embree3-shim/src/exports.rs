@@ -98,7 +98,7 @@ macro_rules! exports {
 }
 
 /// The passthrough side of the calls whose effect the passthrough modes
-/// must know (scenes' references, geometry types, buffers, attachments,
+/// must know (scenes' and geometries' references, geometry types, buffers, attachments,
 /// masks, filters and enabling, commits): each
 /// forwards to the real function, then tells [`crate::pass::Pass`]. The
 /// noting never unwinds into C: it runs inside `catch_unwind`.
@@ -252,6 +252,19 @@ mod tracked {
         note(|| p.detach(scene, geom_id));
     }
 
+    pub unsafe fn rtcRetainGeometry(p: &Pass, geometry: RTCGeometry) {
+        // SAFETY: as above.
+        unsafe { (p.real.rtcRetainGeometry)(geometry) };
+        note(|| p.retain_geometry(geometry));
+    }
+
+    pub unsafe fn rtcReleaseGeometry(p: &Pass, geometry: RTCGeometry) {
+        // Noted first: once released, the address may be a new geometry's.
+        note(|| p.release_geometry(geometry));
+        // SAFETY: as above.
+        unsafe { (p.real.rtcReleaseGeometry)(geometry) };
+    }
+
     pub unsafe fn rtcNewScene(p: &Pass, device: RTCDevice) -> RTCScene {
         // SAFETY: as above.
         let s = unsafe { (p.real.rtcNewScene)(device) };
@@ -343,6 +356,27 @@ fn no_device_message(name: &str, feature: &str) -> String {
          {feature}, which swap mode does not provide; RSA_ACCEL=embree forwards every call to Embree",
         real::accel_name()
     )
+}
+
+/// `rtcFilterIntersection` / `rtcFilterOcclusion`: the filters of the
+/// user geometry whose callback is running ([`crate::user::filter`]).
+/// Outside a callback there is no device to report to: the thread's error
+/// (`rtcGetDeviceError(NULL)`).
+fn filter_in_callback(name: &str, filter_args: *const RTCFilterFunctionNArguments) -> Res<()> {
+    let outside = || {
+        Fail::operation(format!(
+            "{name} is not supported outside a user geometry's intersect or occluded callback"
+        ))
+    };
+    if filter_args.is_null() {
+        return Err(outside());
+    }
+    // SAFETY: the callback's arguments for the filters, by the contract.
+    if unsafe { crate::user::filter(filter_args) } {
+        Ok(())
+    } else {
+        Err(outside())
+    }
 }
 
 /// The committed scene's bounds, as Embree gives them.
@@ -451,17 +485,20 @@ exports! {
                 // calling thread.
                 128 => 0,
                 129 | 130 => 1,
+                // Embree's internal regression tests, which embree_verify
+                // lists through these properties (a pointer each, NULL
+                // past the last): they are code of libembree3, of which
+                // swap mode has none.
+                2_000_000..=2_999_999 => 0,
                 _ => return Err(Fail::invalid(format!("unknown readable property {prop}")).on(&d)),
             })
         }
         fn rtcGetGeometry(scene: RTCScene, geom_id: u32) -> RTCGeometry {
             // SAFETY: the contract.
             let s = unsafe { scn(scene) }?;
-            match s.geometry(geom_id) {
-                // Borrowed: the scene keeps its reference.
-                Some(g) => Ok(Arc::as_ptr(&g) as RTCGeometry),
-                None => Err(Fail::invalid(format!("invalid geometry ID {geom_id}")).on(&s.device)),
-            }
+            // Borrowed: the scene keeps its reference. A free id is NULL
+            // without an error, as in Embree.
+            Ok(s.geometry(geom_id).map_or(std::ptr::null_mut(), |g| Arc::as_ptr(&g) as RTCGeometry))
         }
         fn rtcSetSceneProgressMonitorFunction(scene: RTCScene, progress: RTCProgressMonitorFunction, ptr: *mut c_void) {
             // SAFETY: the contract.
@@ -499,14 +536,6 @@ exports! {
             // SAFETY: the contract.
             let s = unsafe { scn(scene) }?;
             Err(unsupported(&s.device, "rtcPointQuery"))
-        }
-        fn rtcRetainGeometry(geometry: RTCGeometry) {
-            // SAFETY: the contract.
-            unsafe { b::retain::<Geometry>(geometry) }
-        }
-        fn rtcReleaseGeometry(geometry: RTCGeometry) {
-            // SAFETY: the contract.
-            unsafe { b::release::<Geometry>(geometry) }
         }
         fn rtcCommitGeometry(geometry: RTCGeometry) {
             // SAFETY: the contract.
@@ -556,10 +585,16 @@ exports! {
             Ok(())
         }
         fn rtcInterpolate(args: *const c_void) {
-            // SAFETY: `args` points to an RTCInterpolateArguments, whose
-            // first field is the geometry.
-            let g = unsafe { geo(*(args as *const RTCGeometry)) }?;
-            Err(unsupported(&g.device, "rtcInterpolate"))
+            if args.is_null() {
+                return Err(Fail::invalid("args is NULL"));
+            }
+            // SAFETY: `args` points to an RTCInterpolateArguments by the
+            // contract.
+            let a = unsafe { (args as *const RTCInterpolateArguments).read_unaligned() };
+            // SAFETY: the contract.
+            let g = unsafe { geo(a.geometry) }?;
+            // SAFETY: the outputs hold valueCount floats by the contract.
+            unsafe { g.interpolate(&a) }
         }
         fn rtcSetGeometryInstancedScene(geometry: RTCGeometry, scene: RTCScene) {
             let _ = scene;
@@ -631,10 +666,7 @@ exports! {
             // The scene's table is behind a mutex: every lookup is safe.
             // SAFETY: the contract.
             let s = unsafe { scn(scene) }?;
-            match s.geometry(geom_id) {
-                Some(g) => Ok(Arc::as_ptr(&g) as RTCGeometry),
-                None => Err(Fail::invalid(format!("invalid geometry ID {geom_id}")).on(&s.device)),
-            }
+            Ok(s.geometry(geom_id).map_or(std::ptr::null_mut(), |g| Arc::as_ptr(&g) as RTCGeometry))
         }
         fn rtcGetSceneLinearBounds(scene: RTCScene, bounds_o: *mut RTCLinearBounds) {
             // SAFETY: the contract.
@@ -701,24 +733,33 @@ exports! {
             Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryPointQueryFunction"))
         }
         fn rtcSetGeometryUserPrimitiveCount(geometry: RTCGeometry, count: u32) {
-            let _ = count;
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryUserPrimitiveCount (user geometries)"))
+            unsafe { geo(geometry) }?.user_state("rtcSetGeometryUserPrimitiveCount")?.user_count = count;
+            Ok(())
         }
         fn rtcSetGeometryBoundsFunction(geometry: RTCGeometry, bounds: RTCBoundsFunction, user_ptr: *mut c_void) {
-            let _ = (bounds, user_ptr);
+            // The callback gets the geometry's user data, as in Embree.
+            let _ = user_ptr;
+            // SAFETY: the contract: NULL or an RTCBoundsFunction.
+            let f = unsafe { std::mem::transmute::<RTCBoundsFunction, Option<BoundsFn>>(bounds) };
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryBoundsFunction (user geometries)"))
+            unsafe { geo(geometry) }?.user_state("rtcSetGeometryBoundsFunction")?.bounds_fn = f;
+            Ok(())
         }
         fn rtcSetGeometryIntersectFunction(geometry: RTCGeometry, intersect: RTCIntersectFunctionN) {
-            let _ = intersect;
+            // SAFETY: the contract: NULL or an RTCIntersectFunctionN.
+            let f = unsafe { std::mem::transmute::<RTCIntersectFunctionN, Option<UserFn>>(intersect) };
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryIntersectFunction (user geometries)"))
+            unsafe { geo(geometry) }?.user_state("rtcSetGeometryIntersectFunction")?.intersect_fn = f;
+            Ok(())
         }
         fn rtcSetGeometryOccludedFunction(geometry: RTCGeometry, occluded: RTCOccludedFunctionN) {
-            let _ = occluded;
+            // SAFETY: the contract: NULL or an RTCOccludedFunctionN, whose
+            // arguments have the layout of RTCIntersectFunctionNArguments.
+            let f = unsafe { std::mem::transmute::<RTCOccludedFunctionN, Option<UserFn>>(occluded) };
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryOccludedFunction (user geometries)"))
+            unsafe { geo(geometry) }?.user_state("rtcSetGeometryOccludedFunction")?.occluded_fn = f;
+            Ok(())
         }
         fn rtcSetGeometryDisplacementFunction(geometry: RTCGeometry, displacement: RTCDisplacementFunctionN) {
             let _ = displacement;
@@ -740,15 +781,12 @@ exports! {
             Err(unsupported(&g.device, "rtcInterpolateN"))
         }
         fn rtcFilterIntersection(args: *const c_void, filter_args: *const RTCFilterFunctionNArguments) {
-            let _ = (args, filter_args);
-            // Only a user geometry's intersect callback may call it, and
-            // swap mode has no user geometries, so there is no device to
-            // report to: the thread's error (rtcGetDeviceError(NULL)).
-            Err(Fail::operation(no_device_message("rtcFilterIntersection", "user geometries")))
+            let _ = args;
+            filter_in_callback("rtcFilterIntersection", filter_args)
         }
         fn rtcFilterOcclusion(args: *const c_void, filter_args: *const RTCFilterFunctionNArguments) {
-            let _ = (args, filter_args);
-            Err(Fail::operation(no_device_message("rtcFilterOcclusion", "user geometries")))
+            let _ = args;
+            filter_in_callback("rtcFilterOcclusion", filter_args)
         }
         fn rtcNewBVH(device: RTCDevice) -> RTCBVH {
             // A handle, so that rtcBuildBVH can report to the device.
@@ -813,6 +851,14 @@ exports! {
             // SAFETY: the contract.
             unsafe { geo(geometry) }?.state().occluded_filter = filter;
             Ok(())
+        }
+        fn rtcRetainGeometry(geometry: RTCGeometry) {
+            // SAFETY: the contract.
+            unsafe { b::retain::<Geometry>(geometry) }
+        }
+        fn rtcReleaseGeometry(geometry: RTCGeometry) {
+            // SAFETY: the contract.
+            unsafe { b::release::<Geometry>(geometry) }
         }
         fn rtcNewScene(device: RTCDevice) -> RTCScene {
             // SAFETY: the contract.

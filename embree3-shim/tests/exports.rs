@@ -350,15 +350,20 @@ fn unsupported_functions_name_themselves_through_the_error_callback() {
 /// The `embree_verify` tests (Debian's `embree-tools`) of triangles and
 /// quads without motion blur, through every query form (1, 4, 8, 16, 1M,
 /// 1Mp, NM with N = 1, 3, 4, 8, 16, Np), filters, inactive rays, ray
-/// alignment, buffer strides and bounds. The selection's regular
+/// alignment, buffer strides, bounds and interpolation; and the ids of
+/// geometries (empty triangle meshes, in the test named for user
+/// geometries) attached, detached and deleted. The selection's regular
 /// expressions are `embree_verify`'s own (no groups; one `--run` each).
 /// The SSE2 variants run on any x86-64; under the shim the ISA changes
 /// nothing. Left out: `watertight_*` (they pass, but take 45 s a run),
 /// and naive (minutes); every test that mixes in grids, subdivision
 /// surfaces, curves, instances or motion blur fails with the shim's
-/// "not supported" error, and `ray_masks` fails under stock Debian Embree
-/// too (built without ray masks).
-const VERIFY: [&str; 13] = [
+/// "not supported" error, `ray_masks` fails under stock Debian Embree
+/// too (built without ray masks), and `geometry_state_tests` and
+/// `scene_modified_geometry_tests` call methods of Embree's internal C++
+/// objects through the handles (`embree_verify` is built with Embree's
+/// kernel headers), which no other library's handles can stand in for.
+const VERIFY: [&str; 15] = [
     r"SSE2\.triangle_hit\..*",
     r"SSE2\.quad_hit\..*",
     r"SSE2\.inactive_rays\..*",
@@ -372,6 +377,8 @@ const VERIFY: [&str; 13] = [
     r"SSE2\.get_linear_bounds\.triangles",
     r"SSE2\.get_linear_bounds\.quads",
     r"SSE2\.empty_scene\..*",
+    r"SSE2\.interpolate\.triangles\..*",
+    r"SSE2\.user_geometry_id\..*",
 ];
 
 /// (passed, failed) of one `embree_verify` run.
@@ -477,6 +484,111 @@ fn the_intersection_filter_tutorial_renders_as_under_stock_embree() {
             &["bvh", "kdtree"],
             &[],
         );
+    }
+}
+
+/// Empty geometries (committed without buffers, or with zero items),
+/// geometries disabled and enabled (effective at the scene's next commit),
+/// detached, released while attached and replaced: the same answers,
+/// errors and ids as under stock Embree, in swap mode and in passthrough
+/// mode, whose tracking of geometries ends empty when every geometry of
+/// the 20000 made has been deleted.
+#[test]
+fn geometries_are_empty_disabled_detached_and_deleted_as_in_embree() {
+    let test = "geometries_are_empty_disabled_detached_and_deleted_as_in_embree";
+    if !require(test) {
+        return;
+    }
+    let dir = work("geometries");
+    let exe = compile(&dir, "geometries.c");
+    let churn = shim::run_program(&dir, &exe, &["churn"], None, &[]);
+    let stock = text(&churn);
+    assert!(
+        stock.contains("a detached twice: device error 3"),
+        "{stock}"
+    );
+    assert!(stock.contains("c: geomID 5 primID 0"), "{stock}");
+    for accel in ACCELS {
+        let args: &[&str] = if accel == "naive" { &[] } else { &["churn"] };
+        let ours = text(&shim::run_program(&dir, &exe, args, Some(accel), &[]));
+        let want: String = if args.is_empty() {
+            stock
+                .lines()
+                .take_while(|l| !l.starts_with("after churn"))
+                .map(|l| format!("{l}\n"))
+                .collect()
+        } else {
+            stock.clone()
+        };
+        assert_eq!(ours, want, "RSA_ACCEL={accel}");
+    }
+    let report = dir.join("report.json");
+    let trace = dir.join("geometries.rsat");
+    let ours = text(&shim::run_program(
+        &dir,
+        &exe,
+        &["churn"],
+        Some("embree"),
+        &[
+            ("RSA_MODE", "record"),
+            ("RSA_TRACE", trace.to_str().unwrap()),
+            ("RSA_REPORT", report.to_str().unwrap()),
+        ],
+    ));
+    assert_eq!(ours, stock, "passthrough");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(r["geometries_tracked_at_exit"], 0, "{r:#}");
+    assert_eq!(r["scene_tables_at_exit"], 0, "{r:#}");
+}
+
+/// A user geometry (spheres, beside a triangle) with Embree's callbacks:
+/// the bounds callback's boxes, the intersect callback writing the hit,
+/// the occluded callback blocking, both through `rtcFilterIntersection` /
+/// `rtcFilterOcclusion` and the geometry's filter: the same answers as
+/// under stock Embree with every accel, and in passthrough mode.
+#[test]
+fn user_geometries_answer_through_their_callbacks_as_under_stock_embree() {
+    let test = "user_geometries_answer_through_their_callbacks_as_under_stock_embree";
+    if !require(test) {
+        return;
+    }
+    let dir = work("user");
+    let exe = compile(&dir, "user.c");
+    let stock = text(&run(&dir, &exe, None, &[]));
+    assert!(stock.contains("geomID 0 primID 2"), "{stock}");
+    assert!(
+        stock.contains("filter called: yes, device error 0"),
+        "{stock}"
+    );
+    for accel in ACCELS.iter().copied().chain(["embree"]) {
+        let ours = text(&run(&dir, &exe, Some(accel), &[]));
+        assert_eq!(ours, stock, "RSA_ACCEL={accel}");
+    }
+}
+
+/// The `user_geometry` tutorial (spheres as user primitives, and user
+/// instances whose callbacks query other scenes with the instance's id in
+/// the context, shadows through occluded callbacks) renders the image of
+/// stock Embree, byte for byte. (Its answer logs are not compared: the
+/// instances' callbacks are queries themselves, whose rays depend on the
+/// order in which the accel reaches the instances.)
+#[test]
+fn the_user_geometry_tutorial_renders_as_under_stock_embree() {
+    let test = "the_user_geometry_tutorial_renders_as_under_stock_embree";
+    if !require(test) {
+        return;
+    }
+    let dir = work("user_geometry");
+    let render = |name: &str, accel: Option<&str>| {
+        let image = dir.join(format!("user_geometry-{name}.ppm"));
+        let args = ["--size", "128", "128", "-o", image.to_str().unwrap()];
+        shim::run_program(&dir, "user_geometry", &args, accel, &[]);
+        std::fs::read(&image).unwrap()
+    };
+    let stock = render("stock", None);
+    for accel in ["bvh", "kdtree", "grid"] {
+        assert!(render(accel, Some(accel)) == stock, "RSA_ACCEL={accel}");
     }
 }
 
