@@ -216,6 +216,27 @@ pub struct RTCInterpolateArguments {
     pub value_count: u32,
 }
 
+/// `struct RTCInterpolateNArguments` (rtcore_geometry.h).
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct RTCInterpolateNArguments {
+    pub geometry: RTCGeometry,
+    pub valid: *const c_void,
+    pub prim_ids: *const u32,
+    pub u: *const f32,
+    pub v: *const f32,
+    pub n: u32,
+    pub buffer_type: RTCBufferType,
+    pub buffer_slot: u32,
+    pub p: *mut f32,
+    pub dpdu: *mut f32,
+    pub dpdv: *mut f32,
+    pub ddpdudu: *mut f32,
+    pub ddpdvdv: *mut f32,
+    pub ddpdudv: *mut f32,
+    pub value_count: u32,
+}
+
 const _: () = {
     // (RTCRay, RTCHit, RTCRayHit, RTCBounds, RTCIntersectContext and
     // RTCFilterFunctionNArguments are checked where they are defined, in
@@ -225,6 +246,8 @@ const _: () = {
     assert!(offset_of!(RTCInterpolateArguments, p) == 32);
     assert!(offset_of!(RTCInterpolateArguments, value_count) == 80);
     assert!(size_of::<RTCInterpolateArguments>() == 88);
+    assert!(offset_of!(RTCInterpolateNArguments, p) == 56);
+    assert!(size_of::<RTCInterpolateNArguments>() == 112);
     assert!(size_of::<RTCBoundsFunctionArguments>() == 24);
     assert!(offset_of!(RTCIntersectFunctionNArguments, rayhit) == 32);
     assert!(offset_of!(RTCIntersectFunctionNArguments, geom_id) == 44);

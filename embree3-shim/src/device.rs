@@ -5,12 +5,12 @@
 use std::cell::Cell;
 use std::ffi::c_void;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use thread_local::ThreadLocal;
 
 use crate::abi::*;
-use crate::boundary::{c_message, Tagged, DEAD, DEVICE_TAG};
+use crate::boundary::{c_message, Res, Tagged, DEAD, DEVICE_TAG};
 
 #[repr(C)]
 pub struct Device {
@@ -19,6 +19,9 @@ pub struct Device {
     callback: Mutex<(RTCErrorFunction, usize)>,
     memory: Mutex<(RTCMemoryMonitorFunction, usize)>,
     pub config: String,
+    /// The real library's device, for what goes to Embree
+    /// ([`crate::forward`]); made at the first need.
+    real: Mutex<Option<crate::forward::Handle>>,
 }
 
 impl Tagged for Device {
@@ -32,6 +35,9 @@ impl Tagged for Device {
 impl Drop for Device {
     fn drop(&mut self) {
         self.magic.store(DEAD, Ordering::Relaxed);
+        if let Some(h) = self.real.get_mut().ok().and_then(|r| r.take()) {
+            crate::forward::release(h, |r| r.rtcReleaseDevice);
+        }
     }
 }
 
@@ -43,6 +49,7 @@ impl Device {
             callback: Mutex::new((None, 0)),
             memory: Mutex::new((None, 0)),
             config,
+            real: Mutex::new(None),
         }
     }
 
@@ -74,8 +81,26 @@ impl Device {
         *self.callback.lock().unwrap_or_else(|e| e.into_inner()) = (f, user as usize);
     }
 
-    pub fn set_memory_monitor(&self, f: RTCMemoryMonitorFunction, user: *mut c_void) {
-        *self.memory.lock().unwrap_or_else(|e| e.into_inner()) = (f, user as usize);
+    pub fn set_memory_monitor(&self, f: RTCMemoryMonitorFunction, user: usize) {
+        *self.memory.lock().unwrap_or_else(|e| e.into_inner()) = (f, user);
+        let real = *self.real.lock().unwrap_or_else(|e| e.into_inner());
+        if let (Some(h), Ok(r)) = (real, crate::forward::real()) {
+            // SAFETY: the real device of this one; the application's
+            // monitor with its pointer.
+            unsafe { (r.rtcSetDeviceMemoryMonitorFunction)(h.0, f, user as *mut c_void) };
+        }
+    }
+
+    /// The real library's device for `device`, made at the first call.
+    pub fn real(device: &Arc<Device>) -> Res<crate::forward::Handle> {
+        let mut real = device.real.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(h) = *real {
+            return Ok(h);
+        }
+        let monitor = *device.memory.lock().unwrap_or_else(|e| e.into_inner());
+        let h = crate::forward::new_device(device, monitor)?;
+        *real = Some(h);
+        Ok(h)
     }
 
     /// Tell the memory monitor about `bytes` allocated (negative: freed),

@@ -379,6 +379,25 @@ fn filter_in_callback(name: &str, filter_args: *const RTCFilterFunctionNArgument
     }
 }
 
+/// `rtcFilterIntersection` / `rtcFilterOcclusion` in a callback of a
+/// scene that went to Embree: the real library's (`f`).
+fn filter_forwarded(
+    args: *const c_void,
+    filter_args: *const RTCFilterFunctionNArguments,
+    f: impl FnOnce(
+        &'static Real,
+    )
+        -> unsafe extern "C-unwind" fn(*const c_void, *const RTCFilterFunctionNArguments),
+) -> Option<Res<()>> {
+    if !crate::forward::in_query() {
+        return None;
+    }
+    let r = crate::forward::real().ok()?;
+    // SAFETY: the real library's callback arguments, passed back to it.
+    unsafe { f(r)(args, filter_args) };
+    Some(Ok(()))
+}
+
 /// The committed scene's bounds, as Embree gives them.
 fn scene_bounds(s: &Scene) -> Res<RTCBounds> {
     let bb = s.built()?.bounds;
@@ -392,6 +411,42 @@ fn scene_bounds(s: &Scene) -> Res<RTCBounds> {
         upper_z: bb.hi.z,
         align1: 0.0,
     })
+}
+
+/// On a geometry whose calls go to Embree ([`crate::forward`]): the call
+/// made by `$call` on the real library `$r` with the real geometry `$h`,
+/// and its result returned.
+macro_rules! or_forward {
+    ($g:expr, |$r:ident, $h:ident| $call:expr) => {
+        if let Some(f) = $g.forwarded() {
+            let $h = f.handle.0;
+            return crate::forward::call(&$g.device, |$r| {
+                #[allow(unused_unsafe)]
+                // SAFETY: the real function, with the real geometry and the
+                // caller's other arguments, whose contract is Embree's.
+                unsafe {
+                    $call
+                }
+            });
+        }
+    };
+}
+
+/// The real scene of a committed scene that went to Embree.
+fn forwarded_scene(s: &Scene) -> Option<&crate::scene::Fwd> {
+    s.built().ok()?.forwarded.as_ref()
+}
+
+/// A query of a scene that went to Embree: `f` with the real library and
+/// scene, counted as `n` queries.
+fn forward_query(
+    s: &Scene,
+    fwd: &crate::scene::Fwd,
+    n: u64,
+    f: impl FnOnce(&'static Real, RTCScene),
+) -> Res<()> {
+    fwd.count(n);
+    crate::forward::call(&s.device, |r| crate::forward::query(|| f(r, fwd.scene.0)))
 }
 
 unsafe fn dev(p: RTCDevice) -> Res<Arc<Device>> {
@@ -445,7 +500,7 @@ exports! {
         }
         fn rtcSetDeviceMemoryMonitorFunction(device: RTCDevice, monitor: RTCMemoryMonitorFunction, user_ptr: *mut c_void) {
             // SAFETY: the contract.
-            unsafe { b::borrow::<Device>(device) }?.set_memory_monitor(monitor, user_ptr);
+            unsafe { b::borrow::<Device>(device) }?.set_memory_monitor(monitor, user_ptr as usize);
             Ok(())
         }
         fn rtcSetDeviceProperty(device: RTCDevice, prop: RTCDeviceProperty, value: isize) {
@@ -506,10 +561,11 @@ exports! {
             Ok(())
         }
         fn rtcSetSceneBuildQuality(scene: RTCScene, quality: RTCBuildQuality) {
-            // librsa's accels have their own build options (RSA_ACCEL).
-            let _ = quality;
+            // librsa's accels have their own build options (RSA_ACCEL); a
+            // scene that goes to Embree gets it.
             // SAFETY: the contract.
-            unsafe { scn(scene) }.map(|_| ())
+            unsafe { scn(scene) }?.state().quality = quality;
+            Ok(())
         }
         fn rtcSetSceneFlags(scene: RTCScene, flags: RTCSceneFlags) {
             // SAFETY: the contract.
@@ -523,6 +579,11 @@ exports! {
         fn rtcGetSceneBounds(scene: RTCScene, bounds_o: *mut RTCBounds) {
             // SAFETY: the contract.
             let s = unsafe { scn(scene) }?;
+            if let Some(f) = forwarded_scene(s) {
+                let rs = f.scene.0;
+                // SAFETY: the real scene; the caller's output.
+                return crate::forward::call(&s.device, |r| unsafe { (r.rtcGetSceneBounds)(rs, bounds_o) });
+            }
             let out = scene_bounds(s)?;
             if bounds_o.is_null() {
                 return Err(Fail::invalid("bounds_o is NULL").on(&s.device));
@@ -532,31 +593,49 @@ exports! {
             Ok(())
         }
         fn rtcPointQuery(scene: RTCScene, query: *mut c_void, context: *mut c_void, query_func: RTCPointQueryFunction, user_ptr: *mut c_void) -> bool {
-            let _ = (query, context, query_func, user_ptr);
             // SAFETY: the contract.
             let s = unsafe { scn(scene) }?;
+            if let Some(f) = forwarded_scene(s) {
+                let rs = f.scene.0;
+                // SAFETY: the real scene; the caller's other arguments.
+                return crate::forward::call(&s.device, |r| unsafe { (r.rtcPointQuery)(rs, query, context, query_func, user_ptr) });
+            }
             Err(unsupported(&s.device, "rtcPointQuery"))
         }
         fn rtcCommitGeometry(geometry: RTCGeometry) {
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.commit()
+            let g = unsafe { geo(geometry) }?;
+            if let Some(f) = g.forwarded() {
+                let h = f.handle.0;
+                g.commit()?;
+                // SAFETY: the real geometry.
+                return crate::forward::call(&g.device, |r| unsafe { (r.rtcCommitGeometry)(h) });
+            }
+            g.commit()
         }
         fn rtcGetGeometryBufferData(geometry: RTCGeometry, ty: RTCBufferType, slot: u32) -> *mut c_void {
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.buffer_data(ty, slot)
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcGetGeometryBufferData)(h, ty, slot));
+            g.buffer_data(ty, slot)
         }
         fn rtcUpdateGeometryBuffer(geometry: RTCGeometry, ty: RTCBufferType, slot: u32) {
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.update_buffer(ty, slot)
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcUpdateGeometryBuffer)(h, ty, slot));
+            g.update_buffer(ty, slot)
         }
         fn rtcSetGeometryBuildQuality(geometry: RTCGeometry, quality: RTCBuildQuality) {
-            let _ = quality;
             // SAFETY: the contract.
-            unsafe { geo(geometry) }.map(|_| ())
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryBuildQuality)(h, quality));
+            Ok(())
         }
         fn rtcSetGeometryUserData(geometry: RTCGeometry, ptr: *mut c_void) {
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.state().user = ptr as usize;
+            let g = unsafe { geo(geometry) }?;
+            g.state().user = ptr as usize;
+            or_forward!(g, |r, h| (r.rtcSetGeometryUserData)(h, ptr));
             Ok(())
         }
         fn rtcGetGeometryUserData(geometry: RTCGeometry) -> *mut c_void {
@@ -566,6 +645,10 @@ exports! {
         fn rtcSetGeometryTimeStepCount(geometry: RTCGeometry, time_step_count: u32) {
             // SAFETY: the contract.
             let g = unsafe { geo(geometry) }?;
+            if time_step_count != 1 && g.forwarded().is_none() && crate::forward::enabled() {
+                g.forward(format!("motion blur ({time_step_count} time steps)"))?;
+            }
+            or_forward!(g, |r, h| (r.rtcSetGeometryTimeStepCount)(h, time_step_count));
             if time_step_count == 1 {
                 Ok(())
             } else {
@@ -573,14 +656,16 @@ exports! {
             }
         }
         fn rtcSetGeometryTimeRange(geometry: RTCGeometry, start_time: f32, end_time: f32) {
-            // With one time step the time range changes nothing.
-            let _ = (start_time, end_time);
             // SAFETY: the contract.
-            unsafe { geo(geometry) }.map(|_| ())
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryTimeRange)(h, start_time, end_time));
+            // With one time step the time range changes nothing.
+            Ok(())
         }
         fn rtcSetGeometryVertexAttributeCount(geometry: RTCGeometry, count: u32) {
             // SAFETY: the contract.
             let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryVertexAttributeCount)(h, count));
             g.state().attributes.resize_with(count as usize, || None);
             Ok(())
         }
@@ -593,68 +678,100 @@ exports! {
             let a = unsafe { (args as *const RTCInterpolateArguments).read_unaligned() };
             // SAFETY: the contract.
             let g = unsafe { geo(a.geometry) }?;
+            if let Some(f) = g.forwarded() {
+                let real = RTCInterpolateArguments { geometry: f.handle.0, ..a };
+                // SAFETY: the caller's arguments with the real geometry.
+                return crate::forward::call(&g.device, |r| unsafe { (r.rtcInterpolate)(&real as *const _ as *const c_void) });
+            }
             // SAFETY: the outputs hold valueCount floats by the contract.
             unsafe { g.interpolate(&a) }
         }
         fn rtcSetGeometryInstancedScene(geometry: RTCGeometry, scene: RTCScene) {
-            let _ = scene;
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryInstancedScene"))
+            let g = unsafe { geo(geometry) }?;
+            if let Some(f) = g.forwarded() {
+                let child = if scene.is_null() {
+                    None
+                } else {
+                    // SAFETY: the contract.
+                    Some(unsafe { b::arc::<Scene>(scene) }.map_err(|e| e.on(&g.device))?)
+                };
+                let rs = match &child {
+                    Some(c) => c.real_handle()?.0,
+                    None => std::ptr::null_mut(),
+                };
+                f.set_instanced(child);
+                let h = f.handle.0;
+                // SAFETY: the real geometry and the real scene.
+                return crate::forward::call(&g.device, |r| unsafe { (r.rtcSetGeometryInstancedScene)(h, rs) });
+            }
+            Err(unsupported(&g.device, "rtcSetGeometryInstancedScene"))
         }
         fn rtcSetGeometrySubdivisionMode(geometry: RTCGeometry, topology_id: u32, mode: RTCSubdivisionMode) {
-            let _ = (topology_id, mode);
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometrySubdivisionMode"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometrySubdivisionMode)(h, topology_id, mode));
+            Err(unsupported(&g.device, "rtcSetGeometrySubdivisionMode"))
         }
         fn rtcSetGeometryTessellationRate(geometry: RTCGeometry, rate: f32) {
-            let _ = rate;
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryTessellationRate"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryTessellationRate)(h, rate));
+            Err(unsupported(&g.device, "rtcSetGeometryTessellationRate"))
         }
         fn rtcSetGeometryTopologyCount(geometry: RTCGeometry, count: u32) {
-            let _ = count;
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryTopologyCount"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryTopologyCount)(h, count));
+            Err(unsupported(&g.device, "rtcSetGeometryTopologyCount"))
         }
         fn rtcSetGeometryTransform(geometry: RTCGeometry, time_step: u32, format: RTCFormat, xfm: *const c_void) {
-            let _ = (time_step, format, xfm);
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryTransform"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryTransform)(h, time_step, format, xfm));
+            Err(unsupported(&g.device, "rtcSetGeometryTransform"))
         }
         fn rtcSetGeometryTransformQuaternion(geometry: RTCGeometry, time_step: u32, qd: *const c_void) {
-            let _ = (time_step, qd);
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryTransformQuaternion"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryTransformQuaternion)(h, time_step, qd));
+            Err(unsupported(&g.device, "rtcSetGeometryTransformQuaternion"))
         }
         fn rtcSetGeometryVertexAttributeTopology(geometry: RTCGeometry, attribute_id: u32, topology_id: u32) {
-            let _ = (attribute_id, topology_id);
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryVertexAttributeTopology"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryVertexAttributeTopology)(h, attribute_id, topology_id));
+            Err(unsupported(&g.device, "rtcSetGeometryVertexAttributeTopology"))
         }
         fn rtcGetGeometryFace(geometry: RTCGeometry, edge_id: u32) -> u32 {
-            let _ = edge_id;
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcGetGeometryFace"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcGetGeometryFace)(h, edge_id));
+            Err(unsupported(&g.device, "rtcGetGeometryFace"))
         }
         fn rtcGetGeometryFirstHalfEdge(geometry: RTCGeometry, face_id: u32) -> u32 {
-            let _ = face_id;
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcGetGeometryFirstHalfEdge"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcGetGeometryFirstHalfEdge)(h, face_id));
+            Err(unsupported(&g.device, "rtcGetGeometryFirstHalfEdge"))
         }
         fn rtcGetGeometryNextHalfEdge(geometry: RTCGeometry, edge_id: u32) -> u32 {
-            let _ = edge_id;
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcGetGeometryNextHalfEdge"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcGetGeometryNextHalfEdge)(h, edge_id));
+            Err(unsupported(&g.device, "rtcGetGeometryNextHalfEdge"))
         }
         fn rtcGetGeometryPreviousHalfEdge(geometry: RTCGeometry, edge_id: u32) -> u32 {
-            let _ = edge_id;
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcGetGeometryPreviousHalfEdge"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcGetGeometryPreviousHalfEdge)(h, edge_id));
+            Err(unsupported(&g.device, "rtcGetGeometryPreviousHalfEdge"))
         }
         fn rtcGetGeometryOppositeHalfEdge(geometry: RTCGeometry, topology_id: u32, edge_id: u32) -> u32 {
-            let _ = (topology_id, edge_id);
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcGetGeometryOppositeHalfEdge"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcGetGeometryOppositeHalfEdge)(h, topology_id, edge_id));
+            Err(unsupported(&g.device, "rtcGetGeometryOppositeHalfEdge"))
         }
         fn rtcGetSceneDevice(scene: RTCScene) -> RTCDevice {
             // SAFETY: the contract.
@@ -671,6 +788,11 @@ exports! {
         fn rtcGetSceneLinearBounds(scene: RTCScene, bounds_o: *mut RTCLinearBounds) {
             // SAFETY: the contract.
             let s = unsafe { scn(scene) }?;
+            if let Some(f) = forwarded_scene(s) {
+                let rs = f.scene.0;
+                // SAFETY: the real scene; the caller's output.
+                return crate::forward::call(&s.device, |r| unsafe { (r.rtcGetSceneLinearBounds)(rs, bounds_o) });
+            }
             if bounds_o.is_null() {
                 return Err(Fail::invalid("bounds_o is NULL").on(&s.device));
             }
@@ -681,24 +803,47 @@ exports! {
             Ok(())
         }
         fn rtcPointQuery4(valid: *const i32, scene: RTCScene, query: *mut c_void, context: *mut c_void, query_func: RTCPointQueryFunction, user_ptr: *mut *mut c_void) -> bool {
-            let _ = (valid, query, context, query_func, user_ptr);
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { scn(scene) }?.device, "rtcPointQuery4"))
+            let s = unsafe { scn(scene) }?;
+            if let Some(f) = forwarded_scene(s) {
+                let rs = f.scene.0;
+                // SAFETY: the real scene; the caller's other arguments.
+                return crate::forward::call(&s.device, |r| unsafe { (r.rtcPointQuery4)(valid, rs, query, context, query_func, user_ptr) });
+            }
+            Err(unsupported(&s.device, "rtcPointQuery4"))
         }
         fn rtcPointQuery8(valid: *const i32, scene: RTCScene, query: *mut c_void, context: *mut c_void, query_func: RTCPointQueryFunction, user_ptr: *mut *mut c_void) -> bool {
-            let _ = (valid, query, context, query_func, user_ptr);
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { scn(scene) }?.device, "rtcPointQuery8"))
+            let s = unsafe { scn(scene) }?;
+            if let Some(f) = forwarded_scene(s) {
+                let rs = f.scene.0;
+                // SAFETY: the real scene; the caller's other arguments.
+                return crate::forward::call(&s.device, |r| unsafe { (r.rtcPointQuery8)(valid, rs, query, context, query_func, user_ptr) });
+            }
+            Err(unsupported(&s.device, "rtcPointQuery8"))
         }
         fn rtcPointQuery16(valid: *const i32, scene: RTCScene, query: *mut c_void, context: *mut c_void, query_func: RTCPointQueryFunction, user_ptr: *mut *mut c_void) -> bool {
-            let _ = (valid, query, context, query_func, user_ptr);
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { scn(scene) }?.device, "rtcPointQuery16"))
+            let s = unsafe { scn(scene) }?;
+            if let Some(f) = forwarded_scene(s) {
+                let rs = f.scene.0;
+                // SAFETY: the real scene; the caller's other arguments.
+                return crate::forward::call(&s.device, |r| unsafe { (r.rtcPointQuery16)(valid, rs, query, context, query_func, user_ptr) });
+            }
+            Err(unsupported(&s.device, "rtcPointQuery16"))
         }
         fn rtcCollide(scene0: RTCScene, scene1: RTCScene, callback: RTCCollideFunc, user_ptr: *mut c_void) {
-            let _ = (scene1, callback, user_ptr);
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { scn(scene0) }?.device, "rtcCollide"))
+            let s0 = unsafe { scn(scene0) }?;
+            if let Some(f0) = forwarded_scene(s0) {
+                let rs0 = f0.scene.0;
+                // SAFETY: the contract.
+                let s1 = unsafe { scn(scene1) }?;
+                let rs1 = s1.real_handle()?.0;
+                // SAFETY: the real scenes; the caller's callback.
+                return crate::forward::call(&s0.device, |r| unsafe { (r.rtcCollide)(rs0, rs1, callback, user_ptr) });
+            }
+            Err(unsupported(&s0.device, "rtcCollide"))
         }
         fn rtcNewBuffer(device: RTCDevice, byte_size: usize) -> RTCBuffer {
             // SAFETY: the contract.
@@ -723,70 +868,94 @@ exports! {
             unsafe { b::release::<BufferObject>(buffer) }
         }
         fn rtcSetGeometryMaxRadiusScale(geometry: RTCGeometry, max_radius_scale: f32) {
-            let _ = max_radius_scale;
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryMaxRadiusScale (curves)"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryMaxRadiusScale)(h, max_radius_scale));
+            Err(unsupported(&g.device, "rtcSetGeometryMaxRadiusScale (curves)"))
         }
         fn rtcSetGeometryPointQueryFunction(geometry: RTCGeometry, point_query: RTCPointQueryFunction) {
-            let _ = point_query;
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryPointQueryFunction"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryPointQueryFunction)(h, point_query));
+            Err(unsupported(&g.device, "rtcSetGeometryPointQueryFunction"))
         }
         fn rtcSetGeometryUserPrimitiveCount(geometry: RTCGeometry, count: u32) {
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.user_state("rtcSetGeometryUserPrimitiveCount")?.user_count = count;
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryUserPrimitiveCount)(h, count));
+            g.user_state("rtcSetGeometryUserPrimitiveCount")?.user_count = count;
             Ok(())
         }
         fn rtcSetGeometryBoundsFunction(geometry: RTCGeometry, bounds: RTCBoundsFunction, user_ptr: *mut c_void) {
+            // SAFETY: the contract.
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryBoundsFunction)(h, bounds, user_ptr));
             // The callback gets the geometry's user data, as in Embree.
-            let _ = user_ptr;
             // SAFETY: the contract: NULL or an RTCBoundsFunction.
             let f = unsafe { std::mem::transmute::<RTCBoundsFunction, Option<BoundsFn>>(bounds) };
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.user_state("rtcSetGeometryBoundsFunction")?.bounds_fn = f;
+            g.user_state("rtcSetGeometryBoundsFunction")?.bounds_fn = f;
             Ok(())
         }
         fn rtcSetGeometryIntersectFunction(geometry: RTCGeometry, intersect: RTCIntersectFunctionN) {
+            // SAFETY: the contract.
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryIntersectFunction)(h, intersect));
             // SAFETY: the contract: NULL or an RTCIntersectFunctionN.
             let f = unsafe { std::mem::transmute::<RTCIntersectFunctionN, Option<UserFn>>(intersect) };
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.user_state("rtcSetGeometryIntersectFunction")?.intersect_fn = f;
+            g.user_state("rtcSetGeometryIntersectFunction")?.intersect_fn = f;
             Ok(())
         }
         fn rtcSetGeometryOccludedFunction(geometry: RTCGeometry, occluded: RTCOccludedFunctionN) {
+            // SAFETY: the contract.
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryOccludedFunction)(h, occluded));
             // SAFETY: the contract: NULL or an RTCOccludedFunctionN, whose
             // arguments have the layout of RTCIntersectFunctionNArguments.
             let f = unsafe { std::mem::transmute::<RTCOccludedFunctionN, Option<UserFn>>(occluded) };
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.user_state("rtcSetGeometryOccludedFunction")?.occluded_fn = f;
+            g.user_state("rtcSetGeometryOccludedFunction")?.occluded_fn = f;
             Ok(())
         }
         fn rtcSetGeometryDisplacementFunction(geometry: RTCGeometry, displacement: RTCDisplacementFunctionN) {
-            let _ = displacement;
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcSetGeometryDisplacementFunction (subdivision surfaces)"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetGeometryDisplacementFunction)(h, displacement));
+            Err(unsupported(&g.device, "rtcSetGeometryDisplacementFunction (subdivision surfaces)"))
         }
         fn rtcGetGeometryTransform(geometry: RTCGeometry, time: f32, format: RTCFormat, xfm: *mut c_void) {
-            let _ = (time, format, xfm);
             // SAFETY: the contract.
-            Err(unsupported(&unsafe { geo(geometry) }?.device, "rtcGetGeometryTransform (instances)"))
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcGetGeometryTransform)(h, time, format, xfm));
+            Err(unsupported(&g.device, "rtcGetGeometryTransform (instances)"))
         }
         fn rtcInterpolateN(args: *const c_void) {
             if args.is_null() {
                 return Err(Fail::invalid("args is NULL"));
             }
-            // SAFETY: `args` points to an RTCInterpolateNArguments, whose
-            // first field is the geometry.
-            let g = unsafe { geo(*(args as *const RTCGeometry)) }?;
-            Err(unsupported(&g.device, "rtcInterpolateN"))
+            // SAFETY: `args` points to an RTCInterpolateNArguments by the
+            // contract.
+            let a = unsafe { (args as *const RTCInterpolateNArguments).read_unaligned() };
+            // SAFETY: the contract.
+            let g = unsafe { geo(a.geometry) }?;
+            // The real library's, on the geometry or on a real copy of it.
+            let h = g.real_for_scene()?;
+            let real = RTCInterpolateNArguments { geometry: h.0, ..a };
+            // SAFETY: the caller's arguments with the real geometry.
+            crate::forward::call(&g.device, |r| unsafe { (r.rtcInterpolateN)(&real as *const _ as *const c_void) })
         }
         fn rtcFilterIntersection(args: *const c_void, filter_args: *const RTCFilterFunctionNArguments) {
-            let _ = args;
-            filter_in_callback("rtcFilterIntersection", filter_args)
+            match filter_in_callback("rtcFilterIntersection", filter_args) {
+                Err(e) => filter_forwarded(args, filter_args, |r| r.rtcFilterIntersection).unwrap_or(Err(e)),
+                ok => ok,
+            }
         }
         fn rtcFilterOcclusion(args: *const c_void, filter_args: *const RTCFilterFunctionNArguments) {
-            let _ = args;
-            filter_in_callback("rtcFilterOcclusion", filter_args)
+            match filter_in_callback("rtcFilterOcclusion", filter_args) {
+                Err(e) => filter_forwarded(args, filter_args, |r| r.rtcFilterOcclusion).unwrap_or(Err(e)),
+                ok => ok,
+            }
         }
         fn rtcNewBVH(device: RTCDevice) -> RTCBVH {
             // A handle, so that rtcBuildBVH can report to the device.
@@ -829,27 +998,37 @@ exports! {
     tracked {
         fn rtcEnableGeometry(geometry: RTCGeometry) {
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.set_enabled(true);
+            let g = unsafe { geo(geometry) }?;
+            g.set_enabled(true);
+            or_forward!(g, |r, h| (r.rtcEnableGeometry)(h));
             Ok(())
         }
         fn rtcDisableGeometry(geometry: RTCGeometry) {
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.set_enabled(false);
+            let g = unsafe { geo(geometry) }?;
+            g.set_enabled(false);
+            or_forward!(g, |r, h| (r.rtcDisableGeometry)(h));
             Ok(())
         }
         fn rtcSetGeometryMask(geometry: RTCGeometry, mask: u32) {
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.state().mask = mask;
+            let g = unsafe { geo(geometry) }?;
+            g.state().mask = mask;
+            or_forward!(g, |r, h| (r.rtcSetGeometryMask)(h, mask));
             Ok(())
         }
         fn rtcSetGeometryIntersectFilterFunction(geometry: RTCGeometry, filter: RTCFilterFunctionN) {
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.state().intersect_filter = filter;
+            let g = unsafe { geo(geometry) }?;
+            g.state().intersect_filter = filter;
+            or_forward!(g, |r, h| (r.rtcSetGeometryIntersectFilterFunction)(h, filter));
             Ok(())
         }
         fn rtcSetGeometryOccludedFilterFunction(geometry: RTCGeometry, filter: RTCFilterFunctionN) {
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.state().occluded_filter = filter;
+            let g = unsafe { geo(geometry) }?;
+            g.state().occluded_filter = filter;
+            or_forward!(g, |r, h| (r.rtcSetGeometryOccludedFilterFunction)(h, filter));
             Ok(())
         }
         fn rtcRetainGeometry(geometry: RTCGeometry) {
@@ -915,18 +1094,36 @@ exports! {
 
         fn rtcSetNewGeometryBuffer(geometry: RTCGeometry, ty: RTCBufferType, slot: u32, format: RTCFormat, byte_stride: usize, item_count: usize) -> *mut c_void {
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.new_buffer(ty, slot, format, byte_stride, item_count)
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetNewGeometryBuffer)(h, ty, slot, format, byte_stride, item_count));
+            g.new_buffer(ty, slot, format, byte_stride, item_count)
         }
 
         fn rtcSetSharedGeometryBuffer(geometry: RTCGeometry, ty: RTCBufferType, slot: u32, format: RTCFormat, ptr: *const c_void, byte_offset: usize, byte_stride: usize, item_count: usize) {
             // SAFETY: the contract.
-            unsafe { geo(geometry) }?.shared_buffer(ty, slot, format, ptr, byte_offset, byte_stride, item_count)
+            let g = unsafe { geo(geometry) }?;
+            or_forward!(g, |r, h| (r.rtcSetSharedGeometryBuffer)(h, ty, slot, format, ptr, byte_offset, byte_stride, item_count));
+            g.shared_buffer(ty, slot, format, ptr, byte_offset, byte_stride, item_count)
         }
         fn rtcSetGeometryBuffer(geometry: RTCGeometry, ty: RTCBufferType, slot: u32, format: RTCFormat, buffer: RTCBuffer, byte_offset: usize, byte_stride: usize, item_count: usize) {
             // SAFETY: the contract.
             let g = unsafe { geo(geometry) }?;
             // SAFETY: the contract.
             let buf = unsafe { b::arc::<BufferObject>(buffer) }.map_err(|e| e.on(&g.device))?;
+            if let Some(f) = g.forwarded() {
+                // The real geometry shares the buffer object's memory,
+                // which it keeps alive.
+                let d = Device::real(&g.device)?.0;
+                let (h, data, bytes) = (f.handle.0, buf.data(), buf.bytes);
+                f.keep_buffer(buf);
+                // SAFETY: the real device and geometry; memory that the
+                // buffer object, kept with the geometry, holds.
+                return crate::forward::call(&g.device, |r| unsafe {
+                    let rb = (r.rtcNewSharedBuffer)(d, data, bytes);
+                    (r.rtcSetGeometryBuffer)(h, ty, slot, format, rb, byte_offset, byte_stride, item_count);
+                    (r.rtcReleaseBuffer)(rb);
+                });
+            }
             g.set_buffer(ty, slot, format, buf, byte_offset, byte_stride, item_count)
         }
     }
@@ -1105,8 +1302,13 @@ unsafe fn swap1<K: Kind>(
         // SAFETY: the contract.
         let s = unsafe { scn(scene) }?;
         null_check(r as *const c_void, K::ARG, s)?;
+        let built = s.built()?;
+        if let Some(f) = &built.forwarded {
+            // SAFETY: the real scene; the caller's context and ray.
+            return forward_query(s, f, 1, |re, rs| unsafe { (K::real1(re))(rs, context, r) });
+        }
         // SAFETY: a valid query struct and context by the contract.
-        unsafe { K::query(s.built()?, context, r) };
+        unsafe { K::query(built, context, r) };
         callback_exception(s)
     })
 }
@@ -1183,6 +1385,12 @@ unsafe fn stream_1m<K: Kind>(
             return Err(Fail::invalid(format!("byte stride {byte_stride} < {size}")).on(&s.device));
         }
         let built = s.built()?;
+        if let Some(f) = &built.forwarded {
+            // SAFETY: the real scene; the caller's context and rays.
+            return forward_query(s, f, m as u64, |re, rs| unsafe {
+                (K::real1m(re))(rs, context, rays, m, byte_stride)
+            });
+        }
         for i in 0..m {
             // SAFETY: `m` query structs at `byte_stride` by the contract.
             unsafe { K::query(built, context, at(i)) };
@@ -1271,6 +1479,12 @@ unsafe fn stream_1mp<K: Kind>(
             null_check(rays as *const c_void, K::ARG, s)?;
         }
         let built = s.built()?;
+        if let Some(f) = &built.forwarded {
+            // SAFETY: the real scene; the caller's context and rays.
+            return forward_query(s, f, m as u64, |re, rs| unsafe {
+                (K::real1mp(re))(rs, context, rays, m)
+            });
+        }
         for i in 0..m {
             null_check(at(i) as *const c_void, format_args!("{}[i]", K::ARG), s)?;
             // SAFETY: a valid query struct by the contract.
@@ -1384,8 +1598,14 @@ macro_rules! packets {
                 let s = unsafe { scn(scene) }?;
                 null_check(valid.cast(), "valid", s)?;
                 null_check(ray as *const c_void, "ray", s)?;
+                let built = s.built()?;
+                if let Some(f) = &built.forwarded {
+                    let n = lanes.clone().count() as u64;
+                    // SAFETY: the real scene; the caller's other arguments.
+                    return forward_query(s, f, n, |re, rs| unsafe { (re.$name)(valid, rs, context, ray) });
+                }
                 // SAFETY: a packet of K lanes by the contract.
-                unsafe { swap_lanes::<$kind>(s.built()?, context, lanes) };
+                unsafe { swap_lanes::<$kind>(built, context, lanes) };
                 callback_exception(s)
             })
         }
@@ -1448,8 +1668,15 @@ unsafe fn stream_nm<K: Kind>(
             ))
             .on(&s.device));
         }
+        let built = s.built()?;
+        if let Some(f) = &built.forwarded {
+            // SAFETY: the real scene; the caller's other arguments.
+            return forward_query(s, f, (n_ * m_) as u64, |re, rs| unsafe {
+                (K::real_nm(re))(rs, context, base, n, m, byte_stride)
+            });
+        }
         // SAFETY: `m` packets of `n` lanes by the contract.
-        unsafe { swap_lanes::<K>(s.built()?, context, lanes) };
+        unsafe { swap_lanes::<K>(built, context, lanes) };
         callback_exception(s)
     })
 }
@@ -1488,7 +1715,7 @@ unsafe fn stream_np<K: Kind>(
     context: *mut RTCIntersectContext,
     fields: *const c_void,
     n: u32,
-    forward: impl FnOnce(&Real),
+    forward: impl FnOnce(&Real, RTCScene),
 ) {
     let np = Lanes::Np {
         fields: fields as *const *mut u32,
@@ -1497,7 +1724,7 @@ unsafe fn stream_np<K: Kind>(
     if let Some(p) = real::pass() {
         // SAFETY: `n` rays by the contract; `forward` is the real function
         // with the caller's arguments.
-        unsafe { pass_lanes::<K>(p, scene, context, lanes, forward) };
+        unsafe { pass_lanes::<K>(p, scene, context, lanes, |r| forward(r, scene)) };
         return;
     }
     run(name, move || {
@@ -1508,8 +1735,12 @@ unsafe fn stream_np<K: Kind>(
         if let Some(f) = unsafe { np.missing(K::HIT) } {
             return Err(Fail::invalid(format!("the {f} array is NULL")).on(&s.device));
         }
+        let built = s.built()?;
+        if let Some(f) = &built.forwarded {
+            return forward_query(s, f, n as u64, forward);
+        }
         // SAFETY: `n` rays by the contract.
-        unsafe { swap_lanes::<K>(s.built()?, context, lanes) };
+        unsafe { swap_lanes::<K>(built, context, lanes) };
         callback_exception(s)
     })
 }
@@ -1524,9 +1755,14 @@ pub unsafe extern "C-unwind" fn rtcIntersectNp(
     // SAFETY: the caller's arguments, by the contract; the real function
     // with them.
     unsafe {
-        stream_np::<Closest>("rtcIntersectNp", scene, context, rayhit.cast(), n, |r| {
-            (r.rtcIntersectNp)(scene, context, rayhit, n)
-        })
+        stream_np::<Closest>(
+            "rtcIntersectNp",
+            scene,
+            context,
+            rayhit.cast(),
+            n,
+            |r, sc| (r.rtcIntersectNp)(sc, context, rayhit, n),
+        )
     }
 }
 
@@ -1540,8 +1776,8 @@ pub unsafe extern "C-unwind" fn rtcOccludedNp(
     // SAFETY: the caller's arguments, by the contract; the real function
     // with them.
     unsafe {
-        stream_np::<Any>("rtcOccludedNp", scene, context, ray.cast(), n, |r| {
-            (r.rtcOccludedNp)(scene, context, ray, n)
+        stream_np::<Any>("rtcOccludedNp", scene, context, ray.cast(), n, |r, sc| {
+            (r.rtcOccludedNp)(sc, context, ray, n)
         })
     }
 }

@@ -6,12 +6,13 @@
 
 use std::ffi::c_void;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 use crate::abi::*;
 use crate::boundary::{Fail, Res, Tagged, DEAD, GEOMETRY_TAG};
 use crate::buffer::BufferObject;
 use crate::device::Device;
+use crate::forward::{Forwarded, Handle, Mirror};
 
 /// One buffer: where its items are and how they are laid out.
 pub struct Buffer {
@@ -74,6 +75,12 @@ pub struct Geometry {
     pub device: Arc<Device>,
     pub kind: RTCGeometryType,
     state: Mutex<GeomState>,
+    /// Set when the geometry's calls go to the real library: a type swap
+    /// mode lacks, or motion blur ([`crate::forward`]).
+    forwarded: OnceLock<Forwarded>,
+    /// The real copy of this geometry for forwarded scenes, as of a
+    /// version of its state.
+    mirror: Mutex<Option<Mirror>>,
 }
 
 impl Tagged for Geometry {
@@ -96,8 +103,24 @@ pub fn kind_name(kind: RTCGeometryType) -> &'static str {
         RTC_GEOMETRY_TYPE_QUAD => "RTC_GEOMETRY_TYPE_QUAD",
         2 => "RTC_GEOMETRY_TYPE_GRID",
         8 => "RTC_GEOMETRY_TYPE_SUBDIVISION",
-        15..=58 => "a curve type",
-        60..=62 => "a point type",
+        15 => "RTC_GEOMETRY_TYPE_CONE_LINEAR_CURVE",
+        16 => "RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE",
+        17 => "RTC_GEOMETRY_TYPE_FLAT_LINEAR_CURVE",
+        24 => "RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE",
+        25 => "RTC_GEOMETRY_TYPE_FLAT_BEZIER_CURVE",
+        26 => "RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_BEZIER_CURVE",
+        32 => "RTC_GEOMETRY_TYPE_ROUND_BSPLINE_CURVE",
+        33 => "RTC_GEOMETRY_TYPE_FLAT_BSPLINE_CURVE",
+        34 => "RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_BSPLINE_CURVE",
+        40 => "RTC_GEOMETRY_TYPE_ROUND_HERMITE_CURVE",
+        41 => "RTC_GEOMETRY_TYPE_FLAT_HERMITE_CURVE",
+        42 => "RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_HERMITE_CURVE",
+        50 => "RTC_GEOMETRY_TYPE_SPHERE_POINT",
+        51 => "RTC_GEOMETRY_TYPE_DISC_POINT",
+        52 => "RTC_GEOMETRY_TYPE_ORIENTED_DISC_POINT",
+        58 => "RTC_GEOMETRY_TYPE_ROUND_CATMULL_ROM_CURVE",
+        59 => "RTC_GEOMETRY_TYPE_FLAT_CATMULL_ROM_CURVE",
+        60 => "RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_CATMULL_ROM_CURVE",
         120 => "RTC_GEOMETRY_TYPE_USER",
         121 => "RTC_GEOMETRY_TYPE_INSTANCE",
         _ => "an unknown type",
@@ -138,22 +161,13 @@ const FLOATS: [RTCFormat; 16] = {
 
 impl Geometry {
     pub fn new(device: Arc<Device>, kind: RTCGeometryType) -> Res<Geometry> {
-        if ![
+        let native = [
             RTC_GEOMETRY_TYPE_TRIANGLE,
             RTC_GEOMETRY_TYPE_QUAD,
             RTC_GEOMETRY_TYPE_USER,
         ]
-        .contains(&kind)
-        {
-            return Err(Fail::operation(format!(
-                "geometry type {kind} ({}) is not supported by rsa_embree3 in swap mode \
-                 (only RTC_GEOMETRY_TYPE_TRIANGLE, RTC_GEOMETRY_TYPE_QUAD and \
-                 RTC_GEOMETRY_TYPE_USER; RSA_ACCEL=embree forwards everything to Embree)",
-                kind_name(kind)
-            ))
-            .on(&device));
-        }
-        Ok(Geometry {
+        .contains(&kind);
+        let g = Geometry {
             magic: AtomicU64::new(GEOMETRY_TAG),
             device,
             kind,
@@ -172,7 +186,169 @@ impl Geometry {
                 occluded_fn: None,
                 version: 0,
             }),
-        })
+            forwarded: OnceLock::new(),
+            mirror: Mutex::new(None),
+        };
+        if !native {
+            let why = kind_name(kind).to_string();
+            g.forward(why).map_err(|e| {
+                Fail::operation(format!(
+                    "geometry type {kind} ({}) is not implemented by rsa_embree3 in swap mode, \
+                     and {}",
+                    kind_name(kind),
+                    e.msg
+                ))
+                .on(&g.device)
+            })?;
+        }
+        Ok(g)
+    }
+
+    /// The real geometry this one's calls go to, if they go there.
+    pub fn forwarded(&self) -> Option<&Forwarded> {
+        self.forwarded.get()
+    }
+
+    /// From now on, this geometry's calls go to a real geometry of its
+    /// type, made with its state so far (`why`: what swap mode lacks).
+    pub fn forward(&self, why: String) -> Res<&Forwarded> {
+        if let Some(f) = self.forwarded.get() {
+            return Ok(f);
+        }
+        let st = self.state();
+        let h = self.build_real(&st)?;
+        drop(st);
+        let _ = self.forwarded.set(Forwarded::new(h, why));
+        self.state().version += 1;
+        Ok(self.forwarded.get().expect("set above"))
+    }
+
+    /// The real geometry a forwarded scene attaches: the forwarded one,
+    /// or a copy of this one's state, committed (made again when the
+    /// state has a new version).
+    pub fn real_for_scene(&self) -> Res<Handle> {
+        if let Some(f) = self.forwarded.get() {
+            return Ok(f.handle);
+        }
+        let st = self.state();
+        let mut m = self.mirror.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(m) = m.as_ref().filter(|m| m.version == st.version) {
+            return Ok(m.handle);
+        }
+        let h = self.build_real(&st)?;
+        let mirror = Mirror {
+            version: st.version,
+            handle: h,
+        };
+        crate::forward::call(&self.device, |r| {
+            // SAFETY: the real geometry just made.
+            unsafe { (r.rtcCommitGeometry)(h.0) }
+        })?;
+        *m = Some(mirror);
+        Ok(h)
+    }
+
+    /// A real geometry of this one's type with its state `st`: buffers
+    /// shared (the shim's memory or the application's), mask, user data,
+    /// filters, a user geometry's primitives and callbacks, enabled or
+    /// not. Not committed.
+    fn build_real(&self, st: &GeomState) -> Res<Handle> {
+        let d = Device::real(&self.device)?;
+        let kind = self.kind;
+        let g = crate::forward::call(&self.device, |r| {
+            // SAFETY: the real device of this geometry's device.
+            unsafe { (r.rtcNewGeometry)(d.0, kind) }
+        })?;
+        if g.is_null() {
+            return Err(self.fail(Fail::operation(format!(
+                "Embree could not make a geometry of type {kind} ({})",
+                kind_name(kind)
+            ))));
+        }
+        let h = Handle(g);
+        let set = || -> Res<()> {
+            let shared = |ty: RTCBufferType, slot: u32, b: &Buffer| {
+                crate::forward::call(&self.device, |r| {
+                    // SAFETY: the buffer's memory, which this geometry's
+                    // state keeps (owned) or the application keeps valid
+                    // (shared), as it would for Embree.
+                    unsafe {
+                        (r.rtcSetSharedGeometryBuffer)(
+                            g,
+                            ty,
+                            slot,
+                            b.format,
+                            b.data(),
+                            0,
+                            b.stride,
+                            b.count,
+                        )
+                    }
+                })
+            };
+            if !st.attributes.is_empty() {
+                let n = st.attributes.len() as u32;
+                crate::forward::call(&self.device, |r| {
+                    // SAFETY: the real geometry just made.
+                    unsafe { (r.rtcSetGeometryVertexAttributeCount)(g, n) }
+                })?;
+            }
+            if let Some(b) = &st.index {
+                shared(RTC_BUFFER_TYPE_INDEX, 0, b)?;
+            }
+            if let Some(b) = &st.vertex {
+                shared(RTC_BUFFER_TYPE_VERTEX, 0, b)?;
+            }
+            for (slot, b) in st.attributes.iter().enumerate() {
+                if let Some(b) = b {
+                    shared(RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE, slot as u32, b)?;
+                }
+            }
+            let bounds = st
+                .bounds_fn
+                .map_or(std::ptr::null_mut(), |f| f as *mut c_void);
+            let intersect = st
+                .intersect_fn
+                .map_or(std::ptr::null_mut(), |f| f as *mut c_void);
+            let occluded = st
+                .occluded_fn
+                .map_or(std::ptr::null_mut(), |f| f as *mut c_void);
+            let user_kind = kind == RTC_GEOMETRY_TYPE_USER;
+            crate::forward::call(&self.device, |r| {
+                // SAFETY: the real geometry just made, with what the
+                // application gave this one.
+                // Only what was set: Embree refuses filters, for one, on
+                // instances.
+                unsafe {
+                    if st.mask != u32::MAX {
+                        (r.rtcSetGeometryMask)(g, st.mask);
+                    }
+                    if st.user != 0 {
+                        (r.rtcSetGeometryUserData)(g, st.user as *mut c_void);
+                    }
+                    if st.intersect_filter.is_some() {
+                        (r.rtcSetGeometryIntersectFilterFunction)(g, st.intersect_filter);
+                    }
+                    if st.occluded_filter.is_some() {
+                        (r.rtcSetGeometryOccludedFilterFunction)(g, st.occluded_filter);
+                    }
+                    if user_kind {
+                        (r.rtcSetGeometryUserPrimitiveCount)(g, st.user_count);
+                        (r.rtcSetGeometryBoundsFunction)(g, bounds, std::ptr::null_mut());
+                        (r.rtcSetGeometryIntersectFunction)(g, intersect);
+                        (r.rtcSetGeometryOccludedFunction)(g, occluded);
+                    }
+                    if !st.enabled {
+                        (r.rtcDisableGeometry)(g);
+                    }
+                }
+            })
+        };
+        if let Err(e) = set() {
+            crate::forward::release(h, |r| r.rtcReleaseGeometry);
+            return Err(e);
+        }
+        Ok(h)
     }
 
     pub fn state(&self) -> MutexGuard<'_, GeomState> {
@@ -340,6 +516,10 @@ impl Geometry {
         count: usize,
     ) -> Res<()> {
         self.check_format(ty, slot, format, stride)?;
+        if ptr.is_null() && offset == 0 {
+            // Embree's buffer of a NULL pointer is one of its own.
+            return self.new_buffer(ty, slot, format, stride, count).map(|_| ());
+        }
         if ptr.is_null() {
             return Err(self.fail(Fail::invalid("shared buffer pointer is NULL")));
         }

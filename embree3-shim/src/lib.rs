@@ -42,6 +42,7 @@ pub mod countdown;
 pub mod counted1;
 pub mod device;
 pub mod exports;
+pub mod forward;
 pub mod geometry;
 pub mod guarded;
 pub mod kind;

@@ -17,9 +17,58 @@ static AT_EXIT: Once = Once::new();
 
 fn finish_one(a: &Accel) {
     let closed = a.close_trace();
-    let written = a.write_report();
+    let written = write_report(a);
     if let Err(e) = closed.and(written) {
         eprintln!("rsa_embree3: finishing the run of a scene: {}", e.message);
+    }
+}
+
+/// Whether a report was written.
+static WROTE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// The accel's report, with the scenes of the process that went to
+/// Embree so far ([`crate::forward::listed`]) when there are any.
+fn write_report(a: &Accel) -> rsa::error::Result<()> {
+    let Some(path) = a.report_path() else {
+        return Ok(());
+    };
+    WROTE.store(true, Ordering::Relaxed);
+    let forwarded = crate::forward::listed();
+    if forwarded.is_empty() {
+        return a.write_report();
+    }
+    let mut json: serde_json::Value =
+        serde_json::from_str(&a.report_json()).unwrap_or_else(|_| serde_json::json!({}));
+    if let Some(o) = json.as_object_mut() {
+        o.insert(
+            "forwarded_scenes".into(),
+            serde_json::Value::Array(forwarded),
+        );
+    }
+    let text = serde_json::to_string_pretty(&json).unwrap_or_default();
+    rsa::report::write_whole(std::path::Path::new(path), text.as_bytes())
+}
+
+/// At exit, when scenes went to Embree and no scene of librsa's wrote
+/// the report `RSA_REPORT` asks for: a report listing them alone.
+fn report_forwarded_alone() {
+    let forwarded = crate::forward::listed();
+    if forwarded.is_empty() || WROTE.load(Ordering::Relaxed) || crate::real::pass().is_some() {
+        return;
+    }
+    let Ok(path) = std::env::var("RSA_REPORT") else {
+        return;
+    };
+    if path.is_empty() {
+        return;
+    }
+    let json = serde_json::json!({ "forwarded_scenes": forwarded });
+    let text = serde_json::to_string_pretty(&json).unwrap_or_default();
+    if let Err(e) = rsa::report::write_whole(std::path::Path::new(&path), text.as_bytes()) {
+        eprintln!(
+            "rsa_embree3: writing the report of the scenes that went to Embree: {}",
+            e.message
+        );
     }
 }
 
@@ -56,6 +105,7 @@ extern "C" fn at_exit() {
         for a in drained.values() {
             finish_one(a);
         }
+        report_forwarded_alone();
         crate::real::finish();
     }));
 }

@@ -16,6 +16,7 @@ use rsa::scene::{Scene as RsaScene, TriangleTest};
 use crate::abi::*;
 use crate::boundary::{Fail, Res, Tagged, DEAD, SCENE_TAG};
 use crate::device::Device;
+use crate::forward::Handle;
 use crate::geometry::{GeomState, Geometry};
 use crate::report;
 use crate::user::EmbreeUser;
@@ -72,6 +73,23 @@ pub struct Built {
     versions: Vec<(u32, u64)>,
     flags: RTCSceneFlags,
     memory: isize,
+    /// Set when the scene went to Embree ([`crate::forward`]): its queries
+    /// go to the real scene.
+    pub forwarded: Option<Fwd>,
+}
+
+/// A committed scene that Embree answers.
+pub struct Fwd {
+    pub scene: Handle,
+    /// Its queries so far, for the report.
+    pub queries: Arc<AtomicU64>,
+}
+
+impl Fwd {
+    /// Count `n` queries.
+    pub fn count(&self, n: u64) {
+        self.queries.fetch_add(n, Ordering::Relaxed);
+    }
 }
 
 impl Drop for Built {
@@ -88,6 +106,26 @@ pub struct SceneState {
     /// Attach or detach since the last commit.
     pub changed: bool,
     pub progress: (RTCProgressMonitorFunction, usize),
+    /// `rtcSetSceneBuildQuality`, for a scene that goes to Embree.
+    pub quality: RTCBuildQuality,
+}
+
+/// The real scene of a scene that goes to Embree, or that an instance of
+/// one instances: what is attached to it, and the versions of the
+/// geometries when it was last committed.
+#[derive(Default)]
+struct RealScene {
+    handle: Option<Handle>,
+    attached: Vec<Option<Handle>>,
+    synced: Option<(Vec<(u32, u64)>, RTCSceneFlags)>,
+}
+
+impl Drop for RealScene {
+    fn drop(&mut self) {
+        if let Some(h) = self.handle.take() {
+            crate::forward::release(h, |r| r.rtcReleaseScene);
+        }
+    }
 }
 
 #[repr(C)]
@@ -98,6 +136,9 @@ pub struct Scene {
     /// The committed scene; replaced only by a commit, which Embree's
     /// contract forbids while queries run on the scene.
     built: AtomicPtr<Built>,
+    /// The scene's number in the process (from 1), for the report.
+    pub serial: u64,
+    real: Mutex<RealScene>,
 }
 
 impl Tagged for Scene {
@@ -131,8 +172,14 @@ impl Scene {
                 flags: 0,
                 changed: true,
                 progress: (None, 0),
+                quality: RTC_BUILD_QUALITY_MEDIUM,
             }),
             built: AtomicPtr::new(std::ptr::null_mut()),
+            serial: {
+                static NEXT: AtomicU64 = AtomicU64::new(1);
+                NEXT.fetch_add(1, Ordering::Relaxed)
+            },
+            real: Mutex::new(RealScene::default()),
         }
     }
 
@@ -231,6 +278,9 @@ impl Scene {
             .enumerate()
             .filter_map(|(i, g)| g.as_ref().map(|g| (i as u32, g.state().version)))
             .collect();
+        if let Some((what, geom)) = forward_reason(&s) {
+            return self.commit_forwarded(&s, what, geom, versions);
+        }
         let old = self.built.load(Ordering::Acquire);
         if !old.is_null() && !s.changed {
             // SAFETY: as in `built`; the state lock serialises commits.
@@ -247,6 +297,19 @@ impl Scene {
             self.callback_exception()?;
         }
         let built = self.build(&s, versions)?;
+        self.install(built, &mut s)?;
+        if let (Some(f), user) = s.progress {
+            // SAFETY: as above.
+            crate::guarded::call(|| {
+                let _ = unsafe { f(user as *mut std::ffi::c_void, 1.0) };
+            });
+            self.callback_exception()?;
+        }
+        Ok(())
+    }
+
+    /// Make `built` the committed scene.
+    fn install(&self, built: Built, s: &mut SceneState) -> Res<()> {
         if let Some((code, what)) = self.device.memory_changed(built.memory) {
             // The monitor threw: the build is not taken, as Embree's
             // commit fails.
@@ -261,14 +324,180 @@ impl Scene {
             let _ = self.device.memory_changed(-b.memory);
         }
         s.changed = false;
-        if let (Some(f), user) = s.progress {
-            // SAFETY: as above.
-            crate::guarded::call(|| {
-                let _ = unsafe { f(user as *mut std::ffi::c_void, 1.0) };
-            });
-            self.callback_exception()?;
-        }
         Ok(())
+    }
+
+    /// `rtcCommitScene` of a scene that goes to Embree (`why`): the real
+    /// scene made to match and committed (the progress monitor is the
+    /// real library's to call), its queries forwarded from now on.
+    fn commit_forwarded(
+        &self,
+        s: &SceneState,
+        what: String,
+        geom: usize,
+        versions: Vec<(u32, u64)>,
+    ) -> Res<()> {
+        crate::forward::tell(
+            &what,
+            || {
+                format!(
+                    "swap mode (RSA_ACCEL={}) does not implement {what}: scene {}, which has it \
+                 (geometry {geom}), goes whole to Debian's Embree ({}), as will every such \
+                 scene, answered by Embree and not measured (the report lists them; \
+                 RSA_EMBREE_FORWARD=off makes this an error)",
+                    crate::real::accel_name(),
+                    self.serial,
+                    crate::real::LIBRARY
+                )
+            },
+            || {
+                format!(
+                    "scene {} goes to Embree: {what} (geometry {geom})",
+                    self.serial
+                )
+            },
+        );
+        let why = format!("{what} (geometry {geom})");
+        let rs = self.sync_real(s, true)?;
+        let mut b = RTCBounds {
+            lower_x: 0.0,
+            lower_y: 0.0,
+            lower_z: 0.0,
+            align0: 0.0,
+            upper_x: 0.0,
+            upper_y: 0.0,
+            upper_z: 0.0,
+            align1: 0.0,
+        };
+        crate::forward::call(&self.device, |r| {
+            // SAFETY: the real scene, committed; a writable RTCBounds.
+            unsafe { (r.rtcGetSceneBounds)(rs.0, &mut b) }
+        })?;
+        let queries = crate::forward::list(self.serial, &why);
+        let built = Built {
+            accel: None,
+            report_key: 0,
+            refs: Vec::new(),
+            geoms: Vec::new(),
+            mask_and: u32::MAX,
+            mask_or: 0,
+            any_intersect_filter: false,
+            any_occluded_filter: false,
+            context_filter: false,
+            user: false,
+            bounds: Aabb {
+                lo: Vec3::new(b.lower_x, b.lower_y, b.lower_z),
+                hi: Vec3::new(b.upper_x, b.upper_y, b.upper_z),
+            },
+            versions,
+            flags: s.flags,
+            memory: 0,
+            forwarded: Some(Fwd { scene: rs, queries }),
+        };
+        let mut s2 = SceneState {
+            geoms: Vec::new(),
+            flags: s.flags,
+            changed: false,
+            progress: (None, 0),
+            quality: s.quality,
+        };
+        self.install(built, &mut s2)
+    }
+
+    /// The real scene of this one, made at the first need (empty).
+    pub fn real_handle(&self) -> Res<Handle> {
+        let mut real = self.real.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(h) = real.handle {
+            return Ok(h);
+        }
+        let d = Device::real(&self.device)?;
+        let h = crate::forward::call(&self.device, |r| {
+            // SAFETY: the real device of this scene's device.
+            unsafe { (r.rtcNewScene)(d.0) }
+        })?;
+        if h.is_null() {
+            return Err(Fail::operation("Embree could not make a scene").on(&self.device));
+        }
+        real.handle = Some(Handle(h));
+        Ok(Handle(h))
+    }
+
+    /// Bring the real scene to this one's state `s` and commit it: every
+    /// attached geometry's real one by the same id, the flags, build
+    /// quality and progress monitor; first the scenes that its instances
+    /// instance. Unless `always`, nothing is done when no geometry
+    /// changed since the last time.
+    fn sync_real(&self, s: &SceneState, always: bool) -> Res<Handle> {
+        let rs = self.real_handle()?;
+        let versions: Vec<(u32, u64)> = s
+            .geoms
+            .iter()
+            .enumerate()
+            .filter_map(|(i, g)| g.as_ref().map(|g| (i as u32, g.state().version)))
+            .collect();
+        let mut real = self.real.lock().unwrap_or_else(|e| e.into_inner());
+        let now = Some((versions, s.flags));
+        if !always && real.synced == now && !s.changed {
+            return Ok(rs);
+        }
+        for g in s.geoms.iter().flatten() {
+            if let Some(child) = g.forwarded().and_then(|f| f.instanced()) {
+                if !std::ptr::eq(&*child, self) {
+                    child.sync_instanced()?;
+                }
+            }
+        }
+        let want = s
+            .geoms
+            .iter()
+            .map(|g| g.as_ref().map(|g| g.real_for_scene()).transpose())
+            .collect::<Res<Vec<Option<Handle>>>>()?;
+        let had = std::mem::take(&mut real.attached);
+        let (flags, quality, progress) = (s.flags, s.quality, s.progress);
+        crate::forward::call(&self.device, |r| {
+            // SAFETY: the real scene and the real geometries of this
+            // scene's; the application's progress monitor with its
+            // pointer.
+            unsafe {
+                (r.rtcSetSceneFlags)(rs.0, flags);
+                (r.rtcSetSceneBuildQuality)(rs.0, quality);
+                (r.rtcSetSceneProgressMonitorFunction)(
+                    rs.0,
+                    progress.0,
+                    progress.1 as *mut std::ffi::c_void,
+                );
+                for i in 0..had.len().max(want.len()) {
+                    let (old, new) = (
+                        had.get(i).copied().flatten(),
+                        want.get(i).copied().flatten(),
+                    );
+                    if old == new {
+                        continue;
+                    }
+                    if old.is_some() {
+                        (r.rtcDetachGeometry)(rs.0, i as u32);
+                    }
+                    if let Some(g) = new {
+                        (r.rtcAttachGeometryByID)(rs.0, g.0, i as u32);
+                    }
+                }
+            }
+        })?;
+        real.attached = want;
+        real.synced = None;
+        crate::forward::call(&self.device, |r| {
+            // SAFETY: the real scene.
+            unsafe { (r.rtcCommitScene)(rs.0) }
+        })?;
+        real.synced = now;
+        Ok(rs)
+    }
+
+    /// The real scene of a scene that an instance instances, brought to
+    /// its state.
+    pub fn sync_instanced(&self) -> Res<Handle> {
+        let s = self.state();
+        self.sync_real(&s, false)
     }
 
     /// The C++ exception a monitor callback of this commit threw, as
@@ -410,8 +639,18 @@ impl Scene {
             versions,
             flags: s.flags,
             memory,
+            forwarded: None,
         })
     }
+}
+
+/// Why a scene with these geometries goes to Embree: what the first
+/// geometry whose calls go there has, and its id.
+fn forward_reason(s: &SceneState) -> Option<(String, usize)> {
+    s.geoms.iter().enumerate().find_map(|(i, g)| {
+        let f = g.as_ref()?.forwarded()?;
+        Some((f.why.clone(), i))
+    })
 }
 
 /// A user geometry's primitives with valid bounds (finite, not empty:

@@ -119,6 +119,15 @@ pub fn with_query<R>(cur: Current, f: impl FnOnce() -> R) -> (R, Option<Reported
     (r, NEAREST.with(|c| c.get()))
 }
 
+/// Run `f`, a query of a scene forwarded to Embree ([`crate::forward`]),
+/// with this thread's native user-geometry callback hidden, so that a
+/// `rtcFilterIntersection` of the forwarded scene's callbacks is not
+/// taken for the native one's.
+pub fn outside<R>(f: impl FnOnce() -> R) -> R {
+    let _filters = Restore(&FILTERS, FILTERS.with(|c| c.take()));
+    f()
+}
+
 /// Drops the current query's tested primitives when it ends.
 struct Truncate(usize);
 

@@ -318,7 +318,6 @@ fn unsupported_functions_name_themselves_through_the_error_callback() {
         "rtcPointQuery",
         "rtcCollide",
         "rtcSetGeometryUserPrimitiveCount",
-        "rtcInterpolateN",
     ] {
         let said = t
             .lines()
@@ -330,6 +329,10 @@ fn unsupported_functions_name_themselves_through_the_error_callback() {
             "rtcGetDeviceError after {name}: {t}"
         );
     }
+    // rtcInterpolateN is Embree's, on a real copy of the geometry: P at
+    // (u, v) = (0.25, 0.25) of (-1, -1, 0), (1, -1, 0), (0, 1, 0).
+    assert!(t.contains("rtcInterpolateN P -0.250 -0.500 0.000"), "{t}");
+    assert!(t.contains("after rtcInterpolateN: device error 0"), "{t}");
     // A BVH object is made (so that rtcBuildBVH can report to its device).
     assert!(t.contains("after rtcNewBVH: device error 0"), "{t}");
     assert!(t.contains("rtcBuildBVH returned NULL"), "{t}");
@@ -345,6 +348,89 @@ fn unsupported_functions_name_themselves_through_the_error_callback() {
         "{err}"
     );
     assert!(t.contains("still answering: geomID 0 t=1.000"), "{t}");
+}
+
+/// Scenes with what swap mode lacks (sphere points, an instance, motion
+/// blur, a user geometry beside points that calls `rtcFilterIntersection`
+/// into a geometry filter) go whole to Embree and answer as under stock
+/// Embree, beside a native triangle scene; each reason is told once on
+/// stderr and the report lists every such scene with its queries. With
+/// the fallback off they are errors that name themselves.
+#[test]
+fn scenes_swap_mode_lacks_go_whole_to_embree_and_answer_as_under_it() {
+    let test = "scenes_swap_mode_lacks_go_whole_to_embree_and_answer_as_under_it";
+    if !require(test) {
+        return;
+    }
+    let dir = work("forwarded");
+    let exe = compile(&dir, "forwarded.c");
+    let stock = text(&run(&dir, &exe, None, &[]));
+    assert!(
+        stock.contains("instance (10, 0) t=0: geomID 0 primID 0 instID 3 t 5.0000"),
+        "{stock}"
+    );
+    assert!(
+        stock.contains("motion blur (4, 0) t=1: geomID 0"),
+        "{stock}"
+    );
+    assert!(stock.contains("filter calls 2"), "{stock}");
+    assert!(!stock.lines().any(|l| l.starts_with("error")), "{stock}");
+    for accel in ACCELS {
+        let report = dir.join(format!("report-{accel}.json"));
+        let out = run(
+            &dir,
+            &exe,
+            Some(accel),
+            &[("RSA_REPORT", report.to_str().unwrap())],
+        );
+        assert_eq!(text(&out), stock, "RSA_ACCEL={accel}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        for what in [
+            "RTC_GEOMETRY_TYPE_SPHERE_POINT",
+            "motion blur (2 time steps)",
+        ] {
+            let told = err
+                .lines()
+                .filter(|l| l.contains(&format!("does not implement {what}:")))
+                .count();
+            assert_eq!(told, 1, "RSA_ACCEL={accel}: told once: {err}");
+        }
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+        let listed = json["forwarded_scenes"].as_array().unwrap();
+        let scenes: Vec<(u64, u64)> = listed
+            .iter()
+            .map(|e| (e["scene"].as_u64().unwrap(), e["queries"].as_u64().unwrap()))
+            .collect();
+        // Scenes 2 to 5 in the order the program makes them; two queries
+        // (intersect and occluded) per ray shot.
+        assert_eq!(
+            scenes,
+            [(2, 6), (3, 6), (4, 8), (5, 8)],
+            "RSA_ACCEL={accel}: {json}"
+        );
+        assert!(
+            listed[2]["why"].as_str().unwrap().contains("motion blur"),
+            "{json}"
+        );
+    }
+    let off = text(&run(
+        &dir,
+        &exe,
+        Some("bvh"),
+        &[("RSA_EMBREE_FORWARD", "off")],
+    ));
+    assert!(
+        off.contains(
+            "RTC_GEOMETRY_TYPE_SPHERE_POINT) is not implemented by rsa_embree3 in swap mode"
+        ),
+        "{off}"
+    );
+    assert!(off.contains("after points: device error 3"), "{off}");
+    assert!(
+        off.contains("triangles again (0, 0) t=0: geomID 0"),
+        "{off}"
+    );
 }
 
 /// The `embree_verify` tests (Debian's `embree-tools`) of triangles and

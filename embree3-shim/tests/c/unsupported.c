@@ -1,4 +1,5 @@
-/* Calls Embree 3 functions that the shim's swap mode does not provide, on
+/* Calls Embree 3 functions that the shim's swap mode does not provide
+ * (and rtcInterpolateN, which it answers through Embree), on
  * a committed triangle scene, and prints what the error callback and
  * rtcGetDeviceError say after each: tests/exports.rs checks that every one
  * names itself and leaves an error code, and that the program runs on
@@ -79,6 +80,7 @@ int main(void) {
   ia.geometry = g; ia.valid = &valid; ia.primIDs = &prim; ia.u = &u; ia.v = &w; ia.N = 1;
   ia.bufferType = RTC_BUFFER_TYPE_VERTEX; ia.P = P; ia.valueCount = 3;
   rtcInterpolateN(&ia);
+  printf("rtcInterpolateN P %.3f %.3f %.3f\n", P[0], P[1], P[2]);
   after("rtcInterpolateN");
 
   RTCGeometry user = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_USER);
