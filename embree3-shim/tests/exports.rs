@@ -434,37 +434,41 @@ fn scenes_swap_mode_lacks_go_whole_to_embree_and_answer_as_under_it() {
 }
 
 /// The `embree_verify` tests (Debian's `embree-tools`) of triangles and
-/// quads without motion blur, through every query form (1, 4, 8, 16, 1M,
-/// 1Mp, NM with N = 1, 3, 4, 8, 16, Np), filters, inactive rays, ray
-/// alignment, buffer strides, bounds and interpolation; and the ids of
-/// geometries (empty triangle meshes, in the test named for user
-/// geometries) attached, detached and deleted. The selection's regular
-/// expressions are `embree_verify`'s own (no groups; one `--run` each).
-/// The SSE2 variants run on any x86-64; under the shim the ISA changes
-/// nothing. Left out: `watertight_*` (they pass, but take 45 s a run),
-/// and naive (minutes); every test that mixes in grids, subdivision
-/// surfaces, curves, instances or motion blur fails with the shim's
-/// "not supported" error, `ray_masks` fails under stock Debian Embree
-/// too (built without ray masks), and `geometry_state_tests` and
+/// quads, through every query form (1, 4, 8, 16, 1M, 1Mp, NM with N = 1,
+/// 3, 4, 8, 16, Np), filters, inactive rays, ray alignment, buffer
+/// strides, bounds and interpolation; the ids of geometries attached,
+/// detached, enabled, disabled and deleted; and, through the fallback to
+/// Embree, the same tests of grids, subdivision surfaces, curves, points
+/// and motion blur, and the regression scenes that mix them all. The
+/// selection's regular expressions are `embree_verify`'s own (whole names,
+/// no groups; one `--run` each). The SSE2 variants run on any x86-64;
+/// under the shim the ISA changes nothing. Left out for the time they
+/// take (they pass; the script runs them): `watertight_*`, the other
+/// `regression_*` scenes and the ray alignment of curves and points; `ray_masks` fails under stock Debian
+/// Embree too (built without ray masks); and `geometry_state_tests` and
 /// `scene_modified_geometry_tests` call methods of Embree's internal C++
 /// objects through the handles (`embree_verify` is built with Embree's
 /// kernel headers), which no other library's handles can stand in for.
-const VERIFY: [&str; 15] = [
+/// `scripts/embree_verify_families.py` runs every family, one by one.
+const VERIFY: [&str; 18] = [
     r"SSE2\.triangle_hit\..*",
     r"SSE2\.quad_hit\..*",
     r"SSE2\.inactive_rays\..*",
-    r"SSE2\.intersection_filter\.triangles\..*",
-    r"SSE2\.buffer_stride\.triangles",
-    r"SSE2\.buffer_stride\.quads",
+    r"SSE2\.intersection_filter\..*",
+    r"SSE2\.buffer_stride\..*",
     r"SSE2\.ray_alignment_test\..*triangles",
     r"SSE2\.ray_alignment_test\..*quads",
-    r"SSE2\.get_bounds\.triangles",
-    r"SSE2\.get_bounds\.quads",
-    r"SSE2\.get_linear_bounds\.triangles",
-    r"SSE2\.get_linear_bounds\.quads",
+    r"SSE2\.ray_alignment_test\..*grids",
+    r"SSE2\.get_bounds\..*",
+    r"SSE2\.get_linear_bounds\..*",
     r"SSE2\.empty_scene\..*",
-    r"SSE2\.interpolate\.triangles\..*",
+    r"SSE2\.empty_geometry\..*",
+    r"SSE2\.interpolate\..*",
     r"SSE2\.user_geometry_id\..*",
+    r"SSE2\.enable_disable_geometry\..*",
+    r"SSE2\.disable_detach_geometry\..*",
+    r"SSE2\.new_delete_geometry\..*",
+    r"SSE2\.regression_static",
 ];
 
 /// (passed, failed) of one `embree_verify` run.
@@ -492,8 +496,8 @@ fn verify(dir: &Path, accel: Option<&str>) -> (u64, u64) {
 }
 
 #[test]
-fn embree_verify_passes_its_triangle_and_quad_tests_under_the_shim() {
-    let test = "embree_verify_passes_its_triangle_and_quad_tests_under_the_shim";
+fn embree_verify_passes_its_tests_under_the_shim_natively_or_through_embree() {
+    let test = "embree_verify_passes_its_tests_under_the_shim_natively_or_through_embree";
     if !require(test) {
         return;
     }
