@@ -156,7 +156,16 @@ fn rayshoot_profile_measures_an_external_program() {
     }
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    let p = &v[0];
+    assert_eq!(v["schema_version"], 1);
+    assert!(v["conditions"]["rustc"]
+        .as_str()
+        .unwrap()
+        .starts_with("rustc "));
+    assert!(v["conditions"]["estimator"]
+        .as_str()
+        .unwrap()
+        .contains("in-library clock"));
+    let p = &v["profiles"][0];
     for key in [
         "c_succ",
         "c_fail",
@@ -243,8 +252,12 @@ fn rayshoot_table_in_every_format() {
         std::fs::read_to_string(o).unwrap()
     };
     let json = base("json", &dir.join("t.json"));
-    let rows: serde_json::Value = serde_json::from_str(&json).unwrap();
-    let rows = rows.as_array().unwrap();
+    let doc: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let c = &doc["conditions"];
+    assert_eq!(c["procedure"]["image_size"], 16, "{c:#}");
+    assert_eq!(c["procedure"]["scenes"][1]["name"], "tetra1", "{c:#}");
+    assert!(c["load_average"]["end"].is_array(), "{c:#}");
+    let rows = doc["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 4);
     for key in ["scene", "accel"].into_iter().chain(common::PARAMS).chain([
         "t_rsa_min",
@@ -294,7 +307,7 @@ fn rayshoot_table_full_size() {
     assert!(t.elapsed().as_secs() < 600, "took {:?}", t.elapsed());
     let rows: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("table.json")).unwrap()).unwrap();
-    assert_eq!(rows.as_array().unwrap().len(), 20);
+    assert_eq!(rows["rows"].as_array().unwrap().len(), 20);
 }
 
 /// `--preload embree3`: an unmodified Embree program (the embree-tools
@@ -426,7 +439,7 @@ fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
     }
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    let ps = v.as_array().unwrap();
+    let ps = v["profiles"].as_array().unwrap();
     assert_eq!(ps.len(), 3);
     let e = &ps[0];
     let s = &e["solution"];
@@ -455,6 +468,13 @@ fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
         assert!(s[unknown].is_null(), "{unknown} is unknown: {s:#}");
     }
     assert!(e["record"]["n_ts"].is_null(), "{:#}", e["record"]);
+    // Sigma is unknown, not 0, and the profile says which counts are.
+    assert!(e["record"]["n_g"].is_null(), "{:#}", e["record"]);
+    assert_eq!(e["partial"][0]["keys"][0], "n_g", "{:#}", e["partial"]);
+    assert!(v["conditions"]["embree_versions"][0]
+        .as_str()
+        .unwrap()
+        .contains("libembree3"));
     assert_eq!(e["counts"]["tests_known"], false);
     assert!(e["runs"]
         .as_array()

@@ -879,6 +879,7 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
     runner.preload = a.preload.as_deref().map(preload_library).transpose()?;
     runner.cpu_time = !a.wall;
     let what = a.command.join(" ");
+    let mut conditions = rsa::report::conditions::here();
     let mut bar = text::Bar::new((cfg.runs() * accels.len()) as u64);
     let mut profiles = Vec::new();
     for accel in &accels {
@@ -902,7 +903,25 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
         out.push_str(&text::comparison_text(&profiles, &what));
     }
     if let Some(p) = &a.json {
-        let json = serde_json::to_string_pretty(&profiles)
+        conditions.load_average.end = rsa::report::conditions::load_average();
+        conditions.procedure = rsa::report::conditions::Procedure {
+            kind: "the profiled program (its command line)".into(),
+            t_r: if a.wall {
+                "wall-clock time".into()
+            } else {
+                "CPU time of the program, all its threads".into()
+            },
+            ..Default::default()
+        };
+        conditions.rsa_options = profiles.iter().map(|p| p.accel.clone()).collect();
+        conditions.embree_versions = rsa::profile::table::embree_versions(&profiles);
+        conditions.estimator = cfg.estimator();
+        let doc = serde_json::json!({
+            "schema_version": rsa::report::conditions::SCHEMA_VERSION,
+            "conditions": conditions,
+            "profiles": profiles,
+        });
+        let json = serde_json::to_string_pretty(&doc)
             .map_err(|e| Fail::failure(format!("cannot write the JSON: {e}")))?;
         rsa::report::write_whole(p, json.as_bytes())?;
     }
@@ -959,9 +978,30 @@ fn table(a: TableArgs) -> Result<(), Fail> {
     let mut bar = text::Bar::new(total as u64);
     let started = std::time::Instant::now();
     let load_before = load_average();
+    let mut conditions = rsa::report::conditions::here();
     let rows = table::run(&cfg, &mut bar);
     bar.finish();
     let rows = rows.map_err(|e| Fail::failure(e.message))?;
+    conditions.load_average.end = rsa::report::conditions::load_average();
+    conditions.procedure = rsa::report::conditions::Procedure {
+        kind: "the SPD testing procedure, in this process".into(),
+        scenes: table::scene_ids(&cfg.scenes)?,
+        image_size: Some(cfg.tracer.size),
+        max_depth: Some(cfg.tracer.max_depth),
+        threads: Some(cfg.tracer.threads),
+        t_r: if a.wall {
+            "wall-clock time".into()
+        } else {
+            "CPU time of the tracing thread".into()
+        },
+    };
+    for r in &rows {
+        if !conditions.rsa_options.contains(&r.rsa) {
+            conditions.rsa_options.push(r.rsa.clone());
+        }
+    }
+    conditions.embree_versions = table::embree_versions(rows.iter().map(|r| &r.profile));
+    conditions.estimator = cfg.profile.estimator();
     let cmd = std::env::args().collect::<Vec<_>>().join(" ");
     let line = format!(
         "`{cmd}`: {} scenes x {} RSAs, SPD procedure at {s} x {s} pixels on 1 thread, T_R as {}; record + {} rounds of T_R, T_R(K), T_R(K2) (each run {} to {} times, for {} s) and {} to {} triples of T_R_MIN, T_R_MIN(K), T_R_MIN(K2) (for {} s), the fastest of each kind in a round, medians over rounds (K = {}, the replays' K = {}, K2 = {}); {:.0} s; load average {} before, {} after",
@@ -987,14 +1027,14 @@ fn table(a: TableArgs) -> Result<(), Fail> {
         TableFormat::Md => table::markdown(&rows, &line),
         TableFormat::Csv => table::csv(&rows)?,
         TableFormat::Latex => table::latex(&rows),
-        TableFormat::Json => table::json(&rows),
+        TableFormat::Json => table::json(&rows, &conditions),
     };
     let svg_path = a.svg.clone().unwrap_or_else(|| match &a.output {
         Some(o) => o.with_extension("svg"),
         None => PathBuf::from("theta-split.svg"),
     });
     if let Some(p) = &a.json {
-        rsa::report::write_whole(p, table::json(&rows).as_bytes())?;
+        rsa::report::write_whole(p, table::json(&rows, &conditions).as_bytes())?;
     }
     let svg = table::chart_svg(&rows)?;
     rsa::report::write_whole(&svg_path, svg.as_bytes())?;

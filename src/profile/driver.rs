@@ -49,6 +49,7 @@
 use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::error::{Error, Result, Status};
+use crate::report::{Known, Partial, Tests};
 
 use super::equations::{self, median, spread, Corrections, Counts, Solution, Times};
 
@@ -160,13 +161,13 @@ pub struct RunReport {
     #[serde(default)]
     pub n_obj: u64,
     #[serde(default)]
-    pub n_g: u64,
+    pub n_g: Option<u64>,
     #[serde(default)]
-    pub n_e: u64,
+    pub n_e: Option<u64>,
     #[serde(default)]
-    pub n_ee: u64,
+    pub n_ee: Option<u64>,
     #[serde(default)]
-    pub n_er: u64,
+    pub n_er: Option<u64>,
     #[serde(default, deserialize_with = "nan_if_null")]
     pub r_itm: f64,
     #[serde(default, deserialize_with = "nan_if_null")]
@@ -215,6 +216,14 @@ pub struct RunReport {
     /// then not made. Absent (librsa's reports): they are.
     #[serde(default)]
     pub tests_repeatable: Option<bool>,
+    /// Which counts the report knows ([`Known::of_report`]): an unknown
+    /// Sigma is `None`, unknown steps and a partial `r_itm` are NaN.
+    #[serde(skip_deserializing, default)]
+    pub known: Known,
+    /// What the report says of the structure, kept for the record
+    /// (Embree's version, among others).
+    #[serde(default)]
+    pub details: serde_json::Value,
 }
 
 fn yes() -> bool {
@@ -240,12 +249,36 @@ impl RunReport {
 
     /// From the JSON text of a report.
     pub fn from_json(text: &str, what: &str) -> Result<RunReport> {
-        serde_json::from_str(text).map_err(|e| {
+        let bad = |e: serde_json::Error| {
             Error::new(
                 Status::ErrParse,
                 format!("the report of {what} is not a librsa report: {e}"),
             )
-        })
+        };
+        let v: serde_json::Value = serde_json::from_str(text).map_err(bad)?;
+        let known = Known::of_report(&v);
+        let mut r: RunReport = serde_json::from_value(v).map_err(bad)?;
+        r.forget_unknown(known);
+        Ok(r)
+    }
+
+    /// Set what `known` says is not known to `None` or NaN, never 0.
+    pub fn forget_unknown(&mut self, known: Known) {
+        self.known = known;
+        if !known.sigma {
+            self.n_g = None;
+            self.n_e = None;
+            self.n_ee = None;
+            self.n_er = None;
+        }
+        if !known.steps {
+            self.n_ts = f64::NAN;
+            self.n_ets = f64::NAN;
+            self.n_eets = f64::NAN;
+        }
+        if known.tests != Tests::All {
+            self.r_itm = f64::NAN;
+        }
     }
 }
 
@@ -343,6 +376,29 @@ impl Default for Config {
 }
 
 impl Config {
+    /// How these runs estimate Theta, in words, for the record of every
+    /// saved output: a Theta by in-library clock differences with a large
+    /// K is not the paper's estimator, and a reader comparing two outputs
+    /// needs to know which each is.
+    pub fn estimator(&self) -> String {
+        let diff = match self.differences {
+            Differences::Library => "differences between run kinds (T_R(K) - T_R, T_R_MIN(K) - T_R_MIN, T_R - T_R_MIN) by the in-library clock (t_inside), not the run times",
+            Differences::Run => "differences between run kinds by the run times, as in the paper",
+        };
+        let corr = if self.corrections.is_plain() {
+            String::new()
+        } else {
+            format!(
+                "; corrected measuring (section 6.2.2): r_corr_rep {}, r_corr_hit {}, r_corr_fail {}",
+                self.corrections.rep, self.corrections.hit, self.corrections.fail
+            )
+        };
+        format!(
+            "{diff}; T_R(K) with K = {}, the ideal RSA's T_R_MIN(K) with K_min = {}, the check runs with K2 = {}; each run kind's time the mean of the fastest fifth of its runs over {} rounds; Theta_IT + Theta_TS with a 90 % bootstrap interval over all the runs{corr}",
+            self.k, self.k_min, self.check_k, self.rounds
+        )
+    }
+
     /// Runs one profile makes.
     pub fn runs(&self) -> usize {
         let triples = if self.replay_seconds > 0.0 {
@@ -447,6 +503,9 @@ pub struct Profile {
     pub warnings: Vec<String>,
     /// What cannot be known of this RSA, and why (printed as "unknown").
     pub unknown: Vec<String>,
+    /// The counts the record run's report does not know, by key: `null`
+    /// in the JSON and "—" in the tables.
+    pub partial: Vec<Partial>,
     /// 90 % bootstrap interval of `Theta_IT + Theta_TS` (see [`bootstrap`]).
     pub theta_rsa_ci: Range,
     /// 90 % bootstrap interval of `T_RSA_MIN`.
@@ -553,6 +612,8 @@ fn check_times(f: &[Fastest; 6], diff: Differences) -> (f64, f64) {
 
 /// Why the parts of an RSA whose tests are its own are unknown.
 pub const UNKNOWN_TESTS: &str = "the RSA's intersection tests are its own (Embree through the shim's passthrough): they are neither counted (N_IT) nor repeated by K, so T_R(K) is not run and C_fail, C_TS, Theta_IT and Theta_TS apart cannot be solved; only their sum Theta_IT + Theta_TS = (T_R - T_app) / T_RSA_MIN can";
+/// Why the tests of an RSA that counts only some of them are unknown.
+pub const PARTIAL_TESTS: &str = "only some of the RSA's intersection tests are the library's (Embree's user geometries; its own triangle tests are neither counted nor repeated by K): r_ITM would count part of them, so T_R(K) is not run and C_fail, C_TS, Theta_IT and Theta_TS apart cannot be solved; only their sum Theta_IT + Theta_TS = (T_R - T_app) / T_RSA_MIN can";
 /// Why `N_TS` is unknown.
 pub const UNKNOWN_STEPS: &str = "the RSA does not expose its traversal steps: N_TS is unknown (eq. 12 gives only the product N_TS * C_TS)";
 
@@ -673,7 +734,7 @@ impl Session {
             ));
         }
         let n = rec.n_rays as f64;
-        let tests_known = rec.tests_repeatable != Some(false);
+        let tests_known = rec.tests_repeatable != Some(false) && rec.known.tests == Tests::All;
         let counts = Counts {
             n_rays: n,
             r_si: rec.n_hits as f64 / n,
@@ -692,7 +753,11 @@ impl Session {
         };
         let mut unknown = Vec::new();
         if !tests_known {
-            unknown.push(UNKNOWN_TESTS.to_string());
+            unknown.push(if rec.known.tests == Tests::Partial {
+                PARTIAL_TESTS.to_string()
+            } else {
+                UNKNOWN_TESTS.to_string()
+            });
         }
         if counts.n_ts.is_none() {
             unknown.push(UNKNOWN_STEPS.to_string());
@@ -965,6 +1030,7 @@ pub fn analyse(
     Profile {
         accel: rec.accel.clone(),
         config: cfg.clone(),
+        partial: rec.known.partial(),
         record: rec,
         counts,
         times,

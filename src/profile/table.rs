@@ -19,6 +19,8 @@ use serde::Serialize;
 use crate::error::{Error, Result, Status};
 use crate::geometry::NO_HIT;
 use crate::ideal::Trace;
+use crate::report::conditions::{hash, Conditions, SceneId, SCHEMA_VERSION};
+use crate::report::Partial;
 use crate::spd::{load, tracer};
 
 use super::driver::{
@@ -29,14 +31,15 @@ use super::spd::SpdRunner;
 /// The paper's parameters of one RSA on one scene, in the order of its
 /// Table 1: N_OBJ, Sigma, Delta, Theta, T_B, T_R. The paper's rows and
 /// ours hold them alike, so that each list of them (the cells of the
-/// tables, the CSV columns) is written once.
+/// tables, the CSV columns) is written once. A count the RSA does not
+/// know is `None` or NaN: `null` in the JSON, "—" in the tables.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Params {
     pub n_obj: u64,
-    pub n_g: u64,
-    pub n_e: u64,
-    pub n_ee: u64,
-    pub n_er: u64,
+    pub n_g: Option<u64>,
+    pub n_e: Option<u64>,
+    pub n_ee: Option<u64>,
+    pub n_er: Option<u64>,
     pub r_itm: f64,
     pub n_ts: f64,
     pub n_ets: f64,
@@ -56,9 +59,10 @@ impl Params {
     ];
 
     /// The values as text, in the order of [`Params::KEYS`]: the counts as
-    /// integers, each of the others by `real` given its key.
+    /// integers ("—" when unknown), each of the others by `real` given its
+    /// key.
     fn cells(&self, real: impl Fn(&str, f64) -> String) -> Vec<String> {
-        let counts = [self.n_obj, self.n_g, self.n_e, self.n_ee, self.n_er];
+        let counts = [Some(self.n_obj), self.n_g, self.n_e, self.n_ee, self.n_er];
         let reals = [
             self.r_itm,
             self.n_ts,
@@ -72,7 +76,7 @@ impl Params {
         ];
         counts
             .iter()
-            .map(|c| c.to_string())
+            .map(|c| c.map_or(UNKNOWN.to_string(), |c| c.to_string()))
             .chain(
                 reals
                     .iter()
@@ -92,7 +96,7 @@ pub struct PaperRow {
 
 macro_rules! paper {
     ($($s:literal $o:literal $g:literal $e:literal $ee:literal $er:literal $itm:literal $ts:literal $ets:literal $eets:literal $a:literal $it:literal $tts:literal $tb:literal $tr:literal;)*) => {
-        &[$(PaperRow { scene: $s, params: Params { n_obj: $o, n_g: $g, n_e: $e, n_ee: $ee, n_er: $er,
+        &[$(PaperRow { scene: $s, params: Params { n_obj: $o, n_g: Some($g), n_e: Some($e), n_ee: Some($ee), n_er: Some($er),
             r_itm: $itm, n_ts: $ts, n_ets: $ets, n_eets: $eets, theta_a: $a, theta_it: $it,
             theta_ts: $tts, t_b: $tb, t_r: $tr } }),*]
     };
@@ -194,6 +198,8 @@ pub struct Row {
     /// The direct measure of the replay machinery on this scene.
     pub replay: Option<ReplayCost>,
     pub warnings: Vec<String>,
+    /// The counts the RSA does not know, and why.
+    pub partial: Vec<Partial>,
     /// Everything the profile found.
     pub profile: Profile,
 }
@@ -251,6 +257,7 @@ impl Row {
             replay_cost_per_query: p.replay_cost_per_query,
             replay,
             warnings: p.warnings.clone(),
+            partial: p.partial.clone(),
             profile: p,
         }
     }
@@ -537,9 +544,22 @@ impl Progress for Named<'_> {
 // ---------------------------------------------------------------------------
 // formats
 
+/// What every table shows for a value the RSA does not know (or that could
+/// not be solved), so that no reader takes it for a measured 0.
+pub const UNKNOWN: &str = "—";
+
+/// The unknown counts of `partial` as one line of text.
+pub fn partial_text(partial: &[Partial]) -> String {
+    partial
+        .iter()
+        .map(|p| format!("{} unknown ({})", p.keys.join(", "), p.why))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
 fn f2(x: f64) -> String {
     if x.is_nan() {
-        "n/a".into()
+        UNKNOWN.into()
     } else {
         format!("{x:.2}")
     }
@@ -547,7 +567,7 @@ fn f2(x: f64) -> String {
 
 fn f3(x: f64) -> String {
     if x.is_nan() {
-        "n/a".into()
+        UNKNOWN.into()
     } else {
         format!("{x:.3}")
     }
@@ -555,7 +575,7 @@ fn f3(x: f64) -> String {
 
 fn ns(x: f64) -> String {
     if x.is_nan() {
-        "n/a".into()
+        UNKNOWN.into()
     } else {
         format!("{:.1}", x * 1e9)
     }
@@ -563,7 +583,7 @@ fn ns(x: f64) -> String {
 
 fn pct(x: f64) -> String {
     if x.is_nan() {
-        "n/a".into()
+        UNKNOWN.into()
     } else {
         format!("{:.1} %", x * 100.0)
     }
@@ -687,6 +707,13 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
             })
             .collect();
         md_table(&mut s, &head, &body);
+        if !mine[0].partial.is_empty() {
+            let _ = writeln!(
+                s,
+                "\nPartial counts for `{accel}`: {}.",
+                partial_text(&mine[0].partial)
+            );
+        }
         let warned: Vec<&&Row> = mine.iter().filter(|r| !r.warnings.is_empty()).collect();
         for r in warned {
             for w in &r.warnings {
@@ -819,13 +846,14 @@ pub fn csv(rows: &[Row]) -> Result<String> {
         "t_r_lo",
         "t_r_hi",
         "replay_cost_per_query",
+        "unknown",
     ]);
     let bad = |e: ::csv::Error| Error::new(Status::ErrIo, format!("CSV: {e}"));
     w.write_record(head).map_err(bad)?;
     for r in rows {
         let num = |x: f64| {
             if x.is_nan() {
-                String::new()
+                UNKNOWN.to_string()
             } else {
                 format!("{x}")
             }
@@ -848,6 +876,11 @@ pub fn csv(rows: &[Row]) -> Result<String> {
             num(r.t_r_spread.0),
             num(r.t_r_spread.1),
             num(r.replay_cost_per_query),
+            r.partial
+                .iter()
+                .flat_map(|p| p.keys.iter().cloned())
+                .collect::<Vec<_>>()
+                .join(" "),
         ]);
         w.write_record(rec).map_err(bad)?;
     }
@@ -862,6 +895,12 @@ pub fn latex(rows: &[Row]) -> String {
     let mut s = String::new();
     for accel in accels_of(rows) {
         let _ = writeln!(s, "% {accel}");
+        if let Some(r) = rows
+            .iter()
+            .find(|r| r.accel == accel && !r.partial.is_empty())
+        {
+            let _ = writeln!(s, "% partial counts: {}", partial_text(&r.partial));
+        }
         let _ = writeln!(s, "\\begin{{tabular}}{{l|rrrrr|rrrr|rrrrr}}");
         let _ = writeln!(
             s,
@@ -879,9 +918,55 @@ pub fn latex(rows: &[Row]) -> String {
     s
 }
 
-/// The rows as a JSON array.
-pub fn json(rows: &[Row]) -> String {
-    serde_json::to_string_pretty(rows).expect("rows serialise")
+/// The saved output: the schema's version, the test conditions and the
+/// rows, which `rayshoot compare` reads.
+pub fn json(rows: &[Row], conditions: &Conditions) -> String {
+    let doc = serde_json::json!({
+        "schema_version": SCHEMA_VERSION,
+        "conditions": conditions,
+        "rows": rows,
+    });
+    serde_json::to_string_pretty(&doc).expect("rows serialise")
+}
+
+/// The Embree versions the reports of `profiles` name: the library's own
+/// version string where Embree ran in this process, the library the shim
+/// passed through to otherwise.
+pub fn embree_versions<'a>(profiles: impl IntoIterator<Item = &'a Profile>) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for p in profiles {
+        let d = &p.record.details;
+        let name = match (d["embree_version"].as_str(), d["passthrough"].as_str()) {
+            (Some(version), _) => version.to_string(),
+            (None, Some(lib)) => format!("{lib} (through the shim; its version is not reported)"),
+            _ => continue,
+        };
+        if !v.contains(&name) {
+            v.push(name);
+        }
+    }
+    v
+}
+
+/// The scenes of `names` with the hash of their NFF text: a file's bytes,
+/// a built-in scene's text as generated.
+pub fn scene_ids(names: &[String]) -> Result<Vec<SceneId>> {
+    names
+        .iter()
+        .map(|n| {
+            let p = Path::new(n);
+            let bytes = if p.exists() {
+                std::fs::read(p)
+                    .map_err(|e| Error::new(Status::ErrIo, format!("cannot read '{n}': {e}")))?
+            } else {
+                crate::spd::nff::write(&load::load(n)?).into_bytes()
+            };
+            Ok(SceneId {
+                name: scene_label(n),
+                nff_xxh3: hash(&bytes),
+            })
+        })
+        .collect()
 }
 
 /// An SVG chart of the Theta split: per scene one bar per accel, Theta_A,

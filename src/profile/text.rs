@@ -76,6 +76,7 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     // What cannot be known is printed as such, never as a number.
     let unk = |known: bool, x: String| if known { x } else { "unknown".to_string() };
     let steps = p.counts.n_ts.is_some();
+    let count = |x: Option<u64>| x.map_or("unknown".to_string(), |x| x.to_string());
     let _ = writeln!(
         o,
         "  N_OBJ        {}   N_rays {}   r_SI {}   tests/query succ {} fail {}",
@@ -88,7 +89,10 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     let _ = writeln!(
         o,
         "  Sigma        N_G {}  N_E {}  N_EE {}  N_ER {}",
-        r.n_g, r.n_e, r.n_ee, r.n_er
+        count(r.n_g),
+        count(r.n_e),
+        count(r.n_ee),
+        count(r.n_er)
     );
     let _ = writeln!(
         o,
