@@ -21,6 +21,8 @@ pub mod accel;
 /// cbindgen:ignore
 pub mod bench;
 /// cbindgen:ignore
+pub mod compare;
+/// cbindgen:ignore
 pub mod error;
 pub mod ffi;
 /// cbindgen:ignore

@@ -1,0 +1,238 @@
+//! The comparison as Markdown, CSV or JSON.
+
+use std::fmt::Write as _;
+
+use serde_json::{json, Value};
+
+use crate::error::{Error, Result, Status};
+use crate::report::conditions::SCHEMA_VERSION;
+
+use super::load::Input;
+use super::measures::{Comparison, MEASURES};
+use super::statistics::{COVERAGE, RESAMPLES, SEED};
+
+/// What the tables show for an unknown or missing value.
+const UNKNOWN: &str = "—";
+
+fn g(x: Option<f64>) -> String {
+    x.map_or(UNKNOWN.into(), |x| format!("{x:.4}"))
+}
+
+/// How the statistics are made, in words.
+pub fn method() -> String {
+    format!(
+        "statistics over the scenes where a measure is known: minimum, maximum, average and sample variance (n − 1; the paper does not say which); ratios to the baseline per scene, their geometric mean over the scenes with a {:.0} % percentile bootstrap interval ({RESAMPLES} resamples of the scenes, seed {SEED:#x})",
+        COVERAGE * 100.0
+    )
+}
+
+/// The comparison as JSON, with the inputs' conditions.
+pub fn json(inputs: &[Input], c: &Comparison) -> String {
+    let keys: Vec<Value> = MEASURES
+        .iter()
+        .map(|m| json!({"key": m.key, "name": m.name}))
+        .collect();
+    let per_scene: Vec<Value> = c
+        .per_scene
+        .iter()
+        .map(|(scene, rows)| {
+            let rows: Vec<Value> = rows
+                .iter()
+                .map(|r| {
+                    let mut values = serde_json::Map::new();
+                    let mut ratios = serde_json::Map::new();
+                    for (m, cell) in MEASURES.iter().zip(&r.measures) {
+                        values.insert(m.key.into(), json!(cell.value));
+                        ratios.insert(m.key.into(), json!(cell.ratio));
+                    }
+                    json!({"series": r.series, "missing": r.missing, "values": values,
+                           "ratios": ratios, "theta_rsa_ci": r.theta_rsa_ci})
+                })
+                .collect();
+            json!({"scene": scene, "rsas": rows})
+        })
+        .collect();
+    let statistics: Vec<Value> = c
+        .statistics
+        .iter()
+        .map(|(series, stats)| {
+            let mut m = serde_json::Map::new();
+            for (k, s) in MEASURES.iter().zip(stats) {
+                m.insert(k.key.into(), json!(s));
+            }
+            json!({"series": series, "measures": m})
+        })
+        .collect();
+    let doc = json!({
+        "schema_version": SCHEMA_VERSION,
+        "inputs": inputs.iter().map(|i| json!({"path": i.path, "conditions": i.conditions})).collect::<Vec<_>>(),
+        "baseline": c.baseline,
+        "series": c.series,
+        "scenes": c.scenes,
+        "measures": keys,
+        "method": method(),
+        "per_scene": per_scene,
+        "statistics": statistics,
+        "missing": c.missing.iter().map(|(s, r)| json!({"scene": s, "series": r})).collect::<Vec<_>>(),
+        "disagreements": c.disagreements,
+        "t_shoot_ratios_withheld": c.withheld,
+    });
+    serde_json::to_string_pretty(&doc).expect("a comparison serialises")
+}
+
+fn md_table(out: &mut String, head: &[String], body: &[Vec<String>]) {
+    let _ = writeln!(out, "| {} |", head.join(" | "));
+    let _ = writeln!(out, "|---|{}", "---:|".repeat(head.len().saturating_sub(1)));
+    for row in body {
+        let _ = writeln!(out, "| {} |", row.join(" | "));
+    }
+}
+
+/// The comparison as Markdown: the warnings first, then per scene every
+/// measure and its ratio, then the statistics over the scenes.
+pub fn markdown(inputs: &[Input], c: &Comparison) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "## Comparison (section 7), baseline `{}`\n", c.baseline);
+    for (i, input) in inputs.iter().enumerate() {
+        let cond = input.conditions.as_ref();
+        let _ = writeln!(
+            s,
+            "- input {}: `{}` — CPU {}, {}, commit {}, {}",
+            i + 1,
+            input.path,
+            cond.and_then(|c| c.cpu_model.clone())
+                .unwrap_or_else(|| "not recorded".into()),
+            cond.map_or("compiler not recorded".into(), |c| c.rustc.clone()),
+            cond.and_then(|c| c.git_commit.clone())
+                .unwrap_or_else(|| "not recorded".into()),
+            cond.map_or("estimator not recorded".into(), |c| c.estimator.clone()),
+        );
+    }
+    for d in &c.disagreements {
+        let _ = writeln!(
+            s,
+            "\n**DISAGREEMENT**: {} on {}: {} is {} in input {} but {} in input {} (Sigma and Delta must not depend on the machine)",
+            d.rsa,
+            d.scene,
+            d.key,
+            g(d.values[0]),
+            d.inputs[0] + 1,
+            g(d.values[1]),
+            d.inputs[1] + 1
+        );
+    }
+    for w in &c.withheld {
+        let _ = writeln!(
+            s,
+            "\nT_R − T_app ratios of `{}` to `{}` withheld: {}",
+            w.series,
+            c.baseline,
+            w.differing.join("; ")
+        );
+    }
+    for (scene, series) in &c.missing {
+        let _ = writeln!(s, "\nmissing: `{series}` on {scene}");
+    }
+    let mut head = vec!["RSA".to_string()];
+    head.extend(MEASURES.iter().map(|m| m.name.to_string()));
+    head.push("Θ_IT + Θ_TS 90 %".into());
+    for (scene, rows) in &c.per_scene {
+        let _ = writeln!(
+            s,
+            "\n### {scene} (each value, and its ratio to `{}`)\n",
+            c.baseline
+        );
+        let body: Vec<Vec<String>> = rows
+            .iter()
+            .map(|r| {
+                let mut v = vec![r.series.clone()];
+                if r.missing {
+                    v.extend(std::iter::repeat_n(
+                        "missing".to_string(),
+                        MEASURES.len() + 1,
+                    ));
+                    return v;
+                }
+                v.extend(
+                    r.measures
+                        .iter()
+                        .map(|c| format!("{} ({})", g(c.value), g(c.ratio))),
+                );
+                v.push(
+                    r.theta_rsa_ci
+                        .map_or(UNKNOWN.into(), |[lo, hi]| format!("{lo:.4}–{hi:.4}")),
+                );
+                v
+            })
+            .collect();
+        md_table(&mut s, &head, &body);
+    }
+    let _ = writeln!(
+        s,
+        "\n### Over the {} scenes\n\n{}\n",
+        c.scenes.len(),
+        method()
+    );
+    let mut head = vec!["RSA".to_string(), "measure".to_string()];
+    head.extend(
+        [
+            "n",
+            "min",
+            "max",
+            "average",
+            "variance",
+            "geo. mean ratio",
+            "90 % interval",
+        ]
+        .map(String::from),
+    );
+    let mut body = Vec::new();
+    for (series, stats) in &c.statistics {
+        for (m, st) in MEASURES.iter().zip(stats) {
+            let v = &st.values;
+            body.push(vec![
+                series.clone(),
+                m.name.to_string(),
+                v.n.to_string(),
+                g(v.min),
+                g(v.max),
+                g(v.mean),
+                g(v.variance),
+                g(st.ratio.geomean),
+                st.ratio
+                    .interval
+                    .map_or(UNKNOWN.into(), |[lo, hi]| format!("{lo:.4}–{hi:.4}")),
+            ]);
+        }
+    }
+    md_table(&mut s, &head, &body);
+    s
+}
+
+/// The comparison as CSV: one line per scene, RSA and measure.
+pub fn csv(c: &Comparison) -> Result<String> {
+    let bad = |e: ::csv::Error| Error::new(Status::ErrIo, format!("CSV: {e}"));
+    let mut w = ::csv::Writer::from_writer(Vec::new());
+    w.write_record(["scene", "rsa", "measure", "value", "ratio", "missing"])
+        .map_err(bad)?;
+    for (scene, rows) in &c.per_scene {
+        for r in rows {
+            for (m, cell) in MEASURES.iter().zip(&r.measures) {
+                let f = |x: Option<f64>| x.map_or(UNKNOWN.to_string(), |x| x.to_string());
+                w.write_record([
+                    scene.as_str(),
+                    &r.series,
+                    m.key,
+                    &f(cell.value),
+                    &f(cell.ratio),
+                    if r.missing { "missing" } else { "" },
+                ])
+                .map_err(bad)?;
+            }
+        }
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| Error::new(Status::ErrIo, format!("CSV: {e}")))?;
+    Ok(String::from_utf8(bytes).expect("CSV of UTF-8 fields"))
+}
