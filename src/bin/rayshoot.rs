@@ -50,6 +50,59 @@ enum Command {
     Profile(ProfileArgs),
     /// The paper's Table 1 by multiple run profiling of the SPD testing procedure, per RSA
     Table(TableArgs),
+    /// Section 7 of the paper over saved outputs of `table --json` and `profile --json`: the measures per scene, their ratios to a baseline RSA, statistics over the scenes
+    Compare(CompareArgs),
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// Outputs of `rayshoot table --json` or `rayshoot profile --json`
+    #[arg(required = true, num_args = 1.., value_name = "FILES")]
+    files: Vec<PathBuf>,
+    /// The RSA the ratios are to (default: the first RSA of the first input)
+    #[arg(long, value_name = "RSA")]
+    baseline: Option<String>,
+    /// Output format
+    #[arg(long, value_enum, default_value_t = CompareFormat::Md)]
+    format: CompareFormat,
+    /// Write the comparison to this file (default: standard output)
+    #[arg(short = 'o', long = "output", value_name = "FILE")]
+    output: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum CompareFormat {
+    Md,
+    Csv,
+    Json,
+}
+
+fn compare(a: CompareArgs) -> Result<(), Fail> {
+    use rsa::compare::{self, format, load};
+    if let Some(p) = &a.output {
+        check_writable(p)?;
+    }
+    let inputs = a
+        .files
+        .iter()
+        .map(|f| load::load(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    let c = compare::compare(&inputs, a.baseline.as_deref()).map_err(|e| Fail::usage(e.message))?;
+    for d in &c.disagreements {
+        eprintln!(
+            "rayshoot: DISAGREEMENT: {} on {}: {} differs between inputs {} and {} ({:?} and {:?}); Sigma and Delta must not depend on the machine",
+            d.rsa, d.scene, d.key, d.inputs[0] + 1, d.inputs[1] + 1, d.values[0], d.values[1]
+        );
+    }
+    for (scene, series) in &c.missing {
+        eprintln!("rayshoot: missing: {series} on {scene}");
+    }
+    let text = match a.format {
+        CompareFormat::Md => format::markdown(&inputs, &c),
+        CompareFormat::Csv => format::csv(&c)?,
+        CompareFormat::Json => format::json(&inputs, &c),
+    };
+    write_out(a.output.as_deref(), &text)
 }
 
 #[derive(Args)]
@@ -198,6 +251,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => bench(a),
         Command::Profile(a) => profile(a),
         Command::Table(a) => table(a),
+        Command::Compare(a) => compare(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -879,6 +933,7 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
     runner.preload = a.preload.as_deref().map(preload_library).transpose()?;
     runner.cpu_time = !a.wall;
     let what = a.command.join(" ");
+    let mut conditions = rsa::report::conditions::here();
     let mut bar = text::Bar::new((cfg.runs() * accels.len()) as u64);
     let mut profiles = Vec::new();
     for accel in &accels {
@@ -902,7 +957,25 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
         out.push_str(&text::comparison_text(&profiles, &what));
     }
     if let Some(p) = &a.json {
-        let json = serde_json::to_string_pretty(&profiles)
+        conditions.load_average.end = rsa::report::conditions::load_average();
+        conditions.procedure = rsa::report::conditions::Procedure {
+            kind: "the profiled program (its command line)".into(),
+            t_r: if a.wall {
+                "wall-clock time".into()
+            } else {
+                "CPU time of the program, all its threads".into()
+            },
+            ..Default::default()
+        };
+        conditions.rsa_options = profiles.iter().map(|p| p.accel.clone()).collect();
+        conditions.embree_versions = rsa::profile::table::embree_versions(&profiles);
+        conditions.estimator = cfg.estimator();
+        let doc = serde_json::json!({
+            "schema_version": rsa::report::conditions::SCHEMA_VERSION,
+            "conditions": conditions,
+            "profiles": profiles,
+        });
+        let json = serde_json::to_string_pretty(&doc)
             .map_err(|e| Fail::failure(format!("cannot write the JSON: {e}")))?;
         rsa::report::write_whole(p, json.as_bytes())?;
     }
@@ -959,9 +1032,30 @@ fn table(a: TableArgs) -> Result<(), Fail> {
     let mut bar = text::Bar::new(total as u64);
     let started = std::time::Instant::now();
     let load_before = load_average();
+    let mut conditions = rsa::report::conditions::here();
     let rows = table::run(&cfg, &mut bar);
     bar.finish();
     let rows = rows.map_err(|e| Fail::failure(e.message))?;
+    conditions.load_average.end = rsa::report::conditions::load_average();
+    conditions.procedure = rsa::report::conditions::Procedure {
+        kind: "the SPD testing procedure, in this process".into(),
+        scenes: table::scene_ids(&cfg.scenes)?,
+        image_size: Some(cfg.tracer.size),
+        max_depth: Some(cfg.tracer.max_depth),
+        threads: Some(cfg.tracer.threads),
+        t_r: if a.wall {
+            "wall-clock time".into()
+        } else {
+            "CPU time of the tracing thread".into()
+        },
+    };
+    for r in &rows {
+        if !conditions.rsa_options.contains(&r.rsa) {
+            conditions.rsa_options.push(r.rsa.clone());
+        }
+    }
+    conditions.embree_versions = table::embree_versions(rows.iter().map(|r| &r.profile));
+    conditions.estimator = cfg.profile.estimator();
     let cmd = std::env::args().collect::<Vec<_>>().join(" ");
     let line = format!(
         "`{cmd}`: {} scenes x {} RSAs, SPD procedure at {s} x {s} pixels on 1 thread, T_R as {}; record + {} rounds of T_R, T_R(K), T_R(K2) (each run {} to {} times, for {} s) and {} to {} triples of T_R_MIN, T_R_MIN(K), T_R_MIN(K2) (for {} s), the fastest of each kind in a round, medians over rounds (K = {}, the replays' K = {}, K2 = {}); {:.0} s; load average {} before, {} after",
@@ -987,14 +1081,14 @@ fn table(a: TableArgs) -> Result<(), Fail> {
         TableFormat::Md => table::markdown(&rows, &line),
         TableFormat::Csv => table::csv(&rows)?,
         TableFormat::Latex => table::latex(&rows),
-        TableFormat::Json => table::json(&rows),
+        TableFormat::Json => table::json(&rows, &conditions),
     };
     let svg_path = a.svg.clone().unwrap_or_else(|| match &a.output {
         Some(o) => o.with_extension("svg"),
         None => PathBuf::from("theta-split.svg"),
     });
     if let Some(p) = &a.json {
-        rsa::report::write_whole(p, table::json(&rows).as_bytes())?;
+        rsa::report::write_whole(p, table::json(&rows, &conditions).as_bytes())?;
     }
     let svg = table::chart_svg(&rows)?;
     rsa::report::write_whole(&svg_path, svg.as_bytes())?;
