@@ -66,7 +66,9 @@ impl Scene {
         Ok(self.prims.len() as u32)
     }
 
-    /// Indexed triangles; returns the id of the first.
+    /// Indexed triangles; returns the id of the first. A triangle that
+    /// single precision cannot answer is refused
+    /// ([`Triangle::float_range_problem`]).
     pub fn add_triangles(&mut self, xyz: &[[f32; 3]], indices: &[[u32; 3]]) -> Result<u32> {
         self.add_triangles_tested(xyz, indices, TriangleTest::Watertight)
     }
@@ -97,6 +99,13 @@ impl Scene {
             let tri = Triangle {
                 v: idx.map(|i| Vec3::from(xyz[i as usize])),
             };
+            // Embree's test is the shim's, whose answers follow Embree's
+            // arithmetic wherever it leads.
+            if test == TriangleTest::Watertight {
+                if let Some(why) = tri.float_range_problem() {
+                    return Err(Error::invalid(format!("triangle {t} {why}")));
+                }
+            }
             new.push(match test {
                 // Kept for its id, never hit (Embree keeps such triangles).
                 _ if tri.is_degenerate() => Primitive::ZeroArea(Arc::from(tri.v)),
@@ -151,6 +160,9 @@ impl Scene {
                 let tri = Triangle {
                     v: [verts[0], verts[1], verts[2]],
                 };
+                if let Some(why) = tri.float_range_problem() {
+                    return Err(Error::invalid(format!("polygon {why}")));
+                }
                 if tri.is_degenerate() {
                     Primitive::ZeroArea(verts.into())
                 } else {

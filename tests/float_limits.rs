@@ -13,10 +13,20 @@
 //! single precision cannot decide. Anything else is a wrong answer. An
 //! RSA may refuse a ray it cannot answer (an error status, as Embree's
 //! range of valid rays asks of the `embree` RSA), never answer it wrong.
+//!
+//! At the ends of the scale the scene refuses the triangles whose
+//! products leave single precision's normal range
+//! (`Triangle::float_range_problem`): scenes of 1e-20 and 1e15 get the
+//! error, with the triangle named, and their spheres are still answered;
+//! scenes of 1e-9 and 1e12, a few decades inside, are answered exactly,
+//! with the rays that range is stated for (directions of unit length, or
+//! of the length of the way to the target).
 
 use rsa::accel::Accel;
+use rsa::geometry::triangle::Triangle;
 use rsa::geometry::{Ray, Vec3};
 use rsa::scene::Scene;
+use rsa::Status;
 
 /// What the reference knows of one primitive.
 #[derive(Clone, Copy, Debug)]
@@ -136,19 +146,45 @@ fn f(x: f64) -> f32 {
     x as f32
 }
 
-/// One scene near the limits: a cluster at `scale` around `centre`, with
-/// slivers, coincident copies and an outlier far away.
-fn scene(rng: &mut Rng, scale: f64, centre: f64, outlier: f64) -> (Scene, Vec<Prim>) {
-    let mut s = Scene::new();
-    let mut prims = Vec::new();
-    let p = |rng: &mut Rng| [0; 3].map(|_| f(centre + scale * rng.range(-1.0, 1.0)) as f64);
-    for _ in 0..40 {
-        let c = p(rng);
-        let r = f(scale * rng.range(0.02, 0.2)) as f64;
-        let sphere = [f(c[0]), f(c[1]), f(c[2]), f(r)];
-        s.add_spheres(&[sphere]).unwrap();
-        prims.push(Prim::Sphere { c, r });
+/// One case: a cluster at `scale` around `centre` with an outlier
+/// `outlier` away, with or without its triangles, and the lengths of its
+/// rays' directions.
+#[derive(Clone, Copy, Debug)]
+struct Case {
+    scale: f64,
+    centre: f64,
+    outlier: f64,
+    triangles: bool,
+    lengths: Lengths,
+}
+
+/// The lengths of the rays' directions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Lengths {
+    /// From 1e-19 to 1e19.
+    Wide,
+    /// 1, or the distance to the ray's target (`t = 1` there): the rays
+    /// the scene's range of triangles is stated for.
+    Unit,
+}
+
+impl Case {
+    const fn wide(scale: f64, centre: f64, outlier: f64) -> Case {
+        Case {
+            scale,
+            centre,
+            outlier,
+            triangles: true,
+            lengths: Lengths::Wide,
+        }
     }
+}
+
+/// The triangles of a cluster at `scale` around `centre`, rounded to
+/// single precision: slivers among them and coincident copies.
+fn triangles(rng: &mut Rng, scale: f64, centre: f64) -> Vec<[[f32; 3]; 3]> {
+    let p = |rng: &mut Rng| [0; 3].map(|_| f(centre + scale * rng.range(-1.0, 1.0)) as f64);
+    let mut out = Vec::new();
     for i in 0..60 {
         let a = p(rng);
         let step = |rng: &mut Rng| [0; 3].map(|_| scale * rng.range(-0.3, 0.3));
@@ -163,15 +199,43 @@ fn scene(rng: &mut Rng, scale: f64, centre: f64, outlier: f64) -> (Scene, Vec<Pr
             [0, 1, 2].map(|k| a[k] + e1[k]),
             [0, 1, 2].map(|k| a[k] + e2[k]),
         ];
-        let v32 = v.map(|q| q.map(f));
+        // Coincident copies: the same triangle twice.
         let copies = if i % 10 == 0 { 2 } else { 1 };
-        for _ in 0..copies {
-            // Coincident copies: the same triangle twice.
-            // A sliver that rounds to zero area is kept, never hit; the
-            // reference's test of it finds no hit either.
-            s.add_triangles(&v32, &[[0, 1, 2]]).unwrap();
-            prims.push(Prim::Triangle(v32.map(|q| q.map(|x| x as f64))));
-        }
+        out.extend(std::iter::repeat_n(v.map(|q| q.map(f)), copies));
+    }
+    out
+}
+
+/// One scene near the limits: a cluster of spheres and triangles, and an
+/// outlier far away.
+fn scene(rng: &mut Rng, case: &Case) -> (Scene, Vec<Prim>) {
+    let Case {
+        scale,
+        centre,
+        outlier,
+        ..
+    } = *case;
+    let mut s = Scene::new();
+    let mut prims = Vec::new();
+    let p = |rng: &mut Rng| [0; 3].map(|_| f(centre + scale * rng.range(-1.0, 1.0)) as f64);
+    for _ in 0..40 {
+        let c = p(rng);
+        let r = f(scale * rng.range(0.02, 0.2)) as f64;
+        let sphere = [f(c[0]), f(c[1]), f(c[2]), f(r)];
+        s.add_spheres(&[sphere]).unwrap();
+        prims.push(Prim::Sphere { c, r });
+    }
+    if case.triangles {
+        let tris = triangles(rng, scale, centre);
+        let (xyz, idx) = indexed(&tris);
+        // A sliver that rounds to zero area is kept, never hit; the
+        // reference's test of it finds no hit either.
+        s.add_triangles(&xyz, &idx)
+            .unwrap_or_else(|e| panic!("scale {scale:e}: {e}"));
+        prims.extend(
+            tris.iter()
+                .map(|v| Prim::Triangle(v.map(|q| q.map(|x| x as f64)))),
+        );
     }
     let far = [f(centre + outlier), f(centre), f(centre)];
     let r = f(scale * 0.1);
@@ -183,9 +247,15 @@ fn scene(rng: &mut Rng, scale: f64, centre: f64, outlier: f64) -> (Scene, Vec<Pr
     (s, prims)
 }
 
-/// Rays at the cluster from near and far, with directions of lengths
-/// from 1e-19 to 1e19, and some at the outlier.
-fn rays(rng: &mut Rng, scale: f64, centre: f64, outlier: f64, n: usize) -> Vec<Ray> {
+/// Rays at the cluster from near and far, with directions of the case's
+/// lengths, and some at the outlier.
+fn rays(rng: &mut Rng, case: &Case, n: usize) -> Vec<Ray> {
+    let Case {
+        scale,
+        centre,
+        outlier,
+        ..
+    } = *case;
     (0..n)
         .map(|i| {
             let target = if i % 10 == 0 {
@@ -196,9 +266,12 @@ fn rays(rng: &mut Rng, scale: f64, centre: f64, outlier: f64, n: usize) -> Vec<R
             let away = scale * rng.pick(&[2.0, 10.0, 1e3, 1e6]);
             let from = [0; 3].map(|_| rng.range(-1.0, 1.0));
             let o = [0, 1, 2].map(|k| target[k] + away * from[k]);
-            let len = rng.pick(&[1e-19, 1e-6, 1.0, 1e6, 1e19]);
             let d = sub(target, o);
             let n = dot(d, d).sqrt();
+            let len = match case.lengths {
+                Lengths::Wide => rng.pick(&[1e-19, 1e-6, 1.0, 1e6, 1e19]),
+                Lengths::Unit => rng.pick(&[1.0, n]),
+            };
             let d = d.map(|x| x / n * len);
             let v = |a: [f64; 3]| Vec3::new(f(a[0]), f(a[1]), f(a[2]));
             Ray::new(v(o), v(d), 0.0, f32::INFINITY)
@@ -327,21 +400,68 @@ const RSAS: [&str; 5] = ["naive", "grid", "kdtree", "bvh", "bvh:width=4"];
 #[test]
 fn every_rsa_agrees_with_double_precision_near_the_limits_of_float() {
     let mut rng = Rng(0x2545_F491_4F6C_DD1D);
-    // (scale, centre, outlier): unit scenes with outliers up to 1e9, a
-    // cluster at 1e7 from the origin, a small one with an outlier 1e9 of
-    // its size away.
     let cases = [
-        (1.0, 0.0, 1e3),
-        (1.0, 0.0, 1e9),
-        (1.0, 1e7, 1e2),
-        (1e-3, 1.0, 1e6),
+        // Unit scenes with outliers up to 1e9, a cluster at 1e7 from the
+        // origin, a small one with an outlier 1e9 of its size away.
+        Case::wide(1.0, 0.0, 1e3),
+        Case::wide(1.0, 0.0, 1e9),
+        Case::wide(1.0, 1e7, 1e2),
+        Case::wide(1e-3, 1.0, 1e6),
+        // Just inside the range of triangles single precision answers
+        // (`float_range_problem`): the products of the slivers of 1e-9
+        // come within 300 times of its lower end, those of the largest
+        // triangles of 1e12 within 2,300 times of its upper end.
+        Case {
+            lengths: Lengths::Unit,
+            ..Case::wide(1e-9, 0.0, 1e-6)
+        },
+        Case {
+            lengths: Lengths::Unit,
+            ..Case::wide(1e12, 0.0, 1e14)
+        },
+        // Beyond it: the triangles are refused (see below), the spheres
+        // are answered in double precision.
+        Case {
+            triangles: false,
+            lengths: Lengths::Unit,
+            ..Case::wide(1e-20, 0.0, 1e-17)
+        },
+        Case {
+            triangles: false,
+            lengths: Lengths::Unit,
+            ..Case::wide(1e15, 0.0, 1e17)
+        },
     ];
     let mut failures = Vec::new();
     let mut checked = 0;
     let mut refused = 0;
-    for &(scale, centre, outlier) in &cases {
-        let (scene, prims) = scene(&mut rng, scale, centre, outlier);
-        let rays = rays(&mut rng, scale, centre, outlier, 2000);
+    for case in &cases {
+        let Case {
+            scale,
+            centre,
+            outlier,
+            ..
+        } = *case;
+        let (scene, prims) = scene(&mut rng, case);
+        if case.triangles && case.lengths == Lengths::Unit {
+            // How close to the ends of the range the case comes.
+            let ps: Vec<(f64, f64)> = prims
+                .iter()
+                .filter_map(|p| match p {
+                    Prim::Triangle(v) => products(v),
+                    Prim::Sphere { .. } => None,
+                })
+                .collect();
+            let lo = ps
+                .iter()
+                .map(|p| p.0.min(p.1))
+                .fold(f64::INFINITY, f64::min);
+            let hi = ps.iter().map(|p| p.0.max(p.1)).fold(0.0f64, f64::max);
+            let margin = (lo / f32::MIN_POSITIVE as f64).min(f32::MAX as f64 / hi);
+            println!("scale {scale:e}: the triangles' products from {lo:.1e} to {hi:.1e}");
+            assert!(margin < 1e4, "scale {scale:e}: {margin:e} inside the range");
+        }
+        let rays = rays(&mut rng, case, 2000);
         let refs: Vec<Reference> = rays.iter().map(|r| reference(&prims, r)).collect();
         for name in RSAS {
             let accel = Accel::build(&scene, Some(name))
@@ -401,4 +521,140 @@ fn every_rsa_agrees_with_double_precision_near_the_limits_of_float() {
             .collect::<Vec<_>>()
             .join("\n")
     );
+}
+
+/// The products the scene's check of a triangle looks at, computed here
+/// on their own: the largest component `n` of its edges' cross product
+/// and `n` times its largest coordinate. `None` for zero area.
+fn products(v: &[[f64; 3]; 3]) -> Option<(f64, f64)> {
+    let c = cross(sub(v[1], v[0]), sub(v[2], v[0]));
+    let n = c.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let m = v.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+    (n > 0.0).then_some((n, n * m))
+}
+
+/// Whether single precision's normal range holds both products.
+fn in_float_range(v: &[[f32; 3]; 3]) -> bool {
+    let normal = |x: f64| (f32::MIN_POSITIVE as f64..=f32::MAX as f64).contains(&x);
+    products(&v.map(|q| q.map(|x| x as f64))).is_none_or(|(n, nm)| normal(n) && normal(nm))
+}
+
+fn indexed(tris: &[[[f32; 3]; 3]]) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
+    let xyz = tris.iter().flatten().copied().collect();
+    let idx = (0..tris.len() as u32)
+        .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+        .collect();
+    (xyz, idx)
+}
+
+const RANGE_ERROR: &str = "has coordinates whose products leave single precision's normal range";
+
+/// Scenes of 1e-20 and 1e15, whose triangles every RSA answered wrong
+/// (a determinant that underflows, a distance numerator that overflows),
+/// are refused with the first such triangle named, the scene unchanged;
+/// zero-area triangles and spheres of those sizes are still accepted.
+#[test]
+fn triangles_beyond_float_range_are_refused() {
+    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    for scale in [1e-20, 1e15] {
+        let tris = triangles(&mut rng, scale, 0.0);
+        let first = tris
+            .iter()
+            .position(|v| !in_float_range(v))
+            .unwrap_or_else(|| panic!("scale {scale:e}: no triangle out of range"));
+        let mut s = Scene::new();
+        s.add_spheres(&[[0.0, 0.0, 0.0, f(scale)]]).unwrap();
+        let (xyz, idx) = indexed(&tris);
+        let e = s.add_triangles(&xyz, &idx).unwrap_err();
+        assert_eq!(e.status, Status::ErrInvalidArgument, "{e}");
+        let want = format!("triangle {first} {RANGE_ERROR}");
+        assert!(e.message.starts_with(&want), "scale {scale:e}: {e}");
+        assert_eq!(s.len(), 1, "a refused call leaves the scene as it was");
+        // Repeated and collinear vertices: zero area, kept and never hit.
+        let x = f(scale);
+        let zero = [
+            [[x, x, x], [x, x, x], [2.0 * x, x, x]],
+            [[0.0, 0.0, 0.0], [x, 0.0, 0.0], [2.0 * x, 0.0, 0.0]],
+        ];
+        let (xyz, idx) = indexed(&zero);
+        s.add_triangles(&xyz, &idx).unwrap();
+        assert_eq!(s.degenerate_count(), 2);
+        // One such triangle, tested anyway with a unit-length direction,
+        // misses: the refusal is needed, not only cautious.
+        let big = Triangle {
+            v: [Vec3::ZERO, Vec3::new(x, 0.0, 0.0), Vec3::new(0.0, x, 0.0)],
+        };
+        let ray = Ray::new(Vec3::new(x / 4.0, x / 4.0, x), -Vec3::Z, 0.0, f32::INFINITY);
+        assert_eq!(big.intersect(&ray), None, "scale {scale:e}");
+        assert!(big.float_range_problem().is_some());
+    }
+
+    // A three-vertex polygon is the same triangle, from the C API or from
+    // an NFF file; one of more vertices is tested in double precision.
+    let x = 1e15f32;
+    let tri = [[0.0, 0.0, 0.0], [x, 0.0, 0.0], [0.0, x, 0.0]];
+    let e = Scene::new().add_polygon(&tri).unwrap_err();
+    assert_eq!(e.status, Status::ErrInvalidArgument);
+    assert!(
+        e.message.starts_with(&format!("polygon {RANGE_ERROR}")),
+        "{e}"
+    );
+    let nff = rsa::spd::nff::parse("p 3\n0 0 0\n1e15 0 0\n0 1e15 0\n").unwrap();
+    let e = rsa::spd::load::to_scene(&nff).unwrap_err();
+    assert!(
+        e.message
+            .starts_with(&format!("NFF object 0: polygon {RANGE_ERROR}")),
+        "{e}"
+    );
+    let mut quad = Scene::new();
+    quad.add_polygon(&[[0.0, 0.0, 0.0], [x, 0.0, 0.0], [x, x, 0.0], [0.0, x, 0.0]])
+        .unwrap();
+    let ray = Ray::new(Vec3::new(x / 4.0, x / 4.0, x), -Vec3::Z, 0.0, f32::INFINITY);
+    let hit = Accel::build(&quad, Some("naive")).unwrap().closest(&ray);
+    assert_eq!(hit.unwrap().map(|h| (h.id, h.t)), Some((0, x)));
+}
+
+/// The ends of the range, for right triangles of legs `s` at the origin
+/// (`n * m = s^3`): a tenth inside, accepted and answered exactly by every
+/// RSA with a direction of unit length and of length `s`; a tenth
+/// outside, refused.
+#[test]
+fn the_range_of_triangles_is_tight() {
+    let max = (f32::MAX as f64).cbrt();
+    let min = (f32::MIN_POSITIVE as f64).cbrt();
+    for (s, inside) in [
+        (max * 0.9, true),
+        (max * 1.1, false),
+        (min * 1.1, true),
+        (min * 0.9, false),
+    ] {
+        let x = f(s);
+        let v = [[0.0, 0.0, 0.0], [x, 0.0, 0.0], [0.0, x, 0.0]];
+        assert_eq!(in_float_range(&v), inside, "legs {x:e}");
+        let mut scene = Scene::new();
+        let added = scene.add_triangles(&v, &[[0, 1, 2]]);
+        if !inside {
+            let e = added.unwrap_err();
+            assert!(
+                e.message.starts_with(&format!("triangle 0 {RANGE_ERROR}")),
+                "{e}"
+            );
+            continue;
+        }
+        added.unwrap_or_else(|e| panic!("legs {x:e}: {e}"));
+        for name in RSAS {
+            let accel = Accel::build(&scene, Some(name)).unwrap();
+            for len in [1.0, x] {
+                let o = Vec3::new(x / 4.0, x / 4.0, x);
+                let ray = Ray::new(o, -Vec3::Z * len, 0.0, f32::INFINITY);
+                let hit = accel.closest(&ray).unwrap();
+                let t = hit.map(|h| h.t as f64).unwrap_or(f64::NAN);
+                let want = x as f64 / len as f64;
+                assert!(
+                    ((t - want) / want).abs() < 1e-6,
+                    "{name}, legs {x:e}, direction {len:e}: {hit:?}, want t = {want:e}"
+                );
+            }
+        }
+    }
 }

@@ -59,8 +59,11 @@ pub unsafe extern "C" fn rsa_scene_size(scene: *const rsa_scene) -> usize {
 /// ones, as at the poles of a UV sphere) is accepted, as Embree accepts
 /// it: it keeps its id, is never hit and is counted in the report's
 /// `n_degenerate`. A NaN or infinite coordinate (of any vertex, used or
-/// not) or an index >= `vertex_count` is RSA_ERR_INVALID_ARGUMENT, naming
-/// the vertex or triangle, and adds nothing.
+/// not), an index >= `vertex_count`, or a triangle whose intersection
+/// test's products leave float's normal range (its edges' cross product,
+/// or that times its largest coordinate, outside 1.2e-38..3.4e38) is
+/// RSA_ERR_INVALID_ARGUMENT, naming the vertex or triangle, and adds
+/// nothing.
 ///
 /// # Safety
 /// `scene` is NULL or a scene handle; `xyz` holds `3 * vertex_count`
@@ -129,8 +132,9 @@ pub unsafe extern "C" fn rsa_scene_add_spheres(
 /// each); one id. Inside is by the even-odd rule, so a self-intersecting
 /// polygon (a bow tie) is answered as drawn. One of zero area (all
 /// vertices collinear or equal) keeps its id, is never hit and is counted
-/// in `n_degenerate`. Fewer than 3 vertices, a NaN or infinite coordinate
-/// or vertices off one plane are RSA_ERR_INVALID_ARGUMENT.
+/// in `n_degenerate`. Fewer than 3 vertices, a NaN or infinite coordinate,
+/// vertices off one plane, or three vertices beyond a triangle's float
+/// range (as in `rsa_scene_add_triangles`) are RSA_ERR_INVALID_ARGUMENT.
 ///
 /// # Safety
 /// `scene` is NULL or a scene handle; `xyz` holds `3 * vertex_count`

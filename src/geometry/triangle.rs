@@ -36,6 +36,55 @@ impl Triangle {
         (b - a).cross(c - a) == DVec3::ZERO
     }
 
+    /// Why [`Triangle::intersect`] cannot answer this triangle in single
+    /// precision, or `None` when it can (or when it has zero area, and is
+    /// never tested).
+    ///
+    /// The test multiplies two coordinates of the vertices relative to the
+    /// ray (the edge functions `u`, `v`, `w`; their sum `det` is the
+    /// doubled area projected along the ray), then each of those by a
+    /// third (`a[kz] / d[kz]`), so that the numerator of `t` is `det * t`.
+    /// The triangle alone sets the size of `det`: the largest component
+    /// `n` of its edges' cross product (exact in `f64`) is `det` for a ray
+    /// along that axis. With a direction of unit length from within the
+    /// range of the triangle's coordinates, `t` is about its largest
+    /// coordinate `m`. Where `n` or `n * m` leaves `f32::MIN_POSITIVE ..=
+    /// f32::MAX`, `det` or the numerator is subnormal, zero or infinite,
+    /// and the test misses the triangle or misplaces the hit: refused,
+    /// never answered wrong. For a triangle whose edges and coordinates
+    /// are all about `s`, that accepts `s` from about 2.3e-13 to 7e12 (the
+    /// cube roots of the range).
+    pub fn float_range_problem(&self) -> Option<String> {
+        let a = self.v[0].as_dvec3();
+        let n = (self.v[1].as_dvec3() - a)
+            .cross(self.v[2].as_dvec3() - a)
+            .abs()
+            .max_element();
+        let m = self
+            .v
+            .iter()
+            .map(|p| p.abs().max_element() as f64)
+            .fold(0.0, f64::max);
+        let (lo, hi) = (f32::MIN_POSITIVE as f64, f32::MAX as f64);
+        let why = if n == 0.0 {
+            return None;
+        } else if n < lo {
+            format!("its edges' cross product (largest component {n:.3e}) is below {lo:.3e}")
+        } else if !(lo..=hi).contains(&(n * m)) {
+            format!(
+                "its edges' cross product (largest component {n:.3e}) times its largest \
+                 coordinate ({m:.3e}), the size of the test's distance numerator for a \
+                 unit-length direction, is {:.3e}, outside {lo:.3e} ..= {hi:.3e}",
+                n * m
+            )
+        } else {
+            return None;
+        };
+        Some(format!(
+            "has coordinates whose products leave single precision's normal range: {why}"
+        ))
+    }
+
     /// Two-sided. `u`, `v` are the barycentrics of `v1` and `v2`.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
