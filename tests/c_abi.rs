@@ -842,6 +842,84 @@ fn unknown_accels_and_options_list_what_is_known() {
     unsafe { rsa_scene_free(s) };
 }
 
+/// Options whose value is a run's length (K), a build's thread pool or a
+/// grid's memory are bounded: beyond the bound, an error naming the option
+/// and its range, at once, never a hang or a huge allocation.
+#[test]
+fn options_of_unbounded_cost_are_refused_beyond_their_bounds() {
+    let s = one_sphere();
+    for (text, words) in [
+        ("naive;k=1001", &["k=1001", "from 1 to 1000"][..]),
+        ("grid;k=4294967295", &["k=4294967295", "from 1 to 1000"]),
+        ("bvh:threads=257", &["threads=257", "from 1 to 256"]),
+        ("bvh:threads=1024", &["threads=1024", "from 1 to 256"]),
+        ("kdtree:threads=257", &["threads=257", "from 0 to 256"]),
+        (
+            "embree:threads=4294967295",
+            &["threads=4294967295", "from 1 to 256"],
+        ),
+        ("grid:resolution=1001", &["resolution=1001", "(0, 1000]"]),
+        ("grid:resolution=1e9", &["resolution=1e9", "(0, 1000]"]),
+    ] {
+        let t0 = std::time::Instant::now();
+        assert_eq!(
+            build(s, text),
+            Err(rsa_status::RSA_ERR_INVALID_ARGUMENT),
+            "{text}"
+        );
+        assert_error("rsa_build", words);
+        assert!(
+            t0.elapsed().as_secs_f64() < 1.0,
+            "{text}: {:?}",
+            t0.elapsed()
+        );
+    }
+    // At the bounds, built.
+    for text in ["naive;k=1000", "grid:resolution=1000"] {
+        let a = build(s, text).unwrap_or_else(|e| panic!("{text}: {e:?} {}", last_error()));
+        // SAFETY: freed once.
+        unsafe { rsa_free(a) };
+    }
+    // A grid whose references would pass its memory bound: eight spheres,
+    // each over most of 2^27 cells, a billion references. Refused before
+    // anything of that size is allocated or counted.
+    let big = rsa_scene_new();
+    let spheres: Vec<f32> = (0..8).flat_map(|i| [i as f32, 0.0, 0.0, 100.0]).collect();
+    // SAFETY: a live scene and 8 spheres.
+    unsafe {
+        assert_eq!(
+            rsa_scene_add_spheres(big, spheres.as_ptr(), 8, null_mut()),
+            rsa_status::RSA_OK
+        )
+    };
+    let t0 = std::time::Instant::now();
+    assert_eq!(
+        build(big, "grid:dims=512x512x512"),
+        Err(rsa_status::RSA_ERR_NO_MEMORY)
+    );
+    assert_error("rsa_build", &["object references", "limit 4294967296"]);
+    assert!(t0.elapsed().as_secs_f64() < 1.0, "{:?}", t0.elapsed());
+    // SAFETY: freed once each.
+    unsafe {
+        rsa_scene_free(big);
+        rsa_scene_free(s);
+    }
+}
+
+/// `RSA_K` beyond its bound is refused as `k=` is, naming the variable.
+#[test]
+fn rsa_k_is_bounded() {
+    if std::env::var("RSA_K").as_deref() != Ok("1001") {
+        in_child("rsa_k_is_bounded", "RSA_K", std::path::Path::new("1001"));
+        return;
+    }
+    let s = one_sphere();
+    assert_eq!(build(s, "naive"), Err(rsa_status::RSA_ERR_INVALID_ARGUMENT));
+    assert_error("rsa_build", &["RSA_K", "k=1001", "from 1 to 1000"]);
+    // SAFETY: freed once.
+    unsafe { rsa_scene_free(s) };
+}
+
 #[test]
 fn accel_names_fills_at_most_capacity() {
     let all = names();
@@ -1023,7 +1101,7 @@ fn report_accel_name_is_truncated_to_63_bytes() {
     // A long description: options filled in, plus the run options.
     let a = build(
         s,
-        "grid:resolution=1.2345678901234567,mailbox=off;k=12345;count=off",
+        "grid:resolution=1.2345678901234567,mailbox=off;k=999;count=off",
     )
     .unwrap();
     let out = report(a);
@@ -1031,7 +1109,7 @@ fn report_accel_name_is_truncated_to_63_bytes() {
     assert!(name.len() <= 63, "{name:?}");
     assert!(name.starts_with("grid"), "{name:?}");
     assert_eq!(out.accel[63], 0);
-    assert_eq!(out.k, 12345);
+    assert_eq!(out.k, 999);
     // SAFETY: freed once.
     unsafe {
         rsa_free(a);

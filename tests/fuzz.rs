@@ -927,12 +927,14 @@ fn names_part_of<'a>(message: &str, accel: &'a str, env: &'a HashMap<String, Str
 }
 
 /// The largest grid the accel target builds over its one-object-a-kind
-/// scene: the grid's own limit (2^27 cells) lets `resolution=1e9` on four
-/// objects allocate gigabytes, which a user who asks for it gets.
+/// scene: the grid's own limits (2^27 cells, 4 GiB) let `dims=` on four
+/// objects allocate half a gigabyte, which a user who asks for it gets.
 const GRID_CELLS_BUILT: f64 = 65536.0;
-/// The largest K the accel target builds with.
+/// The largest K the accel target builds with (the library's bound is
+/// 1000: a run of a thousand times its tests).
 const MAX_K_BUILT: u32 = 64;
-/// The most build threads the accel target asks for.
+/// The most build threads the accel target asks for (the library's bound
+/// is 256, a pool that takes a second or more to start and stop here).
 const MAX_THREADS_BUILT: u64 = 8;
 
 /// The class of an accel error: the start of its message, before the

@@ -32,7 +32,8 @@
 //! Options: `geometry=native|user`, `quality=low|medium|high` (Embree's
 //! build quality, default medium), `robust=on|off` (`RTC_SCENE_FLAG_ROBUST`,
 //! default on: no accuracy-losing traversal shortcuts), `threads=N` (Embree's
-//! build threads, default 1, like every other RSA's build here).
+//! build threads, default 1, like every other RSA's build here; at most
+//! [`MAX_THREADS`](super::spec::MAX_THREADS)).
 
 use glam::{DVec2, DVec3, Vec3};
 
@@ -42,7 +43,7 @@ use crate::geometry::{Hit, Primitive, Ray};
 use crate::scene::Scene;
 use crate::stats::{Ctx, Instrument, Sigma};
 
-use super::spec::Options;
+use super::spec::{Options, MAX_THREADS};
 use super::{DynRsa, Rsa};
 
 /// Where triangles and polygons go.
@@ -90,10 +91,10 @@ pub fn build(scene: &Scene, opts: &Options) -> Result<Box<dyn DynRsa>> {
     let threads = match opts.get("threads") {
         None => 1,
         Some(v) => match v.parse::<u32>() {
-            Ok(n) if n >= 1 => n,
+            Ok(n) if (1..=MAX_THREADS).contains(&n) => n,
             _ => {
                 return Err(Error::invalid(format!(
-                    "option threads={v}: expected a whole number >= 1"
+                    "option threads={v}: expected an integer from 1 to {MAX_THREADS}"
                 )))
             }
         },

@@ -11,8 +11,12 @@
 //! states whether it is on.
 //!
 //! Resolution: the usual heuristic of about `resolution` cells per object
-//! (default 1, Havran & Sixta's choice for the SPD scenes), distributed over
-//! the axes in proportion to the scene box; or explicit `dims=XxYxZ`.
+//! (default 1, Havran & Sixta's choice for the SPD scenes; at most
+//! [`MAX_RESOLUTION`]), distributed over the axes in proportion to the
+//! scene box; or explicit `dims=XxYxZ`. Either way the grid has at most
+//! [`MAX_CELLS`] cells, and its cells and object references, 4 bytes
+//! each, take at most [`MAX_BYTES`]: a larger grid is `ErrNoMemory`
+//! before anything of its size is allocated or counted.
 
 use glam::{DVec3, IVec3, UVec3, Vec3};
 
@@ -24,9 +28,21 @@ use crate::stats::{Ctx, Instrument, NodeKind, Sigma};
 use super::spec::Options;
 use super::{DynRsa, Rsa};
 
-/// At most this many cells, whatever is asked (the offsets alone take
-/// 4 bytes a cell).
-const MAX_CELLS: u64 = 1 << 27;
+/// At most this many cells, whatever is asked: 512 MiB of cell offsets,
+/// 4 bytes a cell.
+pub const MAX_CELLS: u64 = 1 << 27;
+
+/// The most cells per object `resolution=` may ask for. The heuristic's
+/// cells stop at [`MAX_CELLS`] anyway; this bound keeps a small scene
+/// from asking for the largest grid (`resolution=1e9` on four objects
+/// took 1.5 GiB), and is hundreds of times the resolutions a grid is
+/// built with (1 to 8).
+pub const MAX_RESOLUTION: f64 = 1000.0;
+
+/// The most memory the cell offsets and the object references of a grid
+/// may take together: a grid of large objects in many cells references
+/// each object from every cell it overlaps.
+pub const MAX_BYTES: u64 = 4 << 30;
 
 pub struct Grid {
     bounds: Aabb,
@@ -43,6 +59,12 @@ pub struct Grid {
 pub fn build(scene: &Scene, opts: &Options) -> Result<Box<dyn DynRsa>> {
     opts.expect_only("grid", &["resolution", "dims", "mailbox"])?;
     let density = opts.positive("resolution", 1.0)?;
+    if density > MAX_RESOLUTION {
+        return Err(Error::invalid(format!(
+            "option resolution={}: expected a number of cells per object in (0, {MAX_RESOLUTION}]",
+            opts.get("resolution").unwrap_or_default()
+        )));
+    }
     let mailbox = opts.flag("mailbox", true)?;
     let dims = opts.get("dims").map(parse_dims).transpose()?;
     Ok(Box::new(Grid::new(scene, density, dims, mailbox)?))
@@ -73,10 +95,18 @@ fn heuristic_dims(ext: Vec3, n: usize, density: f64) -> UVec3 {
     let e = ext.as_dvec3();
     let vol = e.x * e.y * e.z;
     let per = (target / vol).cbrt();
-    let d = (e * per)
+    let mut d = (e * per)
         .round()
         .max(glam::DVec3::ONE)
         .min(glam::DVec3::splat(1024.0));
+    // Rounding up, and the axes raised to one cell, can overshoot the
+    // limit: the longest axis gives up cells until it holds.
+    while d.element_product() > MAX_CELLS as f64 {
+        let k = (0..3).fold(0, |k, i| if d[i] > d[k] { i } else { k });
+        d[k] = (d[k] * (MAX_CELLS as f64 / d.element_product()))
+            .floor()
+            .max(1.0);
+    }
     UVec3::new(d.x as u32, d.y as u32, d.z as u32)
 }
 
@@ -128,49 +158,64 @@ impl Grid {
             v.resize(n, 0);
             Ok(v)
         };
-        let mut counts = zeros(ncells + 1, "the grid's cell counts")?;
-        let mut total: u64 = 0;
+        // The references are counted from the boxes' ranges before
+        // anything of the grid's size is allocated or walked.
+        let total: u64 = boxes
+            .iter()
+            .flatten()
+            .map(|b| {
+                let (lo, hi) = range(b);
+                (hi - lo + UVec3::ONE).as_u64vec3().element_product()
+            })
+            .sum();
+        let bytes = 4 * (ncells as u64 + 1 + total);
+        if bytes > MAX_BYTES || total > u32::MAX as u64 {
+            return Err(Error::new(
+                crate::error::Status::ErrNoMemory,
+                format!(
+                    "grid {dims} would hold {total} object references in {ncells} cells, \
+                     {bytes} bytes (limit {MAX_BYTES}); a lower resolution or smaller dims \
+                     would fit"
+                ),
+            ));
+        }
+        // One array does for counts, offsets and the fill: cell c's count
+        // goes to offsets[c + 1], the running sum turns those into the
+        // ends of the cells, and each reference, placed backwards, moves
+        // its cell's end down until it is the cell's start.
+        let mut offsets = zeros(ncells + 1, "the grid's cell offsets")?;
         for b in boxes.iter().flatten() {
             let (lo, hi) = range(b);
-            total += ((hi - lo + UVec3::ONE).as_u64vec3()).element_product();
             for z in lo.z..=hi.z {
                 for y in lo.y..=hi.y {
                     for x in lo.x..=hi.x {
-                        counts[index(UVec3::new(x, y, z))] += 1;
+                        offsets[index(UVec3::new(x, y, z)) + 1] += 1;
                     }
                 }
             }
         }
-        if total > u32::MAX as u64 {
-            return Err(Error::new(
-                crate::error::Status::ErrNoMemory,
-                format!(
-                    "grid {dims} would hold {total} object references (limit {})",
-                    u32::MAX
-                ),
-            ));
-        }
-        let mut offsets = zeros(ncells + 1, "the grid's cell offsets")?;
+        let empty_cells = offsets[1..].iter().filter(|&&n| n == 0).count() as u64;
         for c in 0..ncells {
-            offsets[c + 1] = offsets[c] + counts[c];
+            offsets[c + 1] += offsets[c];
         }
-        let mut fill = zeros(ncells + 1, "the grid's cell offsets")?;
-        fill.copy_from_slice(&offsets);
         let mut refs = zeros(total as usize, "the grid's object references")?;
-        for (id, b) in boxes.iter().enumerate() {
+        // Backwards, so that each cell's objects end up in id order.
+        for (id, b) in boxes.iter().enumerate().rev() {
             let Some(b) = b else { continue };
             let (lo, hi) = range(b);
             for z in lo.z..=hi.z {
                 for y in lo.y..=hi.y {
                     for x in lo.x..=hi.x {
-                        let c = index(UVec3::new(x, y, z));
-                        refs[fill[c] as usize] = id as u32;
-                        fill[c] += 1;
+                        let end = &mut offsets[index(UVec3::new(x, y, z)) + 1];
+                        *end -= 1;
+                        refs[*end as usize] = id as u32;
                     }
                 }
             }
         }
-        let empty_cells = counts[..ncells].iter().filter(|&&n| n == 0).count() as u64;
+        // offsets[c + 1] now holds cell c's start: shift them into place.
+        offsets.copy_within(1..=ncells, 0);
+        offsets[ncells] = total as u32;
         Ok(Grid {
             bounds,
             dims,

@@ -136,6 +136,18 @@ pub struct Spec {
 
 const RUN_KEYS: [&str; 6] = ["mode", "trace", "k", "replay", "count", "report"];
 
+/// The most build threads an accelerator string may ask for
+/// (`threads=`): a pool of N threads is started and stopped with every
+/// build (1,024 took 11 s on four objects on a loaded 2-core machine),
+/// and a build stops gaining from threads long before this.
+pub const MAX_THREADS: u32 = 256;
+
+/// The largest K (`k=`, `RSA_K`): every intersection test is performed K
+/// times, so a run takes about K times as long as its tests; METHOD.md's
+/// profiling needs K = 2 and a check K' of 3 or so, and a K of billions
+/// is a run that never ends rather than a measurement.
+pub const MAX_K: u32 = 1000;
+
 /// Parse `text` (NULL or "" means `RSA_ACCEL`, else `default_name`), with
 /// run options from `env` (a lookup such as `std::env::var`) under those of
 /// the string.
@@ -190,8 +202,8 @@ pub fn parse(
                 run.k = v
                     .parse::<u32>()
                     .ok()
-                    .filter(|&k| k >= 1)
-                    .ok_or_else(|| bad("an integer >= 1"))?
+                    .filter(|k| (1..=MAX_K).contains(k))
+                    .ok_or_else(|| bad(&format!("an integer from 1 to {MAX_K}")))?
             }
             "replay" => {
                 run.replay = match v {

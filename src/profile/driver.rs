@@ -48,6 +48,7 @@
 
 use serde::{Deserialize, Deserializer, Serialize};
 
+use crate::accel::spec::MAX_K;
 use crate::error::{Error, Result, Status};
 
 use super::equations::{self, median, spread, Corrections, Counts, Solution, Times};
@@ -641,9 +642,10 @@ impl Session {
         cfg: &Config,
         progress: &mut dyn Progress,
     ) -> Result<Session> {
-        if cfg.k < 2 || cfg.k_min < 2 || cfg.check_k < 2 {
+        let ks = [cfg.k, cfg.k_min, cfg.check_k];
+        if ks.iter().any(|k| !(2..=MAX_K).contains(k)) {
             return Err(Error::invalid(format!(
-                "K, the replays' K and K2 must be at least 2 (K {}, replays' K {}, K2 {})",
+                "K, the replays' K and K2 must be from 2 to {MAX_K} (K {}, replays' K {}, K2 {})",
                 cfg.k, cfg.k_min, cfg.check_k
             )));
         }

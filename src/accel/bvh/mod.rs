@@ -27,9 +27,10 @@
 //!   mesh and 5-10% slower on 200k and 1M triangles.
 //! - `bins=16` (2..=32): SAH bins per axis (fewer for nodes of few
 //!   objects). 32 gave the same speed on the 200k mesh and a slower build.
-//! - `threads=N` (default: all cores): threads of the build; `threads=1`
-//!   builds on the calling thread alone. Queries are never threaded here:
-//!   the application shoots from its own threads.
+//! - `threads=N` (default: all cores; at most 256,
+//!   [`MAX_THREADS`](super::spec::MAX_THREADS)): threads of the build;
+//!   `threads=1` builds on the calling thread alone. Queries are never
+//!   threaded here: the application shoots from its own threads.
 //! - `simd=auto` (or avx512, avx2, sse2, scalar): the kernel; `auto` is the
 //!   best this CPU has. All give the same answers, bit for bit, and the
 //!   same counts (the tests check it).
@@ -93,7 +94,7 @@ use self::node::{Block, WideNode, OTHER};
 use self::sah::SahCost;
 use self::traverse::Tree;
 
-use super::spec::Options;
+use super::spec::{Options, MAX_THREADS};
 use super::{DynRsa, Rsa};
 
 /// Stack entries of the usual traversal, and of the one for deep trees.
@@ -116,7 +117,9 @@ impl Default for Config {
             width: 8,
             leaf_size: 8,
             bins: 16,
-            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            threads: std::thread::available_parallelism()
+                .map_or(1, |n| n.get())
+                .min(MAX_THREADS as usize),
             simd: Simd::best(),
         }
     }
@@ -152,7 +155,7 @@ pub fn build(scene: &Scene, opts: &Options) -> Result<Box<dyn DynRsa>> {
         width,
         leaf_size: int(opts, "leaf_size", d.leaf_size, 1, 32)?,
         bins: int(opts, "bins", d.bins, 2, build::MAX_BINS)?,
-        threads: int(opts, "threads", d.threads, 1, 1024)?,
+        threads: int(opts, "threads", d.threads, 1, MAX_THREADS as usize)?,
         simd,
     };
     Ok(Box::new(Bvh::new(scene, cfg)?))

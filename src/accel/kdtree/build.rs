@@ -28,6 +28,7 @@
 //! references are built as rayon tasks, each with its own scratch, and
 //! joined in depth-first order: the tree is the same as the one-thread one.
 
+use crate::accel::spec::MAX_THREADS;
 use crate::error::{try_reserve, try_vec, Error, Result, Status};
 use crate::geometry::{Aabb, Primitive};
 
@@ -214,7 +215,9 @@ pub fn build(prims: &[Primitive], params: Params) -> Result<Tree> {
     }
     let n = count_objects(events.axis(0));
     let threads = match params.threads {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        0 => std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(MAX_THREADS as usize),
         t => t,
     };
     let sh = Shared {

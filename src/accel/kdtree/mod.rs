@@ -45,7 +45,8 @@
 //!   spheres and cones, whose boxes are clipped, straddle more leaves: 2%
 //!   faster on the SPD testing procedure, 4.5% on random rays, 8% on
 //!   jacks4.
-//! - `threads` (default 1; 0 = every core): build threads. One by default,
+//! - `threads` (default 1; 0 = every core; at most 256,
+//!   [`MAX_THREADS`](super::spec::MAX_THREADS)): build threads. One by default,
 //!   so that T_B is a one-processor time, as in the paper's Table 1 and as
 //!   for the bench's Embree reference (`threads=1`); the tree is the same
 //!   whatever the count.
@@ -80,7 +81,7 @@ use crate::geometry::{Aabb, Hit, Ray};
 use crate::scene::Scene;
 use crate::stats::{Ctx, Instrument, Sigma};
 
-use super::spec::Options;
+use super::spec::{Options, MAX_THREADS};
 use super::{DynRsa, Rsa};
 
 use cost::Cost;
@@ -136,7 +137,7 @@ impl Settings {
             max_depth: integer(opts, "max_depth", d.max_depth, MAX_DEPTH)?,
             leaf_size: integer(opts, "leaf_size", d.leaf_size, u32::MAX >> 2)?,
             mailbox: opts.flag("mailbox", d.mailbox)?,
-            threads: integer(opts, "threads", d.threads, 1024)?,
+            threads: integer(opts, "threads", d.threads, MAX_THREADS)?,
         })
     }
 }
