@@ -319,6 +319,8 @@ rsa_status rsa_scene_add_user(rsa_scene *scene,
 /**
  * Append all the geometry of an NFF file (SPD's format), or of a built-in
  * SPD scene such as "balls4", in the file's order; nothing on failure.
+ * The path may name a pipe (a FIFO, `/dev/stdin`); more than 1 GiB of
+ * text (`/dev/zero` never ends) is RSA_ERR_IO.
  *
  * # Safety
  * `scene` is NULL or a scene handle; `path` is NULL or a NUL-terminated

@@ -17,7 +17,10 @@
 //! A file is read only when it is a regular file, and only up to the length
 //! it has when opened: a device such as `/dev/zero` never ends, and a FIFO
 //! with no writer would block the open forever (the open does not block,
-//! and a FIFO is refused).
+//! and a FIFO is refused). Text that a program may pipe in (an NFF scene
+//! from `/dev/stdin` or a FIFO) is read from whatever the path names, but
+//! only up to a limit ([`read_bounded`]), so that an endless source is an
+//! error rather than a process that grows until it is killed.
 
 use std::fs::{Metadata, OpenOptions};
 use std::io::{self, Read, Seek, SeekFrom, Write};
@@ -179,6 +182,38 @@ pub fn read_regular(path: &Path) -> io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// Read what `path` names (a regular file, a pipe, a device) to its end,
+/// or fail once it holds more than `limit` bytes. A regular file longer
+/// than that is refused before anything is read, and gets room for its
+/// length at once; anything else grows by doubling with what was read
+/// (the standard reader's growth, whose failed allocation is an
+/// `OutOfMemory` error rather than an abort).
+pub fn read_bounded(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
+    let too_long = || {
+        io::Error::new(
+            io::ErrorKind::FileTooLarge,
+            format!("it holds more than {limit} bytes, the most that is read from it"),
+        )
+    };
+    let f = std::fs::File::open(path)?;
+    let m = f.metadata()?;
+    if m.is_file() && m.len() > limit {
+        return Err(too_long());
+    }
+    let cap = limit.saturating_add(1);
+    let mut bytes: Vec<u8> = Vec::new();
+    if m.is_file() {
+        bytes
+            .try_reserve_exact(m.len() as usize + 1)
+            .map_err(|_| io::Error::from(io::ErrorKind::OutOfMemory))?;
+    }
+    f.take(cap).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(too_long());
+    }
+    Ok(bytes)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -197,6 +232,22 @@ mod tests {
             .collect();
         v.sort();
         v
+    }
+
+    #[test]
+    fn a_bounded_read_stops_at_its_limit() {
+        let d = dir("bounded");
+        let p = d.join("five");
+        std::fs::write(&p, b"12345").unwrap();
+        assert_eq!(read_bounded(&p, 5).unwrap(), b"12345");
+        assert_eq!(
+            read_bounded(&p, 4).unwrap_err().kind(),
+            io::ErrorKind::FileTooLarge
+        );
+        let e = read_bounded(Path::new("/dev/zero"), 1 << 20).unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::FileTooLarge);
+        assert!(e.to_string().contains("more than 1048576 bytes"), "{e}");
+        assert!(read_bounded(Path::new("/dev/null"), 0).unwrap().is_empty());
     }
 
     #[test]

@@ -1393,6 +1393,48 @@ fn nff_files_are_appended_whole_or_not_at_all() {
     }
 }
 
+/// An endless source (`/dev/zero`) is an I/O error at the NFF reader's
+/// bound, within a couple of seconds, the scene unchanged; a FIFO with a
+/// writer, as a program's pipe, is read as a file is.
+#[test]
+fn nff_is_read_from_pipes_but_not_without_end() {
+    let s = one_sphere();
+    let t0 = std::time::Instant::now();
+    // SAFETY: a live scene and a C string.
+    let st = unsafe { rsa_scene_load_nff(s, c"/dev/zero".as_ptr()) };
+    let took = t0.elapsed();
+    assert_eq!(st, rsa_status::RSA_ERR_IO);
+    assert_error(
+        "rsa_scene_load_nff",
+        &["/dev/zero", "more than 1073741824 bytes"],
+    );
+    // About a second here under load; far less when the machine is idle.
+    assert!(took.as_secs_f64() < 5.0, "{took:?}");
+    // SAFETY: a live scene.
+    assert_eq!(unsafe { rsa_scene_size(s) }, 1);
+
+    let fifo = tmp("scene.fifo");
+    let _ = std::fs::remove_file(&fifo);
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    assert!(made.is_ok_and(|st| st.success()), "mkfifo {fifo:?}");
+    let writer = {
+        let fifo = fifo.clone();
+        // The open for writing waits for the reader, as a pipe's writer does.
+        std::thread::spawn(move || std::fs::write(fifo, "s 0 0 5 1\ns 0 0 9 1\n"))
+    };
+    let c = CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: a live scene and a C string.
+    let st = unsafe { rsa_scene_load_nff(s, c.as_ptr()) };
+    assert_eq!(st, rsa_status::RSA_OK, "{}", last_error());
+    writer.join().unwrap().unwrap();
+    // SAFETY: a live scene, then freed once.
+    unsafe {
+        assert_eq!(rsa_scene_size(s), 3);
+        rsa_scene_free(s);
+    }
+    let _ = std::fs::remove_file(&fifo);
+}
+
 #[test]
 fn report_file_is_written_at_exit_for_live_accels() {
     const CHILD: &str = "C_ABI_EXIT_CHILD_REPORT";

@@ -335,12 +335,19 @@ pub fn parse(text: &str) -> Result<NffScene, NffError> {
     parse_bytes(text.as_bytes())
 }
 
-/// Reads an NFF file.
+/// The longest NFF text read from a file: the SPD's largest scenes at
+/// the sizes anyone renders are tens of megabytes, and a path such as
+/// `/dev/zero` never ends.
+pub const MAX_FILE_BYTES: u64 = 1 << 30;
+
+/// Reads an NFF file, or what a pipe or device sends, up to
+/// [`MAX_FILE_BYTES`].
 pub fn read_file(path: &Path) -> Result<NffScene, NffError> {
-    let bytes = std::fs::read(path).map_err(|source| NffError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes =
+        crate::files::read_bounded(path, MAX_FILE_BYTES).map_err(|source| NffError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
     parse_bytes(&bytes)
 }
 
