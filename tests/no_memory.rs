@@ -215,3 +215,23 @@ fn building_a_kdtree_without_the_memory_returns_no_memory() {
 fn building_a_grid_without_the_memory_returns_no_memory() {
     build_under_limits("grid");
 }
+
+/// A build's thread pool whose threads the system cannot start (their
+/// stacks do not fit under the limit) is no memory too, the message
+/// naming the pool, and the same build succeeds once the limit is lifted.
+#[test]
+fn a_thread_pool_that_cannot_start_is_no_memory() {
+    for accel in ["bvh:threads=256", "kdtree:threads=256"] {
+        let text = run(4000, 0, 64, accel);
+        assert!(
+            text.contains(&format!("build {accel} no-memory: rsa_build: ")),
+            "{text}"
+        );
+        assert!(
+            text.contains("cannot start a thread pool of 256 build threads"),
+            "{text}"
+        );
+        assert!(text.contains("build again ok"), "{text}");
+        assert!(text.contains("shoot hit 1"), "{text}");
+    }
+}

@@ -140,3 +140,19 @@ pub fn find(name: &str) -> Result<&'static Entry> {
         )
     })
 }
+
+/// A pool of `threads` threads for `rsa`'s build. Rayon fails to make one
+/// only when the system refuses to start a thread (too many threads or
+/// processes, no memory for a stack): a resource that ran out, so
+/// `ErrNoMemory`, as for any other allocation the build cannot get.
+pub(crate) fn build_pool(rsa: &str, threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| {
+            Error::new(
+                Status::ErrNoMemory,
+                format!("{rsa}: cannot start a thread pool of {threads} build threads: {e}"),
+            )
+        })
+}

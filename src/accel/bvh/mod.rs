@@ -242,11 +242,7 @@ impl Bvh {
             }
         };
         let (tree, facts) = if cfg.threads > 1 {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(cfg.threads)
-                .build()
-                .map_err(|e| Error::new(crate::error::Status::ErrInternal, e.to_string()))?;
-            pool.install(work)?
+            super::build_pool("bvh", cfg.threads)?.install(work)?
         } else {
             work()?
         };

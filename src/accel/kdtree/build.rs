@@ -233,11 +233,7 @@ pub fn build(prims: &[Primitive], params: Params) -> Result<Tree> {
         Ok(b)
     };
     let mut b = if sh.parallel {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| Error::new(Status::ErrInternal, format!("kdtree: build threads: {e}")))?
-            .install(run)?
+        crate::accel::build_pool("kdtree", threads)?.install(run)?
     } else {
         run()?
     };
