@@ -68,7 +68,10 @@ fn table() -> &'static PathBuf {
 }
 
 fn compare(files: &[&Path], baseline: &str) -> Value {
-    let o = work().join(format!("c-{}.json", files.len()));
+    // One output per call: the tests run at once.
+    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let o = work().join(format!("c-{n}.json"));
     let out = rayshoot()
         .arg("compare")
         .args(files)

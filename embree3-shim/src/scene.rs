@@ -296,7 +296,10 @@ impl Scene {
             });
             self.callback_exception()?;
         }
-        let built = self.build(&s, versions)?;
+        let built = match self.build(&s, versions.clone())? {
+            Ok(b) => b,
+            Err((what, geom)) => return self.commit_forwarded(&s, what, geom, versions),
+        };
         self.install(built, &mut s)?;
         if let (Some(f), user) = s.progress {
             // SAFETY: as above.
@@ -509,7 +512,14 @@ impl Scene {
         }
     }
 
-    fn build(&self, s: &SceneState, versions: Vec<(u32, u64)>) -> Res<Built> {
+    /// The librsa build of the scene; or, when a triangle is beyond what
+    /// librsa's watertight test answers in single precision (which Embree's
+    /// robust test answers), why the scene goes to Embree instead.
+    fn build(
+        &self,
+        s: &SceneState,
+        versions: Vec<(u32, u64)>,
+    ) -> Res<Result<Built, (String, usize)>> {
         let mut scene = RsaScene::new();
         let mut refs = Vec::new();
         let mut geoms = vec![None; s.geoms.len()];
@@ -558,6 +568,7 @@ impl Scene {
                 xyz.push(unsafe { vertex.read::<f32, 3>(i) });
             }
             let mut tris: Vec<[u32; 3]> = Vec::new();
+            let mut beyond: Option<String> = None;
             let mut push = |t: [u32; 3], prim: usize, part: Part, refs: &mut Vec<PrimRef>| {
                 // Embree skips primitives with an index out of range or a
                 // vertex that is not finite; zero-area triangles can never
@@ -568,6 +579,12 @@ impl Scene {
                 let v = t.map(|i| Vec3::from(xyz[i as usize]));
                 if !v.iter().all(|p| p.is_finite()) || (Triangle { v }).is_degenerate() {
                     return;
+                }
+                if test == TriangleTest::Watertight && beyond.is_none() {
+                    if let Some(why) = (Triangle { v }).float_range_problem() {
+                        beyond = Some(why);
+                        return;
+                    }
                 }
                 tris.push(t);
                 refs.push(PrimRef {
@@ -592,6 +609,13 @@ impl Scene {
                     let t: [u32; 3] = unsafe { index.read::<u32, 3>(p) };
                     push(t, p, Part::Triangle, &mut refs);
                 }
+            }
+            if let Some(why) = beyond {
+                let what = format!(
+                    "a triangle beyond single precision's range for librsa's watertight test \
+                     (RTC_SCENE_FLAG_ROBUST: {why})"
+                );
+                return Ok(Err((what, gid)));
             }
             if refs.len() > start {
                 scene
@@ -624,7 +648,7 @@ impl Scene {
             let a = Arc::new(a);
             (Some(a.clone()), report::register(a), memory as isize)
         };
-        Ok(Built {
+        Ok(Ok(Built {
             accel,
             report_key: key,
             refs,
@@ -640,7 +664,7 @@ impl Scene {
             flags: s.flags,
             memory,
             forwarded: None,
-        })
+        }))
     }
 }
 

@@ -374,6 +374,10 @@ fn scenes_swap_mode_lacks_go_whole_to_embree_and_answer_as_under_it() {
         "{stock}"
     );
     assert!(stock.contains("filter calls 2"), "{stock}");
+    assert!(
+        stock.contains("robust 1e15 (0, 0) t=0: geomID 0"),
+        "{stock}"
+    );
     assert!(!stock.lines().any(|l| l.starts_with("error")), "{stock}");
     for accel in ACCELS {
         let report = dir.join(format!("report-{accel}.json"));
@@ -406,7 +410,9 @@ fn scenes_swap_mode_lacks_go_whole_to_embree_and_answer_as_under_it() {
         // (intersect and occluded) per ray shot.
         assert_eq!(
             scenes,
-            [(2, 6), (3, 6), (4, 8), (5, 8)],
+            // Scene 6: robust triangles of size 1e15, beyond librsa's
+            // watertight test in single precision.
+            [(2, 6), (3, 6), (4, 8), (5, 8), (6, 2)],
             "RSA_ACCEL={accel}: {json}"
         );
         assert!(

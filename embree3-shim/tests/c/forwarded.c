@@ -207,6 +207,26 @@ int main(void) {
   printf("filter calls %d\n", filter_calls);
   after("user beside points");
 
+  /* Robust triangles of size 1e15: beyond single precision for librsa's
+   * watertight test, answered by Embree's robust one. */
+  RTCScene big = rtcNewScene(dev);
+  rtcSetSceneFlags(big, RTC_SCENE_FLAG_ROBUST);
+  RTCGeometry bg = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+  float* bv = (float*)rtcSetNewGeometryBuffer(bg, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                              12, 3);
+  unsigned* bi = (unsigned*)rtcSetNewGeometryBuffer(bg, RTC_BUFFER_TYPE_INDEX, 0,
+                                                    RTC_FORMAT_UINT3, 12, 1);
+  float btri[9] = {-1e15f, -1e15f, 5e15f, 1e15f, -1e15f, 5e15f, 0, 1e15f, 5e15f};
+  memcpy(bv, btri, sizeof btri);
+  bi[0] = 0; bi[1] = 1; bi[2] = 2;
+  rtcCommitGeometry(bg);
+  rtcAttachGeometry(big, bg);
+  rtcReleaseGeometry(bg);
+  rtcCommitScene(big);
+  shoot("robust 1e15", big, 0, 0, 0);
+  after("robust 1e15");
+  rtcReleaseScene(big);
+
   /* The native scene still answers after the others. */
   shoot("triangles again", tris, 0, 0, 0);
   after("all");
