@@ -3,7 +3,7 @@
 stock Embree and under the shim's swap mode, family by family.
 
     scripts/embree_verify_families.py [--so target/release/librsa_embree3.so]
-        [--accel bvh] [--isa AVX2] [--timeout 600] [--out FILE.md]
+        [--accel bvh] [--isa AVX2] [--timeout 600] [--out FILE.md] [--only WORD]
 
 The tests are those whose names contain one of the words below (triangles,
 quads, scenes, geometries, buffers, masks, filters, backface culling,
@@ -91,12 +91,14 @@ def main():
     ap.add_argument("--isa", default=best_isa())
     ap.add_argument("--timeout", type=int, default=600)
     ap.add_argument("--out")
+    ap.add_argument("--only", help="run only the families whose names contain this")
     a = ap.parse_args()
     so = os.path.abspath(a.so)
     names = leaves(a.isa)
     fams = {}
     for n in names:
-        fams.setdefault(family(n), []).append(n)
+        if a.only is None or a.only in family(n):
+            fams.setdefault(family(n), []).append(n)
     stock_env = dict(os.environ)
     for k in list(stock_env):
         if k.startswith("RSA_") or k == "LD_PRELOAD":
