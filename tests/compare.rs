@@ -25,8 +25,14 @@ fn read(p: &Path) -> Value {
 /// The table of three RSAs on three scenes, at the smallest settings.
 fn table() -> &'static PathBuf {
     static A: OnceLock<PathBuf> = OnceLock::new();
-    A.get_or_init(|| {
-        let a = work().join("a.json");
+    A.get_or_init(|| run_table("a"))
+}
+
+/// One invocation of `rayshoot table` at small settings, its JSON
+/// `NAME.json`.
+fn run_table(name: &str) -> PathBuf {
+    {
+        let a = work().join(format!("{name}.json"));
         let out = rayshoot()
             .args([
                 "table",
@@ -51,9 +57,9 @@ fn table() -> &'static PathBuf {
                 "--no-replay-cost",
                 "-o",
             ])
-            .arg(work().join("a.md"))
+            .arg(work().join(format!("{name}.md")))
             .arg("--svg")
-            .arg(work().join("a.svg"))
+            .arg(work().join(format!("{name}.svg")))
             .arg("--json")
             .arg(&a)
             .output()
@@ -64,7 +70,7 @@ fn table() -> &'static PathBuf {
             String::from_utf8_lossy(&out.stderr)
         );
         a
-    })
+    }
 }
 
 fn compare(files: &[&Path], baseline: &str) -> Value {
@@ -296,4 +302,94 @@ fn a_scene_missing_from_one_input_is_listed_and_a_changed_count_is_loud() {
         "{text}"
     );
     assert!(String::from_utf8_lossy(&md.stderr).contains("DISAGREEMENT"));
+}
+
+/// Each RSA's Θ_IT + Θ_TS against the baseline's is "lower", "higher" or
+/// "not significant" exactly as their 90 % intervals lie, recomputed from
+/// the table's JSON.
+#[test]
+fn each_ratio_of_times_says_whether_it_is_significant() {
+    let a = table();
+    let doc = read(a);
+    let c = compare(&[a], "kdtree");
+    let rows = doc["rows"].as_array().unwrap();
+    let ci = |scene: &str, rsa: &str| -> Option<[f64; 2]> {
+        let r = rows
+            .iter()
+            .find(|r| r["scene"] == scene && r["accel"] == rsa)?;
+        let v = r["theta_rsa_ci"].as_array()?;
+        Some([v[0].as_f64()?, v[1].as_f64()?])
+    };
+    let mut seen = 0;
+    for s in c["per_scene"].as_array().unwrap() {
+        let scene = s["scene"].as_str().unwrap();
+        for r in s["rsas"].as_array().unwrap() {
+            let rsa = r["series"].as_str().unwrap();
+            let got = r["significance"].as_str();
+            if rsa == "kdtree" {
+                assert_eq!(got, None, "the baseline against itself");
+                continue;
+            }
+            let (Some([lo, hi]), Some([blo, bhi])) = (ci(scene, rsa), ci(scene, "kdtree")) else {
+                assert_eq!(got, None, "{scene} {rsa}: no intervals");
+                continue;
+            };
+            let want = if hi < blo {
+                "lower"
+            } else if lo > bhi {
+                "higher"
+            } else {
+                "not_significant"
+            };
+            assert_eq!(
+                got,
+                Some(want),
+                "{scene} {rsa}: [{lo}, {hi}] against [{blo}, {bhi}]"
+            );
+            seen += 1;
+        }
+    }
+    assert!(seen >= 6, "{seen} verdicts");
+    assert!(c["significance_method"]
+        .as_str()
+        .unwrap()
+        .contains("do not overlap"));
+}
+
+/// Two invocations on the same machine: the same conditions (no ratio
+/// withheld), Σ and Δ identical, and each RSA compared with itself.
+#[test]
+fn two_invocations_agree_on_sigma_and_delta_and_their_conditions() {
+    let a = table();
+    let b = run_table("b-again");
+    let c = compare(&[a, &b], "kdtree#1");
+    assert!(
+        c["disagreements"].as_array().unwrap().is_empty(),
+        "{:#?}",
+        c["disagreements"]
+    );
+    assert!(
+        c["t_shoot_ratios_withheld"].as_array().unwrap().is_empty(),
+        "{:#?}",
+        c["t_shoot_ratios_withheld"]
+    );
+    let selfs = c["self_comparisons"].as_array().unwrap();
+    assert_eq!(selfs.len(), 9, "3 RSAs on 3 scenes: {selfs:#?}");
+    for x in selfs {
+        let (t0, t1) = (
+            x["theta_rsa"][0].as_f64().unwrap(),
+            x["theta_rsa"][1].as_f64().unwrap(),
+        );
+        let r = x["ratio"].as_f64().unwrap();
+        assert!((r - t1 / t0).abs() <= 1e-12 * r.abs(), "{x}");
+        assert!(x["significance"].is_string(), "{x}");
+    }
+    // A copy compared with its original: ratio 1, not significant.
+    let copy = work().join("a-copy.json");
+    std::fs::copy(a, &copy).unwrap();
+    let c = compare(&[a, &copy], "kdtree#1");
+    for x in c["self_comparisons"].as_array().unwrap() {
+        assert_eq!(x["ratio"].as_f64(), Some(1.0), "{x}");
+        assert_eq!(x["significance"], "not_significant", "{x}");
+    }
 }

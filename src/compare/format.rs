@@ -18,6 +18,9 @@ fn g(x: Option<f64>) -> String {
     x.map_or(UNKNOWN.into(), |x| format!("{x:.4}"))
 }
 
+/// How "vs baseline" and the self-comparisons decide, in words.
+pub const SIGNIFICANCE: &str = "a difference of Θ_IT + Θ_TS (and so of the ratio of times) is significant when the two 90 % intervals (bootstraps over each input's runs) do not overlap: about a 1 % two-sided test for intervals of like width; overlapping intervals are \"not significant\"";
+
 /// How the statistics are made, in words.
 pub fn method() -> String {
     format!(
@@ -46,7 +49,8 @@ pub fn json(inputs: &[Input], c: &Comparison) -> String {
                         ratios.insert(m.key.into(), json!(cell.ratio));
                     }
                     json!({"series": r.series, "missing": r.missing, "values": values,
-                           "ratios": ratios, "theta_rsa_ci": r.theta_rsa_ci})
+                           "ratios": ratios, "theta_rsa_ci": r.theta_rsa_ci,
+                           "significance": r.significance})
                 })
                 .collect();
             json!({"scene": scene, "rsas": rows})
@@ -76,6 +80,8 @@ pub fn json(inputs: &[Input], c: &Comparison) -> String {
         "missing": c.missing.iter().map(|(s, r)| json!({"scene": s, "series": r})).collect::<Vec<_>>(),
         "disagreements": c.disagreements,
         "t_shoot_ratios_withheld": c.withheld,
+        "self_comparisons": c.self_comparisons,
+        "significance_method": SIGNIFICANCE,
     });
     serde_json::to_string_pretty(&doc).expect("a comparison serialises")
 }
@@ -133,9 +139,45 @@ pub fn markdown(inputs: &[Input], c: &Comparison) -> String {
     for (scene, series) in &c.missing {
         let _ = writeln!(s, "\nmissing: `{series}` on {scene}");
     }
+    if !c.self_comparisons.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n### The same RSA in two inputs (a regression check)\n\n{SIGNIFICANCE}.\n"
+        );
+        let head: Vec<String> = [
+            "RSA",
+            "scene",
+            "inputs",
+            "Θ_IT + Θ_TS",
+            "90 % intervals",
+            "ratio",
+            "difference",
+        ]
+        .map(String::from)
+        .to_vec();
+        let ci =
+            |x: Option<[f64; 2]>| x.map_or(UNKNOWN.into(), |[lo, hi]| format!("{lo:.4}–{hi:.4}"));
+        let body: Vec<Vec<String>> = c
+            .self_comparisons
+            .iter()
+            .map(|x| {
+                vec![
+                    x.rsa.clone(),
+                    x.scene.clone(),
+                    format!("{} → {}", x.inputs[0] + 1, x.inputs[1] + 1),
+                    format!("{} → {}", g(x.theta_rsa[0]), g(x.theta_rsa[1])),
+                    format!("{} / {}", ci(x.theta_rsa_ci[0]), ci(x.theta_rsa_ci[1])),
+                    g(x.ratio),
+                    x.significance.map_or(UNKNOWN.into(), |v| v.word().into()),
+                ]
+            })
+            .collect();
+        md_table(&mut s, &head, &body);
+    }
     let mut head = vec!["RSA".to_string()];
     head.extend(MEASURES.iter().map(|m| m.name.to_string()));
     head.push("Θ_IT + Θ_TS 90 %".into());
+    head.push("vs baseline".into());
     for (scene, rows) in &c.per_scene {
         let _ = writeln!(
             s,
@@ -149,7 +191,7 @@ pub fn markdown(inputs: &[Input], c: &Comparison) -> String {
                 if r.missing {
                     v.extend(std::iter::repeat_n(
                         "missing".to_string(),
-                        MEASURES.len() + 1,
+                        MEASURES.len() + 2,
                     ));
                     return v;
                 }
@@ -162,6 +204,7 @@ pub fn markdown(inputs: &[Input], c: &Comparison) -> String {
                     r.theta_rsa_ci
                         .map_or(UNKNOWN.into(), |[lo, hi]| format!("{lo:.4}–{hi:.4}")),
                 );
+                v.push(r.significance.map_or(UNKNOWN.into(), |x| x.word().into()));
                 v
             })
             .collect();

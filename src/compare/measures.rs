@@ -106,6 +106,65 @@ pub struct SceneRow {
     pub measures: Vec<Cell>,
     /// The 90 % interval of Θ_IT + Θ_TS, where the input has one.
     pub theta_rsa_ci: Option<[f64; 2]>,
+    /// Whether Θ_IT + Θ_TS (and so the ratio of times) differs from the
+    /// baseline's beyond the noise ([`significance`]); None for the
+    /// baseline, or without both intervals.
+    pub significance: Option<Significance>,
+}
+
+/// Whether two measured values differ beyond their runs' noise: their 90 %
+/// intervals (bootstraps over each input's runs) do not overlap. Disjoint
+/// 90 % intervals of two independent estimates put the difference beyond
+/// a two-sided test at about the 1 % level when their widths are alike;
+/// overlapping ones do not rule a difference out, so the verdict errs on
+/// the side of "not significant", which keeps a reader from ranking two
+/// RSAs on noise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Significance {
+    /// Lower than the other, its interval entirely below.
+    Lower,
+    /// Higher, its interval entirely above.
+    Higher,
+    /// The intervals overlap.
+    NotSignificant,
+}
+
+impl Significance {
+    pub fn word(self) -> &'static str {
+        match self {
+            Significance::Lower => "lower",
+            Significance::Higher => "higher",
+            Significance::NotSignificant => "not significant",
+        }
+    }
+}
+
+/// The significance of `a` against `b` by their intervals.
+pub fn significance(a: Option<[f64; 2]>, b: Option<[f64; 2]>) -> Option<Significance> {
+    let ([alo, ahi], [blo, bhi]) = (a?, b?);
+    Some(if ahi < blo {
+        Significance::Lower
+    } else if alo > bhi {
+        Significance::Higher
+    } else {
+        Significance::NotSignificant
+    })
+}
+
+/// The same RSA on the same scene in two inputs (two machines, commits or
+/// estimators): its Θ_IT + Θ_TS in each, and whether they differ beyond
+/// the noise, a regression check.
+#[derive(Debug, Clone, Serialize)]
+pub struct SelfComparison {
+    pub rsa: String,
+    pub scene: String,
+    pub inputs: [usize; 2],
+    pub theta_rsa: [Option<f64>; 2],
+    pub theta_rsa_ci: [Option<[f64; 2]>; 2],
+    /// The second's ratio to the first.
+    pub ratio: Option<f64>,
+    pub significance: Option<Significance>,
 }
 
 /// Over the set of scenes, for one RSA and one measure.
@@ -147,6 +206,8 @@ pub struct Comparison {
     pub missing: Vec<(String, String)>,
     pub disagreements: Vec<Disagreement>,
     pub withheld: Vec<Withheld>,
+    /// Every RSA measured in more than one input, against itself.
+    pub self_comparisons: Vec<SelfComparison>,
 }
 
 /// The conditions under which two inputs' T_R − T_app differ: the paper's
@@ -273,11 +334,15 @@ pub fn compare(inputs: &[Input], baseline: Option<&str>) -> Result<Comparison> {
                         }
                     })
                     .collect();
+                let ci = e.and_then(|e| e.theta_rsa_ci);
+                let is_base = s.label == base.label;
                 SceneRow {
                     series: s.label.clone(),
                     missing: e.is_none(),
                     measures,
-                    theta_rsa_ci: e.and_then(|e| e.theta_rsa_ci),
+                    theta_rsa_ci: ci,
+                    significance: significance(ci, b.and_then(|b| b.theta_rsa_ci))
+                        .filter(|_| !is_base),
                 }
             })
             .collect();
@@ -302,12 +367,23 @@ pub fn compare(inputs: &[Input], baseline: Option<&str>) -> Result<Comparison> {
         })
         .collect();
     let mut disagreements = Vec::new();
+    let mut self_comparisons = Vec::new();
+    let theta = |e: &Entry| Some(e.get("theta_it")? + e.get("theta_ts")?);
     for (i, a) in series.iter().enumerate() {
         for b in series[i + 1..].iter().filter(|b| b.rsa == a.rsa) {
             for scene in &scenes {
                 let (Some(x), Some(y)) = (entry(a, scene), entry(b, scene)) else {
                     continue;
                 };
+                self_comparisons.push(SelfComparison {
+                    rsa: a.rsa.clone(),
+                    scene: scene.clone(),
+                    inputs: [a.input, b.input],
+                    theta_rsa: [theta(x), theta(y)],
+                    theta_rsa_ci: [x.theta_rsa_ci, y.theta_rsa_ci],
+                    ratio: ratio(theta(y), theta(x)),
+                    significance: significance(y.theta_rsa_ci, x.theta_rsa_ci),
+                });
                 for key in SIGMA_DELTA {
                     if !same(x.get(key), y.get(key)) {
                         disagreements.push(Disagreement {
@@ -331,5 +407,6 @@ pub fn compare(inputs: &[Input], baseline: Option<&str>) -> Result<Comparison> {
         missing,
         disagreements,
         withheld,
+        self_comparisons,
     })
 }
