@@ -793,6 +793,9 @@ struct TableArgs {
     /// Skip the direct measure of the replay machinery on each scene
     #[arg(long)]
     no_replay_cost: bool,
+    /// The paper's own estimator: the differences between run kinds from the run times, with K = 2 for T_R(K) and for the ideal RSA's T_R_MIN(K)
+    #[arg(long, conflicts_with_all = ["differences", "k", "k_min"])]
+    paper: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -982,6 +985,21 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
     write_out(None, &out)
 }
 
+/// The section-7 comparison of a table's RSAs (the first is the
+/// baseline), to end its Markdown; nothing for one RSA.
+fn section7(path: &std::path::Path, json: &str) -> Result<String, Fail> {
+    use rsa::compare::{self, format, load};
+    let input = load::parse(&path.display().to_string(), json)?;
+    let mut rsas: Vec<&str> = input.entries.iter().map(|e| e.rsa.as_str()).collect();
+    rsas.dedup();
+    if rsas.len() < 2 {
+        return Ok(String::new());
+    }
+    let inputs = [input];
+    let c = compare::compare(&inputs, None).map_err(|e| Fail::failure(e.message))?;
+    Ok(format!("\n{}", format::markdown(&inputs, &c)))
+}
+
 fn table(a: TableArgs) -> Result<(), Fail> {
     use rsa::profile::table::{self, TableConfig};
     use rsa::profile::{text, Config};
@@ -1000,17 +1018,26 @@ fn table(a: TableArgs) -> Result<(), Fail> {
         let name = accel.split([':', ';']).next().unwrap_or(accel);
         accel::find(name).map_err(|e| Fail::usage(e.message))?;
     }
-    for p in a.output.iter().chain(&a.svg).chain(&a.json) {
+    let json_path = a.json.clone().unwrap_or_else(|| match &a.output {
+        Some(o) => o.with_extension("json"),
+        None => PathBuf::from("table.json"),
+    });
+    for p in a.output.iter().chain(&a.svg).chain([&json_path]) {
         check_writable(p)?;
     }
+    let (differences, k, k_min) = if a.paper {
+        (rsa::profile::driver::Differences::Run, 2, 2)
+    } else {
+        (a.differences.into(), a.k, a.k_min)
+    };
     let dir = WorkDir::new(None, "table")?;
     let cfg = TableConfig {
         scenes,
         accels,
         profile: Config {
             rounds: a.runs as usize,
-            k: a.k,
-            k_min: a.k_min,
+            k,
+            k_min,
             check_k: a.check_k,
             corrections: parse_corrections(a.r_corr.as_deref())?,
             replays: a.replays as usize,
@@ -1019,7 +1046,7 @@ fn table(a: TableArgs) -> Result<(), Fail> {
             repeat_seconds: a.repeat_seconds,
             repeats: a.repeats as usize,
             repeats_min: a.repeats_min as usize,
-            differences: a.differences.into(),
+            differences,
             precision: a.precision,
             precision_seconds: a.precision_seconds,
         },
@@ -1077,19 +1104,26 @@ fn table(a: TableArgs) -> Result<(), Fail> {
         load_average(),
         s = a.size
     );
-    let text = match a.format {
+    let json = table::json(&rows, &conditions);
+    let mut text = match a.format {
         TableFormat::Md => table::markdown(&rows, &line),
         TableFormat::Csv => table::csv(&rows)?,
         TableFormat::Latex => table::latex(&rows),
-        TableFormat::Json => table::json(&rows, &conditions),
+        TableFormat::Json => json.clone(),
     };
+    if a.format == TableFormat::Md {
+        text.push_str(&section7(&json_path, &json)?);
+    }
     let svg_path = a.svg.clone().unwrap_or_else(|| match &a.output {
         Some(o) => o.with_extension("svg"),
         None => PathBuf::from("theta-split.svg"),
     });
-    if let Some(p) = &a.json {
-        rsa::report::write_whole(p, table::json(&rows, &conditions).as_bytes())?;
-    }
+    rsa::report::write_whole(&json_path, json.as_bytes())?;
+    eprintln!(
+        "rayshoot: the rows and their conditions are in {} (`rayshoot compare {}` reads them)",
+        json_path.display(),
+        json_path.display()
+    );
     let svg = table::chart_svg(&rows)?;
     rsa::report::write_whole(&svg_path, svg.as_bytes())?;
     write_out(a.output.as_deref(), &text)?;

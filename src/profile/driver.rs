@@ -256,9 +256,11 @@ impl RunReport {
                 format!("the report of {what} is not a librsa report: {e}"),
             )
         };
+        // Read as the report first, so that an error names its line and
+        // column; then as a value, for what the report says it knows.
+        let mut r: RunReport = serde_json::from_str(text).map_err(bad)?;
         let v: serde_json::Value = serde_json::from_str(text).map_err(bad)?;
         let known = Known::of_report(&v);
-        let mut r: RunReport = serde_json::from_value(v).map_err(bad)?;
         r.forget_unknown(known);
         Ok(r)
     }

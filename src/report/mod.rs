@@ -130,8 +130,13 @@ impl Known {
     /// knows: `details.sigma` beginning "unknown"; `details.traversal_steps`
     /// beginning "not counted", an `n_ts_note` or a `null` N_TS;
     /// `tests_repeatable: false` or `null` test counts, and
-    /// `details.tests_counted` naming only some primitives.
+    /// `details.tests_counted` naming only some primitives; or its `known`,
+    /// where a report read and written again carries it.
     pub fn of_report(v: &serde_json::Value) -> Known {
+        // A report written by this library says it outright.
+        if let Ok(k) = serde_json::from_value::<Known>(v["known"].clone()) {
+            return k;
+        }
         let says = |key: &str, prefix: &str| {
             v["details"][key]
                 .as_str()
