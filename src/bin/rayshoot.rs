@@ -904,6 +904,7 @@ fn load_average() -> String {
 
 fn profile(a: ProfileArgs) -> Result<(), Fail> {
     use rsa::profile::{command::CommandRunner, text, Config};
+    use rsa::report::profile::{comparison_text, profile_text};
     let cfg = Config {
         rounds: a.runs as usize,
         k: a.k,
@@ -950,11 +951,11 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
     bar.finish();
     let mut out = String::new();
     for p in &profiles {
-        out.push_str(&text::profile_text(p, &what));
+        out.push_str(&profile_text(p, &what));
         out.push('\n');
     }
     if profiles.len() > 1 {
-        out.push_str(&text::comparison_text(&profiles, &what));
+        out.push_str(&comparison_text(&profiles, &what));
     }
     if let Some(p) = &a.json {
         conditions.load_average.end = rsa::report::conditions::load_average();
@@ -970,13 +971,7 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
         conditions.rsa_options = profiles.iter().map(|p| p.accel.clone()).collect();
         conditions.embree_versions = rsa::profile::table::embree_versions(&profiles);
         conditions.estimator = cfg.estimator();
-        let doc = serde_json::json!({
-            "schema_version": rsa::report::conditions::SCHEMA_VERSION,
-            "conditions": conditions,
-            "profiles": profiles,
-        });
-        let json = serde_json::to_string_pretty(&doc)
-            .map_err(|e| Fail::failure(format!("cannot write the JSON: {e}")))?;
+        let json = rsa::report::profile::json(&profiles, &conditions);
         rsa::report::write_whole(p, json.as_bytes())?;
     }
     write_out(None, &out)
@@ -1078,17 +1073,17 @@ fn table(a: TableArgs) -> Result<(), Fail> {
         s = a.size
     );
     let text = match a.format {
-        TableFormat::Md => table::markdown(&rows, &line),
-        TableFormat::Csv => table::csv(&rows)?,
-        TableFormat::Latex => table::latex(&rows),
-        TableFormat::Json => table::json(&rows, &conditions),
+        TableFormat::Md => rsa::report::table::markdown(&rows, &line),
+        TableFormat::Csv => rsa::report::table::csv(&rows)?,
+        TableFormat::Latex => rsa::report::table::latex(&rows),
+        TableFormat::Json => rsa::report::table::json(&rows, &conditions),
     };
     let svg_path = a.svg.clone().unwrap_or_else(|| match &a.output {
         Some(o) => o.with_extension("svg"),
         None => PathBuf::from("theta-split.svg"),
     });
     if let Some(p) = &a.json {
-        rsa::report::write_whole(p, table::json(&rows, &conditions).as_bytes())?;
+        rsa::report::write_whole(p, rsa::report::table::json(&rows, &conditions).as_bytes())?;
     }
     let svg = table::chart_svg(&rows)?;
     rsa::report::write_whole(&svg_path, svg.as_bytes())?;

@@ -8,18 +8,37 @@ use serde_json::Value;
 
 use crate::error::{Error, Result, Status};
 use crate::report::conditions::{Conditions, SCHEMA_VERSION};
+use crate::report::schema::{Group, PARAMS, PARAM_KEYS};
 
 /// The parameters of the minimum testing output an entry carries, by
 /// their JSON keys.
-pub const KEYS: [&str; 14] = [
-    "n_obj", "n_g", "n_e", "n_ee", "n_er", "r_itm", "n_ts", "n_ets", "n_eets", "theta_a",
-    "theta_it", "theta_ts", "t_b", "t_r",
-];
+pub const KEYS: [&str; PARAMS.len()] = PARAM_KEYS;
 
-/// Sigma and Delta: what the RSA and the scene fix, whatever the machine.
-pub const SIGMA_DELTA: [&str; 9] = [
-    "n_obj", "n_g", "n_e", "n_ee", "n_er", "r_itm", "n_ts", "n_ets", "n_eets",
-];
+/// Sigma and Delta (with N_OBJ): what the RSA and the scene fix, whatever
+/// the machine.
+pub const SIGMA_DELTA: [&str; N_SIGMA_DELTA] = {
+    let mut keys = [""; N_SIGMA_DELTA];
+    let (mut i, mut n) = (0, 0);
+    while i < PARAMS.len() {
+        if !matches!(PARAMS[i].group, Group::Theta) {
+            keys[n] = PARAMS[i].key;
+            n += 1;
+        }
+        i += 1;
+    }
+    keys
+};
+
+const N_SIGMA_DELTA: usize = {
+    let (mut i, mut n) = (0, 0);
+    while i < PARAMS.len() {
+        if !matches!(PARAMS[i].group, Group::Theta) {
+            n += 1;
+        }
+        i += 1;
+    }
+    n
+};
 
 /// One RSA measured on one scene.
 #[derive(Debug, Clone)]
@@ -31,7 +50,7 @@ pub struct Entry {
     pub rsa_full: String,
     /// The values of [`KEYS`], in order: `None` where the output has
     /// `null` (unknown, or not solved).
-    pub values: [Option<f64>; 14],
+    pub values: [Option<f64>; KEYS.len()],
     /// T_app by eq. 10.
     pub t_app: Option<f64>,
     /// The 90 % interval of Theta_IT + Theta_TS.
@@ -59,7 +78,7 @@ fn num(v: &Value) -> Option<f64> {
     v.as_f64().filter(|x| x.is_finite())
 }
 
-fn values(get: impl Fn(&str) -> Option<f64>) -> [Option<f64>; 14] {
+fn values(get: impl Fn(&str) -> Option<f64>) -> [Option<f64>; KEYS.len()] {
     KEYS.map(get)
 }
 

@@ -11,7 +11,8 @@ use super::boundary::entry;
 use super::handle;
 use super::types::{rsa_accel, rsa_output, rsa_status};
 
-/// Fill `c` with `o`, and `size` as the caller set it.
+/// Fill `c` with `o`, and `size` as the caller set it; the fields after
+/// `accel` are the list of [`crate::report::schema`].
 fn fill(c: &mut rsa_output, o: &Output, size: u32) {
     c.size = size;
     let mut end = o.accel.len().min(c.accel.len() - 1);
@@ -21,29 +22,7 @@ fn fill(c: &mut rsa_output, o: &Output, size: u32) {
     for (dst, &src) in c.accel.iter_mut().zip(&o.accel.as_bytes()[..end]) {
         *dst = src as c_char;
     }
-    c.n_obj = o.n_obj;
-    c.n_g = o.n_g;
-    c.n_e = o.n_e;
-    c.n_ee = o.n_ee;
-    c.n_er = o.n_er;
-    c.r_itm = o.r_itm;
-    c.n_ts = o.n_ts;
-    c.n_ets = o.n_ets;
-    c.n_eets = o.n_eets;
-    c.theta_a = o.theta_a;
-    c.theta_it = o.theta_it;
-    c.theta_ts = o.theta_ts;
-    c.t_b = o.t_b;
-    c.t_r = o.t_r;
-    c.n_rays = o.n_rays;
-    c.n_hits = o.n_hits;
-    c.n_it_succ = o.n_it_succ;
-    c.n_it_fail = o.n_it_fail;
-    c.n_invalid = o.n_invalid;
-    c.r_si = o.r_si;
-    c.mode = o.mode;
-    c.k = o.k;
-    c.n_degenerate = o.n_degenerate;
+    crate::report::schema::copy_to_c(o, c);
 }
 
 /// The caller's `out->size`, `None` for a NULL `out`; a size of 0 is an

@@ -154,7 +154,9 @@ fn zero_if_null<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<u64, D::
 }
 
 /// What the driver reads of a run's JSON report (the keys of
-/// `rsa_output` and a few more); NaN is written as `null`.
+/// [`crate::report::schema`] but the Thetas, and a few more); NaN is
+/// written as `null`. Its fields are written out, since each says how a
+/// report that does not know it reads; a test ties them to the list.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct RunReport {
     #[serde(default)]
@@ -203,6 +205,8 @@ pub struct RunReport {
     pub mode: u32,
     #[serde(default)]
     pub k: u32,
+    #[serde(default)]
+    pub n_degenerate: u64,
     #[serde(default, deserialize_with = "nan_if_null")]
     pub t_inside: f64,
     #[serde(default = "yes")]
@@ -1156,6 +1160,16 @@ fn interval(v: &mut Vec<f64>) -> Range {
 mod tests {
     use super::*;
 
+    #[test]
+    fn a_run_report_reads_every_field_of_a_single_run() {
+        use crate::report::schema::{fields, Group, Kind};
+        // A single run leaves the Thetas NaN: the profile solves them.
+        let v = serde_json::to_value(RunReport::default()).unwrap();
+        for f in fields().filter(|f| !(f.group == Group::Theta && f.kind == Kind::Ratio)) {
+            assert!(v.get(f.key).is_some(), "RunReport has no {}", f.key);
+        }
+    }
+
     /// A runner that makes up the times of the model exactly (the example
     /// of `equations`), plus a fixed noise per round.
     struct Model {
@@ -1362,7 +1376,7 @@ mod tests {
         assert_eq!(p.unknown.len(), 2, "{:?}", p.unknown);
         assert!(p.check.predict_error < 1e-9, "{:?}", p.check);
         assert!(p.warnings.is_empty(), "{:?}", p.warnings);
-        let text = super::super::text::profile_text(&p, "model");
+        let text = crate::report::profile::profile_text(&p, "model");
         assert!(text.contains("Theta_IT     unknown"), "{text}");
         assert!(text.contains("Theta_IT+TS  16.0000"), "{text}");
         assert!(text.contains("T_R(2)       not run"), "{text}");

@@ -11,8 +11,10 @@
 //!   `RSA_TRACE`, `RSA_K`, `RSA_COUNT`, `RSA_REPORT`), its JSON report read.
 //! - [`spd`]: the runner of `rayshoot table`: the SPD testing procedure in
 //!   this process, the mode in the accel string.
-//! - [`table`]: the paper's Table 1 (Markdown, CSV, LaTeX, JSON), its
-//!   published values beside ours, and the SVG chart of the Theta split.
+//! - [`table`]: the rows of the paper's Table 1, its published values,
+//!   and the SVG chart of the Theta split; [`crate::report::table`]
+//!   prints them.
+//! - [`text`]: the progress bar.
 
 pub mod command;
 pub mod driver;

@@ -1,61 +1,23 @@
-//! The minimum testing output of one run, as the C struct's fields and as
-//! JSON, and writing it whole-or-nothing.
+//! The minimum testing output: its fields, defined once ([`schema`]), a
+//! run's report as the C struct's fields and as JSON, the formats of
+//! `rayshoot table` ([`table`]) and `rayshoot profile` ([`profile`]), and
+//! writing any of them whole-or-nothing.
 
 pub mod conditions;
+pub mod profile;
+pub mod schema;
+pub mod table;
+
+pub use schema::{Output, Params};
 
 use std::path::Path;
 
 use serde::Serialize;
 
+use self::schema::{unknown_keys, Unknowable};
+
 use crate::error::{Error, Result, Status};
 use crate::stats::KindTotals;
-
-/// Everything `rsa_report` and `rsa_report_json` say. Field names are those
-/// of `rsa_output`, so the JSON keys match the C struct.
-#[derive(Debug, Clone, Serialize)]
-pub struct Output {
-    pub accel: String,
-    pub n_obj: u64,
-    pub n_g: u64,
-    pub n_e: u64,
-    pub n_ee: u64,
-    pub n_er: u64,
-    pub r_itm: f64,
-    pub n_ts: f64,
-    pub n_ets: f64,
-    pub n_eets: f64,
-    pub theta_a: f64,
-    pub theta_it: f64,
-    pub theta_ts: f64,
-    pub t_b: f64,
-    pub t_r: f64,
-    pub n_rays: u64,
-    pub n_hits: u64,
-    pub n_it_succ: u64,
-    pub n_it_fail: u64,
-    pub n_invalid: u64,
-    pub r_si: f64,
-    pub mode: u32,
-    pub k: u32,
-    /// Zero-area triangles and polygons of the scene: kept for their ids,
-    /// never hit.
-    pub n_degenerate: u64,
-    /// Name of the mode.
-    pub mode_name: String,
-    /// Whether the counting traversal ran (Delta is NaN when not).
-    pub counting: bool,
-    /// Seconds spent inside the library answering queries.
-    pub t_inside: f64,
-    /// Successful and failed tests per query.
-    pub it_succ_per_query: f64,
-    pub it_fail_per_query: f64,
-    /// The split by query kind.
-    pub queries: Queries,
-    /// Whether the run is valid (a replay that diverged is not).
-    pub valid: bool,
-    /// Facts of the data structure (grid dimensions, mailboxing, ...).
-    pub details: serde_json::Value,
-}
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Queries {
@@ -157,31 +119,31 @@ impl Known {
 
     /// The unknown counts, by the JSON keys of [`Output`], and why.
     pub fn partial(&self) -> Vec<Partial> {
-        let group = |keys: &[&str], why: &str| Partial {
-            keys: keys.iter().map(|k| k.to_string()).collect(),
+        let group = |what: Unknowable, why: &str| Partial {
+            keys: unknown_keys(what).into_iter().map(String::from).collect(),
             why: why.to_string(),
         };
         let mut v = Vec::new();
         if !self.sigma {
             v.push(group(
-                &["n_g", "n_e", "n_ee", "n_er"],
+                Unknowable::Sigma,
                 "the RSA does not expose its data structure",
             ));
         }
         if !self.steps {
             v.push(group(
-                &["n_ts", "n_ets", "n_eets"],
+                Unknowable::Steps,
                 "the RSA does not expose its traversal",
             ));
         }
         match self.tests {
             Tests::All => {}
             Tests::Partial => v.push(group(
-                &["r_itm", "theta_it", "theta_ts"],
+                Unknowable::Tests,
                 "only the tests of user-geometry primitives are counted and repeated, not the RSA's own triangle tests: r_ITM would count part of them",
             )),
             Tests::None => v.push(group(
-                &["r_itm", "theta_it", "theta_ts"],
+                Unknowable::Tests,
                 "the RSA's intersection tests are its own: neither counted nor repeated",
             )),
         }
