@@ -11,6 +11,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rsa::ffi::*;
 
 mod common;
+#[path = "common/schema.rs"]
+mod schema;
 
 const INF: f32 = f32::INFINITY;
 
@@ -1174,6 +1176,7 @@ fn report_json_fits_or_says_how_much_it_needs() {
         .unwrap()
         .to_owned();
     let json: serde_json::Value = serde_json::from_str(&text).expect("the report is JSON");
+    schema::validate("report", &json);
     for key in ["accel"].into_iter().chain(common::PARAMS).chain([
         "n_rays",
         "n_hits",

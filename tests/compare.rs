@@ -8,6 +8,9 @@ use std::sync::OnceLock;
 
 use serde_json::Value;
 
+#[path = "common/schema.rs"]
+mod schema;
+
 fn rayshoot() -> Command {
     Command::new(env!("CARGO_BIN_EXE_rayshoot"))
 }
@@ -63,6 +66,7 @@ fn table() -> &'static PathBuf {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
+        schema::validate("table", &read(&a));
         a
     })
 }

@@ -9,6 +9,8 @@ mod apt;
 #[path = "common/cbuild.rs"]
 mod cbuild;
 mod common;
+#[path = "common/schema.rs"]
+mod schema;
 use cbuild::{lib_dir, root, text};
 
 use std::path::{Path, PathBuf};
@@ -100,6 +102,7 @@ fn the_probe_example_records_and_replays_the_same_image() {
             .to_string();
         let json: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+        schema::validate("report", &json);
         (checksum, json)
     };
     let (c1, rec) = run("record");
@@ -157,6 +160,7 @@ fn rayshoot_profile_measures_an_external_program() {
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["schema_version"], 1);
+    schema::validate("profile_output", &v);
     assert!(v["conditions"]["rustc"]
         .as_str()
         .unwrap()
@@ -253,6 +257,7 @@ fn rayshoot_table_in_every_format() {
     };
     let json = base("json", &dir.join("t.json"));
     let doc: serde_json::Value = serde_json::from_str(&json).unwrap();
+    schema::validate("table", &doc);
     let c = &doc["conditions"];
     assert_eq!(c["procedure"]["image_size"], 16, "{c:#}");
     assert_eq!(c["procedure"]["scenes"][1]["name"], "tetra1", "{c:#}");
@@ -439,6 +444,7 @@ fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
     }
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    schema::validate("profile_output", &v);
     let ps = v["profiles"].as_array().unwrap();
     assert_eq!(ps.len(), 3);
     let e = &ps[0];
