@@ -907,6 +907,7 @@ fn load_average() -> String {
 
 fn profile(a: ProfileArgs) -> Result<(), Fail> {
     use rsa::profile::{command::CommandRunner, text, Config};
+    use rsa::report::profile::{comparison_text, profile_text};
     let cfg = Config {
         rounds: a.runs as usize,
         k: a.k,
@@ -953,11 +954,11 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
     bar.finish();
     let mut out = String::new();
     for p in &profiles {
-        out.push_str(&text::profile_text(p, &what));
+        out.push_str(&profile_text(p, &what));
         out.push('\n');
     }
     if profiles.len() > 1 {
-        out.push_str(&text::comparison_text(&profiles, &what));
+        out.push_str(&comparison_text(&profiles, &what));
     }
     if let Some(p) = &a.json {
         conditions.load_average.end = rsa::report::conditions::load_average();
@@ -973,13 +974,7 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
         conditions.rsa_options = profiles.iter().map(|p| p.accel.clone()).collect();
         conditions.embree_versions = rsa::profile::table::embree_versions(&profiles);
         conditions.estimator = cfg.estimator();
-        let doc = serde_json::json!({
-            "schema_version": rsa::report::conditions::SCHEMA_VERSION,
-            "conditions": conditions,
-            "profiles": profiles,
-        });
-        let json = serde_json::to_string_pretty(&doc)
-            .map_err(|e| Fail::failure(format!("cannot write the JSON: {e}")))?;
+        let json = rsa::report::profile::json(&profiles, &conditions);
         rsa::report::write_whole(p, json.as_bytes())?;
     }
     write_out(None, &out)
@@ -1104,11 +1099,11 @@ fn table(a: TableArgs) -> Result<(), Fail> {
         load_average(),
         s = a.size
     );
-    let json = table::json(&rows, &conditions);
+    let json = rsa::report::table::json(&rows, &conditions);
     let mut text = match a.format {
-        TableFormat::Md => table::markdown(&rows, &line),
-        TableFormat::Csv => table::csv(&rows)?,
-        TableFormat::Latex => table::latex(&rows),
+        TableFormat::Md => rsa::report::table::markdown(&rows, &line),
+        TableFormat::Csv => rsa::report::table::csv(&rows)?,
+        TableFormat::Latex => rsa::report::table::latex(&rows),
         TableFormat::Json => json.clone(),
     };
     if a.format == TableFormat::Md {
