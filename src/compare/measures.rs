@@ -11,11 +11,12 @@ use crate::error::{Error, Result};
 use super::load::{Entry, Input, SIGMA_DELTA};
 use super::statistics::{geomean, summary, GeoMean, Summary};
 
-/// The measures of section 7: a key, its name, and how it is made of an
-/// entry.
+/// The measures of section 7: a key, its name, what it counts (for the
+/// axis of its chart), and how it is made of an entry.
 pub struct Measure {
     pub key: &'static str,
     pub name: &'static str,
+    pub unit: &'static str,
     pub of: fn(&Entry) -> Option<f64>,
 }
 
@@ -31,51 +32,61 @@ pub const MEASURES: [Measure; 10] = [
     Measure {
         key: "memory",
         name: "N_G + N_E",
+        unit: "nodes",
         of: |e| Some(e.get("n_g")? + e.get("n_e")?),
     },
     Measure {
         key: "hierarchy",
         name: "N_G / N_E",
+        unit: "generic / elementary nodes",
         of: |e| ratio(e.get("n_g"), e.get("n_e")),
     },
     Measure {
         key: "empty_space",
         name: "N_EE / N_E",
+        unit: "empty / elementary nodes",
         of: |e| ratio(e.get("n_ee"), e.get("n_e")),
     },
     Measure {
         key: "r_itm",
         name: "r_ITM",
+        unit: "tests / minimum tests",
         of: |e| e.get("r_itm"),
     },
     Measure {
         key: "n_ts",
         name: "N_TS",
+        unit: "nodes visited per query",
         of: |e| e.get("n_ts"),
     },
     Measure {
         key: "empty_steps",
         name: "N_EETS / N_ETS",
+        unit: "empty / elementary steps",
         of: |e| ratio(e.get("n_eets"), e.get("n_ets")),
     },
     Measure {
         key: "theta_it",
         name: "Θ_IT",
+        unit: "× T_RSA_MIN",
         of: |e| e.get("theta_it"),
     },
     Measure {
         key: "theta_ts",
         name: "Θ_TS",
+        unit: "× T_RSA_MIN",
         of: |e| e.get("theta_ts"),
     },
     Measure {
         key: "theta_rsa",
         name: "Θ_IT + Θ_TS",
+        unit: "× T_RSA_MIN",
         of: |e| Some(e.get("theta_it")? + e.get("theta_ts")?),
     },
     Measure {
         key: SHOOTING,
         name: "T_R − T_app",
+        unit: "s",
         of: |e| Some(e.get("t_r")? - e.t_app?),
     },
 ];

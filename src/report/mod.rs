@@ -1,6 +1,7 @@
 //! The minimum testing output of one run, as the C struct's fields and as
 //! JSON, and writing it whole-or-nothing.
 
+pub mod charts;
 pub mod conditions;
 
 use std::path::Path;
