@@ -75,6 +75,8 @@ enum CompareFormat {
     Md,
     Csv,
     Json,
+    /// One self-contained page: the Markdown's content with a chart per measure
+    Html,
 }
 
 fn compare(a: CompareArgs) -> Result<(), Fail> {
@@ -101,6 +103,7 @@ fn compare(a: CompareArgs) -> Result<(), Fail> {
         CompareFormat::Md => format::markdown(&inputs, &c),
         CompareFormat::Csv => format::csv(&c)?,
         CompareFormat::Json => format::json(&inputs, &c),
+        CompareFormat::Html => rsa::report::html::html(&inputs, &c)?,
     };
     write_out(a.output.as_deref(), &text)
 }

@@ -14,7 +14,8 @@ use super::statistics::{COVERAGE, RESAMPLES, SEED};
 /// What the tables show for an unknown or missing value.
 const UNKNOWN: &str = "—";
 
-fn g(x: Option<f64>) -> String {
+/// A value as the tables show it: four decimals, or [`UNKNOWN`].
+pub fn g(x: Option<f64>) -> String {
     x.map_or(UNKNOWN.into(), |x| format!("{x:.4}"))
 }
 

@@ -3,6 +3,7 @@
 
 pub mod charts;
 pub mod conditions;
+pub mod html;
 
 use std::path::Path;
 
