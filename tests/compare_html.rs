@@ -239,8 +239,10 @@ fn the_html_report_opens_in_a_browser_without_errors_and_draws_its_charts() {
         assert!(rects > 1 + series, "{key}: {rects} rectangles: {svg}");
     }
     // Tables: the geometric means and the statistics, three scenes, the
-    // conditions.
-    assert_eq!(dom.matches("<table").count(), 2 + 3 + 1);
+    // RSAs of both inputs against themselves, the conditions.
+    assert_eq!(dom.matches("<table").count(), 2 + 3 + 1 + 1);
+    assert!(dom.contains("The same RSA in two inputs"), "{dom}");
+    assert_eq!(dom.matches("vs baseline").count(), 3, "a row per scene");
 
     let shot = work().join("report.png");
     let (_, err) = chromium(

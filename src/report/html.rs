@@ -326,8 +326,58 @@ fn per_scene(out: &mut String, c: &Comparison) {
             }
         }));
         body.push(ci);
+        let mut sig = vec!["vs baseline".to_string(), String::new()];
+        sig.extend(rows.iter().map(|r| {
+            r.significance
+                .map_or_else(|| g(None), |x| x.word().to_string())
+        }));
+        body.push(sig);
         table(out, &head, &body);
     }
+}
+
+/// Every RSA measured in two inputs, against itself.
+fn self_comparisons(out: &mut String, c: &Comparison) {
+    if c.self_comparisons.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "<h2>The same RSA in two inputs</h2>\n<p>A regression check: {}.</p>",
+        e(crate::compare::format::SIGNIFICANCE)
+    );
+    let head: Vec<String> = [
+        "RSA",
+        "scene",
+        "inputs",
+        "Θ_IT + Θ_TS",
+        "90 % intervals",
+        "ratio",
+        "difference",
+    ]
+    .map(String::from)
+    .to_vec();
+    let body: Vec<Vec<String>> = c
+        .self_comparisons
+        .iter()
+        .map(|x| {
+            vec![
+                e(&x.rsa).into_owned(),
+                e(&x.scene).into_owned(),
+                format!("{} → {}", x.inputs[0] + 1, x.inputs[1] + 1),
+                format!("{} → {}", g(x.theta_rsa[0]), g(x.theta_rsa[1])),
+                format!(
+                    "{} / {}",
+                    interval(x.theta_rsa_ci[0]),
+                    interval(x.theta_rsa_ci[1])
+                ),
+                g(x.ratio),
+                x.significance
+                    .map_or_else(|| g(None), |v| v.word().to_string()),
+            ]
+        })
+        .collect();
+    table(out, &head, &body);
 }
 
 /// The comparison as one HTML page.
@@ -357,6 +407,7 @@ pub fn html(inputs: &[Input], c: &Comparison) -> Result<String> {
     figures(&mut s, c)?;
     statistics(&mut s, c);
     per_scene(&mut s, c);
+    self_comparisons(&mut s, c);
     conditions(&mut s, inputs);
     s.push_str("</body>\n</html>\n");
     Ok(s)
