@@ -397,3 +397,43 @@ fn two_invocations_agree_on_sigma_and_delta_and_their_conditions() {
         assert_eq!(x["significance"], "not_significant", "{x}");
     }
 }
+
+/// `--format latex`: a `tabular` per scene and one over the scenes, every
+/// value of the JSON comparison in it, names escaped.
+#[test]
+fn the_latex_comparison_holds_every_value_with_names_escaped() {
+    let a = table();
+    let copy = work().join("a-latex.json");
+    std::fs::copy(a, &copy).unwrap();
+    let out = rayshoot()
+        .arg("compare")
+        .args([a, &copy])
+        .args(["--baseline", "kdtree#1", "--format", "latex"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let tex = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(tex.matches("\\begin{tabular}").count(), 3 + 1, "{tex}");
+    assert_eq!(
+        tex.matches("\\begin{tabular}").count(),
+        tex.matches("\\end{tabular}").count()
+    );
+    assert!(
+        tex.contains("kdtree\\#1 & ") && !tex.contains("kdtree#1 &"),
+        "{tex}"
+    );
+    let c = compare(&[a, &copy], "kdtree#1");
+    for s in c["per_scene"].as_array().unwrap() {
+        for r in s["rsas"].as_array().unwrap() {
+            for v in r["values"].as_object().unwrap().values() {
+                if let Some(x) = v.as_f64() {
+                    assert!(tex.contains(&format!("{x:.4}")), "{x:.4} missing: {tex}");
+                }
+            }
+        }
+    }
+}

@@ -74,6 +74,7 @@ struct CompareArgs {
 enum CompareFormat {
     Md,
     Csv,
+    Latex,
     Json,
     /// One self-contained page: the Markdown's content with a chart per measure
     Html,
@@ -102,6 +103,7 @@ fn compare(a: CompareArgs) -> Result<(), Fail> {
     let text = match a.format {
         CompareFormat::Md => format::markdown(&inputs, &c),
         CompareFormat::Csv => format::csv(&c)?,
+        CompareFormat::Latex => format::latex(&c),
         CompareFormat::Json => format::json(&inputs, &c),
         CompareFormat::Html => rsa::report::html::html(&inputs, &c)?,
     };

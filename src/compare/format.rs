@@ -253,6 +253,109 @@ pub fn markdown(inputs: &[Input], c: &Comparison) -> String {
     s
 }
 
+/// A measure's symbol in LaTeX.
+fn latex_symbol(key: &str) -> &'static str {
+    match key {
+        "memory" => "$N_G + N_E$",
+        "hierarchy" => "$N_G / N_E$",
+        "empty_space" => "$N_{EE} / N_E$",
+        "r_itm" => "$r_{ITM}$",
+        "n_ts" => "$N_{TS}$",
+        "empty_steps" => "$N_{EETS} / N_{ETS}$",
+        "theta_it" => "$\\Theta_{IT}$",
+        "theta_ts" => "$\\Theta_{TS}$",
+        "theta_rsa" => "$\\Theta_{IT} + \\Theta_{TS}$",
+        "t_shoot" => "$T_R - T_{app}$",
+        _ => "?",
+    }
+}
+
+/// Text set as itself in LaTeX.
+fn latex_escape(t: &str) -> String {
+    let mut s = String::new();
+    for c in t.chars() {
+        match c {
+            '\\' => s.push_str("\\textbackslash{}"),
+            '&' | '%' | '$' | '#' | '_' | '{' | '}' => {
+                s.push('\\');
+                s.push(c);
+            }
+            '~' => s.push_str("\\textasciitilde{}"),
+            '^' => s.push_str("\\textasciicircum{}"),
+            _ => s.push(c),
+        }
+    }
+    s
+}
+
+/// The comparison as LaTeX `tabular`s, for a paper: per scene, each RSA's
+/// measures with their ratios to the baseline below them; then, over the
+/// scenes, each measure's average and the geometric mean of its ratios.
+pub fn latex(c: &Comparison) -> String {
+    let mut s = String::new();
+    let cols = format!("l{}", "r".repeat(MEASURES.len()));
+    let head: Vec<&str> = MEASURES.iter().map(|m| latex_symbol(m.key)).collect();
+    let cell = |x: Option<f64>| x.map_or("---".to_string(), |x| format!("{x:.4}"));
+    let _ = writeln!(
+        s,
+        "% section 7 comparison, baseline {}; in parentheses each value's ratio to it",
+        c.baseline
+    );
+    for (scene, rows) in &c.per_scene {
+        let _ = writeln!(s, "% {}", scene);
+        let _ = writeln!(s, "\\begin{{tabular}}{{{cols}}}");
+        let _ = writeln!(
+            s,
+            "\\multicolumn{{{}}}{{l}}{{{}}} \\\\",
+            MEASURES.len() + 1,
+            latex_escape(scene)
+        );
+        let _ = writeln!(s, "RSA & {} \\\\ \\hline", head.join(" & "));
+        for r in rows {
+            let name = latex_escape(&r.series);
+            if r.missing {
+                let _ = writeln!(
+                    s,
+                    "{name} & \\multicolumn{{{}}}{{c}}{{missing}} \\\\",
+                    MEASURES.len()
+                );
+                continue;
+            }
+            let values: Vec<String> = r.measures.iter().map(|m| cell(m.value)).collect();
+            let ratios: Vec<String> = r
+                .measures
+                .iter()
+                .map(|m| m.ratio.map_or("---".into(), |x| format!("({x:.4})")))
+                .collect();
+            let _ = writeln!(s, "{name} & {} \\\\", values.join(" & "));
+            let _ = writeln!(s, " & {} \\\\", ratios.join(" & "));
+        }
+        let _ = writeln!(s, "\\end{{tabular}}\n");
+    }
+    let _ = writeln!(
+        s,
+        "% over the {} scenes: average (geometric mean of the ratios)",
+        c.scenes.len()
+    );
+    let _ = writeln!(s, "\\begin{{tabular}}{{{cols}}}");
+    let _ = writeln!(s, "RSA & {} \\\\ \\hline", head.join(" & "));
+    for (series, stats) in &c.statistics {
+        let v: Vec<String> = stats
+            .iter()
+            .map(|st| {
+                format!(
+                    "{} ({})",
+                    cell(st.values.mean),
+                    st.ratio.geomean.map_or("---".into(), |x| format!("{x:.4}"))
+                )
+            })
+            .collect();
+        let _ = writeln!(s, "{} & {} \\\\", latex_escape(series), v.join(" & "));
+    }
+    let _ = writeln!(s, "\\end{{tabular}}");
+    s
+}
+
 /// The comparison as CSV: one line per scene, RSA and measure.
 pub fn csv(c: &Comparison) -> Result<String> {
     let bad = |e: ::csv::Error| Error::new(Status::ErrIo, format!("CSV: {e}"));
