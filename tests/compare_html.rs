@@ -17,8 +17,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use rsa::compare::charts;
 use rsa::compare::MEASURES;
-use rsa::report::charts;
 use serde_json::Value;
 
 fn rayshoot() -> Command {
@@ -160,7 +160,7 @@ fn the_html_report_opens_in_a_browser_without_errors_and_draws_its_charts() {
         &probe,
         format!(
             "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><meta http-equiv=\"Content-Security-Policy\" content=\"{}\"><title>probe</title></head><body><script>console.error(\"probe\")</script><img src=\"http://example.invalid/x.png\" alt=\"\"></body></html>",
-            rsa::report::html::CSP
+            rsa::compare::html::CSP
         ),
     )
     .unwrap();

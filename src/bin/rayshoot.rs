@@ -105,7 +105,7 @@ fn compare(a: CompareArgs) -> Result<(), Fail> {
         CompareFormat::Csv => format::csv(&c)?,
         CompareFormat::Latex => format::latex(&c),
         CompareFormat::Json => format::json(&inputs, &c),
-        CompareFormat::Html => rsa::report::html::html(&inputs, &c)?,
+        CompareFormat::Html => rsa::compare::html::html(&inputs, &c)?,
     };
     write_out(a.output.as_deref(), &text)
 }

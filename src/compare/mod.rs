@@ -7,9 +7,15 @@
 //!   the conditions withhold the ratio of times.
 //! - [`statistics`]: minimum, maximum, average, variance; geometric means
 //!   with a bootstrap interval.
-//! - [`format`]: Markdown, CSV, JSON.
+//! - [`format`]: Markdown, CSV, LaTeX, JSON; [`charts`]: an SVG chart per
+//!   measure; [`html`]: one self-contained page of both. They live here,
+//!   beside what they show, rather than in `report/`: a comparison is made
+//!   of reports, and data flows one way (report, then profile, then
+//!   compare), so `report/` imports nothing of this module.
 
+pub mod charts;
 pub mod format;
+pub mod html;
 pub mod load;
 pub mod measures;
 pub mod statistics;

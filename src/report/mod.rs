@@ -3,9 +3,7 @@
 //! `rayshoot table` ([`table`]) and `rayshoot profile` ([`profile`]), and
 //! writing any of them whole-or-nothing.
 
-pub mod charts;
 pub mod conditions;
-pub mod html;
 pub mod profile;
 pub mod schema;
 pub mod table;

@@ -11,12 +11,12 @@
 use std::borrow::Cow;
 use std::fmt::Write as _;
 
+use crate::compare::charts;
 use crate::compare::format::{g, method};
 use crate::compare::load::Input;
 use crate::compare::measures::Comparison;
 use crate::compare::MEASURES;
 use crate::error::Result;
-use crate::report::charts;
 use crate::report::conditions::Conditions;
 
 /// Forbids the page every load and every script.
