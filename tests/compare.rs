@@ -10,6 +10,8 @@ use serde_json::Value;
 
 #[path = "common/schema.rs"]
 mod schema;
+#[path = "common/small_table.rs"]
+mod small_table;
 
 fn rayshoot() -> Command {
     Command::new(env!("CARGO_BIN_EXE_rayshoot"))
@@ -34,47 +36,7 @@ fn table() -> &'static PathBuf {
 /// One invocation of `rayshoot table` at small settings, its JSON
 /// `NAME.json`.
 fn run_table(name: &str) -> PathBuf {
-    {
-        let a = work().join(format!("{name}.json"));
-        let out = rayshoot()
-            .args([
-                "table",
-                "--accel",
-                "grid,kdtree,bvh",
-                "--scenes",
-                "balls4,mount6,tetra6",
-                "--runs",
-                "1",
-                "--replays",
-                "1",
-                "--replay-seconds",
-                "0",
-                "--repeat-seconds",
-                "0",
-                "--repeats-min",
-                "1",
-                "--precision",
-                "0",
-                "--size",
-                "16",
-                "--no-replay-cost",
-                "-o",
-            ])
-            .arg(work().join(format!("{name}.md")))
-            .arg("--svg")
-            .arg(work().join(format!("{name}.svg")))
-            .arg("--json")
-            .arg(&a)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        schema::validate("table", &read(&a));
-        a
-    }
+    small_table::run(&work(), name)
 }
 
 fn compare(files: &[&Path], baseline: &str) -> Value {

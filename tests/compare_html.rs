@@ -12,6 +12,8 @@
 
 #[path = "common/apt.rs"]
 mod apt;
+#[path = "common/small_table.rs"]
+mod small_table;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -40,42 +42,9 @@ fn ok(out: Output) -> Output {
     out
 }
 
-/// The table of three RSAs on three scenes, at the smallest settings (as
-/// in tests/compare.rs).
+/// The table of three RSAs on three scenes, at the smallest settings.
 fn table() -> PathBuf {
-    let a = work().join("a.json");
-    ok(rayshoot()
-        .args([
-            "table",
-            "--accel",
-            "grid,kdtree,bvh",
-            "--scenes",
-            "balls4,mount6,tetra6",
-            "--runs",
-            "1",
-            "--replays",
-            "1",
-            "--replay-seconds",
-            "0",
-            "--repeat-seconds",
-            "0",
-            "--repeats-min",
-            "1",
-            "--precision",
-            "0",
-            "--size",
-            "16",
-            "--no-replay-cost",
-            "-o",
-        ])
-        .arg(work().join("a.md"))
-        .arg("--svg")
-        .arg(work().join("a.svg"))
-        .arg("--json")
-        .arg(&a)
-        .output()
-        .unwrap());
-    a
+    small_table::run(&work(), "a")
 }
 
 /// A CPU name that runs a script if the page does not escape it.

@@ -279,7 +279,7 @@ impl Scene {
             .filter_map(|(i, g)| g.as_ref().map(|g| (i as u32, g.state().version)))
             .collect();
         if let Some((what, geom)) = forward_reason(&s) {
-            return self.commit_forwarded(&s, what, geom, versions);
+            return self.commit_forwarded(&mut s, what, geom, versions);
         }
         let old = self.built.load(Ordering::Acquire);
         if !old.is_null() && !s.changed {
@@ -298,7 +298,7 @@ impl Scene {
         }
         let built = match self.build(&s, versions.clone())? {
             Ok(b) => b,
-            Err((what, geom)) => return self.commit_forwarded(&s, what, geom, versions),
+            Err((what, geom)) => return self.commit_forwarded(&mut s, what, geom, versions),
         };
         self.install(built, &mut s)?;
         if let (Some(f), user) = s.progress {
@@ -335,7 +335,7 @@ impl Scene {
     /// real library's to call), its queries forwarded from now on.
     fn commit_forwarded(
         &self,
-        s: &SceneState,
+        s: &mut SceneState,
         what: String,
         geom: usize,
         versions: Vec<(u32, u64)>,
@@ -397,14 +397,7 @@ impl Scene {
             memory: 0,
             forwarded: Some(Fwd { scene: rs, queries }),
         };
-        let mut s2 = SceneState {
-            geoms: Vec::new(),
-            flags: s.flags,
-            changed: false,
-            progress: (None, 0),
-            quality: s.quality,
-        };
-        self.install(built, &mut s2)
+        self.install(built, s)
     }
 
     /// The real scene of this one, made at the first need (empty).

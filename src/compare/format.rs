@@ -20,7 +20,7 @@ pub fn g(x: Option<f64>) -> String {
 }
 
 /// How "vs baseline" and the self-comparisons decide, in words.
-pub const SIGNIFICANCE: &str = "a difference of Θ_IT + Θ_TS (and so of the ratio of times) is significant when the two 90 % intervals (bootstraps over each input's runs) do not overlap: about a 1 % two-sided test for intervals of like width; overlapping intervals are \"not significant\"";
+pub const SIGNIFICANCE: &str = "a difference of Θ_IT + Θ_TS (and so of the ratio of times) is significant when the two 90 % intervals (bootstraps over each input's runs) do not overlap: about a 2 % two-sided test for independent estimates of like spread; overlapping intervals are \"not significant\"";
 
 /// How the statistics are made, in words.
 pub fn method() -> String {
@@ -145,34 +145,7 @@ pub fn markdown(inputs: &[Input], c: &Comparison) -> String {
             s,
             "\n### The same RSA in two inputs (a regression check)\n\n{SIGNIFICANCE}.\n"
         );
-        let head: Vec<String> = [
-            "RSA",
-            "scene",
-            "inputs",
-            "Θ_IT + Θ_TS",
-            "90 % intervals",
-            "ratio",
-            "difference",
-        ]
-        .map(String::from)
-        .to_vec();
-        let ci =
-            |x: Option<[f64; 2]>| x.map_or(UNKNOWN.into(), |[lo, hi]| format!("{lo:.4}–{hi:.4}"));
-        let body: Vec<Vec<String>> = c
-            .self_comparisons
-            .iter()
-            .map(|x| {
-                vec![
-                    x.rsa.clone(),
-                    x.scene.clone(),
-                    format!("{} → {}", x.inputs[0] + 1, x.inputs[1] + 1),
-                    format!("{} → {}", g(x.theta_rsa[0]), g(x.theta_rsa[1])),
-                    format!("{} / {}", ci(x.theta_rsa_ci[0]), ci(x.theta_rsa_ci[1])),
-                    g(x.ratio),
-                    x.significance.map_or(UNKNOWN.into(), |v| v.word().into()),
-                ]
-            })
-            .collect();
+        let (head, body) = self_comparison_cells(c);
         md_table(&mut s, &head, &body);
     }
     let mut head = vec!["RSA".to_string()];
@@ -354,6 +327,39 @@ pub fn latex(c: &Comparison) -> String {
     }
     let _ = writeln!(s, "\\end{{tabular}}");
     s
+}
+
+/// The head and the rows of the table of every RSA against itself, as
+/// plain text (the HTML page escapes them).
+pub fn self_comparison_cells(c: &Comparison) -> (Vec<String>, Vec<Vec<String>>) {
+    let head = [
+        "RSA",
+        "scene",
+        "inputs",
+        "Θ_IT + Θ_TS",
+        "90 % intervals",
+        "ratio",
+        "difference",
+    ]
+    .map(String::from)
+    .to_vec();
+    let ci = |x: Option<[f64; 2]>| x.map_or(UNKNOWN.into(), |[lo, hi]| format!("{lo:.4}–{hi:.4}"));
+    let body = c
+        .self_comparisons
+        .iter()
+        .map(|x| {
+            vec![
+                x.rsa.clone(),
+                x.scene.clone(),
+                format!("{} → {}", x.inputs[0] + 1, x.inputs[1] + 1),
+                format!("{} → {}", g(x.theta_rsa[0]), g(x.theta_rsa[1])),
+                format!("{} / {}", ci(x.theta_rsa_ci[0]), ci(x.theta_rsa_ci[1])),
+                g(x.ratio),
+                x.significance.map_or(UNKNOWN.into(), |v| v.word().into()),
+            ]
+        })
+        .collect();
+    (head, body)
 }
 
 /// The comparison as CSV: one line per scene, RSA and measure.

@@ -346,36 +346,10 @@ fn self_comparisons(out: &mut String, c: &Comparison) {
         "<h2>The same RSA in two inputs</h2>\n<p>A regression check: {}.</p>",
         e(crate::compare::format::SIGNIFICANCE)
     );
-    let head: Vec<String> = [
-        "RSA",
-        "scene",
-        "inputs",
-        "Θ_IT + Θ_TS",
-        "90 % intervals",
-        "ratio",
-        "difference",
-    ]
-    .map(String::from)
-    .to_vec();
-    let body: Vec<Vec<String>> = c
-        .self_comparisons
+    let (head, body) = crate::compare::format::self_comparison_cells(c);
+    let body: Vec<Vec<String>> = body
         .iter()
-        .map(|x| {
-            vec![
-                e(&x.rsa).into_owned(),
-                e(&x.scene).into_owned(),
-                format!("{} → {}", x.inputs[0] + 1, x.inputs[1] + 1),
-                format!("{} → {}", g(x.theta_rsa[0]), g(x.theta_rsa[1])),
-                format!(
-                    "{} / {}",
-                    interval(x.theta_rsa_ci[0]),
-                    interval(x.theta_rsa_ci[1])
-                ),
-                g(x.ratio),
-                x.significance
-                    .map_or_else(|| g(None), |v| v.word().to_string()),
-            ]
-        })
+        .map(|row| row.iter().map(|x| e(x).into_owned()).collect())
         .collect();
     table(out, &head, &body);
 }

@@ -125,8 +125,9 @@ pub struct SceneRow {
 
 /// Whether two measured values differ beyond their runs' noise: their 90 %
 /// intervals (bootstraps over each input's runs) do not overlap. Disjoint
-/// 90 % intervals of two independent estimates put the difference beyond
-/// a two-sided test at about the 1 % level when their widths are alike;
+/// 90 % intervals of two independent, roughly normal estimates of like
+/// spread put their difference beyond 2.33 of its standard errors, a
+/// two-sided test at about the 2 % level;
 /// overlapping ones do not rule a difference out, so the verdict errs on
 /// the side of "not significant", which keeps a reader from ranking two
 /// RSAs on noise.
