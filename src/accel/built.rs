@@ -200,15 +200,23 @@ impl Accel {
         &self.run
     }
 
-    #[inline]
+    #[inline(always)]
     fn check(&self, ray: &Ray) -> Result<()> {
-        match ray.invalid_reason() {
-            None => Ok(()),
-            Some(why) => {
-                self.counters.add_invalid(1);
-                Err(Error::invalid(why))
-            }
+        if ray.is_valid() {
+            Ok(())
+        } else {
+            self.refuse(ray)
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse(&self, ray: &Ray) -> Result<()> {
+        self.counters.add_invalid(1);
+        Err(Error::invalid(
+            ray.invalid_reason()
+                .unwrap_or_else(|| "invalid ray".to_string()),
+        ))
     }
 
     /// Count `n` invalid queries that have no ray to check (a NULL ray or
@@ -477,6 +485,7 @@ impl Accel {
             .unwrap_or_else(|e| e.into_inner())
             .cpu_seconds(self.built_cpu);
         m.insert("t_r_cpu".into(), cpu.into());
+        m.insert("t_inside_threads".into(), self.inside.threads().into());
         m.insert("clock_sample".into(), clock::sample_rate().into());
         m.insert("clock_overhead_ns".into(), clock::overhead_ns().into());
         m

@@ -688,6 +688,9 @@ struct ProfileArgs {
     /// Where the differences between run kinds (T_R(K) - T_R, T_R_MIN(K) - T_R_MIN, T_R - T_R_MIN) are measured: `library` (the in-library clock, which leaves the program's own noise out) or `run` (the run times, as in the paper)
     #[arg(long, value_enum, value_name = "WHERE", default_value_t = DiffArg::Library)]
     differences: DiffArg,
+    /// T_app by `corrected` eq. 10 (less the ideal RSA's machinery: its runs' time inside the library beyond its tests) or by the `plain` eq. 10 of the paper; both are reported
+    #[arg(long, value_enum, value_name = "WHICH", default_value_t = Eq10Arg::Corrected)]
+    eq10: Eq10Arg,
     /// After the rounds, more runs (replays or T_R runs, whichever part is less certain) until half the 90 % bootstrap interval of Theta_IT+Theta_TS is at most this share of it (0: none)
     #[arg(long, value_name = "SHARE", default_value_t = 0.0)]
     precision: f64,
@@ -748,6 +751,9 @@ struct TableArgs {
     /// Where the differences between run kinds (T_R(K) - T_R, T_R_MIN(K) - T_R_MIN, T_R - T_R_MIN) are measured: `library` (the in-library clock, which leaves the program's own noise out) or `run` (the run times, as in the paper)
     #[arg(long, value_enum, value_name = "WHERE", default_value_t = DiffArg::Library)]
     differences: DiffArg,
+    /// T_app by `corrected` eq. 10 (less the ideal RSA's machinery: its runs' time inside the library beyond its tests) or by the `plain` eq. 10 of the paper; both are reported
+    #[arg(long, value_enum, value_name = "WHICH", default_value_t = Eq10Arg::Corrected)]
+    eq10: Eq10Arg,
     /// After the rounds, more runs (replays or T_R runs, whichever part is less certain) until half the 90 % bootstrap interval of Theta_IT+Theta_TS is at most this share of it (0: none)
     #[arg(long, value_name = "SHARE", default_value_t = 0.025)]
     precision: f64,
@@ -798,9 +804,24 @@ struct TableArgs {
     /// Skip the direct measure of the replay machinery on each scene
     #[arg(long)]
     no_replay_cost: bool,
-    /// The paper's own estimator: the differences between run kinds from the run times, with K = 2 for T_R(K) and for the ideal RSA's T_R_MIN(K)
-    #[arg(long, conflicts_with_all = ["differences", "k", "k_min"])]
+    /// The paper's own estimator: the differences between run kinds from the run times, with K = 2 for T_R(K) and for the ideal RSA's T_R_MIN(K), and the plain eq. 10
+    #[arg(long, conflicts_with_all = ["differences", "eq10", "k", "k_min"])]
     paper: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Eq10Arg {
+    Corrected,
+    Plain,
+}
+
+impl From<Eq10Arg> for rsa::profile::driver::Eq10 {
+    fn from(e: Eq10Arg) -> Self {
+        match e {
+            Eq10Arg::Corrected => Self::Corrected,
+            Eq10Arg::Plain => Self::Plain,
+        }
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -926,6 +947,7 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
         repeats: 1,
         repeats_min: 1,
         differences: a.differences.into(),
+        eq10: a.eq10.into(),
         precision: a.precision,
         precision_seconds: a.precision_seconds,
     };
@@ -1025,10 +1047,11 @@ fn table(a: TableArgs) -> Result<(), Fail> {
     for p in a.output.iter().chain(&a.svg).chain([&json_path]) {
         check_writable(p)?;
     }
-    let (differences, k, k_min) = if a.paper {
-        (rsa::profile::driver::Differences::Run, 2, 2)
+    let (differences, eq10, k, k_min) = if a.paper {
+        use rsa::profile::driver::{Differences, Eq10};
+        (Differences::Run, Eq10::Plain, 2, 2)
     } else {
-        (a.differences.into(), a.k, a.k_min)
+        (a.differences.into(), a.eq10.into(), a.k, a.k_min)
     };
     let dir = WorkDir::new(None, "table")?;
     let cfg = TableConfig {
@@ -1047,6 +1070,7 @@ fn table(a: TableArgs) -> Result<(), Fail> {
             repeats: a.repeats as usize,
             repeats_min: a.repeats_min as usize,
             differences,
+            eq10,
             precision: a.precision,
             precision_seconds: a.precision_seconds,
         },

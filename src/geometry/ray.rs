@@ -27,6 +27,22 @@ impl Ray {
         self.org + self.dir * t
     }
 
+    /// Whether a query with this ray is valid: [`Ray::invalid_reason`]
+    /// without building its message, every component tested without a
+    /// branch, since every query of every mode asks it.
+    #[inline(always)]
+    pub fn is_valid(&self) -> bool {
+        let finite = self.org.x.is_finite()
+            & self.org.y.is_finite()
+            & self.org.z.is_finite()
+            & self.dir.x.is_finite()
+            & self.dir.y.is_finite()
+            & self.dir.z.is_finite();
+        // `tmin <= tmax` is false when either is NaN.
+        let nonzero = (self.dir.x != 0.0) | (self.dir.y != 0.0) | (self.dir.z != 0.0);
+        finite & (self.tmin <= self.tmax) & nonzero
+    }
+
     /// Why a query with this ray is invalid (API.md, "Invalid queries"), or
     /// `None` when it is a valid query. An infinite `tmax` is valid.
     pub fn invalid_reason(&self) -> Option<String> {
@@ -79,5 +95,37 @@ impl Hit {
             v: 0.0,
             normal: Vec3::ZERO,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn is_valid_says_what_invalid_reason_says() {
+        let vals = [
+            0.0,
+            -0.0,
+            1.0,
+            -2.5,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            1e-38,
+        ];
+        let mut n = 0;
+        for &a in &vals {
+            for &b in &vals {
+                for &t0 in &vals {
+                    for &t1 in &vals {
+                        let r = Ray::new(Vec3::new(a, 1.0, b), Vec3::new(b, 0.0, a), t0, t1);
+                        assert_eq!(r.is_valid(), r.invalid_reason().is_none(), "{r:?}");
+                        n += r.is_valid() as u32;
+                    }
+                }
+            }
+        }
+        assert!(n > 0);
     }
 }

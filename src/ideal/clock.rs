@@ -222,6 +222,16 @@ impl InsideClock {
         net_ns(ticks, calls) as f64 * 1e-9 * total as f64 / q as f64
     }
 
+    /// Threads whose calls were timed: `t_inside` is the sum of their
+    /// times, so that with several threads it is thread-seconds, not a
+    /// share of the wall-clock time.
+    pub fn threads(&self) -> u32 {
+        self.slots
+            .iter()
+            .filter(|s| s.calls.load(Relaxed) > 0)
+            .count() as u32
+    }
+
     /// Queries whose calls were timed.
     pub fn sampled(&self) -> u64 {
         self.slots.iter().map(|s| s.queries.load(Relaxed)).sum()

@@ -365,6 +365,7 @@ impl Probe {
         };
         let cpu = lock(&self.tp).cpu_seconds(lock(&self.ready).1);
         m.insert("t_r_cpu".into(), cpu.into());
+        m.insert("t_inside_threads".into(), self.inside.threads().into());
         m.insert("clock_sample".into(), clock::sample_rate().into());
         m.insert("clock_overhead_ns".into(), clock::overhead_ns().into());
         let misuse = self.misuse.load(Relaxed);

@@ -320,6 +320,18 @@ enum Lookup {
     Keyed(Table<usize>),
 }
 
+/// Where one thread of a keyed replay is: its queries asked, and the
+/// entry after the one its last query took, which its next query most
+/// likely takes (a thread's queries are recorded in its order, a block
+/// at a time), so that it is looked up in the table only when it is not
+/// there. Each thread stores to its own (a plain load and store, no
+/// locked add that the threads would contend for).
+#[derive(Default)]
+struct Cursor {
+    asked: AtomicU64,
+    guess: AtomicUsize,
+}
+
 /// The reading side of replay mode: the recorded answers, in memory.
 pub struct Replayer {
     path: String,
@@ -330,12 +342,13 @@ pub struct Replayer {
     extra: Box<[u8]>,
     extra_bytes: usize,
     lookup: Lookup,
-    /// The next query's index in the sequence (or, keyed, the count of
-    /// queries asked). Only the shooting thread of a sequence replay
-    /// writes it: a plain load and store, not a locked increment. A keyed
-    /// replay is shot from several threads: there it is a locked
-    /// increment, so that no query goes uncounted.
+    /// The next query's index in the sequence. Only the shooting thread
+    /// of a sequence replay writes it: a plain load and store, not a
+    /// locked increment.
     next: AtomicUsize,
+    /// Keyed: each thread's queries and guess (boxed: the table of
+    /// threads is a few hundred bytes that a sequence replay never uses).
+    cursors: Box<ThreadLocal<CachePadded<Cursor>>>,
     stopped: AtomicBool,
     /// The message of the first divergence.
     diverged: Mutex<Option<(u64, String)>>,
@@ -384,6 +397,7 @@ impl Replayer {
             extra_bytes: trace.header.extra as usize,
             lookup,
             next: AtomicUsize::new(0),
+            cursors: Box::default(),
             stopped: AtomicBool::new(false),
             diverged: Mutex::new(None),
             refused: AtomicU64::new(0),
@@ -446,7 +460,20 @@ impl Replayer {
                     _ => (i, None),
                 }
             }
-            Lookup::Keyed(t) => (self.next.fetch_add(1, Relaxed), t.get(&fp).copied()),
+            Lookup::Keyed(t) => {
+                let c = self.cursors.get_or_default();
+                let asked = c.asked.load(Relaxed);
+                c.asked.store(asked + 1, Relaxed);
+                let guess = c.guess.load(Relaxed);
+                let found = match self.fps.get(guess) {
+                    Some(&rec) if rec == fp => Some(guess),
+                    _ => t.get(&fp).copied(),
+                };
+                if let Some(e) = found {
+                    c.guess.store(e + 1, Relaxed);
+                }
+                (asked as usize, found)
+            }
         };
         match found {
             Some(e) if !self.stopped.load(Relaxed) => Ok((i, e)),
@@ -475,6 +502,12 @@ impl Replayer {
     /// The first divergence stops the replay; later ones only repeat its
     /// message.
     fn record_divergence(&self, i: usize, why: String) -> Error {
+        // Keyed, `i` counts the queries of the asking thread: the number
+        // that means something to a reader is the count of all.
+        let i = match self.lookup {
+            Lookup::Sequence => i,
+            Lookup::Keyed(_) => self.asked().saturating_sub(1) as usize,
+        };
         let mut d = lock(&self.diverged);
         if d.is_none() {
             *d = Some((
@@ -510,7 +543,7 @@ impl Replayer {
     /// caller cannot give back from the trace): the run is invalid.
     pub fn stop(&self, why: &str) -> Error {
         self.refused.fetch_add(1, Relaxed);
-        let i = self.next.load(Relaxed).saturating_sub(1);
+        let i = self.asked().saturating_sub(1) as usize;
         let mut d = lock(&self.diverged);
         if d.is_none() {
             *d = Some((
@@ -556,9 +589,17 @@ impl Replayer {
         !self.stopped.load(Relaxed)
     }
 
+    /// Queries asked so far, by all threads.
+    fn asked(&self) -> u64 {
+        match self.lookup {
+            Lookup::Sequence => self.next.load(Relaxed) as u64,
+            Lookup::Keyed(_) => self.cursors.iter().map(|c| c.asked.load(Relaxed)).sum(),
+        }
+    }
+
     /// Queries answered from the trace.
     pub fn answered(&self) -> u64 {
-        let asked = self.next.load(Relaxed) as u64;
+        let asked = self.asked();
         asked - self.refused.load(Relaxed).min(asked)
     }
 

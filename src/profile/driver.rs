@@ -189,6 +189,10 @@ pub struct RunReport {
     /// T_R in the process's CPU time, as the library reports it.
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub t_r_cpu: f64,
+    /// Threads whose calls the in-library clock timed (`t_inside` is the
+    /// sum of their times).
+    #[serde(default = "one_thread")]
+    pub t_inside_threads: u32,
     #[serde(default)]
     pub n_rays: u64,
     #[serde(default)]
@@ -239,14 +243,30 @@ fn nan() -> f64 {
     f64::NAN
 }
 
+fn one_thread() -> u32 {
+    1
+}
+
 impl RunReport {
     /// Take `t_r` as CPU time `cpu` (keeping the wall time in
     /// `t_r_wall`), and the in-library clock's `t_inside`, a wall time, as
     /// the same share of it: the time the core was taken away falls inside
     /// and outside the library alike.
+    ///
+    /// With several threads asking, `t_inside` is the sum of their times
+    /// (thread-seconds, like the process's CPU time) and the share is that
+    /// of the CPU time in the threads' wall-clock time, `cpu / (threads *
+    /// t_r)`, at most 1: scaled by `cpu / t_r` alone, two busy threads'
+    /// time inside came out twice as large as the whole run.
     pub fn use_cpu_time(&mut self, cpu: f64) {
         if self.t_r > 0.0 && cpu > 0.0 {
-            self.t_inside *= cpu / self.t_r;
+            let threads = f64::from(self.t_inside_threads.max(1));
+            let share = if threads > 1.0 {
+                (cpu / (threads * self.t_r)).min(1.0)
+            } else {
+                cpu / self.t_r
+            };
+            self.t_inside *= share;
             self.t_r_wall = self.t_r;
             self.t_r = cpu;
         }
@@ -309,6 +329,23 @@ pub enum Differences {
     Run,
 }
 
+/// Which `T_app` the profile solves with (docs/corrected-eq10.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Eq10 {
+    /// Eq. 10 less the ideal RSA's machinery: the ideal runs' time inside
+    /// the library beyond their tests (the lookup of the recorded answer,
+    /// the checks, the counters), which the paper's ideal RSA, answering
+    /// in a negligible constant time, does not have. `T_app` is then the
+    /// application's time as the in-library clock says, and `Theta_A`
+    /// and `Theta_IT + Theta_TS` stop carrying the replay's cost. Falls
+    /// back to [`Eq10::Plain`] for runs whose reports have no clock.
+    #[default]
+    Corrected,
+    /// Eq. 10 as the paper writes it.
+    Plain,
+}
+
 /// The default K of the ideal RSA's runs ([`Config::k_min`]): seven
 /// repetitions of each successful test, seven times the difference that
 /// K = 2 gives, for a few milliseconds more per replay.
@@ -354,6 +391,7 @@ pub struct Config {
     /// core), and only the fastest of two sees through that.
     pub repeats_min: usize,
     pub differences: Differences,
+    pub eq10: Eq10,
     /// When positive: after the rounds, more runs until half the 90 %
     /// interval of `Theta_IT + Theta_TS` is at most this share of it...
     pub precision: f64,
@@ -376,6 +414,7 @@ impl Default for Config {
             repeats: 1,
             repeats_min: 1,
             differences: Differences::Library,
+            eq10: Eq10::Corrected,
             precision: 0.0,
             precision_seconds: 0.0,
         }
@@ -400,8 +439,12 @@ impl Config {
                 self.corrections.rep, self.corrections.hit, self.corrections.fail
             )
         };
+        let eq10 = match self.eq10 {
+            Eq10::Corrected => "T_app by eq. 10 less the ideal RSA's machinery (its runs' time inside the library beyond its tests), which Theta_A and Theta_IT + Theta_TS use; the plain eq. 10 beside",
+            Eq10::Plain => "T_app by the plain eq. 10 (the ideal RSA's machinery counted as the application's)",
+        };
         format!(
-            "{diff}; T_R(K) with K = {}, the ideal RSA's T_R_MIN(K) with K_min = {}, the check runs with K2 = {}; each run kind's time the mean of the fastest fifth of its runs over {} rounds; Theta_IT + Theta_TS with a 90 % bootstrap interval over all the runs{corr}",
+            "{diff}; {eq10}; T_R(K) with K = {}, the ideal RSA's T_R_MIN(K) with K_min = {}, the check runs with K2 = {}; each run kind's time the mean of the fastest fifth of its runs over {} rounds; Theta_IT + Theta_TS with a 90 % bootstrap interval over all the runs{corr}",
             self.k, self.k_min, self.check_k, self.rounds
         )
     }
@@ -567,12 +610,17 @@ fn fastest_fifth(xs: impl Iterator<Item = f64>) -> f64 {
 /// `T_R(K)` and `T_R_MIN(K)` as their own run times, or (with the
 /// in-library clock) as `T_R` and `T_R_MIN` plus the extra time inside
 /// the library that K cost.
-fn pooled_times(f: &[Fastest; 6], diff: Differences) -> Times {
+fn pooled_times(f: &[Fastest; 6], diff: Differences, eq10: Eq10) -> Times {
     Times {
         t_r: f[0].t_r,
         t_r_k: with_k(f, 0, 1, diff),
         t_rmin: base_time(f, 3, diff),
         t_rmin_k: with_k(f, 3, 4, diff),
+        t_inside_rmin: if eq10 == Eq10::Corrected && f[3].t_inside > 0.0 {
+            f[3].t_inside
+        } else {
+            f64::NAN
+        },
     }
 }
 
@@ -954,16 +1002,16 @@ pub fn analyse(
             })
         })
         .collect();
-    let times = pooled_times(&pooled, cfg.differences);
+    let times = pooled_times(&pooled, cfg.differences, cfg.eq10);
     let intervals = bootstrap(&runs, &counts, cfg);
     let (theta_rsa_ci, t_rsa_min_ci) = (intervals.theta_rsa, intervals.t_rsa_min);
     let per_round: Vec<Times> = per_kind
         .iter()
-        .map(|f| pooled_times(f, cfg.differences))
+        .map(|f| pooled_times(f, cfg.differences, cfg.eq10))
         .collect();
     let corr = &cfg.corrections;
     let solution = equations::solve(&counts, &times, cfg.k, cfg.k_min, corr);
-    let times_by_run = pooled_times(&pooled, Differences::Run);
+    let times_by_run = pooled_times(&pooled, Differences::Run, cfg.eq10);
     let solution_by_run = equations::solve(&counts, &times_by_run, cfg.k, cfg.k_min, corr);
     let sols: Vec<Solution> = per_round
         .iter()
@@ -976,22 +1024,29 @@ pub fn analyse(
         (pooled[3].t_inside - n * counts.r_si * corr.rep * solution.c_succ) / n;
     let sp = |f: fn(&Solution) -> f64| spread(&sols.iter().map(f).collect::<Vec<_>>());
     let tp = |f: fn(&Times) -> f64| spread(&per_round.iter().map(f).collect::<Vec<_>>());
+    // Each spread holds the rounds' own figures and the headline, which
+    // the fastest runs of all rounds give: a ratio of two pooled times
+    // (Theta_A) can fall outside every round's ratio, and a spread that
+    // did not hold it would contradict the figure it is printed beside.
+    let s0 = &solution;
     let spread = Spread {
-        c_succ: sp(|s| s.c_succ),
-        c_fail: sp(|s| s.c_fail),
-        c_ts: sp(|s| s.c_ts),
-        t_app: sp(|s| s.t_app),
-        t_app_inside: equations::spread(&inside_app),
-        t_rsa_min: sp(|s| s.t_rsa_min),
-        theta_a: sp(|s| s.theta_a),
-        theta_it: sp(|s| s.theta_it),
-        theta_ts: sp(|s| s.theta_ts),
-        theta_rsa: sp(|s| s.theta_rsa),
-        t_r: tp(|t| t.t_r),
-        t_r_k: tp(|t| t.t_r_k),
-        t_rmin: tp(|t| t.t_rmin),
-        t_rmin_k: tp(|t| t.t_rmin_k),
+        c_succ: hull(sp(|s| s.c_succ), s0.c_succ),
+        c_fail: hull(sp(|s| s.c_fail), s0.c_fail),
+        c_ts: hull(sp(|s| s.c_ts), s0.c_ts),
+        t_app: hull(sp(|s| s.t_app), s0.t_app),
+        t_app_inside: hull(equations::spread(&inside_app), t_app_inside),
+        t_rsa_min: hull(sp(|s| s.t_rsa_min), s0.t_rsa_min),
+        theta_a: hull(sp(|s| s.theta_a), s0.theta_a),
+        theta_it: hull(sp(|s| s.theta_it), s0.theta_it),
+        theta_ts: hull(sp(|s| s.theta_ts), s0.theta_ts),
+        theta_rsa: hull(sp(|s| s.theta_rsa), s0.theta_rsa),
+        t_r: hull(tp(|t| t.t_r), times.t_r),
+        t_r_k: hull(tp(|t| t.t_r_k), times.t_r_k),
+        t_rmin: hull(tp(|t| t.t_rmin), times.t_rmin),
+        t_rmin_k: hull(tp(|t| t.t_rmin_k), times.t_rmin_k),
     };
+    let theta_rsa_ci = hull(theta_rsa_ci, s0.theta_rsa);
+    let t_rsa_min_ci = hull(t_rsa_min_ci, s0.t_rsa_min);
 
     let (check_r, check_m) = check_times(&pooled, cfg.differences);
     let round_errors: Vec<f64> = per_kind
@@ -1011,7 +1066,10 @@ pub fn analyse(
         t_r_predicted: predicted.0,
         t_rmin_predicted: predicted.1,
         predict_error: equations::predict_error(predicted, (check_r, check_m)),
-        predict_error_spread: equations::spread(&round_errors),
+        predict_error_spread: hull(
+            equations::spread(&round_errors),
+            equations::predict_error(predicted, (check_r, check_m)),
+        ),
         predict_error_by_run: equations::predict_error(
             predicted_by_run,
             check_times(&pooled, Differences::Run),
@@ -1090,6 +1148,17 @@ pub fn with_shared_replays(p: &Profile, others: &[(&str, &Profile)]) -> Profile 
     q
 }
 
+/// The smallest range that holds `r` and `x` (a NaN `x`, a figure not
+/// known, leaves `r` as it is; a NaN end of `r` takes `x`).
+pub fn hull(r: Range, x: f64) -> Range {
+    if x.is_nan() {
+        return r;
+    }
+    let lo = if r.0.is_nan() { x } else { r.0.min(x) };
+    let hi = if r.1.is_nan() { x } else { r.1.max(x) };
+    (lo, hi)
+}
+
 /// Resamples of [`bootstrap`].
 const RESAMPLES: usize = 400;
 
@@ -1131,7 +1200,7 @@ fn bootstrap(runs: &[RunRecord], counts: &Counts, cfg: &Config) -> Intervals {
         });
         let s = equations::solve(
             counts,
-            &pooled_times(&f, cfg.differences),
+            &pooled_times(&f, cfg.differences, cfg.eq10),
             cfg.k,
             cfg.k_min,
             &cfg.corrections,
@@ -1233,6 +1302,135 @@ mod tests {
         assert!((p.t_app_inside - 1e-3).abs() < 1e-12);
         assert!(p.warnings.is_empty(), "{:?}", p.warnings);
         assert!(p.replay_cost_per_query.abs() < 1e-15);
+    }
+
+    /// The model with 20 ns a query of replay machinery inside the
+    /// library in every replay run, and each run's time off by up to
+    /// `noise` of itself (a xorshift draw per run).
+    struct Noisy {
+        model: Model,
+        noise: f64,
+        x: u64,
+    }
+
+    impl Runner for Noisy {
+        fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
+            let mut r = self.model.run(accel, spec)?;
+            if spec.kind == RunKind::Replay {
+                r.t_r += 1000.0 * 20e-9;
+                r.t_inside += 1000.0 * 20e-9;
+            }
+            self.x ^= self.x << 13;
+            self.x ^= self.x >> 7;
+            self.x ^= self.x << 17;
+            let u = (self.x >> 11) as f64 / (1u64 << 53) as f64;
+            let f = 1.0 + self.noise * u;
+            r.t_r *= f;
+            r.t_inside *= f;
+            Ok(r)
+        }
+    }
+
+    #[test]
+    fn the_ideal_rsas_machinery_is_not_the_applications_time() {
+        let mut m = Noisy {
+            model: Model {
+                round_noise: vec![0.0],
+                calls: 0,
+            },
+            noise: 0.0,
+            x: 1,
+        };
+        let cfg = Config {
+            rounds: 3,
+            ..Config::default()
+        };
+        let p = profile(&mut m, "", &cfg, &mut |_: &str| {}).unwrap();
+        let s = &p.solution;
+        assert!((s.t_app - 1e-3).abs() < 1e-12, "{s:?}");
+        assert!((s.t_app_raw - 1.02e-3).abs() < 1e-12, "{s:?}");
+        assert!((p.t_app_inside / s.t_app - 1.0).abs() < 1e-9);
+        assert!((s.theta_a - 20.0).abs() < 1e-6, "{s:?}");
+        assert!((s.theta_rsa - 16.0).abs() < 1e-6, "{s:?}");
+        assert!(p.check.predict_error < 1e-9, "{:?}", p.check);
+        let plain = profile(
+            &mut m,
+            "",
+            &Config {
+                eq10: Eq10::Plain,
+                ..cfg
+            },
+            &mut |_: &str| {},
+        )
+        .unwrap();
+        assert!((plain.solution.t_app - 1.02e-3).abs() < 1e-12);
+        assert!(plain.solution.theta_rsa < 16.0);
+    }
+
+    #[test]
+    fn every_headline_lies_in_its_spread_and_interval() {
+        let inside = |what: &str, x: f64, r: Range| {
+            assert!(
+                x.is_nan() || (r.0 <= x && x <= r.1),
+                "{what} {x} outside [{}, {}]",
+                r.0,
+                r.1
+            );
+        };
+        for seed in 1..40u64 {
+            let mut m = Noisy {
+                model: Model {
+                    round_noise: vec![0.0],
+                    calls: 0,
+                },
+                noise: 0.3,
+                x: seed.wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            };
+            let cfg = Config {
+                rounds: 4,
+                replays: 2,
+                ..Config::default()
+            };
+            let p = profile(&mut m, "", &cfg, &mut |_: &str| {}).unwrap();
+            let (s, sp) = (&p.solution, &p.spread);
+            for (what, x, r) in [
+                ("C_succ", s.c_succ, sp.c_succ),
+                ("C_fail", s.c_fail, sp.c_fail),
+                ("C_TS", s.c_ts, sp.c_ts),
+                ("T_app", s.t_app, sp.t_app),
+                ("T_app (clock)", p.t_app_inside, sp.t_app_inside),
+                ("T_RSA_MIN", s.t_rsa_min, sp.t_rsa_min),
+                ("T_RSA_MIN (interval)", s.t_rsa_min, p.t_rsa_min_ci),
+                ("Theta_A", s.theta_a, sp.theta_a),
+                ("Theta_IT", s.theta_it, sp.theta_it),
+                ("Theta_TS", s.theta_ts, sp.theta_ts),
+                ("Theta_IT+TS", s.theta_rsa, sp.theta_rsa),
+                ("Theta_IT+TS (interval)", s.theta_rsa, p.theta_rsa_ci),
+                ("T_R", p.times.t_r, sp.t_r),
+                ("T_R(K)", p.times.t_r_k, sp.t_r_k),
+                ("T_R_MIN", p.times.t_rmin, sp.t_rmin),
+                ("T_R_MIN(K)", p.times.t_rmin_k, sp.t_rmin_k),
+                (
+                    "predict_error",
+                    p.check.predict_error,
+                    p.check.predict_error_spread,
+                ),
+            ] {
+                inside(&format!("seed {seed}: {what}"), x, r);
+            }
+            // The table's row prints the same figures with the same spreads.
+            let row = crate::profile::table::Row::new("model", "model", p.clone(), None);
+            inside("row Theta_A", row.params.theta_a, row.theta_a_spread);
+            inside("row Theta_IT+TS", row.theta_rsa(), row.theta_rsa_spread);
+            inside(
+                "row Theta_IT+TS interval",
+                row.theta_rsa(),
+                row.theta_rsa_ci,
+            );
+            inside("row T_R", row.params.t_r, row.t_r_spread);
+            inside("row T_app", row.t_app, row.t_app_spread);
+            inside("row T_RSA_MIN", row.t_rsa_min, row.t_rsa_min_spread);
+        }
     }
 
     /// The exact model with the application `extra(spec)` seconds slower

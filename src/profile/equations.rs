@@ -69,6 +69,10 @@ pub struct Times {
     pub t_rmin: f64,
     /// `T_R_MIN(K)`
     pub t_rmin_k: f64,
+    /// The `T_R_MIN` runs' time inside the library (`t_inside`), for the
+    /// correction of eq. 10 by the ideal RSA's own machinery; NaN for the
+    /// plain eq. 10 (see [`solve`]).
+    pub t_inside_rmin: f64,
 }
 
 /// What the four runs solve for.
@@ -84,8 +88,16 @@ pub struct Solution {
     pub t_ts: f64,
     /// All intersection tests: `N_rays * (N_IT_succ*C_succ + N_IT_fail*C_fail)`.
     pub t_it: f64,
-    /// The rest of the application's time, eq. 10.
+    /// The rest of the application's time: eq. 10, less the ideal RSA's
+    /// machinery where it is measured (`t_machinery`).
     pub t_app: f64,
+    /// Eq. 10 as the paper writes it: `T_R_MIN` less the ideal RSA's
+    /// tests, its machinery counted as the application's.
+    pub t_app_raw: f64,
+    /// What the ideal RSA's runs spend inside the library besides their
+    /// tests (the replay's lookup, checks, counters): taken off `T_app`.
+    /// 0 with the plain eq. 10.
+    pub t_machinery: f64,
     /// The ideal RSA's ray shooting time, eq. 4.
     pub t_rsa_min: f64,
     pub theta_a: f64,
@@ -119,10 +131,22 @@ pub fn solve(c: &Counts, t: &Times, k: u32, k_min: u32, corr: &Corrections) -> S
     // eq. 9, with the K of the ideal RSA's runs
     let c_succ =
         (t.t_rmin_k - t.t_rmin) / (n * c.r_si * corr.rep * (k_min as f64 - 1.0) * corr.hit);
+    // eq. 4: the ideal RSA's tests
+    let t_rsa_min = n * c.r_si * corr.rep * c_succ;
     // eq. 10
-    let t_app = t.t_rmin - n * c.r_si * corr.rep * c_succ;
-    // eq. 4 (with the correction: the ideal run's own time)
-    let t_rsa_min = t.t_rmin - t_app;
+    let t_app_raw = t.t_rmin - t_rsa_min;
+    // The ideal RSA of the paper answers in constant time, negligible
+    // beside a test; this one's replay (the lookup of the answer, the
+    // checks of the ray and the fingerprint, the counters) is not, and the
+    // plain eq. 10 counts it as the application's. Measured inside the
+    // library it is what the ideal runs spend there beyond their tests
+    // (docs/corrected-eq10.md).
+    let t_machinery = if t.t_inside_rmin.is_finite() {
+        (t.t_inside_rmin - t_rsa_min).max(0.0)
+    } else {
+        0.0
+    };
+    let t_app = t_app_raw - t_machinery;
     let theta_rsa = (t.t_r - t_app) / t_rsa_min;
     if !c.tests_known {
         let nan = f64::NAN;
@@ -133,6 +157,8 @@ pub fn solve(c: &Counts, t: &Times, k: u32, k_min: u32, corr: &Corrections) -> S
             t_ts: nan,
             t_it: nan,
             t_app,
+            t_app_raw,
+            t_machinery,
             t_rsa_min,
             theta_a: t_app / t_rsa_min,
             theta_it: nan,
@@ -162,6 +188,8 @@ pub fn solve(c: &Counts, t: &Times, k: u32, k_min: u32, corr: &Corrections) -> S
         t_ts,
         t_it,
         t_app,
+        t_app_raw,
+        t_machinery,
         t_rsa_min,
         theta_a: t_app / t_rsa_min,
         theta_it: t_it / t_rsa_min,
@@ -180,7 +208,9 @@ pub fn predict(c: &Counts, s: &Solution, k: u32, corr: &Corrections) -> (f64, f6
     let fail = term(c.it_fail, s.c_fail) * (1.0 + km1 * corr.fail);
     // Unknown tests: T_R(K) cannot be predicted (NaN).
     let t_r = n * (succ + fail) + s.t_ts + s.t_app;
-    let t_rmin = n * c.r_si * corr.rep * s.c_succ * (1.0 + km1 * corr.hit) + s.t_app;
+    // The ideal runs pay their machinery, which `T_app` does not hold.
+    let t_rmin =
+        n * c.r_si * corr.rep * s.c_succ * (1.0 + km1 * corr.hit) + s.t_app + s.t_machinery;
     (t_r, t_rmin)
 }
 
@@ -293,6 +323,7 @@ mod tests {
                 t_r_k: 2.4e-3,
                 t_rmin: 1.05e-3,
                 t_rmin_k: 1.1e-3,
+                t_inside_rmin: f64::NAN,
             },
         )
     }
@@ -423,6 +454,33 @@ mod tests {
     }
 
     #[test]
+    fn the_ideal_rsas_machinery_comes_off_t_app_and_nothing_else() {
+        // The example with 20 ns a query of replay machinery in the ideal
+        // runs (not in its tests): T_R_MIN = 1.07 ms, T_R_MIN(2) =
+        // 1.12 ms, the ideal runs' time inside the library 0.05 ms of
+        // tests and 0.02 ms of machinery.
+        let (c, mut t) = example();
+        t.t_rmin = 1.07e-3;
+        t.t_rmin_k = 1.12e-3;
+        t.t_inside_rmin = 0.07e-3;
+        let s = solve(&c, &t, 2, 2, &Corrections::default());
+        assert!(close(s.c_succ, 100e-9), "{s:?}");
+        assert!(close(s.t_rsa_min, 0.05e-3), "{s:?}");
+        assert!(close(s.t_machinery, 0.02e-3), "{s:?}");
+        assert!(close(s.t_app, 1e-3) && close(s.t_app_raw, 1.02e-3), "{s:?}");
+        assert!(close(s.theta_a, 20.0) && close(s.theta_rsa, 16.0), "{s:?}");
+        assert!(close(s.theta_it, 12.0) && close(s.theta_ts, 4.0), "{s:?}");
+        // The plain eq. 10 counts the machinery as the application's.
+        t.t_inside_rmin = f64::NAN;
+        let plain = solve(&c, &t, 2, 2, &Corrections::default());
+        assert!(close(plain.t_app, 1.02e-3) && plain.t_machinery == 0.0);
+        assert!(close(plain.theta_rsa, (1.8 - 1.02) / 0.05), "{plain:?}");
+        // The prediction of the ideal runs holds the machinery again.
+        let (_, t_rmin_3) = predict(&c, &s, 3, &Corrections::default());
+        assert!(close(t_rmin_3, 1.17e-3), "{t_rmin_3}");
+    }
+
+    #[test]
     fn no_failed_test_leaves_c_fail_unknown_and_harmless() {
         // 1 successful test, 0 failed, 5 steps; C_succ 100 ns, C_TS 10 ns,
         // T_app 1 ms: T_R = 1000 * (100 + 50) ns + 1 ms = 1.15 ms,
@@ -440,6 +498,7 @@ mod tests {
             t_r_k: 1.25e-3,
             t_rmin: 1.05e-3,
             t_rmin_k: 1.1e-3,
+            t_inside_rmin: f64::NAN,
         };
         let s = solve(&c, &t, 2, 2, &Corrections::default());
         assert!(s.c_fail.is_nan());

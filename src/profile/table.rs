@@ -104,7 +104,18 @@ pub struct Row {
     #[serde(flatten)]
     pub params: Params,
     pub t_rsa_min: f64,
+    /// T_app by eq. 10 less the ideal RSA's machinery, or by the plain
+    /// eq. 10, as the profile's `eq10` says: the one Theta_A uses.
     pub t_app: f64,
+    /// T_app by the plain eq. 10 (the ideal RSA's machinery counted as the
+    /// application's).
+    pub t_app_raw: f64,
+    /// What the ideal RSA's runs spend inside the library besides their
+    /// tests (s, all queries): `t_app_raw - t_app` when corrected.
+    pub t_machinery: f64,
+    /// `Theta_IT + Theta_TS` with the plain eq. 10: `(T_R - T_app_raw) /
+    /// T_RSA_MIN`, beside the one Table 1 shows.
+    pub theta_rsa_plain: f64,
     /// T_app by the in-library clock: `T_R - t_inside`.
     pub t_app_inside: f64,
     pub c_succ: f64,
@@ -171,6 +182,9 @@ impl Row {
             },
             t_rsa_min: s.t_rsa_min,
             t_app: s.t_app,
+            t_app_raw: s.t_app_raw,
+            t_machinery: s.t_machinery,
+            theta_rsa_plain: (p.times.t_r - s.t_app_raw) / s.t_rsa_min,
             t_app_inside: p.t_app_inside,
             c_succ: s.c_succ,
             c_fail: s.c_fail,
@@ -202,8 +216,11 @@ impl Row {
         }
     }
 
+    /// `Theta_IT + Theta_TS` as the profile solved it, `(T_R - T_app) /
+    /// T_RSA_MIN`: the figure its spread and interval are of, and known
+    /// even when its split is not.
     pub fn theta_rsa(&self) -> f64 {
-        self.params.theta_it + self.params.theta_ts
+        self.profile.solution.theta_rsa
     }
 
     /// The RSA's name without its options.

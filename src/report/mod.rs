@@ -4,6 +4,7 @@
 //! writing any of them whole-or-nothing.
 
 pub mod conditions;
+pub mod digits;
 pub mod profile;
 pub mod schema;
 pub mod table;

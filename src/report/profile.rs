@@ -4,8 +4,9 @@
 
 use std::fmt::Write as _;
 
-use crate::profile::driver::{Differences, Profile, Range};
+use crate::profile::driver::{Differences, Eq10, Profile, Range};
 use crate::report::conditions::{Conditions, SCHEMA_VERSION};
+use crate::report::digits::decimals;
 
 fn f(x: f64) -> String {
     if x.is_nan() {
@@ -31,8 +32,10 @@ fn fr(r: Range) -> String {
     format!("[{} – {}]", f(r.0), f(r.1))
 }
 
-fn sr(r: Range) -> String {
-    format!("[{:.4} – {:.4} s]", r.0, r.1)
+/// A time and its spread, both with the digits the spread supports.
+fn sr(x: f64, r: Range) -> String {
+    let d = decimals(x, r);
+    format!("{x:.d$} s  [{:.d$} – {:.d$} s]", r.0, r.1)
 }
 
 /// The result of one profile as an aligned text block: the thirteen
@@ -127,15 +130,9 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
         );
     }
     let _ = writeln!(o, "  T_B          {:.6} s", p.t_b);
-    let _ = writeln!(o, "  T_R          {:.6} s  {}", p.times.t_r, sr(sp.t_r));
+    let _ = writeln!(o, "  T_R          {}", sr(p.times.t_r, sp.t_r));
     if tests {
-        let _ = writeln!(
-            o,
-            "  T_R({})       {:.6} s  {}",
-            c.k,
-            p.times.t_r_k,
-            sr(sp.t_r_k)
-        );
+        let _ = writeln!(o, "  T_R({})       {}", c.k, sr(p.times.t_r_k, sp.t_r_k));
     } else {
         let _ = writeln!(
             o,
@@ -143,18 +140,12 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
             c.k
         );
     }
+    let _ = writeln!(o, "  T_R_MIN      {}", sr(p.times.t_rmin, sp.t_rmin));
     let _ = writeln!(
         o,
-        "  T_R_MIN      {:.6} s  {}",
-        p.times.t_rmin,
-        sr(sp.t_rmin)
-    );
-    let _ = writeln!(
-        o,
-        "  T_R_MIN({})   {:.6} s  {}",
+        "  T_R_MIN({})   {}",
         c.k_min,
-        p.times.t_rmin_k,
-        sr(sp.t_rmin_k)
+        sr(p.times.t_rmin_k, sp.t_rmin_k)
     );
     if p.config.differences == Differences::Library {
         let _ = writeln!(
@@ -178,24 +169,38 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
         "  C_TS         {}",
         cost(s.c_ts, sp.c_ts, tests && steps)
     );
+    let _ = writeln!(o, "  T_RSA_MIN    {}", sr(s.t_rsa_min, sp.t_rsa_min));
+    match c.eq10 {
+        Eq10::Corrected => {
+            let _ = writeln!(
+                o,
+                "  T_app        {}   (eq. 10 less the ideal RSA's machinery, {} per query: the one Theta uses)",
+                sr(s.t_app, sp.t_app),
+                ns(s.t_machinery / p.counts.n_rays)
+            );
+            let d = decimals(s.t_app, sp.t_app);
+            let _ = writeln!(
+                o,
+                "  T_app        {:.d$} s   (the plain eq. 10, the machinery counted as the application's: Theta_A {}, Theta_IT+TS {})",
+                s.t_app_raw,
+                f(s.t_app_raw / s.t_rsa_min),
+                f((p.times.t_r - s.t_app_raw) / s.t_rsa_min)
+            );
+        }
+        Eq10::Plain => {
+            let _ = writeln!(
+                o,
+                "  T_app        {}   (the plain eq. 10)",
+                sr(s.t_app, sp.t_app)
+            );
+        }
+    }
     let _ = writeln!(
         o,
-        "  T_RSA_MIN    {:.6} s  {}",
-        s.t_rsa_min,
-        sr(sp.t_rsa_min)
-    );
-    let _ = writeln!(
-        o,
-        "  T_app        {:.6} s  {}   (eq. 10)",
-        s.t_app,
-        sr(sp.t_app)
-    );
-    let _ = writeln!(
-        o,
-        "  T_app        {:.6} s  {}   (in-library clock: T_R - t_inside, t_inside {:.6} s)",
-        p.t_app_inside,
-        sr(sp.t_app_inside),
-        p.t_inside
+        "  T_app        {}   (in-library clock: T_R - t_inside, t_inside {:.6} s; clock/eq. 10 {})",
+        sr(p.t_app_inside, sp.t_app_inside),
+        p.t_inside,
+        f(p.t_app_inside / s.t_app)
     );
     let _ = writeln!(
         o,

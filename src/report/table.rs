@@ -7,9 +7,10 @@
 use std::fmt::Write as _;
 
 use crate::error::{Error, Result, Status};
-use crate::profile::driver::Range;
+use crate::profile::driver::{Eq10, Range};
 use crate::profile::table::{paper_row, PaperRow, Row};
 use crate::report::conditions::{Conditions, SCHEMA_VERSION};
+use crate::report::digits::seconds;
 use crate::report::schema::{Cell, Field, Group, Kind, PARAMS, PARAM_KEYS};
 use crate::report::{Params, Partial};
 
@@ -146,21 +147,28 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
             &head(),
             &mine.iter().map(|r| cells(r)).collect::<Vec<_>>(),
         );
+        let eq10 = match mine[0].profile.config.eq10 {
+            Eq10::Corrected => {
+                "T_app (eq. 10) is eq. 10 less the ideal RSA's machinery, the one Θ_A and \
+                 Θ_IT+Θ_TS use; plain: eq. 10 as the paper writes it, the machinery counted as \
+                 the application's"
+            }
+            Eq10::Plain => "T_app (eq. 10) is the plain eq. 10, the one Θ_A and Θ_IT+Θ_TS use",
+        };
         let _ = writeln!(
             s,
-            "\nCosts and checks for `{accel}` (costs in ns; spreads are min–max over rounds; \
-             the 90 % interval of Θ_IT+Θ_TS is the bootstrap's over all the runs; \
-             T_app (clock) is T_R − t_inside; replay cost: the replay runs' time in the library \
-             per query less r_SI·C_succ, which eq. 10 counts as the application's: compare it with \
-             eq.10 − clock)\n"
+            "\nCosts and checks for `{accel}` (costs in ns; spreads are min–max over rounds, \
+             holding the headline; the 90 % interval of Θ_IT+Θ_TS is the bootstrap's over all \
+             the runs; {eq10}; T_app (clock) is T_R − t_inside; machinery: the replay runs' time \
+             in the library per query less r_SI·C_succ)\n"
         );
         let head = [
             "Scene",
             "T_RSA_MIN",
             "T_app (eq. 10)",
+            "T_app (plain eq. 10)",
             "T_app (clock)",
             "clock/eq.10",
-            "eq.10 − clock, ns/q",
             "C_succ",
             "C_fail",
             "C_TS",
@@ -169,18 +177,19 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
             "Θ_IT+Θ_TS",
             "90 % interval",
             "spread",
-            "replay cost ns/q",
+            "Θ_IT+Θ_TS (plain eq. 10)",
+            "machinery ns/q",
         ];
         let body: Vec<Vec<String>> = mine
             .iter()
             .map(|r| {
                 vec![
                     r.scene.clone(),
-                    format!("{:.4}", r.t_rsa_min),
-                    format!("{:.4}", r.t_app),
-                    format!("{:.4}", r.t_app_inside),
+                    seconds(r.t_rsa_min, r.t_rsa_min_spread),
+                    seconds(r.t_app, r.t_app_spread),
+                    seconds(r.t_app_raw, r.t_app_spread),
+                    seconds(r.t_app_inside, r.t_app_inside_spread),
                     f3(r.t_app_inside / r.t_app),
-                    format!("{:.1}", (r.t_app - r.t_app_inside) / r.n_rays as f64 * 1e9),
                     ns(r.c_succ),
                     ns(r.c_fail),
                     ns(r.c_ts),
@@ -193,6 +202,7 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
                     f2(r.theta_rsa()),
                     range2(r.theta_rsa_ci),
                     range2(r.theta_rsa_spread),
+                    f2(r.theta_rsa_plain),
                     ns(r.replay_cost_per_query),
                 ]
             })
@@ -324,12 +334,15 @@ pub fn csv(rows: &[Row]) -> Result<String> {
     let head = ["scene", "accel"].into_iter().chain(PARAM_KEYS).chain([
         "t_rsa_min",
         "t_app",
+        "t_app_raw",
+        "t_machinery",
         "t_app_inside",
         "c_succ",
         "c_fail",
         "c_ts",
         "predict_error",
         "predict_error_by_run",
+        "theta_rsa_plain",
         "theta_rsa_lo",
         "theta_rsa_hi",
         "theta_rsa_ci_lo",
@@ -354,12 +367,15 @@ pub fn csv(rows: &[Row]) -> Result<String> {
         rec.extend([
             num(r.t_rsa_min),
             num(r.t_app),
+            num(r.t_app_raw),
+            num(r.t_machinery),
             num(r.t_app_inside),
             num(r.c_succ),
             num(r.c_fail),
             num(r.c_ts),
             num(r.predict_error),
             num(r.predict_error_by_run),
+            num(r.theta_rsa_plain),
             num(r.theta_rsa_spread.0),
             num(r.theta_rsa_spread.1),
             num(r.theta_rsa_ci.0),
