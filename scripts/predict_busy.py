@@ -65,7 +65,7 @@ def main():
                 neighbour.join(5)
         took = time.time() - started
         doc = json.load(open(out))
-    cpu = doc.get("conditions", {}).get("machine", {}).get("cpu", "?")
+    cpu = doc.get("conditions", {}).get("cpu_model") or "?"
     load = os.getloadavg()[0]
     print(f"# rayshoot table --scenes {' '.join(a.scenes)} {' '.join(rest)}")
     print(f"# {'quiet' if a.quiet else 'one busy neighbour process'}; CPU {cpu}; "
