@@ -525,3 +525,92 @@ fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
     );
     assert_eq!(r["n_ts"], 0.0);
 }
+
+/// One program, one ideal RSA: the replays of `c-examples/embree_trace`
+/// over the traces of Embree (passthrough) and of librsa's accels (swap
+/// mode) make the same intersection test, the one Embree gives the scene
+/// (its Möller-Trumbore variant: the scene has no
+/// `RTC_SCENE_FLAG_ROBUST`), for the same queries and hits, and every
+/// recorded hit is confirmed by it; the clock of both modes samples the
+/// calls alike, at the shim's entry points.
+#[test]
+fn the_ideal_rsa_of_an_embree_program_is_the_same_in_both_modes_of_the_shim() {
+    let test = "the_ideal_rsa_of_an_embree_program_is_the_same_in_both_modes_of_the_shim";
+    let shim = Path::new(env!("CARGO_BIN_EXE_rayshoot"))
+        .parent()
+        .unwrap()
+        .join("librsa_embree3.so");
+    let headers = apt::ensure_files(
+        || Path::new("/usr/include/embree3/rtcore.h").is_file(),
+        "libembree-dev",
+    );
+    if !shim.is_file() || headers.is_err() {
+        println!(
+            "SKIPPED: {test}: needs {} (cargo build -p rsa_embree3) and Embree 3's headers ({headers:?})",
+            shim.display()
+        );
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI builds the shim and installs libembree-dev"
+        );
+        return;
+    }
+    let dir = work().join("one-ideal");
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = dir.join("embree_trace");
+    let mut sources = vec![root().join("c-examples/embree_trace.c")];
+    sources.extend(cbuild::spd_sources());
+    let mut flags = cbuild::C_FLAGS.to_vec();
+    flags.extend(["-ffp-contract=off", "-pthread"]);
+    cbuild::compile("cc", &flags, &sources, &exe, &["-lembree3", "-lm"]);
+    let scene = nff("teapot", 4);
+    let run = |accel: &str, mode: &str, report: Option<&Path>| {
+        let mut c = Command::new(&exe);
+        c.arg(&scene)
+            .args(["--size", "64", "--threads", "1"])
+            .env("LD_PRELOAD", &shim)
+            .env("RSA_ACCEL", accel)
+            .env("RSA_MODE", mode)
+            .env("RSA_TRACE", dir.join(format!("trace-{accel}.rsat")));
+        for (k, _) in std::env::vars() {
+            if k.starts_with("RSA_") && !["RSA_ACCEL", "RSA_MODE", "RSA_TRACE"].contains(&&*k) {
+                c.env_remove(k);
+            }
+        }
+        if let Some(r) = report {
+            c.env("RSA_COUNT", "on").env("RSA_REPORT", r);
+        }
+        let out = c.output().unwrap();
+        assert!(out.status.success(), "{accel} {mode}: {}", text(&out));
+    };
+    let mut replays = Vec::new();
+    for accel in ["embree", "bvh", "kdtree"] {
+        run(accel, "record", None);
+        let report = dir.join(format!("replay-{accel}.json"));
+        run(accel, "replay", Some(&report));
+        let r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+        assert_eq!(r["valid"], true, "{accel}: {r:#}");
+        replays.push((accel, r));
+    }
+    let (_, e) = &replays[0];
+    assert_eq!(
+        e["replay_tests"],
+        serde_json::json!(["triangle (Embree's test)"]),
+        "{e:#}"
+    );
+    let hits = e["n_hits"].as_u64().unwrap();
+    assert!(hits > 100, "{e:#}");
+    for (accel, r) in &replays {
+        for same in ["replay_tests", "n_rays", "n_hits", "clock_sample"] {
+            assert_eq!(r[same], e[same], "{accel} against embree: {same}\n{r:#}");
+        }
+        // Each recorded hit's object, tested once, is hit: the test is the
+        // one that found it.
+        assert_eq!(r["n_it_succ"].as_u64(), Some(hits), "{accel}: {r:#}");
+        assert_eq!(r["n_it_fail"].as_u64(), Some(0), "{accel}: {r:#}");
+    }
+    for (accel, r) in &replays[1..] {
+        assert_eq!(r["clock_at"], "the shim's entry points", "{accel}: {r:#}");
+    }
+}

@@ -32,6 +32,11 @@
 
 use std::cell::Cell;
 
+use rsa::ideal::clock;
+
+use crate::kind::Kind;
+use crate::real::{add, Counts};
+
 /// The index of the closest-hit and the any-hit countdown words, and of
 /// the word that says a query of the thread's is in progress (0 or 1).
 pub const CLOSEST: usize = 0;
@@ -155,6 +160,78 @@ impl Countdown {
     pub fn tail(&self, word: &Cell<u64>) -> u64 {
         self.since(word).0
     }
+}
+
+/// Clears the thread's [`BUSY`] word when a call it marked ends, by
+/// unwinding too (a C++ exception thrown by an error callback).
+struct Busy<'a>(&'a Cell<u64>);
+
+impl Drop for Busy<'_> {
+    fn drop(&mut self) {
+        set_busy(self.0, false);
+    }
+}
+
+/// The calls until the thread's next timed one of a kind, in a run whose
+/// rate is `max` ([`rate`]).
+#[cold]
+pub fn draw_gap(c: &Counts, max: u32) -> u32 {
+    let mut x = c.draw.get();
+    if x == 0 {
+        x = 0x9E37_79B9;
+    }
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    c.draw.set(x);
+    gap(x, rate(c.timed_calls.get(), max))
+}
+
+/// Run `f`, a query call of kind `K` at one of the shim's entry points,
+/// timed when its countdown says so, in a run whose rate is `max`: the
+/// same in passthrough and in swap mode, so that the clock's reads cost
+/// the application alike under Embree and under librsa's accels. `f` is
+/// told whether it is timed. `Some((stands, ticks))` for a timed call:
+/// the calls it stands for ([`Countdown::restart`]) and the counter ticks
+/// it took, the clock's reads included. An untimed call costs a
+/// countdown.
+///
+/// A call nested in another of the thread's (a query made by a user
+/// geometry's or a filter function's callback) is inside that one's
+/// time: it is never timed, nor counted down, only counted as nested.
+#[inline(always)]
+pub fn time<K: Kind>(c: &Counts, max: u32, f: impl FnOnce()) -> Option<(u64, u64)> {
+    let flag = c.word(BUSY);
+    if busy(flag) {
+        add(&c.nested, 1);
+        f();
+        return None;
+    }
+    let deeper = || {
+        set_busy(flag, true);
+        let _busy = Busy(flag);
+        f();
+    };
+    let (word, countdown) = K::countdown(c);
+    if countdown.untimed_other(word) {
+        deeper();
+        return None;
+    }
+    let stands = countdown.restart(word, draw_gap(c, max));
+    let t0 = clock::now();
+    deeper();
+    let ticks = clock::ticks_since(t0);
+    Some((stands, ticks))
+}
+
+/// The run's rate ([`rate`]'s `max`): `RSA_CLOCK_SAMPLE`, a power of two
+/// up to [`MAX_RATE`], else `default`.
+pub fn rate_from_env(default: u32) -> u32 {
+    std::env::var("RSA_CLOCK_SAMPLE")
+        .ok()
+        .and_then(|v| v.trim().parse::<u32>().ok())
+        .filter(|r| r.is_power_of_two() && *r <= MAX_RATE)
+        .unwrap_or(default)
 }
 
 #[cfg(test)]

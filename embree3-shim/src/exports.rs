@@ -327,14 +327,18 @@ mod tracked {
         let began = std::time::Instant::now();
         // SAFETY: as above.
         unsafe { (p.real.rtcCommitScene)(scene) };
-        note(|| p.committed(scene, began));
+        // SAFETY: as above; the flags decide the replay's triangle test.
+        let flags = unsafe { (p.real.rtcGetSceneFlags)(scene) };
+        note(|| p.committed(scene, flags, began));
     }
 
     pub unsafe fn rtcJoinCommitScene(p: &Pass, scene: RTCScene) {
         let began = std::time::Instant::now();
         // SAFETY: as above.
         unsafe { (p.real.rtcJoinCommitScene)(scene) };
-        note(|| p.committed(scene, began));
+        // SAFETY: as above; the flags decide the replay's triangle test.
+        let flags = unsafe { (p.real.rtcGetSceneFlags)(scene) };
+        note(|| p.committed(scene, flags, began));
     }
 }
 
@@ -1298,19 +1302,27 @@ unsafe fn swap1<K: Kind>(
     context: *mut RTCIntersectContext,
     r: *mut K::Ray,
 ) {
-    run(name, move || {
-        // SAFETY: the contract.
-        let s = unsafe { scn(scene) }?;
-        null_check(r as *const c_void, K::ARG, s)?;
-        let built = s.built()?;
-        if let Some(f) = &built.forwarded {
-            // SAFETY: the real scene; the caller's context and ray.
-            return forward_query(s, f, 1, |re, rs| unsafe { (K::real1(re))(rs, context, r) });
-        }
-        // SAFETY: a valid query struct and context by the contract.
-        unsafe { K::query(built, context, r) };
-        callback_exception(s)
-    })
+    crate::inside::timed::<K>(
+        || 1,
+        |noted| {
+            run(name, move || {
+                // SAFETY: the contract.
+                let s = unsafe { scn(scene) }?;
+                null_check(r as *const c_void, K::ARG, s)?;
+                let built = s.built()?;
+                if let Some(f) = &built.forwarded {
+                    // SAFETY: the real scene; the caller's context and ray.
+                    return forward_query(s, f, 1, |re, rs| unsafe {
+                        (K::real1(re))(rs, context, r)
+                    });
+                }
+                noted.note(built);
+                // SAFETY: a valid query struct and context by the contract.
+                unsafe { K::query(built, context, r) };
+                callback_exception(s)
+            })
+        },
+    )
 }
 
 /// The C++ exception a callback of the query threw, as Embree reports it
@@ -1374,30 +1386,38 @@ unsafe fn stream_1m<K: Kind>(
         unsafe { p.query1m::<K>(scene, context, rays, m, byte_stride) };
         return;
     }
-    run(name, move || {
-        // SAFETY: the contract.
-        let s = unsafe { scn(scene) }?;
-        if m > 0 {
-            null_check(rays as *const c_void, K::ARG, s)?;
-        }
-        let size = std::mem::size_of::<K::Ray>();
-        if byte_stride < size && m > 1 {
-            return Err(Fail::invalid(format!("byte stride {byte_stride} < {size}")).on(&s.device));
-        }
-        let built = s.built()?;
-        if let Some(f) = &built.forwarded {
-            // SAFETY: the real scene; the caller's context and rays.
-            return forward_query(s, f, m as u64, |re, rs| unsafe {
-                (K::real1m(re))(rs, context, rays, m, byte_stride)
-            });
-        }
-        for i in 0..m {
-            // SAFETY: `m` query structs at `byte_stride` by the contract.
-            unsafe { K::query(built, context, at(i)) };
-            callback_exception(s)?;
-        }
-        Ok(())
-    })
+    crate::inside::timed::<K>(
+        || m as u64,
+        |noted| {
+            run(name, move || {
+                // SAFETY: the contract.
+                let s = unsafe { scn(scene) }?;
+                if m > 0 {
+                    null_check(rays as *const c_void, K::ARG, s)?;
+                }
+                let size = std::mem::size_of::<K::Ray>();
+                if byte_stride < size && m > 1 {
+                    return Err(
+                        Fail::invalid(format!("byte stride {byte_stride} < {size}")).on(&s.device)
+                    );
+                }
+                let built = s.built()?;
+                if let Some(f) = &built.forwarded {
+                    // SAFETY: the real scene; the caller's context and rays.
+                    return forward_query(s, f, m as u64, |re, rs| unsafe {
+                        (K::real1m(re))(rs, context, rays, m, byte_stride)
+                    });
+                }
+                noted.note(built);
+                for i in 0..m {
+                    // SAFETY: `m` query structs at `byte_stride` by the contract.
+                    unsafe { K::query(built, context, at(i)) };
+                    callback_exception(s)?;
+                }
+                Ok(())
+            })
+        },
+    )
 }
 
 #[no_mangle]
@@ -1472,27 +1492,33 @@ unsafe fn stream_1mp<K: Kind>(
         real::add(hit, hits);
         return;
     }
-    run(name, move || {
-        // SAFETY: the contract.
-        let s = unsafe { scn(scene) }?;
-        if m > 0 {
-            null_check(rays as *const c_void, K::ARG, s)?;
-        }
-        let built = s.built()?;
-        if let Some(f) = &built.forwarded {
-            // SAFETY: the real scene; the caller's context and rays.
-            return forward_query(s, f, m as u64, |re, rs| unsafe {
-                (K::real1mp(re))(rs, context, rays, m)
-            });
-        }
-        for i in 0..m {
-            null_check(at(i) as *const c_void, format_args!("{}[i]", K::ARG), s)?;
-            // SAFETY: a valid query struct by the contract.
-            unsafe { K::query(built, context, at(i)) };
-            callback_exception(s)?;
-        }
-        Ok(())
-    })
+    crate::inside::timed::<K>(
+        || m as u64,
+        |noted| {
+            run(name, move || {
+                // SAFETY: the contract.
+                let s = unsafe { scn(scene) }?;
+                if m > 0 {
+                    null_check(rays as *const c_void, K::ARG, s)?;
+                }
+                let built = s.built()?;
+                if let Some(f) = &built.forwarded {
+                    // SAFETY: the real scene; the caller's context and rays.
+                    return forward_query(s, f, m as u64, |re, rs| unsafe {
+                        (K::real1mp(re))(rs, context, rays, m)
+                    });
+                }
+                noted.note(built);
+                for i in 0..m {
+                    null_check(at(i) as *const c_void, format_args!("{}[i]", K::ARG), s)?;
+                    // SAFETY: a valid query struct by the contract.
+                    unsafe { K::query(built, context, at(i)) };
+                    callback_exception(s)?;
+                }
+                Ok(())
+            })
+        },
+    )
 }
 
 /// Passthrough for the packets and the NM and Np streams, whose lanes
@@ -1593,7 +1619,8 @@ macro_rules! packets {
                 };
                 return;
             }
-            run(stringify!($name), move || {
+            let counted = lanes.clone();
+            crate::inside::timed::<$kind>(|| counted.count() as u64, |noted| run(stringify!($name), move || {
                 // SAFETY: the contract.
                 let s = unsafe { scn(scene) }?;
                 null_check(valid.cast(), "valid", s)?;
@@ -1604,10 +1631,11 @@ macro_rules! packets {
                     // SAFETY: the real scene; the caller's other arguments.
                     return forward_query(s, f, n, |re, rs| unsafe { (re.$name)(valid, rs, context, ray) });
                 }
+                noted.note(built);
                 // SAFETY: a packet of K lanes by the contract.
                 unsafe { swap_lanes::<$kind>(built, context, lanes) };
                 callback_exception(s)
-            })
+            }))
         }
     )*};
 }
@@ -1651,34 +1679,40 @@ unsafe fn stream_nm<K: Kind>(
         };
         return;
     }
-    run(name, move || {
-        // SAFETY: the contract.
-        let s = unsafe { scn(scene) }?;
-        if n == 0 {
-            return Err(Fail::invalid("packet size N is 0").on(&s.device));
-        }
-        if m == 0 {
-            return Ok(());
-        }
-        null_check(base, "ray", s)?;
-        let size = K::WORDS * 4 * n_;
-        if m > 1 && byte_stride < size {
-            return Err(Fail::invalid(format!(
-                "byte stride {byte_stride} < {size} (a packet of {n} lanes)"
-            ))
-            .on(&s.device));
-        }
-        let built = s.built()?;
-        if let Some(f) = &built.forwarded {
-            // SAFETY: the real scene; the caller's other arguments.
-            return forward_query(s, f, (n_ * m_) as u64, |re, rs| unsafe {
-                (K::real_nm(re))(rs, context, base, n, m, byte_stride)
-            });
-        }
-        // SAFETY: `m` packets of `n` lanes by the contract.
-        unsafe { swap_lanes::<K>(built, context, lanes) };
-        callback_exception(s)
-    })
+    crate::inside::timed::<K>(
+        || n as u64 * m as u64,
+        |noted| {
+            run(name, move || {
+                // SAFETY: the contract.
+                let s = unsafe { scn(scene) }?;
+                if n == 0 {
+                    return Err(Fail::invalid("packet size N is 0").on(&s.device));
+                }
+                if m == 0 {
+                    return Ok(());
+                }
+                null_check(base, "ray", s)?;
+                let size = K::WORDS * 4 * n_;
+                if m > 1 && byte_stride < size {
+                    return Err(Fail::invalid(format!(
+                        "byte stride {byte_stride} < {size} (a packet of {n} lanes)"
+                    ))
+                    .on(&s.device));
+                }
+                let built = s.built()?;
+                if let Some(f) = &built.forwarded {
+                    // SAFETY: the real scene; the caller's other arguments.
+                    return forward_query(s, f, (n_ * m_) as u64, |re, rs| unsafe {
+                        (K::real_nm(re))(rs, context, base, n, m, byte_stride)
+                    });
+                }
+                noted.note(built);
+                // SAFETY: `m` packets of `n` lanes by the contract.
+                unsafe { swap_lanes::<K>(built, context, lanes) };
+                callback_exception(s)
+            })
+        },
+    )
 }
 
 #[no_mangle]
@@ -1727,22 +1761,28 @@ unsafe fn stream_np<K: Kind>(
         unsafe { pass_lanes::<K>(p, scene, context, lanes, |r| forward(r, scene)) };
         return;
     }
-    run(name, move || {
-        // SAFETY: the contract.
-        let s = unsafe { scn(scene) }?;
-        null_check(fields, "ray", s)?;
-        // SAFETY: an RTCRayHitNp (RTCRayNp) by the contract.
-        if let Some(f) = unsafe { np.missing(K::HIT) } {
-            return Err(Fail::invalid(format!("the {f} array is NULL")).on(&s.device));
-        }
-        let built = s.built()?;
-        if let Some(f) = &built.forwarded {
-            return forward_query(s, f, n as u64, forward);
-        }
-        // SAFETY: `n` rays by the contract.
-        unsafe { swap_lanes::<K>(built, context, lanes) };
-        callback_exception(s)
-    })
+    crate::inside::timed::<K>(
+        || n as u64,
+        |noted| {
+            run(name, move || {
+                // SAFETY: the contract.
+                let s = unsafe { scn(scene) }?;
+                null_check(fields, "ray", s)?;
+                // SAFETY: an RTCRayHitNp (RTCRayNp) by the contract.
+                if let Some(f) = unsafe { np.missing(K::HIT) } {
+                    return Err(Fail::invalid(format!("the {f} array is NULL")).on(&s.device));
+                }
+                let built = s.built()?;
+                if let Some(f) = &built.forwarded {
+                    return forward_query(s, f, n as u64, forward);
+                }
+                noted.note(built);
+                // SAFETY: `n` rays by the contract.
+                unsafe { swap_lanes::<K>(built, context, lanes) };
+                callback_exception(s)
+            })
+        },
+    )
 }
 
 #[no_mangle]

@@ -45,6 +45,7 @@ pub mod exports;
 pub mod forward;
 pub mod geometry;
 pub mod guarded;
+pub mod inside;
 pub mod kind;
 pub mod packet;
 pub mod pass;

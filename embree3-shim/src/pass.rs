@@ -23,9 +23,12 @@
 //! - replay: the ideal RSA. No Embree query is made: each query takes its
 //!   recorded answer, performs exactly one intersection test (K times with
 //!   `RSA_K`, counted once, through librsa's [`Ctx::test`]) with the
-//!   recorded triangle in librsa's own triangle test (a quad's triangle
-//!   is the one its recorded `u + v` falls in; a recorded miss tests
-//!   nothing), and writes the recorded answer into the caller's ray and
+//!   recorded triangle in the test Embree gives the scene, the one swap
+//!   mode gives librsa's accels ([`table_of`]: Embree's Möller-Trumbore
+//!   variant, or with `RTC_SCENE_FLAG_ROBUST` the watertight test), so
+//!   that Embree and librsa's accels profiled on one program have one
+//!   ideal RSA (a quad's triangle is the one its recorded `u + v` falls
+//!   in; a recorded miss tests nothing), and writes the recorded answer into the caller's ray and
 //!   hit. For that the shim keeps, beside forwarding, the geometry types,
 //!   buffers and attachments it sees, and reads the triangles of a scene
 //!   at its `rtcCommitScene` ([`Table`]). A scene with geometry other than
@@ -67,7 +70,7 @@
 //! the equations then give.
 
 use std::cell::{Cell, UnsafeCell};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -80,6 +83,7 @@ use rsa::geometry::{Primitive, Ray, Vec3, NO_HIT};
 use rsa::ideal::run::{make_output, output_json, process_cpu, OutputParts};
 use rsa::ideal::shim::{self as ideal, Recorder, Replayer, Verifier};
 use rsa::ideal::{clock, fingerprint_with};
+use rsa::scene::TriangleTest;
 
 use crate::query::ray_of;
 use rsa::stats::{Counting, Ctx, KindTotals, NoCount, QueryKind, Sigma, Totals};
@@ -336,11 +340,22 @@ fn kind_name(kind: RTCGeometryType) -> String {
     crate::geometry::kind_name(kind).to_string()
 }
 
-/// Read the triangles of the geometries attached to a scene.
+/// Read the triangles of the geometries attached to a scene, each to be
+/// tested in a replay with `test`.
+///
+/// The ideal RSA of a program is one, whichever RSA answers it: the
+/// program's recorded answers, each tested once with the test the
+/// program's RSA makes. That is the test Embree gives the scene for its
+/// flags ([`crate::scene::triangle_test`]: Embree's Möller-Trumbore
+/// variant, bit for bit, or without it the watertight one), which is
+/// also the test swap mode gives librsa's accels and so the ideal RSA's
+/// in a swap-mode replay. The passthrough replay tests with it too, so
+/// that the profiles of Embree and of librsa's accels on the same
+/// program are normalised by the same `T_RSA_MIN`.
 ///
 /// # Safety
 /// The buffers are valid as Embree's contract for `rtcCommitScene` says.
-unsafe fn table_of(geoms: &BTreeMap<u32, GeomRef>, ordinal: u32) -> Table {
+unsafe fn table_of(geoms: &BTreeMap<u32, GeomRef>, ordinal: u32, test: TriangleTest) -> Table {
     let mut prims = Vec::new();
     let mut places = Vec::new();
     let mut unsupported = Vec::new();
@@ -411,7 +426,10 @@ unsafe fn table_of(geoms: &BTreeMap<u32, GeomRef>, ordinal: u32) -> Table {
             }
             // A triangle Embree skips (an index out of range, a vertex not
             // finite) is never recorded as hit: its test just fails.
-            prims.push(Primitive::Triangle(Triangle { v }));
+            prims.push(match test {
+                TriangleTest::Embree => Primitive::Moeller(Triangle { v }),
+                TriangleTest::Watertight => Primitive::Triangle(Triangle { v }),
+            });
         };
         for p in 0..ib.count {
             let at = ib.ptr + p * ib.stride;
@@ -419,7 +437,13 @@ unsafe fn table_of(geoms: &BTreeMap<u32, GeomRef>, ordinal: u32) -> Table {
                 // SAFETY: p < count, as above.
                 let q = unsafe { (at as *const [u32; 4]).read_unaligned() }.map(vertex);
                 push([q[0], q[1], q[3]], &mut h);
-                push([q[2], q[3], q[1]], &mut h);
+                // The second half in the order swap mode gives it for the
+                // same test ([`crate::scene`]).
+                if test == TriangleTest::Embree {
+                    push([q[2], q[1], q[3]], &mut h);
+                } else {
+                    push([q[2], q[3], q[1]], &mut h);
+                }
             } else {
                 // SAFETY: as above.
                 let t = unsafe { (at as *const [u32; 3]).read_unaligned() }.map(vertex);
@@ -558,6 +582,9 @@ pub struct Pass {
     /// last reference released.
     tables: Mutex<HashMap<usize, Arc<Table>>>,
     shim: OnceLock<Shim>,
+    /// The intersection tests the scenes' tables make
+    /// ([`rsa::ideal::shim::test_kinds`]), for the report of a replay.
+    test_kinds: Mutex<BTreeSet<&'static str>>,
     started: OnceLock<Started>,
     /// What makes the run invalid besides the shim's own state.
     error: Mutex<Option<String>>,
@@ -592,11 +619,7 @@ impl Pass {
                 run.mode.name()
             ));
         }
-        let rate = std::env::var("RSA_CLOCK_SAMPLE")
-            .ok()
-            .and_then(|v| v.trim().parse::<u32>().ok())
-            .filter(|r| r.is_power_of_two() && *r <= countdown::MAX_RATE)
-            .unwrap_or(CLOCK_SAMPLE);
+        let rate = countdown::rate_from_env(CLOCK_SAMPLE);
         // The direct paths leave the caller's rays alone: no masks
         // opened, no answer logged.
         let plain = crate::query::masks_apply() && !crate::answers::enabled();
@@ -616,6 +639,7 @@ impl Pass {
             track: Mutex::new(Track::default()),
             tables: Mutex::new(HashMap::new()),
             shim: OnceLock::new(),
+            test_kinds: Mutex::new(BTreeSet::new()),
             started: OnceLock::new(),
             error: Mutex::new(None),
             refused: AtomicBool::new(false),
@@ -786,9 +810,10 @@ impl Pass {
         }
     }
 
-    /// After the real `rtcCommitScene`: the scene's table, and at the
-    /// first commit the trace and the start of `T_R`.
-    pub fn committed(&self, scene: RTCScene, began: Instant) {
+    /// After the real `rtcCommitScene` of a scene with `flags`: the
+    /// scene's table, and at the first commit the trace and the start of
+    /// `T_R`.
+    pub fn committed(&self, scene: RTCScene, flags: RTCSceneFlags, began: Instant) {
         if self.tracks() {
             let (geoms, ordinal) = {
                 let mut t = lock(&self.track);
@@ -804,9 +829,11 @@ impl Pass {
                 };
                 (geoms, ordinal)
             };
+            let test = crate::scene::triangle_test(flags);
             // SAFETY: right after the application's rtcCommitScene, whose
             // contract keeps the buffers valid.
-            let table = Arc::new(unsafe { table_of(&geoms, ordinal) });
+            let table = Arc::new(unsafe { table_of(&geoms, ordinal, test) });
+            lock(&self.test_kinds).extend(ideal::test_kinds(&table.prims));
             if self.mode != PMode::Record && !table.unsupported.is_empty() {
                 self.refused.store(true, Ordering::Relaxed);
                 self.fail(format!(
@@ -1083,34 +1110,16 @@ impl Pass {
     /// Run `f`, a call of kind `K` answering `queries` queries, timed by
     /// the in-library clock when drawn ([`crate::countdown`]: gaps drawn
     /// at random, their mean growing from 16 to `clock_mask + 1` calls),
-    /// the same in every mode, so that the clock costs the `T_R` and the
-    /// `T_R_MIN` runs alike and cancels in `T_R - T_app`. An untimed call
-    /// costs a countdown.
-    ///
-    /// A call nested in another of the thread (a query made by a user
-    /// geometry's or a filter function's callback) is inside that one's
-    /// time: it is never timed, nor counted down ([`crate::countdown`]).
+    /// the same in every mode and in swap mode ([`crate::inside`]), so
+    /// that the clock costs the `T_R` and the `T_R_MIN` runs alike, under
+    /// Embree and under librsa's accels, and cancels in `T_R - T_app`.
+    /// An untimed call costs a countdown; a nested one is never timed
+    /// ([`countdown::time`]).
     #[inline(always)]
     fn timed<K: Kind>(&self, c: &Counts, queries: u64, f: impl FnOnce()) {
-        let flag = c.word(countdown::BUSY);
-        if countdown::busy(flag) {
-            add(&c.nested, 1);
-            return f();
+        if let Some((stands, ticks)) = countdown::time::<K>(c, self.clock_mask + 1, f) {
+            self.took(c, stands, queries, ticks);
         }
-        let deeper = || {
-            countdown::set_busy(flag, true);
-            f();
-            countdown::set_busy(flag, false);
-        };
-        let (word, countdown) = K::countdown(c);
-        if countdown.untimed_other(word) {
-            return deeper();
-        }
-        let stands = countdown.restart(word, self.draw_gap(c));
-        let t0 = clock::now();
-        deeper();
-        let ticks = clock::ticks_since(t0);
-        self.took(c, stands, queries, ticks);
     }
 
     /// A timed call of `queries` queries, which stands for `stands` calls,
@@ -1147,7 +1156,7 @@ impl Pass {
     pub(crate) unsafe fn assembly_timed<K: Kind>(&self, r: *mut K::Ray, ticks: u64) {
         let c = counts();
         let (word, countdown) = K::countdown(c);
-        let stands = countdown.restart(word, self.draw_gap(c));
+        let stands = countdown.restart(word, countdown::draw_gap(c, self.clock_mask + 1));
         self.took(c, stands, 1, ticks);
         // SAFETY: the caller's contract.
         unsafe { counted1::<K>(c, r) };
@@ -1163,20 +1172,6 @@ impl Pass {
         } else {
             f()
         }
-    }
-
-    /// The calls until the thread's next timed one of a kind.
-    #[cold]
-    fn draw_gap(&self, c: &Counts) -> u32 {
-        let mut x = c.draw.get();
-        if x == 0 {
-            x = 0x9E37_79B9;
-        }
-        x ^= x << 13;
-        x ^= x >> 17;
-        x ^= x << 5;
-        c.draw.set(x);
-        countdown::gap(x, countdown::rate(c.timed_calls.get(), self.clock_mask + 1))
     }
 
     /// `m` queries at `stride` (`m` = 1: `rtcIntersect1` / `rtcOccluded1`).
@@ -1527,7 +1522,12 @@ impl Pass {
         }
         let mut facts = match self.shim.get() {
             Some(Shim::Record(r)) => r.facts(),
-            Some(Shim::Replay(r)) => r.facts(),
+            Some(Shim::Replay(r)) => {
+                let mut m = r.facts();
+                let tests: Vec<&str> = lock(&self.test_kinds).iter().copied().collect();
+                m.insert("replay_tests".into(), tests.into());
+                m
+            }
             Some(Shim::Verify(v)) => v.facts(),
             _ => Map::new(),
         };

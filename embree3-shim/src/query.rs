@@ -173,7 +173,7 @@ pub unsafe fn intersect1(b: &Built, ctx: *mut RTCIntersectContext, rayhit: *mut 
     let query = rh.ray;
     loop {
         let (found, reported) = as_query(b, ctx, &query, false, context_filter, || {
-            accel.closest(&ray)
+            accel.closest_untimed(&ray)
         });
         let Ok(Some(h)) = found else {
             return;
@@ -243,7 +243,7 @@ pub unsafe fn occluded1(b: &Built, ctx: *mut RTCIntersectContext, ray_p: *mut RT
     let query = *r;
     if mask & b.mask_and != 0 && !b.any_occluded_filter && context_filter.is_none() {
         if let (Ok(true), _) = as_query(b, ctx, &query, true, context_filter, || {
-            accel.occluded(&ray)
+            accel.occluded_untimed(&ray)
         }) {
             r.tfar = f32::NEG_INFINITY;
         }
@@ -251,7 +251,9 @@ pub unsafe fn occluded1(b: &Built, ctx: *mut RTCIntersectContext, ray_p: *mut RT
     }
     // Any accepted hit blocks: visit them front to back.
     loop {
-        let (found, _) = as_query(b, ctx, &query, true, context_filter, || accel.closest(&ray));
+        let (found, _) = as_query(b, ctx, &query, true, context_filter, || {
+            accel.closest_untimed(&ray)
+        });
         let Ok(Some(h)) = found else {
             return;
         };

@@ -34,16 +34,17 @@ fn write_report(a: &Accel) -> rsa::error::Result<()> {
     };
     WROTE.store(true, Ordering::Relaxed);
     let forwarded = crate::forward::listed();
-    if forwarded.is_empty() {
-        return a.write_report();
-    }
     let mut json: serde_json::Value =
         serde_json::from_str(&a.report_json()).unwrap_or_else(|_| serde_json::json!({}));
     if let Some(o) = json.as_object_mut() {
-        o.insert(
-            "forwarded_scenes".into(),
-            serde_json::Value::Array(forwarded),
-        );
+        // The clock is the shim's, at its entry points ([`crate::inside`]).
+        o.extend(crate::inside::facts());
+        if !forwarded.is_empty() {
+            o.insert(
+                "forwarded_scenes".into(),
+                serde_json::Value::Array(forwarded),
+            );
+        }
     }
     let text = serde_json::to_string_pretty(&json).unwrap_or_default();
     rsa::report::write_whole(std::path::Path::new(path), text.as_bytes())

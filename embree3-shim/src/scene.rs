@@ -724,7 +724,7 @@ fn user_prims(geom_id: u32, st: &GeomState) -> EmbreeUser {
 /// for which librsa's watertight test stands in. `RSA_EMBREE_TRIANGLES`
 /// overrides: `moeller` or `watertight` for every scene (`auto`, the
 /// default, chooses as above). Anything else is taken as `auto`.
-fn triangle_test(flags: RTCSceneFlags) -> TriangleTest {
+pub(crate) fn triangle_test(flags: RTCSceneFlags) -> TriangleTest {
     static CHOICE: std::sync::OnceLock<Option<TriangleTest>> = std::sync::OnceLock::new();
     let choice = *CHOICE.get_or_init(|| match std::env::var("RSA_EMBREE_TRIANGLES").as_deref() {
         Ok("moeller") => Some(TriangleTest::Embree),

@@ -314,6 +314,27 @@ impl Accel {
         hit
     }
 
+    /// [`Accel::closest`] without the in-library clock, for a caller that
+    /// times its own entry point and adds the time to
+    /// [`Accel::inside_clock`] (the Embree 3 shim, whose conversion of each
+    /// call is the library's time too).
+    #[inline]
+    pub fn closest_untimed(&self, ray: &Ray) -> Result<Option<Hit>> {
+        self.closest_inner(ray)
+    }
+
+    /// [`Accel::occluded`] without the in-library clock, as
+    /// [`Accel::closest_untimed`].
+    #[inline]
+    pub fn occluded_untimed(&self, ray: &Ray) -> Result<bool> {
+        self.occluded_inner(ray)
+    }
+
+    /// The in-library clock whose time the report gives as `t_inside`.
+    pub fn inside_clock(&self) -> &InsideClock {
+        &self.inside
+    }
+
     #[inline]
     fn occluded_inner(&self, ray: &Ray) -> Result<bool> {
         self.check(ray)?;
@@ -468,7 +489,14 @@ impl Accel {
         let mut m = match &self.shim {
             Shim::None => Map::new(),
             Shim::Record(r) => r.facts(),
-            Shim::Replay(r) => r.facts(),
+            Shim::Replay(r) => {
+                let mut m = r.facts();
+                m.insert(
+                    "replay_tests".into(),
+                    crate::ideal::shim::test_kinds(&self.prims).into(),
+                );
+                m
+            }
             Shim::Verify(v) => v.facts(),
         };
         let t = self.counters.merged();

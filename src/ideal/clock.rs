@@ -208,6 +208,19 @@ impl InsideClock {
         }
     }
 
+    /// Add the time of calls timed elsewhere: `ticks` counter ticks (the
+    /// clock's reads included) of `calls` calls answering `queries`
+    /// queries. A caller that times one call in many adds each timed call
+    /// times the calls it stands for, so that [`InsideClock::seconds`]
+    /// scales the same sums as for calls timed here.
+    pub fn add_weighted(&self, ticks: u64, calls: u64, queries: u64) {
+        let s = self.slots.get_or_default();
+        s.ticks
+            .store(s.ticks.load(Relaxed).saturating_add(ticks), Relaxed);
+        s.calls.store(s.calls.load(Relaxed) + calls, Relaxed);
+        s.queries.store(s.queries.load(Relaxed) + queries, Relaxed);
+    }
+
     /// Seconds inside, estimated for `total` queries answered in all.
     pub fn seconds(&self, total: u64) -> f64 {
         let (mut ticks, mut calls, mut q) = (0u64, 0u64, 0u64);

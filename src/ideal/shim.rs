@@ -30,7 +30,7 @@ use thread_local::ThreadLocal;
 
 use crate::accel::Rsa;
 use crate::error::{Error, Result, Status};
-use crate::geometry::{Hit, Ray, NO_HIT};
+use crate::geometry::{Hit, Primitive, Ray, NO_HIT};
 use crate::stats::{Ctx, Instrument, QueryKind, Sigma};
 
 use super::fingerprint::fingerprint;
@@ -683,6 +683,21 @@ pub fn ideal_occluded<I: Instrument>(
         Some(_) => Ok(true),
         None => Err(r.test_failed(i, id, ray, QueryKind::Any)),
     }
+}
+
+/// The intersection tests a replay over `prims` makes, by name
+/// ([`Primitive::kind_name`], sorted, each once; zero-area primitives,
+/// never recorded as hit, left out): what tells whether two replays of
+/// one program are the same ideal RSA.
+pub fn test_kinds(prims: &[Primitive]) -> Vec<&'static str> {
+    let mut kinds: Vec<&'static str> = prims
+        .iter()
+        .filter(|p| !matches!(p, Primitive::ZeroArea(_)))
+        .map(Primitive::kind_name)
+        .collect();
+    kinds.sort_unstable();
+    kinds.dedup();
+    kinds
 }
 
 /// The ideal RSA: answers from a trace, with no data structure.
