@@ -443,6 +443,21 @@ fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
     ] {
         assert!(stdout.contains(want), "no {want:?} in:\n{stdout}");
     }
+    // Every run of every mode timed each of its calls: a clock that times
+    // one call in many overstates the calls it times, by the most for the
+    // slowest, and the RSAs' T_app would differ by it.
+    let mut timed = 0;
+    for f in std::fs::read_dir(&keep).unwrap() {
+        let f = f.unwrap().path();
+        let name = f.file_name().unwrap().to_string_lossy().into_owned();
+        if name.starts_with("run-") && name.ends_with(".json") {
+            let r: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&f).unwrap()).unwrap();
+            assert_eq!(r["clock_sample"], 1, "{name}: {r:#}");
+            timed += 1;
+        }
+    }
+    assert!(timed >= 3 * 4, "{timed} run reports in {}", keep.display());
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     schema::validate("profile_output", &v);

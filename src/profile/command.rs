@@ -7,7 +7,7 @@
 //! The environment of a run: `RSA_MODE` (record, normal, replay),
 //! `RSA_TRACE` (one file per accel, in a temporary folder), `RSA_K`,
 //! `RSA_COUNT` (on for the record run, off for the timed runs),
-//! `RSA_REPORT` (a fresh file per run) and, when an accel is named,
+//! `RSA_REPORT` (a fresh file per run), `RSA_CLOCK_SAMPLE=1` and, when an accel is named,
 //! `RSA_ACCEL`; every other `RSA_*` variable of the caller is removed. The
 //! program's output goes to a log file beside the reports; a program that
 //! fails has its last lines quoted in the error.
@@ -109,7 +109,14 @@ impl Runner for CommandRunner {
             .env("RSA_TRACE", self.trace(accel))
             .env("RSA_K", spec.k.to_string())
             .env("RSA_COUNT", if spec.count { "on" } else { "off" })
-            .env("RSA_REPORT", &report);
+            .env("RSA_REPORT", &report)
+            // Every call timed, in both modes of the Embree shim as in
+            // librsa: a call timed alone, one in many, takes longer than
+            // its share of a run of calls (the work around it no longer
+            // overlaps it), by the more the slower the RSA, and the RSAs'
+            // T_app would differ by that (docs/measurements.md, "One
+            // program, one ideal RSA").
+            .env("RSA_CLOCK_SAMPLE", "1");
         if self.keyed {
             cmd.env("RSA_REPLAY", "keyed");
         }
