@@ -122,6 +122,26 @@ fn the_probe_example_records_and_replays_the_same_image() {
     assert_eq!(ver["mode"], 3);
 }
 
+/// A program whose queries come from two threads is profiled without a
+/// flag: the record knows how many threads asked, the replays go by the
+/// queries' fingerprints, and the profile says so.
+#[test]
+fn rayshoot_profile_of_a_two_threaded_program_needs_no_flag() {
+    let out = rayshoot()
+        .args(["profile", "--runs", "2", "--"])
+        .arg(env!("CARGO_BIN_EXE_rayshoot"))
+        .args(["trace", "balls1", "--size", "48", "--threads", "2"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("replay       keyed: the record had 2 threads asking"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("Theta_IT+TS "), "{stdout}");
+}
+
 #[test]
 fn rayshoot_profile_measures_an_external_program() {
     let scene = nff("balls", 1);

@@ -225,6 +225,12 @@ pub struct RunReport {
     /// then not made. Absent (librsa's reports): they are.
     #[serde(default)]
     pub tests_repeatable: Option<bool>,
+    /// The threads that asked queries in a record run (absent in the
+    /// other modes): more than one, and the replays go by the queries'
+    /// fingerprints, since the order of the queries changes from run to
+    /// run.
+    #[serde(default)]
+    pub trace_threads: Option<u32>,
     /// Which counts the report knows ([`Known::of_report`]): an unknown
     /// Sigma is `None`, unknown steps and a partial `r_itm` are NaN.
     #[serde(skip_deserializing, default)]

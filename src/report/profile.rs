@@ -49,6 +49,12 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "profile of {what}");
     let _ = writeln!(o, "  accel        {}", p.accel);
+    if let Some(n) = r.trace_threads.filter(|&n| n > 1) {
+        let _ = writeln!(
+            o,
+            "  replay       keyed: the record had {n} threads asking, whose queries come in another order each run, so the replays find each answer by the query's fingerprint"
+        );
+    }
     let tests = p.counts.tests_known;
     let _ = writeln!(
         o,
