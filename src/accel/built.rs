@@ -195,11 +195,6 @@ impl Accel {
         self.run.mode
     }
 
-    /// The run options in effect.
-    pub fn run_options(&self) -> &RunOptions {
-        &self.run
-    }
-
     #[inline(always)]
     fn check(&self, ray: &Ray) -> Result<()> {
         if ray.is_valid() {

@@ -34,7 +34,6 @@ const SUCC: usize = 6;
 struct Slot {
     by_kind: [[AtomicU64; FIELDS]; 2],
     invalid: AtomicU64,
-    inside_ns: AtomicU64,
 }
 
 #[inline(always)]
@@ -81,10 +80,6 @@ impl ThreadCounters {
         bump(&self.slots.get_or_default().invalid, n);
     }
 
-    pub fn add_inside(&self, ns: u64) {
-        bump(&self.slots.get_or_default().inside_ns, ns);
-    }
-
     /// The sum over all threads.
     pub fn merged(&self) -> Totals {
         let mut t = Totals::default();
@@ -102,7 +97,6 @@ impl ThreadCounters {
                 d.fail += tests - succ;
             }
             t.invalid += s.invalid.load(Relaxed);
-            t.inside_ns += s.inside_ns.load(Relaxed);
         }
         t
     }
@@ -139,7 +133,6 @@ impl KindTotals {
 pub struct Totals {
     pub by_kind: [KindTotals; 2],
     pub invalid: u64,
-    pub inside_ns: u64,
 }
 
 impl Totals {
