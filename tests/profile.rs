@@ -135,11 +135,42 @@ fn rayshoot_profile_of_a_two_threaded_program_needs_no_flag() {
         .unwrap();
     assert!(out.status.success(), "{}", text(&out));
     let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // Keyed from the record, or (when one thread happened to ask every
+    // query of the record run) from the first replay that diverged.
     assert!(
-        stdout.contains("replay       keyed: the record had 2 threads asking"),
-        "{stdout}"
+        stdout.contains("replay       keyed: the record had 2 threads asking")
+            || stderr.contains("replaying keyed, by the queries' fingerprints"),
+        "{}",
+        text(&out)
     );
     assert!(stdout.contains("Theta_IT+TS "), "{stdout}");
+}
+
+/// A program whose record run happened to ask from one thread and whose
+/// later runs ask from two: the first replay in sequence diverges, and the
+/// profile replays keyed from there on, and says so.
+#[test]
+fn a_replay_that_diverges_in_sequence_is_run_again_keyed() {
+    let flag = work().join("diverging-program-ran");
+    let _ = std::fs::remove_file(&flag);
+    let exe = env!("CARGO_BIN_EXE_rayshoot");
+    let script = format!(
+        "if [ -e '{f}' ]; then t=2; else : > '{f}'; t=1; fi; exec '{exe}' trace balls1 --size 96 --threads $t",
+        f = flag.display()
+    );
+    let out = rayshoot()
+        .args(["profile", "--runs", "2", "--", "sh", "-c", &script])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("a replay in sequence diverged") && stderr.contains("replaying keyed"),
+        "{}",
+        text(&out)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("Theta_IT+TS "));
 }
 
 #[test]

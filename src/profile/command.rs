@@ -17,7 +17,7 @@ use std::process::{Command, Stdio};
 
 use crate::error::{Error, Result, Status};
 
-use super::driver::{RunReport, RunSpec, Runner};
+use super::driver::{RunKind, RunReport, RunSpec, Runner};
 
 /// Runs a command with each mode's environment.
 pub struct CommandRunner {
@@ -83,8 +83,35 @@ fn tail(path: &Path, lines: usize) -> String {
     all[all.len().saturating_sub(lines)..].join("\n")
 }
 
+/// What a replay in sequence says when the program asked its queries in
+/// another order than the record.
+const DIVERGED: &str = "diverged at query";
+
 impl Runner for CommandRunner {
+    /// A replay in sequence that diverges is run again keyed, and so are
+    /// the replays after it: the record cannot tell a program whose
+    /// threads ask in another order each run when, in the record run, one
+    /// of its threads happened to ask every query (a small image, a late
+    /// thread).
     fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
+        let first = self.run_once(accel, spec);
+        let diverged = match &first {
+            Err(e) => e.message.contains(DIVERGED),
+            Ok(r) => !r.valid && r.error.as_deref().is_some_and(|m| m.contains(DIVERGED)),
+        };
+        if !diverged || self.keyed || spec.kind != RunKind::Replay {
+            return first;
+        }
+        self.keyed = true;
+        eprintln!(
+            "rayshoot: a replay in sequence diverged (the program asks its queries in another order from run to run): replaying keyed, by the queries' fingerprints, from here on"
+        );
+        self.run_once(accel, spec)
+    }
+}
+
+impl CommandRunner {
+    fn run_once(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
         self.runs += 1;
         let n = self.runs;
         let report = self.dir.join(format!("run-{n}.json"));
@@ -163,7 +190,7 @@ impl Runner for CommandRunner {
         if !r.valid && r.error.is_none() {
             r.error = Some(format!("see {}", report.display()));
         }
-        if spec.kind == super::driver::RunKind::Record && !self.trace(accel).exists() {
+        if spec.kind == RunKind::Record && !self.trace(accel).exists() {
             r.valid = false;
             r.error = Some(format!(
                 "the record run left no trace at {} (the program must free its accel or probe before it exits)",
