@@ -130,14 +130,15 @@ fn rayshoot_profile_of_a_two_threaded_program_needs_no_flag() {
     let out = rayshoot()
         .args(["profile", "--runs", "2", "--"])
         .arg(env!("CARGO_BIN_EXE_rayshoot"))
-        .args(["trace", "balls1", "--size", "48", "--threads", "2"])
+        .args(["trace", "balls1", "--size", "128", "--threads", "2"])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", text(&out));
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     // Keyed from the record, or (when one thread happened to ask every
-    // query of the record run) from the first replay that diverged.
+    // query of the record run, which a small image made possible) from the
+    // first replay that diverged.
     assert!(
         stdout.contains("replay       keyed: the record had 2 threads asking")
             || stderr.contains("replaying keyed, by the queries' fingerprints"),
@@ -413,13 +414,11 @@ fn rayshoot_profile_preloads_the_embree_shim_into_an_embree_program() {
     }
 }
 
-/// `--preload embree3 --accel embree,kdtree,bvh` on `c-examples/embree_trace`
-/// (the SPD tracer written against Embree 3 directly) on a triangle-only
-/// SPD scene: Embree itself profiled through the shim's passthrough modes
-/// beside librsa's accels in swap mode, on the same program and scene.
-#[test]
-fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
-    let test = "rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels";
+/// The Embree 3 shim beside `rayshoot`, a folder `name` of the test's
+/// work folder, and `c-examples/embree_trace` compiled in it against
+/// Embree: `(shim, folder, program)`, or `None` (the test skipped, said so)
+/// where the shim or Embree's headers are missing, which CI never allows.
+fn embree_trace_under_the_shim(test: &str, name: &str) -> Option<(PathBuf, PathBuf, PathBuf)> {
     let shim = Path::new(env!("CARGO_BIN_EXE_rayshoot"))
         .parent()
         .unwrap()
@@ -437,9 +436,9 @@ fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
             std::env::var_os("CI").is_none(),
             "CI builds the shim and installs libembree-dev"
         );
-        return;
+        return None;
     }
-    let dir = work().join("embree-theta");
+    let dir = work().join(name);
     std::fs::create_dir_all(&dir).unwrap();
     let exe = dir.join("embree_trace");
     let mut sources = vec![root().join("c-examples/embree_trace.c")];
@@ -447,6 +446,21 @@ fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
     let mut flags = cbuild::C_FLAGS.to_vec();
     flags.extend(["-ffp-contract=off", "-pthread"]);
     cbuild::compile("cc", &flags, &sources, &exe, &["-lembree3", "-lm"]);
+    Some((shim, dir, exe))
+}
+
+/// `--preload embree3 --accel embree,kdtree,bvh` on `c-examples/embree_trace`
+/// (the SPD tracer written against Embree 3 directly) on a triangle-only
+/// SPD scene: Embree itself profiled through the shim's passthrough modes
+/// beside librsa's accels in swap mode, on the same program and scene.
+#[test]
+fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
+    let Some((shim, dir, exe)) = embree_trace_under_the_shim(
+        "rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels",
+        "embree-theta",
+    ) else {
+        return;
+    };
     // teapot6: 2,292 triangles that fill the view. On a sparser scene
     // (tetra5: four rays in five miss) Embree answers a query in little
     // more than the replay machinery's ~30 ns, and T_R - T_app is lost in
@@ -601,34 +615,12 @@ fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
 /// calls alike, at the shim's entry points.
 #[test]
 fn the_ideal_rsa_of_an_embree_program_is_the_same_in_both_modes_of_the_shim() {
-    let test = "the_ideal_rsa_of_an_embree_program_is_the_same_in_both_modes_of_the_shim";
-    let shim = Path::new(env!("CARGO_BIN_EXE_rayshoot"))
-        .parent()
-        .unwrap()
-        .join("librsa_embree3.so");
-    let headers = apt::ensure_files(
-        || Path::new("/usr/include/embree3/rtcore.h").is_file(),
-        "libembree-dev",
-    );
-    if !shim.is_file() || headers.is_err() {
-        println!(
-            "SKIPPED: {test}: needs {} (cargo build -p rsa_embree3) and Embree 3's headers ({headers:?})",
-            shim.display()
-        );
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI builds the shim and installs libembree-dev"
-        );
+    let Some((shim, dir, exe)) = embree_trace_under_the_shim(
+        "the_ideal_rsa_of_an_embree_program_is_the_same_in_both_modes_of_the_shim",
+        "one-ideal",
+    ) else {
         return;
-    }
-    let dir = work().join("one-ideal");
-    std::fs::create_dir_all(&dir).unwrap();
-    let exe = dir.join("embree_trace");
-    let mut sources = vec![root().join("c-examples/embree_trace.c")];
-    sources.extend(cbuild::spd_sources());
-    let mut flags = cbuild::C_FLAGS.to_vec();
-    flags.extend(["-ffp-contract=off", "-pthread"]);
-    cbuild::compile("cc", &flags, &sources, &exe, &["-lembree3", "-lm"]);
+    };
     let scene = nff("teapot", 4);
     let run = |accel: &str, mode: &str, report: Option<&Path>| {
         let mut c = Command::new(&exe);
