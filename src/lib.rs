@@ -23,6 +23,8 @@ pub mod bench;
 /// cbindgen:ignore
 pub mod compare;
 /// cbindgen:ignore
+pub mod embree;
+/// cbindgen:ignore
 pub mod error;
 pub mod ffi;
 /// cbindgen:ignore
@@ -37,6 +39,8 @@ pub mod isa;
 pub mod profile;
 /// cbindgen:ignore
 pub mod report;
+/// cbindgen:ignore
+pub mod run;
 /// cbindgen:ignore
 pub mod scene;
 /// cbindgen:ignore

@@ -31,8 +31,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use rsa::accel::Accel;
 use rsa::geometry::{Primitive, Ray, Vec3};
+use rsa::run::Accel;
 use rsa::scene::Scene;
 use rsa::spd::nff::NffScene;
 

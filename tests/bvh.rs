@@ -9,9 +9,10 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use rsa::accel::bvh::Simd;
-use rsa::accel::{spec, Accel, DynRsa};
+use rsa::accel::DynRsa;
 use rsa::geometry::user::UserGeometry;
 use rsa::geometry::{Aabb, Hit, Ray, Vec3};
+use rsa::run::{spec, Accel};
 use rsa::scene::Scene;
 use rsa::stats::{Counting, Ctx, NoCount};
 

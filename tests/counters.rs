@@ -1,8 +1,8 @@
 //! The counters of the computation model: exact counts on small
 //! hand-computed cases, and exactness when several threads shoot at once.
 
-use rsa::accel::Accel;
 use rsa::geometry::{Ray, Vec3};
+use rsa::run::Accel;
 use rsa::scene::Scene;
 
 mod common;

@@ -22,9 +22,9 @@
 //! with the rays that range is stated for (directions of unit length, or
 //! of the length of the way to the target).
 
-use rsa::accel::Accel;
 use rsa::geometry::triangle::Triangle;
 use rsa::geometry::{Ray, Vec3};
+use rsa::run::Accel;
 use rsa::scene::Scene;
 use rsa::Status;
 

@@ -34,10 +34,10 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
-use rsa::accel::Accel;
 use rsa::geometry::{Ray, Vec3, NO_HIT};
 use rsa::ideal::trace::{Entry, Header, Trace, TraceWriter};
 use rsa::profile::driver::RunReport;
+use rsa::run::Accel;
 use rsa::scene::Scene;
 use rsa::spd::{load, nff};
 use rsa::Status;
@@ -956,7 +956,7 @@ fn exec_accel(input: &[u8]) -> Outcome {
             _ => Some(v.clone()),
         }
     };
-    let spec = match rsa::accel::spec::parse(Some(&accel), rsa::accel::DEFAULT, &lookup) {
+    let spec = match rsa::run::spec::parse(Some(&accel), rsa::accel::DEFAULT, &lookup) {
         Err(e) => {
             if e.status == Status::ErrInternal || !names_part_of(&e.message, &accel, &env) {
                 return Err(format!(

@@ -3,8 +3,8 @@
 //! far away, so that the cells are large and the coordinates of the cell
 //! boundaries lose their low digits.
 
-use rsa::accel::Accel;
 use rsa::geometry::{Hit, Ray, Vec3};
+use rsa::run::Accel;
 use rsa::spd::tracer::camera::Camera;
 
 fn accel(scene: &rsa::scene::Scene, spec: &str) -> Accel {

@@ -7,11 +7,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
-use rsa::accel::Accel;
 use rsa::error::Status;
 use rsa::geometry::user::UserGeometry;
 use rsa::geometry::{Aabb, Hit, Ray, Vec3, NO_HIT};
-use rsa::ideal::Probe;
+use rsa::run::Accel;
+use rsa::run::Probe;
 use rsa::scene::Scene;
 use rsa::spd::generate::TABLE1;
 use rsa::spd::nff::NffScene;

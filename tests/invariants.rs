@@ -2,7 +2,7 @@
 //! RSA that counts: N_EE <= N_E, N_ER >= N_OBJ, N_ETS <= N_TS,
 //! N_EETS <= N_ETS, r_ITM >= 1.
 
-use rsa::accel::Accel;
+use rsa::run::Accel;
 
 mod common;
 

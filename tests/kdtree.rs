@@ -8,8 +8,8 @@
 
 use std::time::Instant;
 
-use rsa::accel::Accel;
 use rsa::geometry::{Hit, Ray, Vec3};
+use rsa::run::Accel;
 use rsa::scene::Scene;
 
 mod common;

@@ -22,8 +22,8 @@ mod common;
 #[path = "common/embree_install.rs"]
 mod embree_install;
 
-use rsa::accel::Accel;
 use rsa::geometry::{Hit, Ray, Vec3};
+use rsa::run::Accel;
 use rsa::scene::{Scene, TriangleTest};
 
 use common::Rng;

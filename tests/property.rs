@@ -6,8 +6,8 @@
 //! distance within 1e-4 relative, and the same occlusion answers.
 
 use proptest::prelude::*;
-use rsa::accel::Accel;
 use rsa::geometry::{Hit, Ray, Vec3};
+use rsa::run::Accel;
 use rsa::scene::{Scene, TriangleTest};
 
 /// One primitive, from coordinates in [0, 8]^3.

@@ -7,8 +7,8 @@
 #[path = "common/schema.rs"]
 mod schema;
 
-use rsa::accel::Accel;
 use rsa::report::schema::{fields, Group, Kind, Unknowable, DIAGNOSTICS, PARAMS};
+use rsa::run::Accel;
 use rsa::spd::{load, tracer};
 use serde_json::Value;
 

@@ -14,9 +14,10 @@ mod common;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
-use rsa::accel::{self, Accel};
+use rsa::accel;
 use rsa::error::Status;
 use rsa::geometry::Ray;
+use rsa::run::Accel;
 use rsa::spd::nff::{self, NffScene};
 use rsa::spd::tracer::{self, Camera, RayKind, RayStats, TracedRay};
 use rsa::spd::{generate, load};

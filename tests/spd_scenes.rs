@@ -613,8 +613,8 @@ fn truncated_reference_files_never_panic() {
 /// lobe. Every RSA, Embree's triangles included, answers it as drawn.
 #[test]
 fn a_bow_tie_polygon_is_answered_as_drawn() {
-    use rsa::accel::Accel;
     use rsa::geometry::{Ray, Vec3};
+    use rsa::run::Accel;
     let text = "f 1 0 0 1 0 0 0 0\np 4\n0 0 0\n1 1 0\n1 0 0\n0 1 0\n";
     let scene = rsa::spd::load::to_scene(&nff::parse(text).unwrap()).unwrap();
     assert_eq!(scene.len(), 1);

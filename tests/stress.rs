@@ -4,10 +4,10 @@
 //! same rays, and the trace recorded by eight threads must hold every
 //! query, complete.
 
-use rsa::accel::Accel;
 use rsa::geometry::{Ray, Vec3};
 use rsa::ideal::trace::Trace;
 use rsa::report::Output;
+use rsa::run::Accel;
 use rsa::scene::Scene;
 
 const THREADS: usize = 8;

@@ -4,7 +4,7 @@
 //! default run uses a reduced image; the full 513 x 513 procedure is
 //! `cargo test --release --test table1 -- --ignored --nocapture`.
 
-use rsa::accel::Accel;
+use rsa::run::Accel;
 use rsa::spd::{load, tracer};
 
 /// Table 1 of the paper: N_OBJ, N_G, N_E, N_EE, N_ER, r_ITM, N_TS, N_ETS,

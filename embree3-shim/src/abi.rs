@@ -5,13 +5,13 @@
 //! sized; every value used is non-negative, so they are `u32`.
 //! `tests/embree_programs.rs` compiles a C file (`tests/c/layout.c`) that
 //! includes the real header and static-asserts every size, offset and
-//! value used here and in librsa's `ffi::embree::abi`.
+//! value used here and in librsa's `embree::abi`.
 
 use std::ffi::{c_char, c_void};
 
 /// The value types, enums and context that librsa's own Embree binding
 /// shares.
-pub use rsa::ffi::embree::abi::*;
+pub use rsa::embree::abi::*;
 
 pub type RTCDevice = *mut c_void;
 pub type RTCScene = *mut c_void;
@@ -240,7 +240,7 @@ pub struct RTCInterpolateNArguments {
 const _: () = {
     // (RTCRay, RTCHit, RTCRayHit, RTCBounds, RTCIntersectContext and
     // RTCFilterFunctionNArguments are checked where they are defined, in
-    // librsa's `ffi::embree::abi`.)
+    // librsa's `embree::abi`.)
     use std::mem::{offset_of, size_of};
     assert!(size_of::<RTCLinearBounds>() == 64);
     assert!(offset_of!(RTCInterpolateArguments, p) == 32);

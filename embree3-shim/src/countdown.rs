@@ -32,7 +32,7 @@
 
 use std::cell::Cell;
 
-use rsa::ideal::clock;
+use rsa::stats::clock;
 
 use crate::kind::Kind;
 use crate::real::{add, Counts};

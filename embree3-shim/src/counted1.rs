@@ -36,7 +36,7 @@ use crate::abi::{RTCHit, RTCIntersectContext, RTCRay, RTCRayHit, RTCScene};
 use crate::countdown::{ANY, BUSY, CALL, CLOSEST, WORDS};
 use crate::kind::{Any, Closest, Real1};
 use crate::real::Counts;
-use rsa::ideal::clock;
+use rsa::stats::clock;
 
 // The calling thread's `Counts` (null until its first counted query), and
 // its words of `crate::countdown`: two countdowns, closest-hit and

@@ -12,8 +12,8 @@
 //! the same in both modes and `T_app` of one program is one.
 //!
 //! A timed call's time, times the calls it stands for, goes to the clock
-//! of the accel that answered it ([`rsa::accel::Accel::inside_clock`]),
-//! which answers untimed ([`rsa::accel::Accel::closest_untimed`]); the
+//! of the accel that answered it ([`rsa::run::Accel::inside_clock`]),
+//! which answers untimed ([`rsa::run::Accel::closest_untimed`]); the
 //! accel's report scales the sum to all its queries. A call that took
 //! over [`crate::pass::INTERRUPTED_NS`] a query was interrupted and
 //! stands for nothing, as in passthrough.
@@ -21,8 +21,8 @@
 use std::cell::Cell;
 use std::sync::OnceLock;
 
-use rsa::accel::Accel;
-use rsa::ideal::clock;
+use rsa::run::Accel;
+use rsa::stats::clock;
 
 use crate::countdown;
 use crate::kind::Kind;

@@ -9,7 +9,7 @@
 //! - swap mode (`RSA_ACCEL` names a librsa accel, or is unset): devices,
 //!   scenes and triangle, quad and user geometries are this library's
 //!   own ([`user`]); at
-//!   `rtcCommitScene` the scene becomes one librsa [`rsa::accel::Accel`],
+//!   `rtcCommitScene` the scene becomes one librsa [`rsa::run::Accel`],
 //!   built through the Rust API with the environment (modes, K, reports
 //!   as in librsa), which answers `rtcIntersect1`, `rtcOccluded1` and their
 //!   `1M` streams with Embree's hit semantics ([`query`]), and the packets

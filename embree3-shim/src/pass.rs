@@ -77,13 +77,15 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 use std::time::{Duration, Instant};
 
-use rsa::accel::spec::{self, Mode, Replay, RunOptions};
 use rsa::geometry::triangle::Triangle;
 use rsa::geometry::{Primitive, Ray, Vec3, NO_HIT};
-use rsa::ideal::run::{make_output, output_json, process_cpu, OutputParts};
+use rsa::ideal::fingerprint_with;
 use rsa::ideal::shim::{self as ideal, Recorder, Replayer, Verifier};
-use rsa::ideal::{clock, fingerprint_with};
+use rsa::report::output::{make_output, output_json, OutputParts};
+use rsa::run::procedure::process_cpu;
+use rsa::run::spec::{self, Mode, Replay, RunOptions};
 use rsa::scene::TriangleTest;
+use rsa::stats::clock;
 
 use crate::query::ray_of;
 use rsa::stats::{Counting, Ctx, KindTotals, NoCount, QueryKind, Sigma, Totals};
@@ -1497,7 +1499,8 @@ impl Pass {
             counting,
             t_b,
             t_r,
-            mode: self.run.mode,
+            mode: self.run.mode as u32,
+            mode_name: self.run.mode.name(),
             k: self.run.k,
             valid: self.valid(),
             details: json!({

@@ -8,8 +8,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, Once};
 
-use rsa::accel::spec::Mode;
-use rsa::accel::Accel;
+use rsa::run::spec::Mode;
+use rsa::run::Accel;
 
 static LIVE: Mutex<BTreeMap<u64, Arc<Accel>>> = Mutex::new(BTreeMap::new());
 static NEXT: AtomicU64 = AtomicU64::new(1);

@@ -8,9 +8,9 @@
 use std::sync::atomic::{AtomicPtr, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use rsa::accel::Accel;
 use rsa::geometry::triangle::Triangle;
 use rsa::geometry::{Aabb, Vec3};
+use rsa::run::Accel;
 use rsa::scene::{Scene as RsaScene, TriangleTest};
 
 use crate::abi::*;

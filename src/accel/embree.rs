@@ -1,5 +1,5 @@
 //! Debian's Embree 3 as a reference RSA, loaded at run time
-//! ([`crate::ffi::embree`]); without Embree installed, building it fails
+//! ([`crate::embree`]); without Embree installed, building it fails
 //! with `Status::ErrUnavailable` and says how to install it.
 //!
 //! What goes to Embree (`geometry=native`, the default): triangles as
@@ -37,13 +37,13 @@
 
 use glam::{DVec2, DVec3, Vec3};
 
+use crate::embree::{Config, EmbreeScene, Layout, Quality};
 use crate::error::{Error, Result};
-use crate::ffi::embree::{Config, EmbreeScene, Layout, Quality};
 use crate::geometry::{Hit, Primitive, Ray};
 use crate::scene::Scene;
 use crate::stats::{Ctx, Instrument, Sigma};
 
-use super::spec::{Options, MAX_THREADS};
+use super::options::{Options, MAX_THREADS};
 use super::{DynRsa, Rsa};
 
 /// Where triangles and polygons go.
@@ -316,7 +316,7 @@ impl Rsa for Embree {
 
     fn details(&self) -> serde_json::Value {
         serde_json::json!({
-            "library": crate::ffi::embree::LIBRARY,
+            "library": crate::embree::LIBRARY,
             "embree_version": self.scene.version_string(),
             "tasking_system": self.scene.tasking_system(),
             "ray_masks": self.scene.ray_masks(),

@@ -25,7 +25,7 @@ use crate::geometry::{Aabb, Hit, Ray, NO_HIT};
 use crate::scene::Scene;
 use crate::stats::{Ctx, Instrument, NodeKind, Sigma};
 
-use super::spec::Options;
+use super::options::Options;
 use super::{DynRsa, Rsa};
 
 /// At most this many cells, whatever is asked: 512 MiB of cell offsets,

@@ -1,21 +1,20 @@
-//! The ray shooting algorithms, one module each behind the [`Rsa`] trait,
-//! a registry by name, and [`Accel`]: a built RSA with its counters, clocks
-//! and run options, which is what the C ABI's `rsa_accel` holds.
+//! The ray shooting algorithms, one module each behind the [`Rsa`] trait
+//! (the ideal RSA of [`ideal`] among them), the options of an accelerator
+//! string ([`options`]) and a registry by name. A built RSA with its run
+//! is `crate::run::Accel`.
 
-mod built;
 pub mod bvh;
 pub mod embree;
 pub mod grid;
+pub mod ideal;
 pub mod kdtree;
 pub mod naive;
-pub mod spec;
+pub mod options;
 
 use crate::error::{Error, Result, Status};
 use crate::geometry::{Hit, Ray};
 use crate::scene::Scene;
 use crate::stats::{Counting, Ctx, Instrument, NoCount, Sigma};
-
-pub use built::Accel;
 
 /// A data structure and its traversal. Both queries are generic over the
 /// instrument, so the counting and the non-counting traversals are the same
@@ -86,7 +85,7 @@ pub struct Entry {
     pub name: &'static str,
     /// One line for `--help` listings.
     pub about: &'static str,
-    pub build: fn(&Scene, &spec::Options) -> Result<Box<dyn DynRsa>>,
+    pub build: fn(&Scene, &options::Options) -> Result<Box<dyn DynRsa>>,
 }
 
 /// Every RSA `rsa_build` knows, in the order listed to users.

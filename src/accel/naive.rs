@@ -12,7 +12,7 @@ use crate::geometry::{Hit, Ray};
 use crate::scene::Scene;
 use crate::stats::{Ctx, Instrument, NodeKind, Sigma};
 
-use super::spec::Options;
+use super::options::Options;
 use super::{DynRsa, Rsa};
 
 pub struct Naive {

@@ -16,9 +16,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use serde::Serialize;
 
 use crate::accel::embree::{Embree, Geometry};
-use crate::accel::Accel;
+use crate::embree::Config as EmbreeConfig;
 use crate::error::{Error, Result, Status};
-use crate::ffi::embree::Config as EmbreeConfig;
+use crate::run::Accel;
 use crate::scene::Scene;
 
 use super::check::{self, Answer, Check};

@@ -25,7 +25,7 @@
 //! print!("{}", rsa::bench::text::render(&report));
 //! ```
 //!
-//! [`Accel`]: crate::accel::Accel
+//! [`Accel`]: crate::run::Accel
 
 pub mod ceiling;
 pub mod check;
@@ -44,8 +44,9 @@ pub mod timing;
 use std::path::Path;
 use std::time::Instant;
 
-use crate::accel::{self, Accel};
+use crate::accel;
 use crate::error::{Error, Result, Status};
+use crate::run::Accel;
 use crate::spd::{generate, load, tracer};
 
 use self::measure::{measure, Plan, Subject};

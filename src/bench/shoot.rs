@@ -8,8 +8,8 @@ use std::sync::atomic::{AtomicU64, AtomicUsize};
 use std::time::Instant;
 
 use crate::accel::embree::Embree;
-use crate::accel::Accel;
 use crate::geometry::{Hit, Ray};
+use crate::run::Accel;
 
 use super::check::Answer;
 use super::rays::Query;

@@ -18,9 +18,10 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 
-use rsa::accel::{self, Accel};
+use rsa::accel;
 use rsa::error::Status;
 use rsa::report::Output;
+use rsa::run::Accel;
 use rsa::spd::nff::{self, NffScene};
 use rsa::spd::{generate, load, tracer};
 

@@ -4,9 +4,9 @@ use std::ffi::{CStr, CString};
 use std::os::raw::c_char;
 use std::sync::{Arc, OnceLock};
 
-use crate::accel::Accel;
 use crate::error::{Error, Result};
 use crate::geometry::{Hit, Ray};
+use crate::run::Accel;
 
 use super::boundary::{entry, set_last_error};
 use super::handle::{self, Opaque, ACCEL_TAG};

@@ -37,8 +37,3 @@ pub use report::*;
 pub use scene::*;
 pub use types::*;
 pub use version::*;
-
-// The Embree binding lives here with the crate's other `unsafe` code, but is
-// no part of the C ABI: kept out of `include/rsa.h`.
-/// cbindgen:ignore
-pub mod embree;

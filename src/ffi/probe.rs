@@ -1,5 +1,5 @@
 //! API.md "An application's own RSA: probes": `rsa_probe`, the C skin of
-//! [`crate::ideal::Probe`]. A renderer keeps its own accelerator and
+//! [`crate::run::Probe`]. A renderer keeps its own accelerator and
 //! reports its operations through these calls; the modes, trace files,
 //! reports and the profiling driver are those of `rsa_accel`.
 //!
@@ -19,7 +19,7 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::geometry::{Ray, NO_HIT};
-use crate::ideal::Probe;
+use crate::run::Probe;
 use crate::stats::{NodeKind, QueryKind, Sigma};
 
 use super::boundary::{entry, FailValue};

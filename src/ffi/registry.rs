@@ -13,10 +13,10 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, Once};
 
-use crate::accel::spec::Mode;
-use crate::accel::Accel;
 use crate::error::Result;
-use crate::ideal::Probe;
+use crate::run::spec::Mode;
+use crate::run::Accel;
+use crate::run::Probe;
 
 /// What the registry knows how to finish.
 pub(crate) trait Finish: Send + Sync {

@@ -1,5 +1,5 @@
-//! The ideal RSA and the modes of a run (METHOD.md, "The ideal RSA";
-//! API.md, "The ideal-RSA shim and the modes").
+//! What the ideal RSA answers from, and the modes of a run (METHOD.md,
+//! "The ideal RSA"; API.md, "The ideal-RSA shim and the modes").
 //!
 //! - [`fingerprint`]: the 64-bit fingerprint of a query (the bits of its
 //!   ray and its kind), stored beside each recorded answer so that a replay
@@ -8,14 +8,10 @@
 //!   blocks with checksums, a trailer; written to a temporary name and
 //!   renamed when complete, read whole before the timed phase.
 //! - [`shim`]: record (answer with the RSA, write each answer), replay (the
-//!   ideal RSA: the next recorded answer and at most one intersection
-//!   test), keyed replay (answers looked up by fingerprint, for
+//!   next recorded answer, which the ideal RSA, `accel::ideal`, tests
+//!   once), keyed replay (answers looked up by fingerprint, for
 //!   multithreaded programs) and verify (answer with the RSA, compare with
 //!   the trace, ties at equal distance counted apart).
-//! - [`probe`]: the same modes for an application's own RSA, measured
-//!   through probe calls (`rsa_probe_*`).
-//! - [`clock`]: the in-library clock (`t_inside`): a raw time-stamp counter
-//!   read at the entry and the exit of each call.
 //!
 //! In the terms of the computation model the ideal RSA has no nodes and no
 //! traversal steps, and performs one intersection test per query that hits
@@ -23,14 +19,10 @@
 //! repetition of every test is not here but at the one choke point,
 //! [`crate::stats::Ctx::test`], so it applies in every mode alike.
 
-pub mod clock;
 pub mod fingerprint;
-pub mod probe;
-pub mod run;
 pub mod shim;
 pub mod trace;
 
 pub use fingerprint::{fingerprint, fingerprint_with};
-pub use probe::Probe;
-pub use shim::{IdealRsa, Recorder, Replayer, Verifier};
+pub use shim::{Recorder, Replayer, Verifier};
 pub use trace::{Entry, Header, Trace, TraceWriter, FORMAT_VERSION};

@@ -10,9 +10,6 @@
 //!   thread is replayed keyed: no other run repeats its order. The first query that does not match
 //!   stops the replay: every later query is refused too, and the run is
 //!   marked invalid.
-//! - [`IdealRsa`]: the ideal RSA over a [`Replayer`]: the recorded object is
-//!   tested once (K times, counted once, through [`Ctx::test`]), a recorded
-//!   miss tests nothing; no node, no traversal step.
 //! - [`Verifier`]: the RSA's answer compared with the one recorded for the
 //!   same query (looked up by fingerprint, so that a query sequence that
 //!   forks after a tie still compares every query it shares with the
@@ -28,10 +25,9 @@ use crossbeam_utils::CachePadded;
 use serde_json::{json, Map, Value};
 use thread_local::ThreadLocal;
 
-use crate::accel::Rsa;
 use crate::error::{Error, Result, Status};
-use crate::geometry::{Hit, Primitive, Ray, NO_HIT};
-use crate::stats::{Ctx, Instrument, QueryKind, Sigma};
+use crate::geometry::{Primitive, Ray, NO_HIT};
+use crate::stats::QueryKind;
 
 use super::fingerprint::fingerprint;
 use super::trace::{Entry, Header, Trace, TraceWriter, BLOCK_ENTRIES, FORMAT_VERSION};
@@ -408,6 +404,11 @@ impl Replayer {
     }
 
     /// The RSA that recorded the trace.
+    /// The number of recorded answers.
+    pub fn entries(&self) -> usize {
+        self.fps.len()
+    }
+
     pub fn recorded_accel(&self) -> &str {
         &self.recorded_accel
     }
@@ -650,41 +651,6 @@ impl Replayer {
     }
 }
 
-/// The ideal RSA's closest-hit query: the recorded object tested once
-/// (none for a recorded miss), or the error that stops the replay.
-#[inline]
-pub fn ideal_closest<I: Instrument>(
-    r: &Replayer,
-    ray: &Ray,
-    ctx: &mut Ctx<'_, I>,
-) -> Result<Option<Hit>> {
-    let (i, id) = r.next_numbered(ray, QueryKind::Closest)?;
-    if id == NO_HIT {
-        return Ok(None);
-    }
-    match ctx.test(id, ray) {
-        Some(h) => Ok(Some(h)),
-        None => Err(r.test_failed(i, id, ray, QueryKind::Closest)),
-    }
-}
-
-/// The ideal RSA's any-hit query.
-#[inline]
-pub fn ideal_occluded<I: Instrument>(
-    r: &Replayer,
-    ray: &Ray,
-    ctx: &mut Ctx<'_, I>,
-) -> Result<bool> {
-    let (i, id) = r.next_numbered(ray, QueryKind::Any)?;
-    if id == NO_HIT {
-        return Ok(false);
-    }
-    match ctx.test(id, ray) {
-        Some(_) => Ok(true),
-        None => Err(r.test_failed(i, id, ray, QueryKind::Any)),
-    }
-}
-
 /// The intersection tests a replay over `prims` makes, by name
 /// ([`Primitive::kind_name`], sorted, each once; zero-area primitives,
 /// never recorded as hit, left out): what tells whether two replays of
@@ -698,29 +664,6 @@ pub fn test_kinds(prims: &[Primitive]) -> Vec<&'static str> {
     kinds.sort_unstable();
     kinds.dedup();
     kinds
-}
-
-/// The ideal RSA: answers from a trace, with no data structure.
-pub struct IdealRsa {
-    pub replayer: std::sync::Arc<Replayer>,
-}
-
-impl Rsa for IdealRsa {
-    fn closest<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> Option<Hit> {
-        ideal_closest(&self.replayer, ray, ctx).unwrap_or(None)
-    }
-    fn occluded<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> bool {
-        ideal_occluded(&self.replayer, ray, ctx).unwrap_or(false)
-    }
-    fn sigma(&self) -> Sigma {
-        Sigma::default()
-    }
-    fn describe(&self) -> String {
-        format!("ideal({})", self.replayer.recorded_accel())
-    }
-    fn memory_bytes(&self) -> Option<usize> {
-        Some(self.replayer.fps.len() * 12)
-    }
 }
 
 // ---------------------------------------------------------------------------

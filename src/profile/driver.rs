@@ -48,9 +48,9 @@
 
 use serde::{Deserialize, Deserializer, Serialize};
 
-use crate::accel::spec::MAX_K;
 use crate::error::{Error, Result, Status};
 use crate::report::{Known, Partial, Tests};
+use crate::run::spec::MAX_K;
 
 use super::equations::{self, median, spread, Corrections, Counts, Solution, Times};
 

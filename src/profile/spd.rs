@@ -6,8 +6,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::accel::Accel;
 use crate::error::Result;
+use crate::run::Accel;
 use crate::scene::Scene;
 use crate::spd::nff::NffScene;
 use crate::spd::{load, tracer};

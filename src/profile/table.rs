@@ -330,7 +330,7 @@ pub fn measure_replay(runner: &SpdRunner, accel: &str) -> Result<ReplayCost> {
             if keyed {
                 s.push_str(";replay=keyed");
             }
-            let a = crate::accel::Accel::build_with_env(&runner.scene, Some(&s), &|_| None)?;
+            let a = crate::run::Accel::build_with_env(&runner.scene, Some(&s), &|_| None)?;
             let t = cpu_time::ThreadTime::now();
             for q in &list {
                 if q.kind.is_any_hit() {
@@ -348,7 +348,7 @@ pub fn measure_replay(runner: &SpdRunner, accel: &str) -> Result<ReplayCost> {
     let n = list.len() as f64;
     Ok(ReplayCost {
         queries: list.len() as u64,
-        clock_ns: crate::ideal::clock::overhead_ns() as f64,
+        clock_ns: crate::stats::clock::overhead_ns() as f64,
         replay_ns: replay / n * 1e9,
         bare_ns: bare / n * 1e9,
         keyed_ns: keyed / n * 1e9,

@@ -5,6 +5,7 @@
 
 pub mod conditions;
 pub mod digits;
+pub mod output;
 pub mod profile;
 pub mod schema;
 pub mod table;

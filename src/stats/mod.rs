@@ -5,6 +5,7 @@
 //! calling thread's slot of [`ThreadCounters`]); [`NoCount`] compiles to
 //! nothing, so the non-counting instantiation is the plain traversal.
 
+pub mod clock;
 mod counters;
 mod ctx;
 

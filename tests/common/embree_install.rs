@@ -18,11 +18,11 @@ pub fn ensure() -> Result<(), String> {
     static STATE: OnceLock<Result<(), String>> = OnceLock::new();
     STATE
         .get_or_init(|| {
-            if rsa::ffi::embree::available().is_ok() {
+            if rsa::embree::available().is_ok() {
                 return Ok(());
             }
             let installed = apt::install(PACKAGE);
-            rsa::ffi::embree::available().map_err(|e| match installed {
+            rsa::embree::available().map_err(|e| match installed {
                 Ok(()) => format!("{e} (even after installing {PACKAGE})"),
                 Err(why) => format!("{e} ({why})"),
             })

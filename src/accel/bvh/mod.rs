@@ -94,7 +94,7 @@ use self::node::{Block, WideNode, OTHER};
 use self::sah::SahCost;
 use self::traverse::Tree;
 
-use super::spec::{Options, MAX_THREADS};
+use super::options::{Options, MAX_THREADS};
 use super::{DynRsa, Rsa};
 
 /// Stack entries of the usual traversal, and of the one for deep trees.

@@ -28,7 +28,7 @@
 //! references are built as rayon tasks, each with its own scratch, and
 //! joined in depth-first order: the tree is the same as the one-thread one.
 
-use crate::accel::spec::MAX_THREADS;
+use crate::accel::options::MAX_THREADS;
 use crate::error::{try_reserve, try_vec, Error, Result, Status};
 use crate::geometry::{Aabb, Primitive};
 

@@ -81,7 +81,7 @@ use crate::geometry::{Aabb, Hit, Ray};
 use crate::scene::Scene;
 use crate::stats::{Ctx, Instrument, Sigma};
 
-use super::spec::{Options, MAX_THREADS};
+use super::options::{Options, MAX_THREADS};
 use super::{DynRsa, Rsa};
 
 use cost::Cost;

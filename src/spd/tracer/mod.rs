@@ -22,7 +22,7 @@
 //! SecondaryRay, any queries = ShadowRay, and likewise for hits.
 //!
 //! ```no_run
-//! use rsa::accel::Accel;
+//! use rsa::run::Accel;
 //! use rsa::spd::{load, tracer};
 //! let nff = load::load("balls4").unwrap();
 //! let accel = Accel::build(&load::to_scene(&nff).unwrap(), Some("grid")).unwrap();
@@ -31,9 +31,9 @@
 //! ```
 //!
 //! [`NffScene`]: crate::spd::nff::NffScene
-//! [`Accel`]: crate::accel::Accel
-//! [`Accel::tp_begin`]: crate::accel::Accel::tp_begin
-//! [`Accel::tp_end`]: crate::accel::Accel::tp_end
+//! [`Accel`]: crate::run::Accel
+//! [`Accel::tp_begin`]: crate::run::Accel::tp_begin
+//! [`Accel::tp_end`]: crate::run::Accel::tp_end
 
 pub mod camera;
 pub mod optics;

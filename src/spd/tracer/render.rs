@@ -8,8 +8,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use glam::DVec3;
 
-use crate::accel::Accel;
 use crate::error::{Error, Result};
+use crate::run::Accel;
 use crate::spd::nff::NffScene;
 
 use super::camera::Camera;

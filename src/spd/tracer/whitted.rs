@@ -28,9 +28,9 @@
 
 use glam::DVec3;
 
-use crate::accel::Accel;
 use crate::error::{Error, Result};
 use crate::geometry::{Aabb, Ray};
+use crate::run::Accel;
 use crate::spd::nff::NffScene;
 
 use super::optics::{offset, refine, reflect, refract};

@@ -5,7 +5,7 @@
 //! The mode is decided once, at build, into a [`Path`]; every query then
 //! makes one `match` on it. The normal paths (counting or not) are the
 //! RSA's traversal and nothing else but the in-library clock (two reads of
-//! a raw time-stamp counter per call, [`crate::ideal::clock`]); record,
+//! a raw time-stamp counter per call, [`crate::stats::clock`]); record,
 //! replay and verify take the other arm. K is not a mode of its own: it is
 //! the repetition factor of the one intersection test, [`Ctx::test`], in
 //! every mode.
@@ -15,22 +15,20 @@ use std::time::Instant;
 
 use serde_json::{Map, Value};
 
+use crate::accel::ideal::{ideal_closest, ideal_occluded, IdealRsa};
+use crate::accel::{self, DynRsa};
 use crate::error::{try_vec, Error, Result};
 use crate::geometry::{Hit, Primitive, Ray, NO_HIT};
-use crate::ideal::clock::{self, InsideClock};
-use crate::ideal::run::{
-    make_output, next_number, numbered, output_json, process_cpu, trace_path, OutputParts, Tp,
-};
-use crate::ideal::shim::{
-    self, ideal_closest, ideal_occluded, IdealRsa, Recorder, Replayer, Verifier,
-};
+use crate::ideal::shim::{self, Recorder, Replayer, Verifier};
 use crate::ideal::Trace;
+use crate::report::output::{make_output, output_json, OutputParts};
 use crate::report::Output;
 use crate::scene::Scene;
+use crate::stats::clock::{self, InsideClock};
 use crate::stats::{Counting, Ctx, NoCount, QueryKind, ThreadCounters};
 
+use super::procedure::{next_number, numbered, process_cpu, trace_path, Tp};
 use super::spec::{self, Mode, Replay, RunOptions};
-use super::DynRsa;
 
 /// What a query does, decided at build.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -84,8 +82,8 @@ impl Accel {
         accel: Option<&str>,
         env: &dyn Fn(&str) -> Option<String>,
     ) -> Result<Accel> {
-        let spec = spec::parse(accel, super::DEFAULT, env)?;
-        let entry = super::find(&spec.name)?;
+        let spec = spec::parse(accel, accel::DEFAULT, env)?;
+        let entry = accel::find(&spec.name)?;
         let run = spec.run;
         // Calibrated once per process, before anything is timed.
         clock::clock();
@@ -471,7 +469,8 @@ impl Accel {
             counting: self.run.count,
             t_b: self.t_b,
             t_r: self.t_r(),
-            mode: self.run.mode,
+            mode: self.run.mode as u32,
+            mode_name: self.run.mode.name(),
             k: self.run.k,
             valid: self.valid(),
             details: self.rsa.details(),

@@ -7,7 +7,7 @@
 //! the object [`Probe::replay_next`] names instead. The counters, the
 //! in-library clock (here: the time from `begin` to `answer`, the time
 //! inside the application's RSA), the modes, the trace files and the
-//! report are those of [`crate::accel::Accel`], so the profiling driver
+//! report are those of [`crate::run::Accel`], so the profiling driver
 //! measures a probe as it measures an accel.
 //!
 //! A query's state is per thread, so any number of threads may each run
@@ -23,15 +23,16 @@ use crossbeam_utils::CachePadded;
 use serde_json::{Map, Value};
 use thread_local::ThreadLocal;
 
-use super::run::{make_output, next_number, output_json, process_cpu, trace_path, OutputParts, Tp};
-use crate::accel::spec::{self, Mode, Replay, RunOptions};
+use super::procedure::{next_number, process_cpu, trace_path, Tp};
+use super::spec::{self, Mode, Replay, RunOptions};
 use crate::error::{Error, Result, Status};
 use crate::geometry::{Ray, NO_HIT};
+use crate::report::output::{make_output, output_json, OutputParts};
 use crate::report::Output;
 use crate::stats::{Counting, Instrument, NodeKind, QueryKind, Sigma, ThreadCounters};
 
-use super::clock::{self, InsideClock, Start};
-use super::shim::{self, Recorder, Replayer, Verifier};
+use crate::ideal::shim::{self, Recorder, Replayer, Verifier};
+use crate::stats::clock::{self, InsideClock, Start};
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
@@ -349,7 +350,8 @@ impl Probe {
             counting: self.run.count,
             t_b: *lock(&self.t_b),
             t_r,
-            mode: self.run.mode,
+            mode: self.run.mode as u32,
+            mode_name: self.run.mode.name(),
             k: self.run.k,
             valid: self.valid(),
             details: serde_json::json!({ "probe": true }),
