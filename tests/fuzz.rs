@@ -36,7 +36,7 @@ use std::time::{Duration, Instant};
 
 use rsa::geometry::{Ray, Vec3, NO_HIT};
 use rsa::ideal::trace::{Entry, Header, Trace, TraceWriter};
-use rsa::profile::driver::RunReport;
+use rsa::profile::RunReport;
 use rsa::run::Accel;
 use rsa::scene::Scene;
 use rsa::spd::{load, nff};

@@ -14,9 +14,9 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::Command;
 
-use rsa::profile::driver::{RunKind, RunReport, RunSpec, Runner};
 use rsa::profile::spd::SpdRunner;
 use rsa::profile::table::table1_scenes;
+use rsa::profile::{RunKind, RunReport, RunSpec, Runner};
 use rsa::spd::{load, tracer};
 
 const ACCELS: [&str; 2] = ["kdtree", "bvh"];

@@ -816,7 +816,7 @@ enum Eq10Arg {
     Plain,
 }
 
-impl From<Eq10Arg> for rsa::profile::driver::Eq10 {
+impl From<Eq10Arg> for rsa::profile::Eq10 {
     fn from(e: Eq10Arg) -> Self {
         match e {
             Eq10Arg::Corrected => Self::Corrected,
@@ -831,7 +831,7 @@ enum DiffArg {
     Run,
 }
 
-impl From<DiffArg> for rsa::profile::driver::Differences {
+impl From<DiffArg> for rsa::profile::Differences {
     fn from(d: DiffArg) -> Self {
         match d {
             DiffArg::Library => Self::Library,
@@ -965,7 +965,7 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
     runner.preload = a.preload.as_deref().map(preload_library).transpose()?;
     runner.cpu_time = !a.wall;
     let what = a.command.join(" ");
-    let mut conditions = rsa::report::conditions::here();
+    let mut conditions = rsa::report::conditions::here(rsa::accel::bvh::Simd::best().name());
     let mut bar = text::Bar::new((cfg.runs() * accels.len()) as u64);
     let mut profiles = Vec::new();
     for accel in &accels {
@@ -1000,7 +1000,7 @@ fn profile(a: ProfileArgs) -> Result<(), Fail> {
             ..Default::default()
         };
         conditions.rsa_options = profiles.iter().map(|p| p.accel.clone()).collect();
-        conditions.embree_versions = rsa::profile::table::embree_versions(&profiles);
+        conditions.embree_versions = rsa::report::profile::embree_versions(&profiles);
         conditions.estimator = cfg.estimator();
         let json = rsa::report::profile::json(&profiles, &conditions);
         rsa::report::write_whole(p, json.as_bytes())?;
@@ -1049,7 +1049,7 @@ fn table(a: TableArgs) -> Result<(), Fail> {
         check_writable(p)?;
     }
     let (differences, eq10, k, k_min) = if a.paper {
-        use rsa::profile::driver::{Differences, Eq10};
+        use rsa::profile::{Differences, Eq10};
         (Differences::Run, Eq10::Plain, 2, 2)
     } else {
         (a.differences.into(), a.eq10.into(), a.k, a.k_min)
@@ -1084,7 +1084,7 @@ fn table(a: TableArgs) -> Result<(), Fail> {
     let mut bar = text::Bar::new(total as u64);
     let started = std::time::Instant::now();
     let load_before = load_average();
-    let mut conditions = rsa::report::conditions::here();
+    let mut conditions = rsa::report::conditions::here(rsa::accel::bvh::Simd::best().name());
     let rows = table::run(&cfg, &mut bar);
     bar.finish();
     let rows = rows.map_err(|e| Fail::failure(e.message))?;
@@ -1106,7 +1106,8 @@ fn table(a: TableArgs) -> Result<(), Fail> {
             conditions.rsa_options.push(r.rsa.clone());
         }
     }
-    conditions.embree_versions = table::embree_versions(rows.iter().map(|r| &r.profile));
+    conditions.embree_versions =
+        rsa::report::profile::embree_versions(rows.iter().map(|r| &r.profile));
     conditions.estimator = cfg.profile.estimator();
     let cmd = std::env::args().collect::<Vec<_>>().join(" ");
     let line = format!(
@@ -1149,7 +1150,7 @@ fn table(a: TableArgs) -> Result<(), Fail> {
         json_path.display(),
         json_path.display()
     );
-    let svg = table::chart_svg(&rows)?;
+    let svg = rsa::report::chart::chart_svg(&rows)?;
     rsa::report::write_whole(&svg_path, svg.as_bytes())?;
     write_out(a.output.as_deref(), &text)?;
     eprintln!(

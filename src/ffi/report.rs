@@ -11,6 +11,69 @@ use super::boundary::entry;
 use super::handle;
 use super::types::{rsa_accel, rsa_output, rsa_status};
 
+const fn align_up(x: usize, a: usize) -> usize {
+    x.div_ceil(a) * a
+}
+
+/// Whether `fields` (offset, size, alignment in `rsa_output`, in the
+/// list's order) follow each other from `start` to `end` with no gap but
+/// alignment padding: no field of the struct is left out of the list, and
+/// none is out of its order.
+const fn contiguous(fields: &[(usize, usize, usize)], start: usize, end: usize) -> bool {
+    let mut at = start;
+    let mut i = 0;
+    while i < fields.len() {
+        let (offset, size, align) = fields[i];
+        if offset != align_up(at, align) {
+            return false;
+        }
+        at = offset + size;
+        i += 1;
+    }
+    align_up(at, std::mem::align_of::<rsa_output>()) == end
+}
+
+/// From the list of the minimum testing output
+/// ([`crate::report::schema`]): the copy of [`Output`] into `rsa_output`
+/// and the assertions of the struct's layout, so that the C struct, the
+/// Rust one and the JSON keys cannot part without failing to build.
+macro_rules! c_output {
+    (
+        params { $( $pk:ident: $pc:ty => $pt:ty, $($pinfo:expr),*; )* }
+        diagnostics { $( $dk:ident: $dc:ty, $($dinfo:expr),*; )* }
+        output { $($out:tt)* }
+    ) => {
+        /// The fields of the list from `o` into `c` (`size` and `accel`
+        /// are the caller's).
+        fn copy_to_c(o: &Output, c: &mut rsa_output) {
+            $( c.$pk = o.$pk; )*
+            $( c.$dk = o.$dk; )*
+        }
+
+        // The list covers `rsa_output` from the field after `accel` to its
+        // end, in its order, and each field has the list's type (the copy
+        // above assigns `Output`'s field, of the list's type, to it).
+        const _: () = assert!(contiguous(
+            &[
+                $( (
+                    std::mem::offset_of!(rsa_output, $pk),
+                    std::mem::size_of::<$pc>(),
+                    std::mem::align_of::<$pc>(),
+                ), )*
+                $( (
+                    std::mem::offset_of!(rsa_output, $dk),
+                    std::mem::size_of::<$dc>(),
+                    std::mem::align_of::<$dc>(),
+                ), )*
+            ],
+            std::mem::offset_of!(rsa_output, accel) + std::mem::size_of::<[c_char; 64]>(),
+            std::mem::size_of::<rsa_output>(),
+        ));
+    };
+}
+
+crate::report::schema::with_minimum_output!(c_output);
+
 /// Fill `c` with `o`, and `size` as the caller set it; the fields after
 /// `accel` are the list of [`crate::report::schema`].
 fn fill(c: &mut rsa_output, o: &Output, size: u32) {
@@ -22,7 +85,7 @@ fn fill(c: &mut rsa_output, o: &Output, size: u32) {
     for (dst, &src) in c.accel.iter_mut().zip(&o.accel.as_bytes()[..end]) {
         *dst = src as c_char;
     }
-    crate::report::schema::copy_to_c(o, c);
+    copy_to_c(o, c);
 }
 
 /// The caller's `out->size`, `None` for a NULL `out`; a size of 0 is an

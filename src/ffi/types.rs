@@ -91,8 +91,8 @@ pub const RSA_NODE_ELEMENTARY: c_int = 1;
 pub const RSA_NODE_EMPTY: c_int = 2;
 
 // The fields after `accel` are the list in src/report/schema.rs, in its
-// order and with its types: the assertions there fail to build when the
-// two part, and a test reads them back from include/rsa.h.
+// order and with its types: the assertions of src/ffi/report.rs fail to
+// build when the two part, and a test reads them back from include/rsa.h.
 /// The minimum testing output of one run. Set `size` to
 /// `sizeof(rsa_output)` before calling `rsa_report`; no more than `size`
 /// bytes are written, so an older, smaller struct stays valid.

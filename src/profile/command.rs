@@ -16,8 +16,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use crate::error::{Error, Result, Status};
+use crate::report::run_report::RunReport;
 
-use super::driver::{RunKind, RunReport, RunSpec, Runner};
+use super::schedule::{RunKind, RunSpec, Runner};
 
 /// Runs a command with each mode's environment.
 pub struct CommandRunner {

@@ -7,12 +7,13 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::Result;
+use crate::report::run_report::RunReport;
 use crate::run::Accel;
 use crate::scene::Scene;
 use crate::spd::nff::NffScene;
 use crate::spd::{load, tracer};
 
-use super::driver::{RunKind, RunReport, RunSpec, Runner};
+use super::schedule::{RunKind, RunSpec, Runner};
 
 /// One scene, ready to be traced again and again.
 pub struct SpdRunner {

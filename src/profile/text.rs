@@ -4,8 +4,10 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use super::driver::Progress;
-use super::table::{Row, TableProgress};
+use crate::report::row::Row;
+
+use super::schedule::Progress;
+use super::table::TableProgress;
 
 /// A progress bar naming the run under way (on standard error; when that
 /// is not a terminal, one line per finished profile instead).

@@ -78,14 +78,16 @@ pub struct Conditions {
 }
 
 /// The facts of this machine and build, the command line, the date and
-/// the load now; the caller fills in the procedure, the RSAs, the
-/// estimator, and the load at the end ([`load_average`]).
-pub fn here() -> Conditions {
+/// the load now, with `kernel_isa` the SIMD kernel the BVH chose (the
+/// caller asks the BVH: the report does not depend on it); the caller
+/// fills in the procedure, the RSAs, the estimator, and the load at the
+/// end ([`load_average`]).
+pub fn here(kernel_isa: &str) -> Conditions {
     let (os, kernel, machine) = uname();
     let commit = env!("RSA_GIT_COMMIT");
     Conditions {
         cpu_model: cpu_model(),
-        kernel_isa: crate::accel::bvh::Simd::best().name().to_string(),
+        kernel_isa: kernel_isa.to_string(),
         cores: std::thread::available_parallelism().map_or(0, |n| n.get()),
         os,
         kernel,
@@ -197,10 +199,10 @@ mod tests {
 
     #[test]
     fn this_machine_is_described() {
-        let c = here();
+        let c = here("scalar");
         assert!(c.cores >= 1);
         assert!(c.rustc.starts_with("rustc "), "{}", c.rustc);
-        assert!(!c.os.is_empty() && !c.kernel_isa.is_empty());
+        assert!(!c.os.is_empty() && c.kernel_isa == "scalar");
         assert!(c.date_utc.ends_with('Z'));
     }
 }

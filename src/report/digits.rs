@@ -2,7 +2,7 @@
 //! that a spread of small times does not print as `[0.0002 – 0.0002 s]`
 //! and a headline is not shown to digits its runs do not agree on.
 
-use crate::profile::driver::Range;
+use super::Range;
 
 /// A time in seconds with the digits its spread `r` supports: enough that
 /// the spread's two ends differ, and at least three significant ones.

@@ -1,12 +1,25 @@
-//! The minimum testing output: its fields, defined once ([`schema`]), a
-//! run's report as the C struct's fields and as JSON, the formats of
-//! `rayshoot table` ([`table`]) and `rayshoot profile` ([`profile`]), and
-//! writing any of them whole-or-nothing.
+//! The minimum testing output and everything published from it: its
+//! fields, defined once ([`schema`]); a run's report made from its counters
+//! ([`output`]) and read back ([`run_report`]); the published results of a
+//! profile ([`profile`], with the model's quantities of [`model`] and the
+//! settings of [`estimator`]) and the rows of Table 1 ([`row`], beside the
+//! paper's own, [`paper`]); every format of them: the text and JSON of
+//! `rayshoot profile`, the Markdown, CSV, LaTeX and JSON of `rayshoot
+//! table` ([`table`]) and its chart ([`chart`]); the test conditions of a
+//! saved output ([`conditions`]); and writing any of them whole or not at
+//! all. The data types live here, below the profile that fills them, so
+//! that the formats read them without depending on how they are measured.
 
+pub mod chart;
 pub mod conditions;
 pub mod digits;
+pub mod estimator;
+pub mod model;
 pub mod output;
+pub mod paper;
 pub mod profile;
+pub mod row;
+pub mod run_report;
 pub mod schema;
 pub mod table;
 
@@ -20,6 +33,10 @@ use self::schema::{unknown_keys, Unknowable};
 
 use crate::error::{Error, Result, Status};
 use crate::stats::KindTotals;
+
+/// The smallest and largest of a figure: over the rounds of a profile, or
+/// the ends of an interval.
+pub type Range = (f64, f64);
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Queries {

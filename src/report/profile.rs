@@ -1,12 +1,124 @@
-//! The formats of `rayshoot profile`: each profile as an aligned text
-//! block, several side by side, and the saved JSON that `rayshoot
-//! compare` reads.
+//! The published result of one profile ([`Profile`]: the record run, the
+//! times, the solution, its spreads and intervals, the check, every run)
+//! and its formats: an aligned text block, several side by side, and the
+//! saved JSON that `rayshoot compare` reads. The profile fills it in; the
+//! formats and the tables of `rayshoot table` read it.
 
 use std::fmt::Write as _;
 
-use crate::profile::driver::{Differences, Eq10, Profile, Range};
+use serde::Serialize;
+
 use crate::report::conditions::{Conditions, SCHEMA_VERSION};
 use crate::report::digits::decimals;
+use crate::report::estimator::{Config, Differences, Eq10};
+use crate::report::model::{Counts, Solution, Times};
+use crate::report::run_report::RunReport;
+use crate::report::{Partial, Range};
+
+/// One timed run as it went.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunRecord {
+    pub label: String,
+    /// 0-5: `T_R`, `T_R(K)`, `T_R(K2)`, `T_R_MIN`, `T_R_MIN(K)`,
+    /// `T_R_MIN(K2)`.
+    pub kind: usize,
+    pub round: usize,
+    pub t_r: f64,
+    pub t_b: f64,
+    pub t_inside: f64,
+}
+
+/// The spread of every solved figure over the rounds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Spread {
+    pub c_succ: Range,
+    pub c_fail: Range,
+    pub c_ts: Range,
+    pub t_app: Range,
+    pub t_app_inside: Range,
+    pub t_rsa_min: Range,
+    pub theta_a: Range,
+    pub theta_it: Range,
+    pub theta_ts: Range,
+    /// `Theta_IT + Theta_TS`.
+    pub theta_rsa: Range,
+    pub t_r: Range,
+    pub t_r_k: Range,
+    pub t_rmin: Range,
+    pub t_rmin_k: Range,
+}
+
+/// The prediction check.
+#[derive(Debug, Clone, Serialize)]
+pub struct Check {
+    pub k: u32,
+    /// The fastest check runs, their differences taken as the solution's
+    /// were (see `Config::differences`): with the in-library clock, the
+    /// fastest `T_R` (`T_R_MIN`) plus the in-library difference of the
+    /// check runs.
+    pub t_r_measured: f64,
+    pub t_rmin_measured: f64,
+    pub t_r_predicted: f64,
+    pub t_rmin_predicted: f64,
+    pub predict_error: f64,
+    /// The error of each round's own prediction, min-max.
+    pub predict_error_spread: Range,
+    /// The paper's check: the whole check runs' times against what the
+    /// solution by run times (`Profile::solution_by_run`) predicts. The
+    /// same as `predict_error` with `Differences::Run`.
+    pub predict_error_by_run: f64,
+}
+
+/// Everything one profile found.
+#[derive(Debug, Clone, Serialize)]
+pub struct Profile {
+    /// The RSA as the record run named it.
+    pub accel: String,
+    pub config: Config,
+    /// The record run's report: Sigma, Delta, the counts.
+    pub record: RunReport,
+    pub counts: Counts,
+    /// The four times of the fit: the fastest runs, with the differences
+    /// between kinds as `config.differences` says.
+    pub times: Times,
+    /// Median T_B of the `T_R` runs.
+    pub t_b: f64,
+    pub solution: Solution,
+    /// The same from the run times alone (the paper's way), beside.
+    pub times_by_run: Times,
+    pub solution_by_run: Solution,
+    /// `T_R - t_inside` of the `T_R` runs (each the fastest): T_app by
+    /// the clock.
+    pub t_app_inside: f64,
+    /// The least `t_inside` of the `T_R` runs.
+    pub t_inside: f64,
+    /// The replay runs' time inside the library per query, less the bare
+    /// successful tests (`r_SI * C_succ`): the replay machinery's own cost.
+    pub replay_cost_per_query: f64,
+    pub spread: Spread,
+    pub check: Check,
+    pub warnings: Vec<String>,
+    /// What cannot be known of this RSA, and why (printed as "unknown").
+    pub unknown: Vec<String>,
+    /// The counts the record run's report does not know, by key: `null`
+    /// in the JSON and "—" in the tables.
+    pub partial: Vec<Partial>,
+    /// 90 % bootstrap interval of `Theta_IT + Theta_TS`, over all the runs.
+    pub theta_rsa_ci: Range,
+    /// 90 % bootstrap interval of `T_RSA_MIN`.
+    pub t_rsa_min_ci: Range,
+    /// The RSAs whose replay runs this profile's ideal RSA shares
+    /// (`analysis::with_shared_replays`).
+    pub replays_shared_with: Vec<String>,
+    pub runs: Vec<RunRecord>,
+}
+
+impl Profile {
+    /// `Theta_IT + Theta_TS`: how many times slower than the ideal RSA.
+    pub fn theta_rsa(&self) -> f64 {
+        self.solution.theta_rsa
+    }
+}
 
 fn f(x: f64) -> String {
     if x.is_nan() {
@@ -294,4 +406,23 @@ pub fn json(profiles: &[Profile], conditions: &Conditions) -> String {
         "profiles": profiles,
     });
     serde_json::to_string_pretty(&doc).expect("profiles serialise")
+}
+
+/// The Embree versions the reports of `profiles` name, for the conditions
+/// of a saved output: the library's own version string where Embree ran
+/// in this process, the library the shim passed through to otherwise.
+pub fn embree_versions<'a>(profiles: impl IntoIterator<Item = &'a Profile>) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for p in profiles {
+        let d = &p.record.details;
+        let name = match (d["embree_version"].as_str(), d["passthrough"].as_str()) {
+            (Some(version), _) => version.to_string(),
+            (None, Some(lib)) => format!("{lib} (through the shim; its version is not reported)"),
+            _ => continue,
+        };
+        if !v.contains(&name) {
+            v.push(name);
+        }
+    }
+    v
 }

@@ -6,12 +6,14 @@
 //! C struct `rsa_output`, the [`Params`] of a table row, the table
 //! headers in every format, the keys `rayshoot compare` reads back, and
 //! which counts an RSA may leave unknown. The C struct itself is written
-//! out in `src/ffi/types.rs`, since cbindgen reads it there; the layout
-//! assertions below fail to build when the two part.
+//! out in `src/ffi/types.rs`, since cbindgen reads it there; the C skin
+//! makes its copy into that struct, and the assertions of its layout that
+//! fail to build when the two part, from the same list
+//! ([`with_minimum_output`]), so that the report needs nothing of the C
+//! skin above it.
 
 use serde::Serialize;
 
-use crate::ffi::types::rsa_output;
 use crate::report::Queries;
 
 /// What a value measures, which decides how a table writes it.
@@ -97,36 +99,13 @@ impl From<f64> for Cell {
     }
 }
 
-const fn align_up(x: usize, a: usize) -> usize {
-    x.div_ceil(a) * a
-}
-
-/// Whether `fields` (offset, size, alignment in `rsa_output`, in the
-/// list's order) follow each other from `start` to `end` with no gap but
-/// alignment padding: no field of the struct is left out of the list, and
-/// none is out of its order.
-const fn contiguous(fields: &[(usize, usize, usize)], start: usize, end: usize) -> bool {
-    let mut at = start;
-    let mut i = 0;
-    while i < fields.len() {
-        let (offset, size, align) = fields[i];
-        if offset != align_up(at, align) {
-            return false;
-        }
-        at = offset + size;
-        i += 1;
-    }
-    align_up(at, std::mem::align_of::<rsa_output>()) == end
-}
-
 /// The number of identifiers given.
 macro_rules! count {
     () => { 0usize };
     ($x:ident $($rest:ident)*) => { 1usize + count!($($rest)*) };
 }
 
-/// From the list: the field descriptors, [`Params`], [`Output`], the copy
-/// into `rsa_output` and the assertions of its layout.
+/// From the list: the field descriptors, [`Params`] and [`Output`].
 macro_rules! minimum_output {
     (
         params {
@@ -189,39 +168,17 @@ macro_rules! minimum_output {
             $( #[doc = $ddesc] pub $dk: $dc, )*
             $( $(#[$om])* pub $ok: $ot, )*
         }
-
-        /// The fields of the list from `o` into `c` (`size` and `accel`
-        /// are the caller's).
-        pub(crate) fn copy_to_c(o: &Output, c: &mut rsa_output) {
-            $( c.$pk = o.$pk; )*
-            $( c.$dk = o.$dk; )*
-        }
-
-        // The list covers `rsa_output` from the field after `accel` to its
-        // end, in its order, and each field has the list's type (the copy
-        // above assigns `Output`'s field, of the list's type, to it).
-        const _: () = assert!(contiguous(
-            &[
-                $( (
-                    std::mem::offset_of!(rsa_output, $pk),
-                    std::mem::size_of::<$pc>(),
-                    std::mem::align_of::<$pc>(),
-                ), )*
-                $( (
-                    std::mem::offset_of!(rsa_output, $dk),
-                    std::mem::size_of::<$dc>(),
-                    std::mem::align_of::<$dc>(),
-                ), )*
-            ],
-            std::mem::offset_of!(rsa_output, accel) + std::mem::size_of::<[std::os::raw::c_char; 64]>(),
-            std::mem::size_of::<rsa_output>(),
-        ));
     };
 }
 
 use Unknowable::{Sigma as SIGMA, Steps as STEPS, Tests as TESTS};
 
-minimum_output! {
+/// The list, handed to the macro `$then` (a callback): [`minimum_output`]
+/// makes the Rust side of it here, and the C skin its copy into
+/// `rsa_output` and the assertions of that struct's layout, so that the
+/// list is written once and both follow from it.
+macro_rules! with_minimum_output {
+    ($then:ident) => { $then! {
     params {
         // key: C type => type in a table row, group, kind, may be unknown,
         // symbol, LaTeX symbol, description;
@@ -283,7 +240,12 @@ minimum_output! {
         /// Facts of the data structure (grid dimensions, mailboxing, ...).
         details: serde_json::Value,
     }
+    } };
 }
+
+pub(crate) use with_minimum_output;
+
+with_minimum_output!(minimum_output);
 
 /// The keys of [`PARAMS`], in order.
 pub const PARAM_KEYS: [&str; PARAMS.len()] = {

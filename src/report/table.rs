@@ -7,12 +7,13 @@
 use std::fmt::Write as _;
 
 use crate::error::{Error, Result, Status};
-use crate::profile::driver::{Eq10, Range};
-use crate::profile::table::{paper_row, PaperRow, Row};
 use crate::report::conditions::{Conditions, SCHEMA_VERSION};
 use crate::report::digits::seconds;
+use crate::report::estimator::Eq10;
+use crate::report::paper::{paper_row, PaperRow};
+use crate::report::row::Row;
 use crate::report::schema::{Cell, Field, Group, Kind, PARAMS, PARAM_KEYS};
-use crate::report::{Params, Partial};
+use crate::report::{Params, Partial, Range};
 
 /// What every table shows for a value the RSA does not know (or that could
 /// not be solved), so that no reader takes it for a measured 0.
