@@ -1,6 +1,6 @@
 # Build and install librsa the way C libraries are installed:
 #
-#   make                                   # cargo build --release --lib
+#   make                                   # cargo build --release --lib --no-default-features
 #   make install PREFIX=$HOME/.local       # no root needed when PREFIX is writable
 #   make install PREFIX=/usr DESTDIR=/tmp/stage   # staging for a package
 #   make uninstall PREFIX=...
@@ -41,7 +41,7 @@ all: build
 
 build:
 	@test -n "$(VERSION)" || { echo "Makefile: no version in Cargo.toml" >&2; exit 1; }
-	$(CARGO) build --lib --profile $(PROFILE)
+	$(CARGO) build --lib --no-default-features --profile $(PROFILE)
 
 install: build
 	install -d $(DESTDIR)$(LIBDIR) $(DESTDIR)$(INCLUDEDIR) $(DESTDIR)$(LIBDIR)/pkgconfig $(DESTDIR)$(LIBDIR)/cmake/rsa

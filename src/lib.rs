@@ -21,6 +21,7 @@ pub mod accel;
 /// cbindgen:ignore
 pub mod bench;
 /// cbindgen:ignore
+#[cfg(feature = "cli")]
 pub mod compare;
 /// cbindgen:ignore
 pub mod embree;

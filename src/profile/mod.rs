@@ -21,7 +21,6 @@
 //!   this process, the mode in the accel string.
 //! - [`table`]: `rayshoot table`: every scene profiled with every RSA,
 //!   their rounds in turn, into the rows of Table 1.
-//! - [`text`]: the progress bar.
 
 pub mod analysis;
 pub mod command;
@@ -30,7 +29,6 @@ pub mod schedule;
 pub mod session;
 pub mod spd;
 pub mod table;
-pub mod text;
 
 #[cfg(test)]
 mod tests;

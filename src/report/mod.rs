@@ -10,6 +10,7 @@
 //! all. The data types live here, below the profile that fills them, so
 //! that the formats read them without depending on how they are measured.
 
+#[cfg(feature = "cli")]
 pub mod chart;
 pub mod conditions;
 pub mod digits;

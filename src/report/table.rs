@@ -330,6 +330,7 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
 }
 
 /// The rows as CSV (the JSON keys, spreads as lo and hi columns).
+#[cfg(feature = "cli")]
 pub fn csv(rows: &[Row]) -> Result<String> {
     let mut w = ::csv::Writer::from_writer(Vec::new());
     let head = ["scene", "accel"].into_iter().chain(PARAM_KEYS).chain([

@@ -23,6 +23,7 @@ mod bench;
 mod compare;
 mod profile;
 mod profiling;
+mod progress;
 mod spd;
 mod table;
 mod trace;

@@ -72,7 +72,9 @@ fn preload_library(name: &str) -> Result<PathBuf, Fail> {
 }
 
 pub(crate) fn run(a: ProfileArgs) -> Result<(), Fail> {
-    use rsa::profile::{command::CommandRunner, text};
+    use rsa::profile::command::CommandRunner;
+
+    use crate::progress;
     use rsa::report::profile::{comparison_text, profile_text};
     let cfg = Config {
         replays: a.replays as usize,
@@ -97,7 +99,7 @@ pub(crate) fn run(a: ProfileArgs) -> Result<(), Fail> {
     runner.cpu_time = !a.wall;
     let what = a.command.join(" ");
     let mut conditions = rsa::report::conditions::here(rsa::accel::bvh::Simd::best().name());
-    let mut bar = text::Bar::new((cfg.runs() * accels.len()) as u64);
+    let mut bar = progress::Bar::new((cfg.runs() * accels.len()) as u64);
     let mut profiles = Vec::new();
     for accel in &accels {
         let p = rsa::profile::profile(&mut runner, accel, &cfg, &mut bar).map_err(|e| {

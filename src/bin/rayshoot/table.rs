@@ -116,8 +116,8 @@ fn section7(path: &std::path::Path, json: &str) -> Result<String, Fail> {
 }
 
 pub(crate) fn run(a: TableArgs) -> Result<(), Fail> {
+    use crate::progress;
     use rsa::profile::table::{self, TableConfig};
-    use rsa::profile::text;
     let scenes = match &a.scenes {
         Some(v) => table::expand_scenes(v)?,
         None => table::table1_scenes(),
@@ -166,7 +166,7 @@ pub(crate) fn run(a: TableArgs) -> Result<(), Fail> {
         replay_cost: !a.no_replay_cost,
     };
     let total = cfg.scenes.len() * cfg.accels.len() * cfg.profile.runs();
-    let mut bar = text::Bar::new(total as u64);
+    let mut bar = progress::Bar::new(total as u64);
     let started = std::time::Instant::now();
     let load_before = load_average();
     let mut conditions = rsa::report::conditions::here(rsa::accel::bvh::Simd::best().name());

@@ -4,10 +4,9 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::report::row::Row;
-
-use super::schedule::Progress;
-use super::table::TableProgress;
+use rsa::profile::table::TableProgress;
+use rsa::profile::Progress;
+use rsa::report::row::Row;
 
 /// A progress bar naming the run under way (on standard error; when that
 /// is not a terminal, one line per finished profile instead).
