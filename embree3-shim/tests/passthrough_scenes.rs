@@ -83,7 +83,10 @@ fn the_same_rays_at_two_scenes_are_answered_each_from_its_own() {
     // Each entry says which scene asked (1, 2, 3: the order of first
     // commits) and with which mask, beside Embree's answer.
     let t = Trace::read(&trace).unwrap();
-    assert_eq!(t.header.extra, rsa_embree3::pass::ANSWER_BYTES);
+    assert_eq!(
+        t.header.extra,
+        rsa_embree3::passthrough::answer::ANSWER_BYTES
+    );
     let word = |e: usize, w: usize| {
         let b = &t.extra[e * t.header.extra as usize + 4 * w..][..4];
         u32::from_le_bytes([b[0], b[1], b[2], b[3]])
@@ -119,7 +122,7 @@ fn the_same_rays_at_two_scenes_are_answered_each_from_its_own() {
         t.header.scene_hash,
         t.header.n_obj,
         &t.header.accel,
-        rsa_embree3::pass::ANSWER_BYTES_RAY_KEYED,
+        rsa_embree3::passthrough::answer::ANSWER_BYTES_RAY_KEYED,
     )
     .unwrap();
     let ray = rsa::geometry::Ray::new(

@@ -4,8 +4,9 @@
 //! There is no link-time dependency: the library builds and runs without
 //! Embree, and [`EmbreeScene::new`] fails with [`Status::ErrUnavailable`]
 //! (naming the library and the package to install) when it cannot be loaded.
-//! All `unsafe` code of the Embree binding lives in this folder: the ABI in
-//! `sys.rs`, the wrapper and the callbacks here.
+//! All `unsafe` code of the Embree binding lives in this folder: the
+//! opening of the library in `load.rs` (shared with the Embree shim), the
+//! ABI in `sys.rs`, the wrapper and the callbacks here.
 //!
 //! What goes to Embree is decided by the caller (see `accel::embree`): a list
 //! of triangles, each answering for a scene id (triangles, and polygons cut
@@ -28,6 +29,7 @@
 //! crosses Embree's C++ frames.
 
 pub mod abi;
+pub mod load;
 mod sys;
 
 use std::any::Any;
@@ -42,7 +44,7 @@ use crate::geometry::{Aabb, Hit, Primitive, Ray};
 
 use sys::*;
 
-pub use sys::LIBRARY;
+pub use load::LIBRARY;
 
 /// geomID of the triangle geometry.
 const GEOM_TRIANGLES: u32 = 0;
@@ -57,7 +59,9 @@ fn api() -> Result<&'static Api> {
     if let Some(a) = API.get() {
         return Ok(a);
     }
-    let a = Api::load(LIBRARY).map_err(|e| unavailable(LIBRARY, &e))?;
+    let a = load::embree()
+        .and_then(Api::resolve)
+        .map_err(|e| unavailable(LIBRARY, &e))?;
     Ok(API.get_or_init(|| a))
 }
 
@@ -963,7 +967,7 @@ mod tests {
     #[test]
     fn a_missing_library_is_unavailable_with_the_install_command() {
         let name = "libembree3-not-here.so.3";
-        let e = match Api::load(name) {
+        let e = match load::open(name) {
             Ok(_) => panic!("{name} loaded"),
             Err(why) => unavailable(name, &why),
         };

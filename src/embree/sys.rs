@@ -9,13 +9,9 @@
 
 use std::ffi::{c_char, c_void};
 
-use libloading::Library;
-
 /// The value types, enums and context, shared with the shim.
 pub use super::abi::*;
-
-/// The soname Debian's `libembree3-3` installs.
-pub const LIBRARY: &str = "libembree3.so.3";
+use super::load::Embree;
 
 // Opaque handles.
 #[repr(C)]
@@ -100,8 +96,8 @@ pub mod soa {
     pub const INST_ID: usize = 7;
 }
 
-/// The functions rayshoot calls, resolved from the loaded library, which
-/// stays loaded with them.
+/// The functions rayshoot calls, resolved from the library
+/// ([`super::load`]), which stays open to the end of the process.
 pub struct Api {
     pub new_device: unsafe extern "C" fn(config: *const c_char) -> RTCDevice,
     pub release_device: unsafe extern "C" fn(device: RTCDevice),
@@ -146,31 +142,19 @@ pub struct Api {
     ),
     pub occluded1:
         unsafe extern "C" fn(scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay),
-    _lib: Library,
 }
 
 impl Api {
-    /// Load `library` (normally [`LIBRARY`]) and resolve every function,
-    /// or say what failed.
-    pub fn load(library: &str) -> Result<Api, String> {
-        // SAFETY: loading a shared library runs its initialisers. This
-        // private module is only ever asked for LIBRARY, Debian's Embree,
-        // whose initialisers are the usual C++ static constructors (ISA
-        // detection, the tasking system's globals) with no preconditions
-        // on the caller (and, in a unit test, for a name that does not
-        // exist, which loads nothing).
-        let lib = unsafe { Library::new(library) }.map_err(|e| e.to_string())?;
+    /// Every function of `lib`, or what is missing.
+    pub fn resolve(lib: &'static Embree) -> Result<Api, String> {
         macro_rules! sym {
-            ($name:literal) => {{
+            ($name:literal) => {
                 // SAFETY: the symbol is a function of the Embree 3 API and
                 // the field it is stored in has the exact signature of its
-                // prototype in /usr/include/embree3 (Embree 3.13); the
-                // pointer is copied out and used only while `_lib`, stored
-                // beside it, keeps the library loaded.
-                let s = unsafe { lib.get(concat!($name, "\0").as_bytes()) }
-                    .map_err(|e| format!("{library} has no usable {}: {e}", $name))?;
-                *s
-            }};
+                // prototype in /usr/include/embree3 (Embree 3.13); `lib`
+                // stays open to the end of the process.
+                unsafe { lib.function($name) }?
+            };
         }
         Ok(Api {
             new_device: sym!("rtcNewDevice"),
@@ -195,7 +179,6 @@ impl Api {
             commit_scene: sym!("rtcCommitScene"),
             intersect1: sym!("rtcIntersect1"),
             occluded1: sym!("rtcOccluded1"),
-            _lib: lib,
         })
     }
 }

@@ -1,8 +1,15 @@
 //! The panic boundary every exported function runs inside, and the
 //! per-thread last error it records.
+//!
+//! The catching of a panic ([`catch`]) is the workspace's one: the Embree
+//! shim's exports run inside it too, each skin reporting what it caught
+//! its own way (here a status and the last error; in the shim Embree's
+//! device error and callback).
 
+use std::any::Any;
 use std::cell::RefCell;
 use std::ffi::CString;
+use std::fmt;
 use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -78,35 +85,55 @@ impl FailValue for *const c_char {
     }
 }
 
+/// A panic caught by [`catch`], with its message.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Panic(pub String);
+
+impl Panic {
+    fn of(payload: &(dyn Any + Send)) -> Panic {
+        Panic(
+            payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "a panic without a message".to_string()),
+        )
+    }
+}
+
+/// How a caught panic is told to the caller of a C function.
+impl fmt::Display for Panic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "internal error (panic: {}); please report it", self.0)
+    }
+}
+
+/// Run `body`, catching a panic: no unwinding leaves a function called
+/// from C. The body's state is discarded on a panic (or left behind
+/// poisoned-but-recovered mutexes): nothing observes it broken, so the
+/// closure is taken as unwind safe.
+pub fn catch<R>(body: impl FnOnce() -> R) -> std::result::Result<R, Panic> {
+    catch_unwind(AssertUnwindSafe(body)).map_err(|p| Panic::of(&*p))
+}
+
 /// Run the body of the exported function `function`: an `Err` becomes the
 /// last error and the function's failure value, a panic the same with
 /// `RSA_ERR_INTERNAL`. Used only through [`entry!`].
 pub(crate) fn run<R: FailValue>(function: &str, body: impl FnOnce() -> Result<R>) -> R {
-    // The body's state is discarded on a panic: nothing observes it broken.
-    match catch_unwind(AssertUnwindSafe(body)) {
+    match catch(body) {
         Ok(Ok(value)) => value,
         Ok(Err(e)) => fail(function, e),
-        Err(panic) => {
-            let what = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "a panic without a message".to_string());
-            fail(
-                function,
-                Error::new(
-                    crate::error::Status::ErrInternal,
-                    format!("internal error (panic: {what}); please report it"),
-                ),
-            )
-        }
+        Err(panic) => fail(
+            function,
+            Error::new(crate::error::Status::ErrInternal, panic.to_string()),
+        ),
     }
 }
 
 fn fail<R: FailValue>(function: &str, e: Error) -> R {
     // Formatting the message must not unwind into C either.
     let status = rsa_status::from(e.status);
-    let _ = catch_unwind(AssertUnwindSafe(|| set_last_error(function, &e.message)));
+    let _ = catch(|| set_last_error(function, &e.message));
     R::fail(status)
 }
 

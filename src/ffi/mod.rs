@@ -14,7 +14,7 @@
 //! `include/rsa.h` is generated from these files by cbindgen
 //! (`cbindgen.toml`; `tests/header.rs` checks it is fresh).
 
-mod boundary;
+pub mod boundary;
 mod handle;
 mod registry;
 mod user;

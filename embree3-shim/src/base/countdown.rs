@@ -1,5 +1,7 @@
-//! Which query calls of a passthrough run the in-library clock times, and
-//! how the timed ones stand for the rest.
+//! Which query calls the in-library clock times, and how the timed ones
+//! stand for the rest: the same countdown in passthrough and in swap mode
+//! (`crate::swap::inside`), so that the clock costs the application alike
+//! under Embree and under librsa's accels.
 //!
 //! Each thread counts down, per query kind, the calls left before its
 //! next timed one; the gaps are drawn at random, so that the timed calls
@@ -13,7 +15,7 @@
 //! so that a short run has enough timed calls, sparse later, so that a
 //! long run pays for few reads of the clock.
 //!
-//! The countdown also counts for the assembly of [`crate::counted1`]: a
+//! The countdown also counts for the assembly of [`crate::passthrough::counted1`]: a
 //! call it forwards is one step of the countdown and, when it hit, one
 //! in the low bits of the same word, a single add to the thread's static
 //! TLS; the calls and hits are taken out of the word at each timed call
@@ -34,8 +36,31 @@ use std::cell::Cell;
 
 use rsa::stats::clock;
 
-use crate::kind::Kind;
-use crate::real::{add, Counts};
+use super::counts::{add, Counts};
+use super::kind::Kind;
+
+/// One query call in this many is timed by the in-library clock once a
+/// thread's gaps have grown to it ([`countdown::rate`]: from one in 16,
+/// doubling every 512 timed calls; `RSA_CLOCK_SAMPLE`, a power of two,
+/// sets another rate). Embree answers a camera ray in some 36 ns here,
+/// and timing every call (two reads of the time-stamp counter and the
+/// Rust path) halved its throughput under `viewer --benchmark` (0.47-0.49
+/// of stock); one in 32 cost some 3 %, one in 128 0.4-1 % (interleaved
+/// rounds, README). With the ramp a run of 10^4 calls still has over 600
+/// timed ones, one of 10^6 over 3,500 (`viewer --benchmark 4 40` at 512 x
+/// 512: 11.5 million queries, some 13,000 timed).
+pub const CLOCK_SAMPLE: u32 = 1024;
+
+/// A timed call that took longer than this a query (50 us, over a
+/// thousand times what Embree takes for a camera ray here) is taken to
+/// have been interrupted, by the scheduler or the host, and stands for
+/// nothing: weighted by the hundreds of calls it stands for, one
+/// preemption of a few milliseconds inside a timed call put `t_inside`
+/// of a run of 35 ms at 0.43 s (four threads on two cores,
+/// `tests/c/threads.c`). The calls it would have stood for are estimated
+/// from the others'. The report gives their count
+/// (`t_inside_interrupted_calls`).
+pub const INTERRUPTED_NS: u64 = 50_000;
 
 /// The index of the closest-hit and the any-hit countdown words, and of
 /// the word that says a query of the thread's is in progress (0 or 1).
@@ -94,8 +119,8 @@ pub fn gap(x: u32, rate: u32) -> u32 {
 }
 
 /// One query kind's countdown on one thread: its word (in the thread's
-/// static TLS where [`crate::counted1`] reaches it,
-/// [`crate::real::Counts::word`]) and the rest, here.
+/// static TLS where [`crate::passthrough::counted1`] reaches it,
+/// [`super::counts::Counts::word`]) and the rest, here.
 #[derive(Default)]
 pub struct Countdown {
     /// The calls left as the last timed call set them.

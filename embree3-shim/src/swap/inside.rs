@@ -1,13 +1,13 @@
 //! Swap mode's in-library clock (`t_inside`), at the shim's entry points.
 //!
 //! A query call is timed from the export's entry to its exit, as in
-//! passthrough mode ([`crate::pass`]): what the shim does for the call
+//! passthrough mode (`crate::passthrough`): what the shim does for the call
 //! (finding the scene, converting the ray to librsa's and the hit back to
 //! Embree's, calling filter functions, the continuations after a rejected
 //! hit, the per-call bookkeeping) is the library's time, not the
 //! application's, under librsa's accels as under Embree. The calls timed
-//! are drawn by the same countdown ([`crate::countdown::time`]), at the
-//! same rate (`RSA_CLOCK_SAMPLE`, else [`crate::pass::CLOCK_SAMPLE`]),
+//! are drawn by the same countdown ([`crate::base::countdown::time`]), at the
+//! same rate (`RSA_CLOCK_SAMPLE`, else [`countdown::CLOCK_SAMPLE`]),
 //! so that the clock's reads, which fall in the application's time, cost
 //! the same in both modes and `T_app` of one program is one.
 //!
@@ -15,7 +15,7 @@
 //! of the accel that answered it ([`rsa::run::Accel::inside_clock`]),
 //! which answers untimed ([`rsa::run::Accel::closest_untimed`]); the
 //! accel's report scales the sum to all its queries. A call that took
-//! over [`crate::pass::INTERRUPTED_NS`] a query was interrupted and
+//! over [`countdown::INTERRUPTED_NS`] a query was interrupted and
 //! stands for nothing, as in passthrough.
 
 use std::cell::Cell;
@@ -24,10 +24,10 @@ use std::sync::OnceLock;
 use rsa::run::Accel;
 use rsa::stats::clock;
 
-use crate::countdown;
-use crate::kind::Kind;
-use crate::real::{add, counts};
-use crate::scene::Built;
+use crate::base::countdown;
+use crate::base::counts::{add, counts};
+use crate::base::kind::Kind;
+use crate::swap::scene::Built;
 
 /// The run's rate and the ticks beyond which a call, per query, was
 /// interrupted.
@@ -39,8 +39,8 @@ struct Rate {
 fn rate() -> &'static Rate {
     static RATE: OnceLock<Rate> = OnceLock::new();
     RATE.get_or_init(|| Rate {
-        max: countdown::rate_from_env(crate::pass::CLOCK_SAMPLE),
-        interrupted_ticks: clock::ticks_in_ns(crate::pass::INTERRUPTED_NS),
+        max: countdown::rate_from_env(countdown::CLOCK_SAMPLE),
+        interrupted_ticks: clock::ticks_in_ns(countdown::INTERRUPTED_NS),
     })
 }
 
@@ -96,7 +96,7 @@ pub fn timed<'a, K: Kind>(queries: impl FnOnce() -> u64, f: impl FnOnce(&Noted<'
 /// The swap-mode facts of the clock for a report: the rate, the timed
 /// calls taken as interrupted and the nested calls (of the process).
 pub fn facts() -> serde_json::Map<String, serde_json::Value> {
-    let s = crate::real::totals();
+    let s = crate::base::counts::totals();
     let mut m = serde_json::Map::new();
     m.insert("clock_sample".into(), sample_rate().into());
     m.insert("clock_at".into(), "the shim's entry points".into());

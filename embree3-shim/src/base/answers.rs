@@ -19,8 +19,8 @@
 
 use std::sync::{Mutex, Once, OnceLock};
 
-use crate::abi::*;
-use crate::kind::Kind;
+use crate::base::abi::*;
+use crate::base::kind::Kind;
 
 /// The file's first bytes.
 pub const MAGIC: &[u8; 8] = b"RSAANSW1";
@@ -95,8 +95,7 @@ pub unsafe fn log<K: Kind>(before: &RTCRay, after: *const K::Ray) {
     };
     words(&mut rec, &hit);
     AT_EXIT.call_once(|| {
-        // SAFETY: `write_at_exit` is an `extern "C" fn()` that never unwinds.
-        let _ = unsafe { libc::atexit(write_at_exit) };
+        super::exit::on_exit(write_at_exit);
     });
     LOG.lock()
         .unwrap_or_else(|e| e.into_inner())
@@ -119,17 +118,16 @@ pub unsafe fn logged<K: Kind>(r: *mut K::Ray, call: impl FnOnce()) {
     unsafe { log::<K>(&before, r) };
 }
 
-extern "C" fn write_at_exit() {
-    let _ = std::panic::catch_unwind(|| {
-        let Some(p) = path() else { return };
-        let body = std::mem::take(&mut *LOG.lock().unwrap_or_else(|e| e.into_inner()));
-        let mut all = Vec::with_capacity(MAGIC.len() + body.len());
-        all.extend_from_slice(MAGIC);
-        all.extend_from_slice(&body);
-        if let Err(e) = rsa::report::write_whole(std::path::Path::new(p), &all) {
-            eprintln!("rsa_embree3: RSA_EMBREE_ANSWERS: {}", e.message);
-        }
-    });
+/// The log, written whole at exit (inside the exit's panic boundary).
+fn write_at_exit() {
+    let Some(p) = path() else { return };
+    let body = std::mem::take(&mut *LOG.lock().unwrap_or_else(|e| e.into_inner()));
+    let mut all = Vec::with_capacity(MAGIC.len() + body.len());
+    all.extend_from_slice(MAGIC);
+    all.extend_from_slice(&body);
+    if let Err(e) = rsa::report::write_whole(std::path::Path::new(p), &all) {
+        eprintln!("rsa_embree3: RSA_EMBREE_ANSWERS: {}", e.message);
+    }
 }
 
 /// As [`logged`], for a stream: `m` query structs, the `i`th at `at(i)`.

@@ -21,7 +21,7 @@ use std::ffi::c_void;
 use rsa::geometry::user::UserGeometry;
 use rsa::geometry::{Aabb, Hit, Ray, Vec3};
 
-use crate::abi::*;
+use crate::base::abi::*;
 
 /// One user geometry's primitives with valid bounds, and its callbacks.
 pub struct EmbreeUser {
@@ -119,7 +119,7 @@ pub fn with_query<R>(cur: Current, f: impl FnOnce() -> R) -> (R, Option<Reported
     (r, NEAREST.with(|c| c.get()))
 }
 
-/// Run `f`, a query of a scene forwarded to Embree ([`crate::forward`]),
+/// Run `f`, a query of a scene forwarded to Embree ([`crate::base::fallback`]),
 /// with this thread's native user-geometry callback hidden, so that a
 /// `rtcFilterIntersection` of the forwarded scene's callbacks is not
 /// taken for the native one's.

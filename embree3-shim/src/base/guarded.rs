@@ -9,7 +9,7 @@
 use std::cell::RefCell;
 use std::ffi::c_void;
 
-use crate::abi::*;
+use crate::base::abi::*;
 
 extern "C" {
     fn rsa_embree3_call_guarded(

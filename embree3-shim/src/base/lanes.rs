@@ -15,10 +15,10 @@
 //! past the `RTCRay` it is given (a ray structure extended by the
 //! application) sees the copy's neighbours, not the application's.
 //!
-//! [`query::intersect1`]: crate::query::intersect1
-//! [`query::occluded1`]: crate::query::occluded1
+//! [`query::intersect1`]: crate::swap::query::intersect1
+//! [`query::occluded1`]: crate::swap::query::occluded1
 
-use crate::abi::*;
+use crate::base::abi::*;
 
 /// Where the 4-byte fields of lane `i` are: ray fields 0..12 in the order
 /// of `RTCRay`, hit fields 12..20 in the order of `RTCHit`.

@@ -16,22 +16,20 @@
 //! - The real library reports errors to a relay ([`call`]) that hands
 //!   them to the shim's device, so the application's callback is called
 //!   the shim's way, outside every Rust frame that cannot unwind.
-//! - Each reason is told once per process on stderr; the reports list the
-//!   forwarded scenes with their queries ([`listed`]).
+//! - Swap mode tells each reason once per process on stderr, and its
+//!   reports list the forwarded scenes with their queries.
 //!
 //! `RSA_EMBREE_FORWARD=off` turns the fallback off: what swap mode lacks
 //! is then an error, as it would be without Embree installed.
 
 use std::cell::RefCell;
-use std::collections::BTreeSet;
 use std::ffi::{c_char, c_void, CStr};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
-use crate::abi::*;
-use crate::boundary::{Fail, Res};
-use crate::device::Device;
-use crate::exports::Real;
+use super::real::Real;
+use crate::base::abi::*;
+use crate::base::boundary::{Fail, Res};
+use crate::base::device::Device;
 
 /// A handle of the real library's. Embree's objects are reference
 /// counted and may be used from any thread (its API is thread-safe but
@@ -46,8 +44,6 @@ unsafe impl Send for Handle {}
 // SAFETY: as above.
 unsafe impl Sync for Handle {}
 
-static REAL: OnceLock<Result<Real, String>> = OnceLock::new();
-
 /// Whether the fallback is on (`RSA_EMBREE_FORWARD` is not `off`).
 pub fn enabled() -> bool {
     static ON: OnceLock<bool> = OnceLock::new();
@@ -59,17 +55,13 @@ pub fn real() -> Result<&'static Real, String> {
     if !enabled() {
         return Err("the fallback to Embree is off (RSA_EMBREE_FORWARD=off)".into());
     }
-    REAL.get_or_init(|| Real::load(crate::real::LIBRARY))
-        .as_ref()
-        .map_err(|e| format!("the fallback to Embree could not load it: {e}"))
+    super::real::real().map_err(|e| format!("the fallback to Embree could not load it: {e}"))
 }
 
 thread_local! {
     /// The first error the real library reported on this thread during
     /// the call in progress.
     static PENDING: RefCell<Option<(RTCError, String)>> = const { RefCell::new(None) };
-    /// Queries of forwarded scenes in progress on this thread.
-    static DEPTH: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
 }
 
 /// The real devices' error function: the error is kept for [`call`].
@@ -100,43 +92,6 @@ pub fn call<T>(device: &Arc<Device>, f: impl FnOnce(&'static Real) -> T) -> Res<
     match PENDING.try_with(|p| p.borrow_mut().take()).ok().flatten() {
         None => Ok(v),
         Some((code, msg)) => Err(Fail::new(code, format!("(Embree) {msg}")).on(device)),
-    }
-}
-
-/// Run `f`, a query of a forwarded scene: while it runs, the thread's
-/// `rtcFilterIntersection` / `rtcFilterOcclusion` go to the real library
-/// ([`in_query`]), and a native user geometry's current query is hidden
-/// ([`crate::user::outside`]).
-pub fn query<R>(f: impl FnOnce() -> R) -> R {
-    struct Leave;
-    impl Drop for Leave {
-        fn drop(&mut self) {
-            let _ = DEPTH.try_with(|d| d.set(d.get().saturating_sub(1)));
-        }
-    }
-    DEPTH.with(|d| d.set(d.get() + 1));
-    let _leave = Leave;
-    crate::user::outside(f)
-}
-
-/// Whether the innermost query of this thread is a forwarded scene's.
-pub fn in_query() -> bool {
-    DEPTH.try_with(|d| d.get() > 0).unwrap_or(false)
-}
-
-/// Tell on stderr that a scene goes to Embree: `first` once per process
-/// for each `key` (what swap mode lacks); with `RSA_EMBREE_FORWARD=each`,
-/// `each` at every such commit too, so that a program's runs can be
-/// told apart (`scripts/embree_verify_families.sh`).
-pub fn tell(key: &str, first: impl FnOnce() -> String, each: impl FnOnce() -> String) {
-    static TOLD: Mutex<BTreeSet<String>> = Mutex::new(BTreeSet::new());
-    static EACH: OnceLock<bool> = OnceLock::new();
-    let mut told = TOLD.lock().unwrap_or_else(|e| e.into_inner());
-    if told.insert(key.to_string()) {
-        eprintln!("rsa_embree3: {}", first());
-    }
-    if *EACH.get_or_init(|| std::env::var("RSA_EMBREE_FORWARD").as_deref() == Ok("each")) {
-        eprintln!("rsa_embree3: {}", each());
     }
 }
 
@@ -180,6 +135,14 @@ pub fn release(
     }
 }
 
+/// A scene that an instance geometry of the real library instances: swap
+/// mode's scene, mirrored into a real scene. The fallback holds it by this
+/// trait, so that the geometries, here, do not name swap mode's scenes.
+pub trait Instanced: Send + Sync {
+    /// The real scene, made or brought up to date with the scene's state.
+    fn sync_instanced(&self) -> Res<Handle>;
+}
+
 /// A geometry whose calls go to the real library.
 pub struct Forwarded {
     pub handle: Handle,
@@ -192,8 +155,8 @@ pub struct Forwarded {
 
 #[derive(Default)]
 struct Keep {
-    buffers: Vec<Arc<crate::buffer::BufferObject>>,
-    instanced: Option<Arc<crate::scene::Scene>>,
+    buffers: Vec<Arc<crate::base::buffer::BufferObject>>,
+    instanced: Option<Arc<dyn Instanced>>,
 }
 
 impl Forwarded {
@@ -206,7 +169,7 @@ impl Forwarded {
     }
 
     /// Keep a buffer object alive as long as the real geometry.
-    pub fn keep_buffer(&self, b: Arc<crate::buffer::BufferObject>) {
+    pub fn keep_buffer(&self, b: Arc<crate::base::buffer::BufferObject>) {
         self.keep
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -215,14 +178,14 @@ impl Forwarded {
     }
 
     /// The scene this instance instances.
-    pub fn set_instanced(&self, s: Option<Arc<crate::scene::Scene>>) {
+    pub fn set_instanced(&self, s: Option<Arc<dyn Instanced>>) {
         self.keep
             .lock()
             .unwrap_or_else(|e| e.into_inner())
             .instanced = s;
     }
 
-    pub fn instanced(&self) -> Option<Arc<crate::scene::Scene>> {
+    pub fn instanced(&self) -> Option<Arc<dyn Instanced>> {
         self.keep
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -248,47 +211,4 @@ impl Drop for Mirror {
     fn drop(&mut self) {
         release(self.handle, |r| r.rtcReleaseGeometry);
     }
-}
-
-/// One forwarded scene, as the reports list it.
-pub struct Listed {
-    pub scene: u64,
-    pub why: String,
-    pub queries: Arc<AtomicU64>,
-}
-
-static LISTED: Mutex<Vec<Listed>> = Mutex::new(Vec::new());
-
-/// Note that scene `serial` went to Embree (once per scene); its query
-/// counter.
-pub fn list(serial: u64, why: &str) -> Arc<AtomicU64> {
-    let mut l = LISTED.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(e) = l.iter().find(|e| e.scene == serial) {
-        return e.queries.clone();
-    }
-    let queries = Arc::new(AtomicU64::new(0));
-    crate::report::at_exit_once();
-    l.push(Listed {
-        scene: serial,
-        why: why.to_string(),
-        queries: queries.clone(),
-    });
-    queries
-}
-
-/// The forwarded scenes so far, as JSON: scene number (in the order the
-/// program made its scenes, from 1), why, and the query count.
-pub fn listed() -> Vec<serde_json::Value> {
-    LISTED
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .iter()
-        .map(|e| {
-            serde_json::json!({
-                "scene": e.scene,
-                "why": e.why,
-                "queries": e.queries.load(Ordering::Relaxed),
-            })
-        })
-        .collect()
 }

@@ -4,17 +4,20 @@
 //! is listed here, so each is written once, generic over [`Kind`], and
 //! monomorphised: the code of each kind is what it was when written out
 //! twice, with no run-time branch on the kind.
+//!
+//! The parts that name one mode's types are that mode's traits over
+//! this one: `crate::swap::query::SwapKind` (librsa's answer) and
+//! `crate::passthrough::answer::PassKind` (a recorded answer).
 
 use std::cell::Cell;
 use std::ffi::c_void;
 
 use rsa::stats::QueryKind;
 
-use crate::abi::*;
-use crate::packet::{self, Lanes};
-use crate::pass::{Answer, Pass, Table};
-use crate::real::{Countdown, Counts, Real};
-use crate::scene::Built;
+use super::abi::*;
+use super::counts::{Countdown, Counts};
+use super::lanes::{self, Lanes};
+use super::real::Real;
 
 /// A forwarded one-ray query (`rtcIntersect1`, `rtcOccluded1`).
 pub type Real1<R> = unsafe extern "C-unwind" fn(RTCScene, *mut RTCIntersectContext, *mut R);
@@ -58,14 +61,8 @@ pub trait Kind {
     /// word and the rest.
     fn countdown(c: &Counts) -> (&Cell<u64>, &Countdown);
 
-    /// librsa's answer (swap mode), as `rtcIntersect1` / `rtcOccluded1`.
-    ///
-    /// # Safety
-    /// `r` is a valid query struct; `ctx` NULL or a valid context.
-    unsafe fn query(b: &Built, ctx: *mut RTCIntersectContext, r: *mut Self::Ray);
-
     /// Answer lane `i` by `answer`, a one-ray query of this kind, and copy
-    /// the result back as Embree does ([`packet`]).
+    /// the result back as Embree does ([`lanes`]).
     ///
     /// # Safety
     /// `lanes` holds lane `i` with the fields of this kind (the required
@@ -92,23 +89,6 @@ pub trait Kind {
     /// The thread's counters of the ideal RSA's tests for this kind
     /// (replay): succeeded and failed.
     fn tests(c: &Counts) -> (&Cell<u64>, &Cell<u64>);
-
-    /// Write a recorded answer that hit (blocked) into the query (replay).
-    fn take(r: &mut Self::Ray, a: &Answer);
-
-    /// Passthrough record or verify: Embree's answer `after` to the query
-    /// whose ray was `before`.
-    ///
-    /// # Safety
-    /// `scene` and `ctx` are the query's; `after` a valid query struct.
-    unsafe fn record(
-        p: &Pass,
-        table: Option<&Table>,
-        scene: RTCScene,
-        ctx: *mut RTCIntersectContext,
-        before: &RTCRay,
-        after: *const Self::Ray,
-    );
 }
 
 /// `rtcIntersect*`.
@@ -118,9 +98,8 @@ pub enum Closest {}
 pub enum Any {}
 
 /// The items of [`Kind`] whose code is the same for both kinds but for
-/// the names it uses: the query struct, the thread's counters, librsa's
-/// one-ray query, the lane copy and check of [`packet`], the real
-/// functions. (A function cannot name fields and items; each impl below
+/// the names it uses: the query struct, the thread's counters, the lane
+/// copy and check of [`lanes`], the real functions. (A function cannot name fields and items; each impl below
 /// gives its names once.)
 macro_rules! named_items {
     (
@@ -128,7 +107,6 @@ macro_rules! named_items {
         counters: $q:ident $h:ident,
         countdown: $cd:ident $word:ident,
         tests: $succ:ident $fail:ident,
-        query: $query:path,
         lane: $lane:path, $lane_answered:path,
         real: $one:ident $m:ident $mp:ident $nm:ident $(,)?
     ) => {
@@ -137,16 +115,11 @@ macro_rules! named_items {
         }
 
         fn countdown(c: &Counts) -> (&Cell<u64>, &Countdown) {
-            (c.word(crate::countdown::$word), &c.$cd)
+            (c.word(super::countdown::$word), &c.$cd)
         }
 
         fn tests(c: &Counts) -> (&Cell<u64>, &Cell<u64>) {
             (&c.$succ, &c.$fail)
-        }
-
-        unsafe fn query(b: &Built, ctx: *mut RTCIntersectContext, r: *mut $ray) {
-            // SAFETY: the caller's contract.
-            unsafe { $query(b, ctx, r) }
         }
 
         unsafe fn lane_with(lanes: Lanes, i: usize, answer: impl FnOnce(&mut $ray)) {
@@ -189,8 +162,7 @@ impl Kind for Closest {
         counters: closest closest_hits,
         countdown: closest_clock CLOSEST,
         tests: closest_succ closest_fail,
-        query: crate::query::intersect1,
-        lane: packet::intersect_lane_with, packet::was_hit,
+        lane: lanes::intersect_lane_with, lanes::was_hit,
         real: rtcIntersect1 rtcIntersect1M rtcIntersect1Mp rtcIntersectNM,
     }
 
@@ -201,24 +173,6 @@ impl Kind for Closest {
 
     fn ray_ref(r: &RTCRayHit) -> &RTCRay {
         &r.ray
-    }
-
-    fn take(r: &mut RTCRayHit, a: &Answer) {
-        r.ray.tfar = a.tfar;
-        r.hit = a.hit_record;
-    }
-
-    unsafe fn record(
-        p: &Pass,
-        table: Option<&Table>,
-        _scene: RTCScene,
-        _ctx: *mut RTCIntersectContext,
-        before: &RTCRay,
-        after: *const RTCRayHit,
-    ) {
-        let ray = crate::query::ray_of(before);
-        // SAFETY: the caller's contract.
-        p.answered_closest(table, &ray, before.mask, unsafe { &*after })
     }
 }
 
@@ -234,8 +188,7 @@ impl Kind for Any {
         counters: any any_hits,
         countdown: any_clock ANY,
         tests: any_succ any_fail,
-        query: crate::query::occluded1,
-        lane: packet::occluded_lane_with, packet::was_occluded,
+        lane: lanes::occluded_lane_with, lanes::was_occluded,
         real: rtcOccluded1 rtcOccluded1M rtcOccluded1Mp rtcOccludedNM,
     }
 
@@ -246,23 +199,5 @@ impl Kind for Any {
 
     fn ray_ref(r: &RTCRay) -> &RTCRay {
         r
-    }
-
-    fn take(r: &mut RTCRay, _a: &Answer) {
-        r.tfar = f32::NEG_INFINITY;
-    }
-
-    unsafe fn record(
-        p: &Pass,
-        table: Option<&Table>,
-        scene: RTCScene,
-        ctx: *mut RTCIntersectContext,
-        before: &RTCRay,
-        after: *const RTCRay,
-    ) {
-        // SAFETY: the caller's contract.
-        let blocked = unsafe { Self::answered(after) };
-        // SAFETY: the query's scene and context.
-        unsafe { p.answered_any(table, scene, ctx, before, blocked) }
     }
 }

@@ -1,5 +1,5 @@
 //! The counting passthrough's `rtcIntersect1` and `rtcOccluded1` on
-//! x86-64 Linux, in assembly, and the thread's counts in static TLS.
+//! x86-64 Linux, in assembly.
 //!
 //! Why assembly: `viewer --threads 1 --benchmark` spends some 36 ns on a
 //! ray, and what the shim adds to a query shows: about 0.1-0.2 % of the
@@ -8,18 +8,12 @@
 //! pointer into a table of counts, a stack frame of three registers,
 //! three counters, a countdown to the next timed call), 0.951-0.967 of
 //! stock. Here it is 16 and the export's jump, one add to memory: the countdown word in static
-//! TLS ([`crate::countdown`]), which counts the call and its hit, the
+//! TLS ([`crate::base::countdown`]), which counts the call and its hit, the
 //! flag of a query in progress set and cleared around the call, and the
 //! caller's frame kept as it is but for one push (README, "Passthrough").
 //!
-//! Why static TLS (the initial-exec model): a Rust `thread_local!` in a
-//! shared library is reached through a `__tls_get_addr` call on every
-//! access (the general-dynamic model; Rust's initial-exec model needs a
-//! nightly compiler). The 32 bytes here are in the static TLS block
-//! instead: one load from `%fs`, at the price that a `dlopen` of this
-//! library after startup takes 32 bytes of glibc's surplus static TLS
-//! (hundreds of bytes are kept for that). The shim is meant to be
-//! preloaded, which needs no surplus at all.
+//! The thread's words are in static TLS ([`crate::base::counts`], which
+//! says why), one load from `%fs`.
 //!
 //! The assembly never unwinds: Embree's `rtcIntersect1` and
 //! `rtcOccluded1` catch every exception inside (`RTC_CATCH_END`), and a
@@ -27,110 +21,39 @@
 //! timed call, a query nested in another, a NULL ray) jumps to the Rust
 //! path, which then is the whole call.
 
-use std::arch::{global_asm, naked_asm};
-use std::cell::Cell;
+use std::arch::naked_asm;
 use std::mem::offset_of;
 use std::sync::atomic::{AtomicPtr, Ordering};
 
-use crate::abi::{RTCHit, RTCIntersectContext, RTCRay, RTCRayHit, RTCScene};
-use crate::countdown::{ANY, BUSY, CALL, CLOSEST, WORDS};
-use crate::kind::{Any, Closest, Real1};
-use crate::real::Counts;
+use crate::base::abi::{RTCHit, RTCIntersectContext, RTCRay, RTCRayHit, RTCScene};
+use crate::base::countdown::{ANY, BUSY, CALL, CLOSEST};
+use crate::base::kind::{Any, Closest, Real1};
 use rsa::stats::clock;
 
-// The calling thread's `Counts` (null until its first counted query), and
-// its words of `crate::countdown`: two countdowns, closest-hit and
-// any-hit (zero until then: none is counted by the assembly), and the
-// flag of a query in progress: 32 bytes of static TLS, global to
-// this library's objects and hidden from the program and other
-// libraries.
-global_asm!(
-    ".pushsection .tbss,\"awT\",@nobits",
-    ".p2align 3",
-    ".globl rsa_embree3_thread_counts",
-    ".hidden rsa_embree3_thread_counts",
-    ".type rsa_embree3_thread_counts,@object",
-    ".size rsa_embree3_thread_counts,8",
-    "rsa_embree3_thread_counts:",
-    ".zero 8",
-    ".globl rsa_embree3_thread_words",
-    ".hidden rsa_embree3_thread_words",
-    ".type rsa_embree3_thread_words,@object",
-    ".size rsa_embree3_thread_words,24",
-    "rsa_embree3_thread_words:",
-    ".zero 24",
-    ".popsection",
-);
-
-/// The calling thread's counts, null before [`set_thread_counts`].
-#[inline(always)]
-pub fn thread_counts() -> *const Counts {
-    let p: *const Counts;
-    // SAFETY: reads the 8-byte static TLS slot defined above, at its
-    // offset from the thread pointer (`%fs` on x86-64 Linux) that the
-    // dynamic linker wrote into the GOT; no other memory is touched.
-    unsafe {
-        std::arch::asm!(
-            "mov {p}, qword ptr [rip + rsa_embree3_thread_counts@GOTTPOFF]",
-            "mov {p}, qword ptr fs:[{p}]",
-            p = out(reg) p,
-            options(nostack, readonly, preserves_flags),
-        );
-    }
-    p
-}
-
-/// Makes `c` the calling thread's counts.
-pub fn set_thread_counts(c: &'static Counts) {
-    // SAFETY: writes this thread's own 8-byte TLS slot (as in
-    // `thread_counts`); nothing else.
-    unsafe {
-        std::arch::asm!(
-            "mov {t}, qword ptr [rip + rsa_embree3_thread_counts@GOTTPOFF]",
-            "mov qword ptr fs:[{t}], {p}",
-            t = out(reg) _,
-            p = in(reg) c as *const Counts,
-            options(nostack, preserves_flags),
-        );
-    }
-}
-
-/// Where the calling thread's two countdown words are: an address valid
-/// as long as the thread lives.
-pub fn thread_words() -> *const [Cell<u64>; WORDS] {
-    let p: *const [Cell<u64>; WORDS];
-    // SAFETY: computes the address of this thread's 24-byte TLS block
-    // above, the thread pointer (`%fs:0`, which the x86-64 TLS ABI keeps
-    // pointing to itself) plus the block's offset from the GOT; reads no
-    // other memory.
-    unsafe {
-        std::arch::asm!(
-            "mov {p}, qword ptr fs:[0]",
-            "add {p}, qword ptr [rip + rsa_embree3_thread_words@GOTTPOFF]",
-            p = out(reg) p,
-            options(nostack, readonly),
-        );
-    }
-    p
-}
-
 /// Embree's `rtcIntersect1` and `rtcOccluded1`, which the functions
-/// below call (set by [`enable`] before any export jumps to them).
+/// below call, and the general ones, to which they go for a call they do
+/// not count themselves (set by [`enable`] before any export jumps to
+/// them).
 static REAL_INTERSECT1: AtomicPtr<()> = AtomicPtr::new(std::ptr::null_mut());
 static REAL_OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(std::ptr::null_mut());
+static GENERAL_INTERSECT1: AtomicPtr<()> = AtomicPtr::new(std::ptr::null_mut());
+static GENERAL_OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(std::ptr::null_mut());
 
-/// Stores Embree's two functions for the assembly and gives the functions
-/// the exports are to jump to; `None` where librsa's clock does not count
-/// the time-stamp counter, which the assembly reads.
+/// Stores Embree's two functions (`real`) and the general ones for the
+/// assembly and gives the functions the exports are to jump to; `None`
+/// where librsa's clock does not count the time-stamp counter, which the
+/// assembly reads.
 pub fn enable(
-    intersect: Real1<RTCRayHit>,
-    occluded: Real1<RTCRay>,
+    real: (Real1<RTCRayHit>, Real1<RTCRay>),
+    general: (Real1<RTCRayHit>, Real1<RTCRay>),
 ) -> Option<(Real1<RTCRayHit>, Real1<RTCRay>)> {
     if !clock_is_the_tsc() {
         return None;
     }
-    REAL_INTERSECT1.store(intersect as *mut (), Ordering::Release);
-    REAL_OCCLUDED1.store(occluded as *mut (), Ordering::Release);
+    REAL_INTERSECT1.store(real.0 as *mut (), Ordering::Release);
+    REAL_OCCLUDED1.store(real.1 as *mut (), Ordering::Release);
+    GENERAL_INTERSECT1.store(general.0 as *mut (), Ordering::Release);
+    GENERAL_OCCLUDED1.store(general.1 as *mut (), Ordering::Release);
     Some((counted_intersect1, counted_occluded1))
 }
 
@@ -153,13 +76,13 @@ fn clock_is_the_tsc() -> bool {
 
 /// A counting passthrough's one-ray query `$name` of `$ray`, in the
 /// countdown word `$mine`: Embree's answer (`$real`), counted in the
-/// thread's word ([`crate::countdown`]), a countdown step and, when
+/// thread's word ([`crate::base::countdown`]), a countdown step and, when
 /// `$hit` (instructions that leave the carry set exactly for a hit of the
 /// query at `rdx`) says so, a hit, in one add; at one call left, the call
 /// timed here by two reads of the time-stamp counter around it, and the
 /// rest done by `$timed`; or, for a call the assembly does not count
 /// itself (the thread's first, one nested in a query of the thread's, a
-/// NULL ray), `$general`.
+/// NULL ray), the general function in `$general`.
 macro_rules! counted_query {
     (
         $(#[$doc:meta])*
@@ -227,7 +150,7 @@ macro_rules! counted_query {
                 "add rsp, 24",
                 "ret",
                 "2:",
-                "jmp {general}",
+                "jmp qword ptr [rip + {general}]",
                 mine = const 8 * $mine,
                 busy = const 8 * BUSY,
                 two_left = const 2 * CALL,
@@ -247,7 +170,7 @@ counted_query! {
     /// hit is `hit.geomID` set.
     counted_intersect1(RTCRayHit), CLOSEST,
     real: REAL_INTERSECT1, timed: intersect1_timed,
-    general: crate::exports::intersect1_general,
+    general: GENERAL_INTERSECT1,
     // Carry set exactly when geomID is below RTC_INVALID_GEOMETRY_ID.
     hit: ["cmp dword ptr [rdx + {geom_id}], -1"],
     geom_id = const offset_of!(RTCRayHit, hit) + offset_of!(RTCHit, geom_id),
@@ -258,7 +181,7 @@ counted_query! {
     /// is `tfar` set to -inf.
     counted_occluded1(RTCRay), ANY,
     real: REAL_OCCLUDED1, timed: occluded1_timed,
-    general: crate::exports::occluded1_general,
+    general: GENERAL_OCCLUDED1,
     // Carry set exactly when tfar's bits are those of -inf.
     hit: [
         "mov eax, dword ptr [rdx + {tfar}]",
@@ -270,12 +193,12 @@ counted_query! {
 }
 
 /// The rest of a call of [`counted_intersect1`] timed there, `ticks`
-/// long ([`crate::pass::Pass::assembly_timed`]).
+/// long ([`super::run::Pass::assembly_timed`]).
 ///
 /// # Safety
 /// `rayhit` is the query Embree just answered.
 unsafe extern "C" fn intersect1_timed(rayhit: *mut RTCRayHit, ticks: u64) {
-    if let Some(p) = crate::real::pass() {
+    if let Some(p) = super::pass() {
         // SAFETY: the caller's contract.
         unsafe { p.assembly_timed::<Closest>(rayhit, ticks) };
     }
@@ -286,7 +209,7 @@ unsafe extern "C" fn intersect1_timed(rayhit: *mut RTCRayHit, ticks: u64) {
 /// # Safety
 /// `ray` is the query Embree just answered.
 unsafe extern "C" fn occluded1_timed(ray: *mut RTCRay, ticks: u64) {
-    if let Some(p) = crate::real::pass() {
+    if let Some(p) = super::pass() {
         // SAFETY: the caller's contract.
         unsafe { p.assembly_timed::<Any>(ray, ticks) };
     }

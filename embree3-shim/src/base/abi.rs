@@ -9,9 +9,21 @@
 
 use std::ffi::{c_char, c_void};
 
+use rsa::geometry::{Ray, Vec3};
+
 /// The value types, enums and context that librsa's own Embree binding
 /// shares.
 pub use rsa::embree::abi::*;
+
+/// librsa's ray of an Embree ray.
+pub fn ray_of(r: &RTCRay) -> Ray {
+    Ray::new(
+        Vec3::new(r.org_x, r.org_y, r.org_z),
+        Vec3::new(r.dir_x, r.dir_y, r.dir_z),
+        r.tnear,
+        r.tfar,
+    )
+}
 
 pub type RTCDevice = *mut c_void;
 pub type RTCScene = *mut c_void;
@@ -79,7 +91,7 @@ pub struct RTCBuildArguments {
 /// The SOA ray and hit packets of `K` lanes (rtcore_ray.h): every field
 /// an array of `K` 4-byte values, the hit right after the ray; lane `i` of
 /// field `f` is 4-byte word `f * K + i` (the `RTCRayN_*` / `RTCHitN_*`
-/// helpers), which is how [`crate::packet`] reads all of them.
+/// helpers), which is how [`crate::base::lanes`] reads all of them.
 macro_rules! packets {
     ($( $align:literal: $ray:ident, $hit:ident, $rayhit:ident, $k:literal; )*) => {$(
         #[repr(C, align($align))]

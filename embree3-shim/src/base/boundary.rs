@@ -1,6 +1,9 @@
 //! The panic boundary every exported function runs inside, the errors it
 //! reports (to the device's error callback and `rtcGetDeviceError`, the
-//! way Embree does), and the checked casts of handles from C.
+//! way Embree does), and the checked casts of handles from C. The
+//! catching of a panic is librsa's ([`rsa::ffi::boundary::catch`], which
+//! librsa's own C ABI runs inside too); what is caught is reported here
+//! Embree's way.
 //!
 //! Each handle is an `Arc` whose pointee starts with a magic tag, checked
 //! on every call and overwritten when the object is dropped: a wrong or
@@ -9,12 +12,13 @@
 
 use std::cell::Cell;
 use std::ffi::{c_void, CString};
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
-use crate::abi::*;
-use crate::device::{Device, ErrorCall};
+use rsa::ffi::boundary::catch;
+
+use crate::base::abi::*;
+use crate::base::device::{Device, ErrorCall};
 
 /// An error of one call: its Embree code, the message, and the device it
 /// belongs to (none when the handle itself was bad).
@@ -97,12 +101,12 @@ fn record(device: Option<&Device>, code: RTCError, msg: &str) -> Option<ErrorCal
     call
 }
 
-/// [`report`] with its Rust side inside `catch_unwind` and the callback
+/// [`report`] with its Rust side inside the panic boundary and the callback
 /// outside it: a C++ exception the callback throws unwinds through the
 /// `extern "C-unwind"` export to the application, as it does through
 /// Embree (catching it in Rust would abort the process).
 fn report_guarded(device: Option<&Device>, code: RTCError, msg: &str) {
-    if let Ok(Some(call)) = catch_unwind(AssertUnwindSafe(|| record(device, code, msg))) {
+    if let Ok(Some(call)) = catch(|| record(device, code, msg)) {
         call.call();
     }
 }
@@ -152,23 +156,14 @@ impl FailValue for *mut c_void {
 pub fn run<R: FailValue>(name: &'static str, body: impl FnOnce() -> Res<R>) -> R {
     // A panicking body's state is not observed again: its objects are
     // either untouched or behind poisoned-but-recovered mutexes.
-    match catch_unwind(AssertUnwindSafe(body)) {
+    match catch(body) {
         Ok(Ok(v)) => v,
         Ok(Err(f)) => {
             report_guarded(f.device.as_deref(), f.code, &format!("{name}: {}", f.msg));
             R::fail()
         }
-        Err(p) => {
-            let what = p
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| p.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "a panic without a message".into());
-            report_guarded(
-                None,
-                RTC_ERROR_UNKNOWN,
-                &format!("{name}: internal error (panic: {what}); please report it"),
-            );
+        Err(panic) => {
+            report_guarded(None, RTC_ERROR_UNKNOWN, &format!("{name}: {panic}"));
             R::fail()
         }
     }

@@ -4,7 +4,6 @@
 //! exit for the builds still alive, as librsa does for its own handles.
 
 use std::collections::BTreeMap;
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, Once};
 
@@ -14,6 +13,12 @@ use rsa::run::Accel;
 static LIVE: Mutex<BTreeMap<u64, Arc<Accel>>> = Mutex::new(BTreeMap::new());
 static NEXT: AtomicU64 = AtomicU64::new(1);
 static AT_EXIT: Once = Once::new();
+
+/// Make sure the exit handler runs: before the first accel is kept, or
+/// when a scene goes to Embree ([`super::forwarded::list`]).
+pub fn at_exit_once() {
+    AT_EXIT.call_once(|| crate::base::exit::on_exit(at_exit));
+}
 
 fn finish_one(a: &Accel) {
     let closed = a.close_trace();
@@ -27,18 +32,18 @@ fn finish_one(a: &Accel) {
 static WROTE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// The accel's report, with the scenes of the process that went to
-/// Embree so far ([`crate::forward::listed`]) when there are any.
+/// Embree so far ([`super::forwarded::listed`]) when there are any.
 fn write_report(a: &Accel) -> rsa::error::Result<()> {
     let Some(path) = a.report_path() else {
         return Ok(());
     };
     WROTE.store(true, Ordering::Relaxed);
-    let forwarded = crate::forward::listed();
+    let forwarded = super::forwarded::listed();
     let mut json: serde_json::Value =
         serde_json::from_str(&a.report_json()).unwrap_or_else(|_| serde_json::json!({}));
     if let Some(o) = json.as_object_mut() {
-        // The clock is the shim's, at its entry points ([`crate::inside`]).
-        o.extend(crate::inside::facts());
+        // The clock is the shim's, at its entry points ([`crate::swap::inside`]).
+        o.extend(crate::swap::inside::facts());
         if !forwarded.is_empty() {
             o.insert(
                 "forwarded_scenes".into(),
@@ -53,8 +58,8 @@ fn write_report(a: &Accel) -> rsa::error::Result<()> {
 /// At exit, when scenes went to Embree and no scene of librsa's wrote
 /// the report `RSA_REPORT` asks for: a report listing them alone.
 fn report_forwarded_alone() {
-    let forwarded = crate::forward::listed();
-    if forwarded.is_empty() || WROTE.load(Ordering::Relaxed) || crate::real::pass().is_some() {
+    let forwarded = super::forwarded::listed();
+    if forwarded.is_empty() || WROTE.load(Ordering::Relaxed) || crate::base::mode::passthrough() {
         return;
     }
     let Ok(path) = std::env::var("RSA_REPORT") else {
@@ -78,10 +83,7 @@ pub fn register(a: Arc<Accel>) -> u64 {
     if a.report_path().is_none() && a.mode() != Mode::Record {
         return 0;
     }
-    AT_EXIT.call_once(|| {
-        // SAFETY: `at_exit` is an `extern "C" fn()` that never unwinds.
-        let _ = unsafe { libc::atexit(at_exit) };
-    });
+    at_exit_once();
     let key = NEXT.fetch_add(1, Ordering::Relaxed);
     LIVE.lock()
         .unwrap_or_else(|e| e.into_inner())
@@ -100,21 +102,12 @@ pub fn finish(key: u64) {
     }
 }
 
-extern "C" fn at_exit() {
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        let drained = std::mem::take(&mut *LIVE.lock().unwrap_or_else(|e| e.into_inner()));
-        for a in drained.values() {
-            finish_one(a);
-        }
-        report_forwarded_alone();
-        crate::real::finish();
-    }));
-}
-
-/// Make sure the exit handler runs (passthrough mode registers no accel).
-pub fn at_exit_once() {
-    AT_EXIT.call_once(|| {
-        // SAFETY: as in `register`.
-        let _ = unsafe { libc::atexit(at_exit) };
-    });
+/// At exit: the runs of the accels still alive, and the report of the
+/// forwarded scenes when no accel wrote one.
+fn at_exit() {
+    let drained = std::mem::take(&mut *LIVE.lock().unwrap_or_else(|e| e.into_inner()));
+    for a in drained.values() {
+        finish_one(a);
+    }
+    report_forwarded_alone();
 }

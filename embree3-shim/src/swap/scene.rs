@@ -2,7 +2,7 @@
 //! of them: one librsa [`Accel`] (built through the Rust API with the
 //! environment, so `RSA_ACCEL`, `RSA_MODE`, `RSA_REPORT` ... apply) over
 //! the triangles of every enabled geometry, quads cut into two triangles,
-//! and the primitives of its user geometries ([`crate::user`]), with the
+//! and the primitives of its user geometries ([`crate::swap::user`]), with the
 //! table from librsa's ids back to Embree's geomID and primID.
 
 use std::sync::atomic::{AtomicPtr, AtomicU64, Ordering};
@@ -13,13 +13,15 @@ use rsa::geometry::{Aabb, Vec3};
 use rsa::run::Accel;
 use rsa::scene::{Scene as RsaScene, TriangleTest};
 
-use crate::abi::*;
-use crate::boundary::{Fail, Res, Tagged, DEAD, SCENE_TAG};
-use crate::device::Device;
-use crate::forward::Handle;
-use crate::geometry::{GeomState, Geometry};
-use crate::report;
-use crate::user::EmbreeUser;
+use crate::base::abi::*;
+use crate::base::boundary::{Fail, Res, Tagged, DEAD, SCENE_TAG};
+use crate::base::device::Device;
+use crate::base::fallback::Handle;
+use crate::base::fallback::Instanced;
+use crate::base::geometry::{GeomState, Geometry};
+use crate::base::mode::triangle_test;
+use crate::swap::report;
+use crate::swap::user::EmbreeUser;
 
 /// Which part of an Embree primitive a librsa triangle is.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -33,7 +35,7 @@ pub enum Part {
     /// kernels test it (in the order of the first, reversed), for
     /// Embree's test of triangles ([`triangle_test`]).
     QuadSecondReversed,
-    /// A primitive of a user geometry ([`crate::user`]).
+    /// A primitive of a user geometry ([`crate::swap::user`]).
     User,
 }
 
@@ -67,13 +69,13 @@ pub struct Built {
     pub any_occluded_filter: bool,
     pub context_filter: bool,
     /// Whether a user geometry is in the build: its queries run as the
-    /// thread's current query ([`crate::user::with_query`]).
+    /// thread's current query ([`crate::swap::user::with_query`]).
     pub user: bool,
     pub bounds: Aabb,
     versions: Vec<(u32, u64)>,
     flags: RTCSceneFlags,
     memory: isize,
-    /// Set when the scene went to Embree ([`crate::forward`]): its queries
+    /// Set when the scene went to Embree ([`crate::base::fallback`]): its queries
     /// go to the real scene.
     pub forwarded: Option<Fwd>,
 }
@@ -123,7 +125,7 @@ struct RealScene {
 impl Drop for RealScene {
     fn drop(&mut self) {
         if let Some(h) = self.handle.take() {
-            crate::forward::release(h, |r| r.rtcReleaseScene);
+            crate::base::fallback::release(h, |r| r.rtcReleaseScene);
         }
     }
 }
@@ -291,7 +293,7 @@ impl Scene {
         }
         if let (Some(f), user) = s.progress {
             // SAFETY: the application registered `f` with `user`.
-            crate::guarded::call(|| {
+            crate::base::guarded::call(|| {
                 let _ = unsafe { f(user as *mut std::ffi::c_void, 0.0) };
             });
             self.callback_exception()?;
@@ -303,7 +305,7 @@ impl Scene {
         self.install(built, &mut s)?;
         if let (Some(f), user) = s.progress {
             // SAFETY: as above.
-            crate::guarded::call(|| {
+            crate::base::guarded::call(|| {
                 let _ = unsafe { f(user as *mut std::ffi::c_void, 1.0) };
             });
             self.callback_exception()?;
@@ -340,7 +342,7 @@ impl Scene {
         geom: usize,
         versions: Vec<(u32, u64)>,
     ) -> Res<()> {
-        crate::forward::tell(
+        super::forwarded::tell(
             &what,
             || {
                 format!(
@@ -348,9 +350,9 @@ impl Scene {
                  (geometry {geom}), goes whole to Debian's Embree ({}), as will every such \
                  scene, answered by Embree and not measured (the report lists them; \
                  RSA_EMBREE_FORWARD=off makes this an error)",
-                    crate::real::accel_name(),
+                    crate::base::mode::accel_name(),
                     self.serial,
-                    crate::real::LIBRARY
+                    crate::base::real::LIBRARY
                 )
             },
             || {
@@ -372,11 +374,11 @@ impl Scene {
             upper_z: 0.0,
             align1: 0.0,
         };
-        crate::forward::call(&self.device, |r| {
+        crate::base::fallback::call(&self.device, |r| {
             // SAFETY: the real scene, committed; a writable RTCBounds.
             unsafe { (r.rtcGetSceneBounds)(rs.0, &mut b) }
         })?;
-        let queries = crate::forward::list(self.serial, &why);
+        let queries = super::forwarded::list(self.serial, &why);
         let built = Built {
             accel: None,
             report_key: 0,
@@ -407,7 +409,7 @@ impl Scene {
             return Ok(h);
         }
         let d = Device::real(&self.device)?;
-        let h = crate::forward::call(&self.device, |r| {
+        let h = crate::base::fallback::call(&self.device, |r| {
             // SAFETY: the real device of this scene's device.
             unsafe { (r.rtcNewScene)(d.0) }
         })?;
@@ -450,7 +452,7 @@ impl Scene {
             .collect::<Res<Vec<Option<Handle>>>>()?;
         let had = std::mem::take(&mut real.attached);
         let (flags, quality, progress) = (s.flags, s.quality, s.progress);
-        crate::forward::call(&self.device, |r| {
+        crate::base::fallback::call(&self.device, |r| {
             // SAFETY: the real scene and the real geometries of this
             // scene's; the application's progress monitor with its
             // pointer.
@@ -481,7 +483,7 @@ impl Scene {
         })?;
         real.attached = want;
         real.synced = None;
-        crate::forward::call(&self.device, |r| {
+        crate::base::fallback::call(&self.device, |r| {
             // SAFETY: the real scene.
             unsafe { (r.rtcCommitScene)(rs.0) }
         })?;
@@ -489,17 +491,10 @@ impl Scene {
         Ok(rs)
     }
 
-    /// The real scene of a scene that an instance instances, brought to
-    /// its state.
-    pub fn sync_instanced(&self) -> Res<Handle> {
-        let s = self.state();
-        self.sync_real(&s, false)
-    }
-
     /// The C++ exception a monitor callback of this commit threw, as
-    /// Embree's `rtcCommitScene` reports it ([`crate::guarded`]).
+    /// Embree's `rtcCommitScene` reports it ([`crate::base::guarded`]).
     fn callback_exception(&self) -> Res<()> {
-        match crate::guarded::take() {
+        match crate::base::guarded::take() {
             None => Ok(()),
             Some((code, what)) => Err(Fail::new(code, what).on(&self.device)),
         }
@@ -661,6 +656,15 @@ impl Scene {
     }
 }
 
+impl Instanced for Scene {
+    /// The real scene of a scene that an instance instances, brought to
+    /// its state.
+    fn sync_instanced(&self) -> Res<Handle> {
+        let s = self.state();
+        self.sync_real(&s, false)
+    }
+}
+
 /// Why a scene with these geometries goes to Embree: what the first
 /// geometry whose calls go there has, and its id.
 fn forward_reason(s: &SceneState) -> Option<(String, usize)> {
@@ -714,28 +718,6 @@ fn user_prims(geom_id: u32, st: &GeomState) -> EmbreeUser {
         }
     }
     u
-}
-
-/// The test the scene's triangles get: Embree's own for the scene's flags,
-/// so that the answers are Embree's where rounding decides them (at shared
-/// edges). Without `RTC_SCENE_FLAG_ROBUST` Embree tests triangles with its
-/// Möller-Trumbore variant, reproduced bit for bit by
-/// `rsa::geometry::moeller`; with it, Embree's robust (watertight) test,
-/// for which librsa's watertight test stands in. `RSA_EMBREE_TRIANGLES`
-/// overrides: `moeller` or `watertight` for every scene (`auto`, the
-/// default, chooses as above). Anything else is taken as `auto`.
-pub(crate) fn triangle_test(flags: RTCSceneFlags) -> TriangleTest {
-    static CHOICE: std::sync::OnceLock<Option<TriangleTest>> = std::sync::OnceLock::new();
-    let choice = *CHOICE.get_or_init(|| match std::env::var("RSA_EMBREE_TRIANGLES").as_deref() {
-        Ok("moeller") => Some(TriangleTest::Embree),
-        Ok("watertight") => Some(TriangleTest::Watertight),
-        _ => None,
-    });
-    choice.unwrap_or(if flags & RTC_SCENE_FLAG_ROBUST != 0 {
-        TriangleTest::Watertight
-    } else {
-        TriangleTest::Embree
-    })
 }
 
 #[cfg(test)]

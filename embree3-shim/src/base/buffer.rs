@@ -15,9 +15,9 @@ use std::ffi::c_void;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
-use crate::abi::*;
-use crate::boundary::{Fail, Res, Tagged, BUFFER_TAG, BVH_TAG, DEAD};
-use crate::device::Device;
+use crate::base::abi::*;
+use crate::base::boundary::{Fail, Res, Tagged, BUFFER_TAG, BVH_TAG, DEAD};
+use crate::base::device::Device;
 
 #[repr(C)]
 pub struct BufferObject {

@@ -7,12 +7,38 @@
 //! rejects it, the query goes on from just beyond it (`tmin = t`). Every
 //! such continuation is one more librsa query in the counts.
 
-use rsa::geometry::{Hit, Ray, Vec3};
+use rsa::geometry::Hit;
 
-use crate::abi::*;
-use crate::guarded;
-use crate::scene::{Built, Part};
-use crate::user::Reported;
+use crate::base::abi::*;
+use crate::base::guarded;
+use crate::base::kind::{Any, Closest, Kind};
+use crate::base::mode::masks_apply;
+
+use super::scene::{Built, Part};
+use super::user::Reported;
+
+/// Swap mode's part of a query kind ([`Kind`]): librsa's answer.
+pub trait SwapKind: Kind {
+    /// librsa's answer, as `rtcIntersect1` / `rtcOccluded1` give it.
+    ///
+    /// # Safety
+    /// `r` is a valid query struct; `ctx` NULL or a valid context.
+    unsafe fn query(b: &Built, ctx: *mut RTCIntersectContext, r: *mut Self::Ray);
+}
+
+impl SwapKind for Closest {
+    unsafe fn query(b: &Built, ctx: *mut RTCIntersectContext, r: *mut RTCRayHit) {
+        // SAFETY: the caller's contract.
+        unsafe { intersect1(b, ctx, r) }
+    }
+}
+
+impl SwapKind for Any {
+    unsafe fn query(b: &Built, ctx: *mut RTCIntersectContext, r: *mut RTCRay) {
+        // SAFETY: the caller's contract.
+        unsafe { occluded1(b, ctx, r) }
+    }
+}
 
 /// The hit record of librsa's hit `h`: for a user primitive, the one its
 /// intersect callback wrote.
@@ -28,22 +54,6 @@ fn hit_record(b: &Built, h: &Hit, ctx: &RTCIntersectContext, user: Option<Report
         }
         _ => embree_hit(b, h, ctx),
     }
-}
-
-/// Whether ray masks apply: `RSA_EMBREE_MASKS=ignore` ignores them (which
-/// makes Debian's Open3D, sending mask 0, usable).
-pub fn masks_apply() -> bool {
-    static APPLY: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *APPLY.get_or_init(|| std::env::var("RSA_EMBREE_MASKS").map_or(true, |v| v != "ignore"))
-}
-
-pub(crate) fn ray_of(r: &RTCRay) -> Ray {
-    Ray::new(
-        Vec3::new(r.org_x, r.org_y, r.org_z),
-        Vec3::new(r.dir_x, r.dir_y, r.dir_z),
-        r.tnear,
-        r.tfar,
-    )
 }
 
 /// Embree's hit record for librsa's hit `h`.
@@ -136,13 +146,13 @@ fn as_query<R>(
     if !b.user {
         return (f(), None);
     }
-    let cur = crate::user::Current {
+    let cur = crate::swap::user::Current {
         ctx,
         ray: *ray,
         any,
         context_filter,
     };
-    crate::user::with_query(cur, f)
+    crate::swap::user::with_query(cur, f)
 }
 
 /// `rtcIntersect1` on a committed scene.

@@ -8,11 +8,11 @@ use std::ffi::c_void;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
-use crate::abi::*;
-use crate::boundary::{Fail, Res, Tagged, DEAD, GEOMETRY_TAG};
-use crate::buffer::BufferObject;
-use crate::device::Device;
-use crate::forward::{Forwarded, Handle, Mirror};
+use crate::base::abi::*;
+use crate::base::boundary::{Fail, Res, Tagged, DEAD, GEOMETRY_TAG};
+use crate::base::buffer::BufferObject;
+use crate::base::device::Device;
+use crate::base::fallback::{Forwarded, Handle, Mirror};
 
 /// One buffer: where its items are and how they are laid out.
 pub struct Buffer {
@@ -76,7 +76,7 @@ pub struct Geometry {
     pub kind: RTCGeometryType,
     state: Mutex<GeomState>,
     /// Set when the geometry's calls go to the real library: a type swap
-    /// mode lacks, or motion blur ([`crate::forward`]).
+    /// mode lacks, or motion blur ([`crate::base::fallback`]).
     forwarded: OnceLock<Forwarded>,
     /// The real copy of this geometry for forwarded scenes, as of a
     /// version of its state.
@@ -240,7 +240,7 @@ impl Geometry {
             version: st.version,
             handle: h,
         };
-        crate::forward::call(&self.device, |r| {
+        crate::base::fallback::call(&self.device, |r| {
             // SAFETY: the real geometry just made.
             unsafe { (r.rtcCommitGeometry)(h.0) }
         })?;
@@ -255,7 +255,7 @@ impl Geometry {
     fn build_real(&self, st: &GeomState) -> Res<Handle> {
         let d = Device::real(&self.device)?;
         let kind = self.kind;
-        let g = crate::forward::call(&self.device, |r| {
+        let g = crate::base::fallback::call(&self.device, |r| {
             // SAFETY: the real device of this geometry's device.
             unsafe { (r.rtcNewGeometry)(d.0, kind) }
         })?;
@@ -268,7 +268,7 @@ impl Geometry {
         let h = Handle(g);
         let set = || -> Res<()> {
             let shared = |ty: RTCBufferType, slot: u32, b: &Buffer| {
-                crate::forward::call(&self.device, |r| {
+                crate::base::fallback::call(&self.device, |r| {
                     // SAFETY: the buffer's memory, which this geometry's
                     // state keeps (owned) or the application keeps valid
                     // (shared), as it would for Embree.
@@ -288,7 +288,7 @@ impl Geometry {
             };
             if !st.attributes.is_empty() {
                 let n = st.attributes.len() as u32;
-                crate::forward::call(&self.device, |r| {
+                crate::base::fallback::call(&self.device, |r| {
                     // SAFETY: the real geometry just made.
                     unsafe { (r.rtcSetGeometryVertexAttributeCount)(g, n) }
                 })?;
@@ -314,7 +314,7 @@ impl Geometry {
                 .occluded_fn
                 .map_or(std::ptr::null_mut(), |f| f as *mut c_void);
             let user_kind = kind == RTC_GEOMETRY_TYPE_USER;
-            crate::forward::call(&self.device, |r| {
+            crate::base::fallback::call(&self.device, |r| {
                 // SAFETY: the real geometry just made, with what the
                 // application gave this one.
                 // Only what was set: Embree refuses filters, for one, on
@@ -345,7 +345,7 @@ impl Geometry {
             })
         };
         if let Err(e) = set() {
-            crate::forward::release(h, |r| r.rtcReleaseGeometry);
+            crate::base::fallback::release(h, |r| r.rtcReleaseGeometry);
             return Err(e);
         }
         Ok(h)

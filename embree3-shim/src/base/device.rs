@@ -9,8 +9,8 @@ use std::sync::{Arc, Mutex};
 
 use thread_local::ThreadLocal;
 
-use crate::abi::*;
-use crate::boundary::{c_message, Res, Tagged, DEAD, DEVICE_TAG};
+use crate::base::abi::*;
+use crate::base::boundary::{c_message, Res, Tagged, DEAD, DEVICE_TAG};
 
 #[repr(C)]
 pub struct Device {
@@ -20,8 +20,8 @@ pub struct Device {
     memory: Mutex<(RTCMemoryMonitorFunction, usize)>,
     pub config: String,
     /// The real library's device, for what goes to Embree
-    /// ([`crate::forward`]); made at the first need.
-    real: Mutex<Option<crate::forward::Handle>>,
+    /// ([`crate::base::fallback`]); made at the first need.
+    real: Mutex<Option<crate::base::fallback::Handle>>,
 }
 
 impl Tagged for Device {
@@ -36,7 +36,7 @@ impl Drop for Device {
     fn drop(&mut self) {
         self.magic.store(DEAD, Ordering::Relaxed);
         if let Some(h) = self.real.get_mut().ok().and_then(|r| r.take()) {
-            crate::forward::release(h, |r| r.rtcReleaseDevice);
+            crate::base::fallback::release(h, |r| r.rtcReleaseDevice);
         }
     }
 }
@@ -84,7 +84,7 @@ impl Device {
     pub fn set_memory_monitor(&self, f: RTCMemoryMonitorFunction, user: usize) {
         *self.memory.lock().unwrap_or_else(|e| e.into_inner()) = (f, user);
         let real = *self.real.lock().unwrap_or_else(|e| e.into_inner());
-        if let (Some(h), Ok(r)) = (real, crate::forward::real()) {
+        if let (Some(h), Ok(r)) = (real, crate::base::fallback::real()) {
             // SAFETY: the real device of this one; the application's
             // monitor with its pointer.
             unsafe { (r.rtcSetDeviceMemoryMonitorFunction)(h.0, f, user as *mut c_void) };
@@ -92,13 +92,13 @@ impl Device {
     }
 
     /// The real library's device for `device`, made at the first call.
-    pub fn real(device: &Arc<Device>) -> Res<crate::forward::Handle> {
+    pub fn real(device: &Arc<Device>) -> Res<crate::base::fallback::Handle> {
         let mut real = device.real.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(h) = *real {
             return Ok(h);
         }
         let monitor = *device.memory.lock().unwrap_or_else(|e| e.into_inner());
-        let h = crate::forward::new_device(device, monitor)?;
+        let h = crate::base::fallback::new_device(device, monitor)?;
         *real = Some(h);
         Ok(h)
     }
@@ -106,16 +106,16 @@ impl Device {
     /// Tell the memory monitor about `bytes` allocated (negative: freed),
     /// after the fact (`post` true). Its answer cannot cancel a build that
     /// is done, so it is ignored; a C++ exception it throws is returned,
-    /// for the call under way to report ([`crate::guarded`]).
+    /// for the call under way to report ([`crate::base::guarded`]).
     pub fn memory_changed(&self, bytes: isize) -> Option<(RTCError, String)> {
         let (f, user) = *self.memory.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(f) = f {
             // SAFETY: the application registered `f` with `user` for this
             // device.
-            if !crate::guarded::call(|| {
+            if !crate::base::guarded::call(|| {
                 let _ = unsafe { f(user as *mut c_void, bytes, true) };
             }) {
-                return crate::guarded::take();
+                return crate::base::guarded::take();
             }
         }
         None
@@ -134,7 +134,7 @@ pub struct ErrorCall {
 impl ErrorCall {
     /// Call the callback. It may unwind (a C++ exception thrown to the
     /// application): every export is `extern "C-unwind"` and this is called
-    /// outside `catch_unwind`, with no lock held.
+    /// outside the panic boundary, with no lock held.
     pub fn call(self) {
         // SAFETY: the application registered `f` with `user` for this
         // device; Embree's contract is a NUL-terminated message valid
