@@ -15,7 +15,7 @@
 //! so that a short run has enough timed calls, sparse later, so that a
 //! long run pays for few reads of the clock.
 //!
-//! The countdown also counts for the assembly of [`crate::passthrough::counted1`]: a
+//! The countdown also counts for the assembly of `crate::passthrough::counted1`: a
 //! call it forwards is one step of the countdown and, when it hit, one
 //! in the low bits of the same word, a single add to the thread's static
 //! TLS; the calls and hits are taken out of the word at each timed call
@@ -40,7 +40,7 @@ use super::counts::{add, Counts};
 use super::kind::Kind;
 
 /// One query call in this many is timed by the in-library clock once a
-/// thread's gaps have grown to it ([`countdown::rate`]: from one in 16,
+/// thread's gaps have grown to it ([`rate`]: from one in 16,
 /// doubling every 512 timed calls; `RSA_CLOCK_SAMPLE`, a power of two,
 /// sets another rate). Embree answers a camera ray in some 36 ns here,
 /// and timing every call (two reads of the time-stamp counter and the
@@ -119,7 +119,7 @@ pub fn gap(x: u32, rate: u32) -> u32 {
 }
 
 /// One query kind's countdown on one thread: its word (in the thread's
-/// static TLS where [`crate::passthrough::counted1`] reaches it,
+/// static TLS where `crate::passthrough::counted1` reaches it,
 /// [`super::counts::Counts::word`]) and the rest, here.
 #[derive(Default)]
 pub struct Countdown {

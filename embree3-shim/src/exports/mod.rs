@@ -10,8 +10,8 @@
 //! the ones swap mode cannot provide fail with `unsupported` rather than
 //! being left to resolve to the real library, which would receive this
 //! library's handles. The ray queries, which count in passthrough mode,
-//! are written out: the one-ray queries in [`one`], the streams in
-//! [`streams`], the packets in [`packets`].
+//! are written out: the one-ray queries in `one.rs`, the streams in
+//! `streams.rs`, the packets in `packets.rs`.
 //!
 //! The contract of every function is Embree's: handles are NULL or ones
 //! the application holds, pointers point to what the header says.

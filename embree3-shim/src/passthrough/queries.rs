@@ -140,7 +140,7 @@ impl Pass {
     /// Run `f`, a call of kind `K` answering `queries` queries, timed by
     /// the in-library clock when drawn ([`crate::base::countdown`]: gaps drawn
     /// at random, their mean growing from 16 to `clock_mask + 1` calls),
-    /// the same in every mode and in swap mode ([`crate::swap::inside`]), so
+    /// the same in every mode and in swap mode (`crate::swap::inside`), so
     /// that the clock costs the `T_R` and the `T_R_MIN` runs alike, under
     /// Embree and under librsa's accels, and cancels in `T_R - T_app`.
     /// An untimed call costs a countdown; a nested one is never timed

@@ -11,27 +11,27 @@
 //!   would read the counts, and nothing is added to Embree's calls but
 //!   the forwarding.
 //! - record: Embree answers, and every answer goes to the trace with its
-//!   query's key ([`query_key`]: the ray, the query kind, the ray's mask
+//!   query's key ([`super::answer::query_key`]: the ray, the query kind, the ray's mask
 //!   and the scene asked) and, in the entry's extra bytes (read from
 //!   trace format version 2 on), Embree's whole answer: `tfar`, `u`, `v`, `Ng`, `geomID`,
 //!   `primID`, `instID` as bits, and the scene and the mask of the query
-//!   ([`Answer`]). A replayed program must see
+//!   ([`super::answer::Answer`]). A replayed program must see
 //!   bit-identical hits, or its shadow and reflection rays differ and the
 //!   replay diverges. For an occluded ray, the object recorded is the
 //!   closest blocker, found by one more (untimed) `rtcIntersect1` on a copy
 //!   of the ray.
 //! - replay: the ideal RSA. No Embree query is made: each query takes its
 //!   recorded answer, performs exactly one intersection test (K times with
-//!   `RSA_K`, counted once, through librsa's [`Ctx::test`]) with the
+//!   `RSA_K`, counted once, through librsa's [`rsa::stats::Ctx::test`]) with the
 //!   recorded triangle in the test Embree gives the scene, the one swap
-//!   mode gives librsa's accels ([`table_of`]: Embree's Möller-Trumbore
+//!   mode gives librsa's accels ([`super::tables::table_of`]: Embree's Möller-Trumbore
 //!   variant, or with `RTC_SCENE_FLAG_ROBUST` the watertight test), so
 //!   that Embree and librsa's accels profiled on one program have one
 //!   ideal RSA (a quad's triangle is the one its recorded `u + v` falls
 //!   in; a recorded miss tests nothing), and writes the recorded answer into the caller's ray and
 //!   hit. For that the shim keeps, beside forwarding, the geometry types,
 //!   buffers and attachments it sees, and reads the triangles of a scene
-//!   at its `rtcCommitScene` ([`Table`]). A scene with geometry other than
+//!   at its `rtcCommitScene` ([`super::tables::Table`]). A scene with geometry other than
 //!   triangles and quads (user geometry, instances, curves, ...) or with a
 //!   buffer set through `rtcSetGeometryBuffer` is refused at its commit
 //!   in replay and verify mode: the ideal RSA cannot test its primitives
@@ -47,7 +47,7 @@
 //! librsa's fingerprint of a query covers its ray and kind; an Embree
 //! query is also the ray's mask and the scene, so the trace's key covers
 //! both, the scene by an identity that is the same in the record and the
-//! replay of a deterministic program ([`Table::ident`]: its place in the
+//! replay of a deterministic program ([`super::tables::Table::ident`]: its place in the
 //! order of first commits and its state at its last commit). Keyed replay
 //! and verify, which look answers up by key, then tell apart the same ray
 //! shot at two scenes, with two masks, or at a scene before and after a

@@ -255,7 +255,7 @@ pub(super) unsafe fn table_of(
                 let q = unsafe { (at as *const [u32; 4]).read_unaligned() }.map(vertex);
                 push([q[0], q[1], q[3]], &mut h);
                 // The second half in the order swap mode gives it for the
-                // same test ([`crate::swap::scene`]).
+                // same test (`crate::swap::scene`).
                 if test == TriangleTest::Embree {
                     push([q[2], q[1], q[3]], &mut h);
                 } else {
