@@ -7,17 +7,17 @@
 //! twice a call: at its entry and at its exit (a batch, `rsa_shoot_n`,
 //! once for all its rays). No system call: `clock_gettime` around every
 //! ray halved the throughput of a fast RSA, a TSC read costs some 20
-//! cycles (measured on the project's 2-core Xeon VM: 8 to 20 ns a read,
-//! the more the busier the machine). The cost of the two reads
+//! cycles (docs/measurements.md, "Measurements behind choices in the
+//! code"). The cost of the two reads
 //! ([`overhead_ns`], their median back-to-back delta, measured once when
 //! the clock is calibrated) is taken off each call, so the reads fall
 //! outside the time inside: `T_app = T_R - t_inside` holds them, as the
 //! estimate of eq. 10 does (the ideal run reads the clock too). It is
 //! taken off the sum, not call by call: a call of the ideal RSA lasts
 //! about as long as the reads, and cutting each call's time at zero made
-//! `t_inside` grow less than linearly with the work (K = 2 added 0.13 ms
-//! to a replay of tetra6, K = 3 another 2.6 ms), which the differences of
-//! multiple run profiling cannot bear. The sum is also kept in counter
+//! `t_inside` grow less than linearly with the work (docs/measurements.md
+//! has the figures), which the differences of multiple run profiling
+//! cannot bear. The sum is also kept in counter
 //! ticks and scaled once, so that no call's rounding to a nanosecond adds
 //! up.
 //!

@@ -28,9 +28,9 @@
 //! counted apart from the countdowns and never timed: the timed calls
 //! stand for the queries the program made itself, and only for those.
 //! (A flag, tested, set and cleared by two stores: counting the queries
-//! in progress in both countdown words instead, four more adds to memory
-//! a call, gave 0.962-0.966 of stock Embree's throughput under `viewer`,
-//! against 0.965-0.974; README.)
+//! in progress in both countdown words instead costs four more adds to
+//! memory a call, which shows in the throughput; docs/measurements.md,
+//! "Measurements behind choices in the code".)
 
 use std::cell::Cell;
 
@@ -42,11 +42,11 @@ use super::kind::Kind;
 /// One query call in this many is timed by the in-library clock once a
 /// thread's gaps have grown to it ([`rate`]: from one in 16,
 /// doubling every 512 timed calls; `RSA_CLOCK_SAMPLE`, a power of two,
-/// sets another rate). Embree answers a camera ray in some 36 ns here,
-/// and timing every call (two reads of the time-stamp counter and the
-/// Rust path) halved its throughput under `viewer --benchmark` (0.47-0.49
-/// of stock); one in 32 cost some 3 %, one in 128 0.4-1 % (interleaved
-/// rounds, README). With the ramp a run of 10^4 calls still has over 600
+/// sets another rate). Embree answers a camera ray in some tens of
+/// nanoseconds, and timing every call (two reads of the time-stamp
+/// counter and the Rust path) halves its throughput under `viewer
+/// --benchmark`, timing one in 128 costs about a per cent
+/// (docs/measurements.md, "Measurements behind choices in the code"). With the ramp a run of 10^4 calls still has over 600
 /// timed ones, one of 10^6 over 3,500 (`viewer --benchmark 4 40` at 512 x
 /// 512: 11.5 million queries, some 13,000 timed).
 pub const CLOCK_SAMPLE: u32 = 1024;

@@ -24,15 +24,13 @@ use super::{callback_exception, forward_query, null_check, scn, Query};
 /// - Embree's own, in passthrough in normal mode without a report, the
 ///   caller's masks as they are ([`Pass::forwards_plain`]). Through
 ///   [`pass`] (the `OnceLock`, the mode's flags) the compiler saved six
-///   registers in a prologue that the other paths share, and the shim ran
-///   25 instructions per `rtcIntersect1` of `viewer`, whose query takes
-///   some 430 (5.8 % more in all); by a pointer in the export 5 (1.2 %;
-///   `callgrind`, README); now 1.
+///   registers in a prologue that the other paths share, five times the
+///   instructions a pointer in the export costs (docs/measurements.md, "Measurements behind choices in the code").
 /// - The counting ones of `crate::passthrough::counted1` (x86-64 Linux),
 ///   in normal mode with a report, masks as they are
 ///   ([`Pass::counts_plain`]): the call forwarded, counted and sometimes
-///   timed. Each instruction there is about 0.1-0.2 % of `viewer`'s
-///   throughput (README).
+///   timed. Each instruction there shows in `viewer`'s throughput
+///   (docs/measurements.md, "Measurements behind choices in the code").
 pub static INTERSECT1: AtomicPtr<()> = AtomicPtr::new(intersect1_general as *mut ());
 pub static OCCLUDED1: AtomicPtr<()> = AtomicPtr::new(occluded1_general as *mut ());
 

@@ -1,16 +1,17 @@
 //! The counting passthrough's `rtcIntersect1` and `rtcOccluded1` on
 //! x86-64 Linux, in assembly.
 //!
-//! Why assembly: `viewer --threads 1 --benchmark` spends some 36 ns on a
-//! ray, and what the shim adds to a query shows: about 0.1-0.2 % of the
-//! throughput an instruction, 0.5 % an add to memory. Compiled from Rust,
-//! the counted call took about 40 instructions (a hash of the thread
-//! pointer into a table of counts, a stack frame of three registers,
-//! three counters, a countdown to the next timed call), 0.951-0.967 of
-//! stock. Here it is 16 and the export's jump, one add to memory: the countdown word in static
+//! Why assembly: Embree spends some tens of nanoseconds on a ray, and what
+//! the shim adds to a query shows in the throughput, about a tenth of a
+//! per cent an instruction (docs/measurements.md, "Measurements behind
+//! choices in the code"). Compiled from Rust, the counted call takes
+//! about 40 instructions (a hash of the thread pointer into a table of
+//! counts, a stack frame of three registers, three counters, a countdown
+//! to the next timed call). Here it is 16 and the export's jump, one add
+//! to memory: the countdown word in static
 //! TLS ([`crate::base::countdown`]), which counts the call and its hit, the
 //! flag of a query in progress set and cleared around the call, and the
-//! caller's frame kept as it is but for one push (README, "Passthrough").
+//! caller's frame kept as it is but for one push (docs/embree-shim.md).
 //!
 //! The thread's words are in static TLS ([`crate::base::counts`], which
 //! says why), one load from `%fs`.

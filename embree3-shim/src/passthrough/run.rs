@@ -92,9 +92,8 @@ pub(super) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum PMode {
     /// Forward only: normal mode without `RSA_REPORT`, where no count
-    /// would ever be read (the benchmark's path: 0.99 of stock Embree's
-    /// throughput under `viewer --benchmark`, 0.89 with the counts and
-    /// the sampled clock of a report; README).
+    /// would ever be read (the benchmark's path, as fast as stock Embree
+    /// within the noise; docs/measurements.md).
     Normal,
     /// Forward, count per thread and time each call: normal mode with a
     /// report asked for (the profile's `T_R` runs).
