@@ -1,13 +1,16 @@
 //! rayshoot: ray shooting algorithms (RSAs) behind a C ABI, measured with
 //! Havran & Purgathofer's comparison methodology.
 //!
-//! Data flows one way:
-//! [`scene`] (primitives with ids) -> [`accel`] (an RSA built over them,
-//! answering queries through the one counted test of [`stats::Ctx`]) ->
-//! [`stats`] (per-thread counters, merged) -> [`report`] (the minimum testing
-//! output). [`spd`] reads and generates the SPD scenes and runs the SPD
-//! testing procedure; [`ffi`] is the C skin over all of it and the only place
-//! with `unsafe extern "C"`.
+//! Data flows one way, each step a room that imports only the rooms below
+//! it (`docs/architecture.md`; `tests/layering.rs` checks it):
+//! [`scene`] (primitives with ids) -> [`accel`] (the RSAs, answering
+//! through the one counted test of [`stats::Ctx`]) -> [`run`] (a built RSA
+//! with its mode, K and clock) -> [`stats`] (per-thread counters) ->
+//! [`report`] (the minimum testing output and its formats) -> [`profile`]
+//! (multiple run profiling) -> `compare`. [`ideal`] holds what the ideal
+//! RSA answers from, [`embree`] the binding to Debian's Embree, [`spd`] the
+//! SPD scenes and testing procedure; [`ffi`] is the C skin over all of it
+//! and the only place with `unsafe extern "C"`.
 
 // `!(x > 0.0)` is how this crate says "not positive, or NaN": the negated
 // comparison is the point, so clippy's preference for `partial_cmp` is off.
