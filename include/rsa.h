@@ -373,6 +373,19 @@ bool rsa_occluded(rsa_accel *accel, const rsa_ray *ray);
 rsa_status rsa_shoot_n(rsa_accel *accel, const rsa_ray *rays, rsa_hit *hits, size_t n);
 
 /**
+ * The bytes the accel's structure takes, in `*bytes`: nodes, leaves
+ * (with the copies of the primitives they hold) and object references;
+ * for `embree`, what Embree's commit allocated, by its memory monitor.
+ * The scene's own primitives are not counted. Divided by
+ * `rsa_scene_size` it is the bytes per primitive. RSA_ERR_UNAVAILABLE
+ * when the RSA does not know its size (`*bytes` is then 0).
+ *
+ * # Safety
+ * `accel` is NULL or an accel handle; `bytes` is NULL or writable.
+ */
+rsa_status rsa_accel_memory(const rsa_accel *accel, size_t *bytes);
+
+/**
  * Free an accel (NULL is a no-op), writing its report to RSA_REPORT (or
  * `report=`) when set.
  *

@@ -314,9 +314,19 @@ impl Rsa for Embree {
         )
     }
 
+    /// What Embree's commit allocated (its BVH and leaves), by the
+    /// device's memory monitor; the copies of the triangles Embree was
+    /// handed as geometry buffers are in `details` beside it.
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(self.scene.memory().structure)
+    }
+
     fn details(&self) -> serde_json::Value {
+        let memory = self.scene.memory();
         serde_json::json!({
             "library": crate::embree::LIBRARY,
+            "bytes": memory.structure,
+            "buffer_bytes": memory.buffers,
             "embree_version": self.scene.version_string(),
             "tasking_system": self.scene.tasking_system(),
             "ray_masks": self.scene.ray_masks(),

@@ -35,6 +35,7 @@ mod sys;
 use std::any::Any;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicIsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
 use glam::Vec3;
@@ -191,6 +192,23 @@ struct ErrorSink {
     messages: Mutex<Vec<String>>,
 }
 
+/// The bytes the device holds, kept by its memory monitor callback: the
+/// only way Embree tells what its structure takes.
+struct MemorySink {
+    bytes: AtomicIsize,
+}
+
+/// What Embree allocated for one scene, by its memory monitor.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EmbreeMemory {
+    /// The geometry buffers Embree was asked for (the triangles' vertices
+    /// and indices, copied in) and the geometry objects.
+    pub buffers: usize,
+    /// What the commit allocated and still holds: the BVH, its leaves
+    /// (with their own copies of the triangles) and the allocator's slack.
+    pub structure: usize,
+}
+
 /// One committed Embree scene over the library's primitives.
 pub struct EmbreeScene {
     api: &'static Api,
@@ -200,6 +218,8 @@ pub struct EmbreeScene {
     // were given to Embree.
     shared: Box<Shared>,
     errors: Box<ErrorSink>,
+    memory_sink: Box<MemorySink>,
+    memory: EmbreeMemory,
     triangle_ids: Vec<u32>,
     bounds: Aabb,
     version: u32,
@@ -260,6 +280,15 @@ unsafe extern "C" fn on_error(user: *mut c_void, code: RTCError, msg: *const c_c
         let mut m = sink.messages.lock().unwrap_or_else(|e| e.into_inner());
         m.push(format!("{}: {text}", error_name(code)));
     });
+}
+
+unsafe extern "C" fn on_memory(user: *mut c_void, bytes: isize, _post: bool) -> bool {
+    // SAFETY: `user` is the MemorySink registered with this device in
+    // `EmbreeScene::new`; it lives until after the device is released. An
+    // atomic add cannot unwind.
+    let sink = unsafe { &*(user as *const MemorySink) };
+    sink.bytes.fetch_add(bytes, Ordering::Relaxed);
+    true
 }
 
 unsafe extern "C" fn bounds_cb(args: *const RTCBoundsFunctionArguments) {
@@ -495,6 +524,19 @@ impl EmbreeScene {
                 &*errors as *const ErrorSink as *mut c_void,
             )
         };
+        let memory_sink = Box::new(MemorySink {
+            bytes: AtomicIsize::new(0),
+        });
+        // SAFETY: as for the error sink: valid device, and the sink
+        // outlives it. The callback never unwinds and allows every
+        // allocation.
+        unsafe {
+            (api.set_device_memory_monitor_function)(
+                device,
+                Some(on_memory),
+                &*memory_sink as *const MemorySink as *mut c_void,
+            )
+        };
         // SAFETY: valid device; the properties are plain queries.
         let (version, tasking, ray_masks) = unsafe {
             (
@@ -516,6 +558,8 @@ impl EmbreeScene {
             scene,
             shared,
             errors,
+            memory_sink,
+            memory: EmbreeMemory::default(),
             triangle_ids: layout.triangle_ids,
             bounds,
             version: version.max(0) as u32,
@@ -545,11 +589,16 @@ impl EmbreeScene {
         if !me.shared.user_ids.is_empty() {
             me.add_user()?;
         }
+        let before_commit = me.held_bytes();
         // SAFETY: valid scene with committed geometries. The bounds
         // callback may run during the commit, on Embree's threads; it reads
         // `Shared` only.
         unsafe { (api.commit_scene)(me.scene) };
         me.check("rtcCommitScene")?;
+        me.memory = EmbreeMemory {
+            buffers: before_commit,
+            structure: me.held_bytes().saturating_sub(before_commit),
+        };
         if let Some(p) = me
             .shared
             .build_panic
@@ -563,6 +612,16 @@ impl EmbreeScene {
             ));
         }
         Ok(me)
+    }
+
+    /// The bytes the device holds now, by its memory monitor.
+    fn held_bytes(&self) -> usize {
+        self.memory_sink.bytes.load(Ordering::Relaxed).max(0) as usize
+    }
+
+    /// What Embree allocated for this scene, split at the commit.
+    pub fn memory(&self) -> EmbreeMemory {
+        self.memory
     }
 
     /// The errors Embree reported since the last check, as one error.
@@ -949,7 +1008,7 @@ impl EmbreeScene {
 impl Drop for EmbreeScene {
     fn drop(&mut self) {
         // SAFETY: we hold the only references; the scene goes before its
-        // device, and `shared` / `errors` (whose addresses Embree holds)
+        // device, and `shared`, `errors` and `memory_sink` (whose addresses Embree holds)
         // are freed only after this function, when the fields drop.
         unsafe {
             if !self.scene.is_null() {

@@ -67,6 +67,10 @@ pub struct RTCOccludedFunctionNArguments {
 
 pub type RTCErrorFunction =
     Option<unsafe extern "C" fn(user_ptr: *mut c_void, code: RTCError, str: *const c_char)>;
+/// `bytes` allocated (positive) or freed (negative) by the device; `post`
+/// marks a call after the fact, whose answer is ignored.
+pub type RTCMemoryMonitorFunction =
+    Option<unsafe extern "C" fn(user_ptr: *mut c_void, bytes: isize, post: bool) -> bool>;
 pub type RTCBoundsFunction = Option<unsafe extern "C" fn(args: *const RTCBoundsFunctionArguments)>;
 pub type RTCIntersectFunctionN =
     Option<unsafe extern "C" fn(args: *const RTCIntersectFunctionNArguments)>;
@@ -104,6 +108,11 @@ pub struct Api {
     pub get_device_error: unsafe extern "C" fn(device: RTCDevice) -> RTCError,
     pub set_device_error_function:
         unsafe extern "C" fn(device: RTCDevice, error: RTCErrorFunction, user_ptr: *mut c_void),
+    pub set_device_memory_monitor_function: unsafe extern "C" fn(
+        device: RTCDevice,
+        monitor: RTCMemoryMonitorFunction,
+        user_ptr: *mut c_void,
+    ),
     pub get_device_property:
         unsafe extern "C" fn(device: RTCDevice, prop: RTCDeviceProperty) -> isize,
     pub new_scene: unsafe extern "C" fn(device: RTCDevice) -> RTCScene,
@@ -161,6 +170,7 @@ impl Api {
             release_device: sym!("rtcReleaseDevice"),
             get_device_error: sym!("rtcGetDeviceError"),
             set_device_error_function: sym!("rtcSetDeviceErrorFunction"),
+            set_device_memory_monitor_function: sym!("rtcSetDeviceMemoryMonitorFunction"),
             get_device_property: sym!("rtcGetDeviceProperty"),
             new_scene: sym!("rtcNewScene"),
             release_scene: sym!("rtcReleaseScene"),

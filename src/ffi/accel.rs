@@ -190,6 +190,40 @@ pub unsafe extern "C" fn rsa_shoot_n(
     })
 }
 
+/// The bytes the accel's structure takes, in `*bytes`: nodes, leaves
+/// (with the copies of the primitives they hold) and object references;
+/// for `embree`, what Embree's commit allocated, by its memory monitor.
+/// The scene's own primitives are not counted. Divided by
+/// `rsa_scene_size` it is the bytes per primitive. RSA_ERR_UNAVAILABLE
+/// when the RSA does not know its size (`*bytes` is then 0).
+///
+/// # Safety
+/// `accel` is NULL or an accel handle; `bytes` is NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn rsa_accel_memory(
+    accel: *const rsa_accel,
+    bytes: *mut usize,
+) -> rsa_status {
+    entry!("rsa_accel_memory", {
+        if bytes.is_null() {
+            return Err(Error::null("bytes is NULL"));
+        }
+        // SAFETY: non-NULL, and the caller guarantees it is writable.
+        unsafe { bytes.write(0) };
+        // SAFETY: the caller passes NULL or an accel handle.
+        let accel = unsafe { accel_ref(accel) }?;
+        let n = accel.memory_bytes().ok_or_else(|| {
+            Error::new(
+                crate::error::Status::ErrUnavailable,
+                "this RSA does not know the size of its structure",
+            )
+        })?;
+        // SAFETY: as above.
+        unsafe { bytes.write(n) };
+        Ok(rsa_status::RSA_OK)
+    })
+}
+
 /// Free an accel (NULL is a no-op), writing its report to RSA_REPORT (or
 /// `report=`) when set.
 ///
