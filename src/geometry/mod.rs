@@ -10,6 +10,7 @@ mod primitive;
 mod ray;
 pub mod sphere;
 pub mod triangle;
+pub mod triangulate;
 pub mod user;
 
 pub use aabb::Aabb;
