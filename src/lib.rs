@@ -8,8 +8,9 @@
 //! with its mode, K and clock) -> [`stats`] (per-thread counters) ->
 //! [`report`] (the minimum testing output and its formats) -> [`profile`]
 //! (multiple run profiling) -> `compare`. [`ideal`] holds what the ideal
-//! RSA answers from, [`embree`] the binding to Debian's Embree, [`spd`] the
-//! SPD scenes and testing procedure; [`ffi`] is the C skin over all of it
+//! RSA answers from, [`embree`] the binding to Debian's Embree, [`mesh`]
+//! triangle meshes (OBJ, PLY, the benchmark kinds), [`spd`] the SPD scenes
+//! and testing procedure; [`ffi`] is the C skin over all of it
 //! and the only place with `unsafe extern "C"`.
 
 // `!(x > 0.0)` is how this crate says "not positive, or NaN": the negated
@@ -39,6 +40,8 @@ pub mod geometry;
 pub mod ideal;
 /// cbindgen:ignore
 pub mod isa;
+/// cbindgen:ignore
+pub mod mesh;
 /// cbindgen:ignore
 pub mod profile;
 /// cbindgen:ignore

@@ -18,6 +18,7 @@ const ROOMS: &[Room] = &[
     ("files",    &["error"]),
     ("geometry", &["error", "isa"]),
     ("scene",    &["error", "geometry"]),
+    ("mesh",     &["error", "files", "geometry", "scene"]),
     ("stats",    &["error", "geometry", "isa"]),
     ("embree",   &["error", "geometry", "scene", "stats"]),
     ("ideal",    &["error", "files", "geometry", "scene", "stats"]),
@@ -28,7 +29,7 @@ const ROOMS: &[Room] = &[
     ("profile",  &["error", "files", "isa", "geometry", "scene", "stats", "ideal", "accel", "report", "run", "spd"]),
     ("bench",    &["error", "files", "isa", "geometry", "scene", "stats", "embree", "accel", "report", "run", "spd"]),
     ("compare",  &["error", "files", "report"]),
-    ("ffi",      &["error", "files", "isa", "geometry", "scene", "stats", "ideal", "accel", "report", "run", "spd"]),
+    ("ffi",      &["error", "files", "isa", "geometry", "scene", "mesh", "stats", "ideal", "accel", "report", "run", "spd"]),
 ];
 
 fn src() -> std::path::PathBuf {
