@@ -329,6 +329,67 @@ rsa_status rsa_scene_add_user(rsa_scene *scene,
 rsa_status rsa_scene_load_nff(rsa_scene *scene, const char *path);
 
 /**
+ * Append the triangles of a mesh file, in file order (a face of more
+ * than three vertices becomes a fan from its first vertex, its triangles
+ * in order); `*first` (when not NULL) gets the id of the first. The
+ * format is told by the content: PLY (ASCII, or binary in either byte
+ * order) starts with the line "ply"; anything else is Wavefront OBJ when
+ * named `.obj`. Only positions and faces are read: OBJ's texture coordinates,
+ * normals, groups and materials and PLY's other properties and elements
+ * are read past. On any failure nothing is added and `rsa_last_error()`
+ * names the file and the problem: RSA_ERR_IO (unreadable, or more than 4
+ * GiB), RSA_ERR_PARSE (malformed or truncated, naming the line, or the
+ * PLY element and record; an index out of range), or what
+ * `rsa_scene_add_triangles` refuses (NaN or infinite coordinates,
+ * triangles beyond float's range). Zero-area triangles are kept, as
+ * there.
+ *
+ * # Safety
+ * `scene` is NULL or a scene handle; `path` is NULL or a NUL-terminated
+ * string; `first` is NULL or writable.
+ */
+rsa_status rsa_scene_load_mesh(rsa_scene *scene, const char *path, uint32_t *first);
+
+/**
+ * The scene's triangles and polygons as triangles, in id order: for each,
+ * 9 floats (v0 v1 v2, x y z each) in `xyz` and its primitive id in `ids`
+ * (which may be NULL). At most `capacity` are written; `*count` (not
+ * NULL) gets how many there are in all, so that a call with `capacity` 0
+ * (and `xyz` NULL) sizes the arrays. A polygon comes as the triangles Embree is
+ * given of it (ear clipping in its plane), each with the polygon's id;
+ * zero-area triangles are included (a zero-area polygon as a fan of
+ * them). Spheres (see `rsa_scene_spheres`), cones and user objects are
+ * not included.
+ *
+ * # Safety
+ * `scene` is NULL or a scene handle; `xyz` is NULL or holds `9 *
+ * capacity` writable floats, `ids` NULL or `capacity` writable integers,
+ * neither overlapping the other; `count` is NULL or writable.
+ */
+rsa_status rsa_scene_triangles(const rsa_scene *scene,
+                               float *xyz,
+                               uint32_t *ids,
+                               size_t capacity,
+                               size_t *count);
+
+/**
+ * The scene's spheres in id order, as `rsa_scene_triangles` gives its
+ * triangles: 4 floats each (cx cy cz radius) in `cxyzr`, the id in `ids`
+ * (which may be NULL), at most `capacity` of them, and `*count` the
+ * number there are in all.
+ *
+ * # Safety
+ * `scene` is NULL or a scene handle; `cxyzr` is NULL or holds `4 *
+ * capacity` writable floats, `ids` NULL or `capacity` writable integers,
+ * neither overlapping the other; `count` is NULL or writable.
+ */
+rsa_status rsa_scene_spheres(const rsa_scene *scene,
+                             float *cxyzr,
+                             uint32_t *ids,
+                             size_t capacity,
+                             size_t *count);
+
+/**
  * Build an accelerator over `scene`. `accel` is a name with options, as
  * "grid:resolution=2.0;report=out.json"; NULL or "" means the environment
  * variable RSA_ACCEL, else the default. On success `*out` is the new accel

@@ -7,7 +7,8 @@
 //!   every pointer from C;
 //! - [`types`]: the C types (`rsa_status`, `rsa_ray`, `rsa_output`, ...);
 //! - one file per section of API.md: [`version`], [`scene`] (with the user
-//!   geometry callbacks of [`user`]), [`accel`], [`report`], [`probe`];
+//!   geometry callbacks of [`user`]; meshes in and the geometry out in
+//!   [`mesh`]), [`accel`], [`report`], [`probe`];
 //!   [`registry`] keeps the accels and probes whose trace is closed and
 //!   report written at exit.
 //!
@@ -25,6 +26,8 @@ pub mod version;
 
 pub mod scene;
 
+pub mod mesh;
+
 pub mod accel;
 
 pub mod report;
@@ -32,6 +35,7 @@ pub mod report;
 pub mod probe;
 
 pub use accel::*;
+pub use mesh::*;
 pub use probe::*;
 pub use report::*;
 pub use scene::*;
