@@ -25,7 +25,7 @@ const ROOMS: &[Room] = &[
     ("accel",    &["error", "isa", "geometry", "scene", "stats", "embree", "ideal"]),
     ("report",   &["error", "files", "isa", "geometry", "scene", "stats"]),
     ("run",      &["error", "files", "isa", "geometry", "scene", "stats", "ideal", "accel", "report"]),
-    ("spd",      &["error", "files", "geometry", "scene", "stats", "accel", "report", "run"]),
+    ("spd",      &["error", "files", "geometry", "scene", "mesh", "stats", "accel", "report", "run"]),
     ("profile",  &["error", "files", "isa", "geometry", "scene", "stats", "ideal", "accel", "report", "run", "spd"]),
     ("bench",    &["error", "files", "isa", "geometry", "scene", "stats", "embree", "accel", "report", "run", "spd"]),
     ("compare",  &["error", "files", "report"]),

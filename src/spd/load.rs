@@ -50,9 +50,13 @@ pub fn to_scene(nff: &NffScene) -> Result<Scene> {
 /// A scene by file path, or by built-in name (`balls4`, `teapot12`, ...)
 /// when no such file exists. A built-in scene goes through NFF text first,
 /// so it has the six significant digits of the SPD's files and gives the
-/// same answers as the file would.
+/// same answers as the file would. A file named `.obj` or `.ply` is a mesh,
+/// with the view and light of [`super::from_mesh`].
 pub fn load(name_or_path: &str) -> Result<NffScene> {
     let path = Path::new(name_or_path);
+    if path.exists() && crate::mesh::file::is_mesh_name(path) {
+        return super::from_mesh::scene(&crate::mesh::file::read(path)?);
+    }
     if path.exists() {
         return super::nff::read_file(path).map_err(|e| {
             let status = match e {

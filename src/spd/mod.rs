@@ -3,8 +3,11 @@
 //!
 //! Everything here works on [`nff::NffScene`], the scene description with its
 //! view, lights and materials; [`crate::scene::Scene`] is only the geometry
-//! that an RSA is built over (see [`load::to_scene`]).
+//! that an RSA is built over (see [`load::to_scene`]). A mesh file (OBJ,
+//! PLY) is an SPD scene too, with a view and a light made for it
+//! ([`from_mesh`]).
 
+pub mod from_mesh;
 pub mod generate;
 pub mod load;
 pub mod nff;
