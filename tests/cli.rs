@@ -574,3 +574,56 @@ fn trace_prints_the_zero_area_count() {
     let n_obj = field(&r, "N_OBJ").unwrap();
     assert!(n_obj.contains("n_degenerate 4 "), "{n_obj}");
 }
+
+/// `rayshoot mesh` writes each kind in either format, and the file is a
+/// scene to `trace`, its triangles the objects.
+#[test]
+fn mesh_writes_a_file_that_reads_back_and_traces() {
+    let d = scratch("mesh");
+    for (kind, name) in [("sphere", "s.ply"), ("hair", "h.obj")] {
+        let f = d.join(name);
+        let o = ok(&[
+            "mesh",
+            kind,
+            "--triangles",
+            "3000",
+            "--seed",
+            "4",
+            "--out",
+            p(&f),
+        ]);
+        let m = rsa::mesh::file::read(&f).unwrap();
+        assert_eq!(m, rsa::mesh::generate::generate(kind, 3000, 4).unwrap());
+        assert!(
+            o.contains(&format!("{kind} {} triangles", m.triangles.len())),
+            "{o}"
+        );
+        let r = ok(&["trace", p(&f), "--size", "8", "--accel", "grid"]);
+        let n_obj = field(&r, "N_OBJ").unwrap();
+        assert!(n_obj.starts_with(&m.triangles.len().to_string()), "{n_obj}");
+    }
+    fails(
+        &["mesh", "cube", "--out", p(&d.join("c.ply"))],
+        2,
+        "unknown mesh kind 'cube'",
+    );
+    fails(
+        &["mesh", "soup", "--out", p(&d.join("c.stl"))],
+        2,
+        ".ply or .obj",
+    );
+    fails(
+        &[
+            "mesh",
+            "soup",
+            "--triangles",
+            "0",
+            "--out",
+            p(&d.join("c.ply")),
+        ],
+        2,
+        "0 is not in",
+    );
+    assert_eq!(names_in(&d), ["h.obj", "s.ply"]);
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -4,6 +4,8 @@
 //!   the single-run report (the minimum testing output and Havran's ray
 //!   invariants).
 //! - `rayshoot spd NAME SIZE`: write a generated SPD scene as NFF.
+//! - `rayshoot mesh KIND --out FILE`: write a generated benchmark mesh as
+//!   PLY or OBJ.
 //! - `rayshoot accels`: list the ray shooting algorithms.
 //! - `rayshoot bench`: every RSA against Debian's Embree 3 on the same rays,
 //!   in interleaved rounds; prints medians, spreads and ratios.
@@ -21,6 +23,7 @@
 mod accels;
 mod bench;
 mod compare;
+mod mesh;
 mod profile;
 mod profiling;
 mod progress;
@@ -52,6 +55,8 @@ enum Command {
     Trace(trace::TraceArgs),
     /// Write a generated SPD scene as NFF
     Spd(spd::SpdArgs),
+    /// Write a generated benchmark mesh (sphere, soup, heightfield, hair, stadium, copies) as PLY or OBJ
+    Mesh(mesh::MeshArgs),
     /// List the known ray shooting algorithms
     Accels,
     /// Benchmark every RSA against Debian's Embree 3 on the same rays (ratios, not a timed test)
@@ -122,6 +127,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Trace(a) => trace::run(a),
         Command::Spd(a) => spd::run(a),
+        Command::Mesh(a) => mesh::run(a),
         Command::Accels => accels::run(),
         Command::Bench(a) => bench::run(a),
         Command::Profile(a) => profile::run(a),
