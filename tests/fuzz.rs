@@ -1,7 +1,7 @@
 //! Fuzzing of every reader of outside input, in process and on the stable
-//! toolchain: NFF scenes, `.rsat` traces, accelerator strings with the
-//! environment's run options, JSON reports, and sequences of C API calls
-//! on live, freed, NULL and wrong-type handles.
+//! toolchain: NFF scenes, OBJ and PLY meshes, `.rsat` traces, accelerator
+//! strings with the environment's run options, JSON reports, and sequences
+//! of C API calls on live, freed, NULL and wrong-type handles.
 //!
 //! Each target starts from its checked-in corpus (`tests/fuzz/corpus/<target>/`,
 //! which also holds the minimised inputs of past failures) and runs mutants
@@ -2022,6 +2022,119 @@ fn capi_target() -> Target {
 }
 
 // ---------------------------------------------------------------------------
+// Meshes (OBJ, PLY)
+
+const MESH_KEYWORDS: &[&str] = &[
+    "ply\n",
+    "format ascii 1.0\n",
+    "format binary_little_endian 1.0\n",
+    "format binary_big_endian 1.0\n",
+    "element vertex ",
+    "element face ",
+    "property float x\n",
+    "property double y\n",
+    "property list uchar int vertex_indices\n",
+    "property list uint uint vertex_index\n",
+    "end_header\n",
+    "v ",
+    "f ",
+    "vt ",
+    "vn ",
+    "//",
+    "/",
+    "-1",
+    "#",
+];
+
+/// A mesh file's bytes through the reader (the format by its content, else
+/// the name): an error is a parse error naming the file (and the line,
+/// within the text, where it names one); a mesh has every index in range,
+/// reads back through both writers bit for bit, and goes into a scene or
+/// is refused for its coordinates.
+fn exec_mesh(input: &[u8]) -> Outcome {
+    use rsa::mesh::{file, obj, ply};
+    let lines = input.iter().filter(|&&b| b == b'\n').count() + 1;
+    let m = match file::parse(input, std::path::Path::new("fuzz.obj")) {
+        Err(e) => {
+            if e.status != Status::ErrParse {
+                return Err(format!("status: {:?} for {}", e.status, e.message));
+            }
+            let Some(rest) = e.message.strip_prefix("fuzz.obj") else {
+                return Err(format!(
+                    "name: the message does not name the file: {}",
+                    e.message
+                ));
+            };
+            // "fuzz.obj:12: ..." names a line; "fuzz.obj: ..." does not.
+            let number = rest.strip_prefix(':').and_then(|r| r.split(':').next());
+            if let Some(line) = number.and_then(|n| n.parse::<usize>().ok()) {
+                if line == 0 || line > lines {
+                    return Err(format!(
+                        "line: the error names line {line} of a text of {lines} lines: {}",
+                        e.message
+                    ));
+                }
+            }
+            return Ok(class_of(&e.message));
+        }
+        Ok(m) => m,
+    };
+    if let Some(t) = m
+        .triangles
+        .iter()
+        .find(|t| t.iter().any(|&i| i as usize >= m.vertices.len()))
+    {
+        return Err(format!(
+            "range: triangle {t:?} of {} vertices",
+            m.vertices.len()
+        ));
+    }
+    // Bit for bit, but for NaN, whose sign and payload text does not keep.
+    let bits = |m: &rsa::mesh::Mesh| {
+        let key = |x: f32| if x.is_nan() { u32::MAX } else { x.to_bits() };
+        let v: Vec<[u32; 3]> = m.vertices.iter().map(|v| v.map(key)).collect();
+        (v, m.triangles.clone())
+    };
+    let mut out = Vec::new();
+    ply::write(&m, &mut out).unwrap();
+    let back = ply::parse(&out, "back.ply").map_err(|e| format!("ply: {}", e.message))?;
+    if bits(&back) != bits(&m) {
+        return Err("ply: the mesh does not read back the same".into());
+    }
+    out.clear();
+    obj::write(&m, &mut out).unwrap();
+    let back = obj::parse(&out, "back.obj").map_err(|e| format!("obj: {}", e.message))?;
+    if bits(&back) != bits(&m) {
+        return Err("obj: the mesh does not read back the same".into());
+    }
+    let mut scene = Scene::new();
+    match m.add_to(&mut scene, "fuzz.obj") {
+        Ok(_) => Ok(format!("ok t{}", m.triangles.len().min(2))),
+        Err(e) if e.status == Status::ErrInvalidArgument && e.message.starts_with("fuzz.obj: ") => {
+            Ok(class_of(&e.message))
+        }
+        Err(e) => Err(format!("scene: {:?} {}", e.status, e.message)),
+    }
+}
+
+fn mesh_target() -> Target {
+    Target {
+        name: "mesh",
+        mutator: Mutator {
+            layout: Layout::Text,
+            keywords: MESH_KEYWORDS,
+            separators: b"",
+            max_len: 1 << 14,
+        },
+        exec: exec_mesh,
+        // the mesh, its two written copies and their readings: a few tens
+        // of bytes per byte of input at most
+        memory: |n| 96 * n + (8 << 20),
+        repair: None,
+    }
+}
+
+// ---------------------------------------------------------------------------
 // The suite: a fixed number of executions per target, a fixed seed
 
 fn targets() -> Vec<Target> {
@@ -2031,6 +2144,7 @@ fn targets() -> Vec<Target> {
         accel_target(),
         json_target(),
         capi_target(),
+        mesh_target(),
     ]
 }
 
@@ -2087,6 +2201,11 @@ fn fuzz_capi() {
     suite("capi", 120_000);
 }
 
+#[test]
+fn fuzz_mesh() {
+    suite("mesh", 400_000);
+}
+
 /// The harness finds what it is meant to: a panic planted behind a
 /// three-byte key is caught, minimised to the key, and reported.
 #[test]
@@ -2135,7 +2254,7 @@ fn the_harness_catches_and_minimises_a_panic() {
 #[ignore]
 fn long_run() {
     let env = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
-    let names = env("RSA_FUZZ_TARGETS").unwrap_or_else(|| "nff,trace,accel,json,capi".into());
+    let names = env("RSA_FUZZ_TARGETS").unwrap_or_else(|| "nff,trace,accel,json,capi,mesh".into());
     let execs = env("RSA_FUZZ_EXECS").map_or(10_000_000, |v| v.parse().expect("RSA_FUZZ_EXECS"));
     let seconds =
         env("RSA_FUZZ_SECONDS").map_or(f64::INFINITY, |v| v.parse().expect("RSA_FUZZ_SECONDS"));
