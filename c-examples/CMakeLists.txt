@@ -5,7 +5,8 @@
 #
 # Without an installed librsa, the header and the library cargo built in
 # this checkout are used (cargo build --release first; -DRSA_BUILD_DIR=...
-# for another build). embree_trace is built only when Embree 3 is found.
+# for another build). embree_trace and rsa_vs_embree are built only when
+# Embree 3 is found.
 cmake_minimum_required(VERSION 3.13)
 project(rsa_examples LANGUAGES C CXX)
 
@@ -72,6 +73,9 @@ if(EMBREE3_INCLUDE_DIR AND EMBREE3_LIBRARY)
   add_executable(embree_trace embree_trace.c)
   target_include_directories(embree_trace PRIVATE "${EMBREE3_INCLUDE_DIR}")
   target_link_libraries(embree_trace PRIVATE spd "${EMBREE3_LIBRARY}")
+  add_executable(rsa_vs_embree rsa_vs_embree.c)
+  target_include_directories(rsa_vs_embree PRIVATE "${EMBREE3_INCLUDE_DIR}")
+  target_link_libraries(rsa_vs_embree PRIVATE rsa::rsa "${EMBREE3_LIBRARY}" m)
 else()
-  message(STATUS "embree_trace skipped: Embree 3 not found (Debian: apt-get install libembree-dev)")
+  message(STATUS "embree_trace and rsa_vs_embree skipped: Embree 3 not found (Debian: apt-get install libembree-dev)")
 endif()

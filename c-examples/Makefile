@@ -34,9 +34,9 @@ EMBREE_FOUND := $(shell printf '\043include <embree3/rtcore.h>\n' | $(CC) -E -x 
 
 EXAMPLES := $(BUILD)/minimal $(BUILD)/probe_grid $(BUILD)/user_geometry $(BUILD)/spdtrace $(BUILD)/cpp_example
 ifeq ($(EMBREE_FOUND),yes)
-EXAMPLES += $(BUILD)/embree_trace
+EXAMPLES += $(BUILD)/embree_trace $(BUILD)/rsa_vs_embree
 else
-$(info c-examples: embree_trace skipped: no <embree3/rtcore.h> (Debian: apt-get install libembree-dev))
+$(info c-examples: embree_trace and rsa_vs_embree skipped: no <embree3/rtcore.h> (Debian: apt-get install libembree-dev))
 endif
 
 .PHONY: all run clean
@@ -56,6 +56,10 @@ $(BUILD)/spdtrace: spdtrace.c $(SPD_SRC) $(SPD_HDR) $(INCDIR)/rsa.h $(LIBDIR)/li
 $(BUILD)/embree_trace: embree_trace.c $(SPD_SRC) $(SPD_HDR) | $(BUILD)
 	$(CC) $(CFLAGS) $(SPDFLAGS) -pthread -o $@ embree_trace.c $(SPD_SRC) -lembree3 -lm
 
+# librsa and Embree side by side, each called as C programs call it.
+$(BUILD)/rsa_vs_embree: rsa_vs_embree.c $(INCDIR)/rsa.h $(LIBDIR)/librsa.so | $(BUILD)
+	$(CC) $(CFLAGS) -I$(INCDIR) -o $@ $< $(LDLIBS) -lembree3
+
 $(BUILD)/cpp_example: cpp_example.cpp $(INCDIR)/rsa.h $(LIBDIR)/librsa.so | $(BUILD)
 	$(CXX) $(CXXFLAGS) -pthread -I$(INCDIR) -o $@ $< $(LDLIBS)
 
@@ -66,4 +70,4 @@ run: all
 	$(BUILD)/minimal $(ARGS)
 
 clean:
-	rm -f $(EXAMPLES) $(BUILD)/embree_trace $(BUILD)/librsa.so.0
+	rm -f $(EXAMPLES) $(BUILD)/embree_trace $(BUILD)/rsa_vs_embree $(BUILD)/librsa.so.0
