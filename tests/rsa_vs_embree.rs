@@ -23,7 +23,15 @@ fn program() -> &'static PathBuf {
         librsa_so();
         let exe = cbuild::work_dir("rsa_vs_embree").join("rsa_vs_embree");
         let out = Command::new("cc")
-            .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-I"])
+            .args([
+                "-std=c99",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-pedantic",
+                "-O2",
+                "-I",
+            ])
             .arg(root().join("include"))
             .arg(root().join("c-examples/rsa_vs_embree.c"))
             .arg("-o")
@@ -127,7 +135,9 @@ fn assert_all_checked(out: &Output, stdout: &str, kinds: &[&str]) {
     }
     for row in ["embree ", "bvh ", "kdtree "] {
         assert!(
-            stdout.lines().any(|l| l.starts_with(row) && l.contains('.')),
+            stdout
+                .lines()
+                .any(|l| l.starts_with(row) && l.contains('.')),
             "no build row for {row}:\n{stdout}"
         );
     }
@@ -149,7 +159,11 @@ fn a_mesh_is_shot_by_both_libraries_with_every_ray_kind() {
         "--rays",
         "camera,random,shadow,diffuse,miss",
     ]);
-    assert_all_checked(&out, &stdout, &["camera", "random", "shadow", "diffuse", "miss"]);
+    assert_all_checked(
+        &out,
+        &stdout,
+        &["camera", "random", "shadow", "diffuse", "miss"],
+    );
     assert!(stdout.contains("512 triangles"), "{stdout}");
 }
 
@@ -174,7 +188,10 @@ fn a_scene_with_cones_is_refused_with_the_way_out() {
     let (out, _) = run(&["rings1", "--n", "100", "--rounds", "1"]);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("cones") && err.contains("rayshoot bench"), "{err}");
+    assert!(
+        err.contains("cones") && err.contains("rayshoot bench"),
+        "{err}"
+    );
 }
 
 #[test]

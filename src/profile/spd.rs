@@ -74,7 +74,7 @@ impl SpdRunner {
             ));
         }
         s.push_str(&format!(
-            ";k={};count={}",
+            ";k={};count={};clock=on",
             spec.k,
             if spec.count { "on" } else { "off" }
         ));

@@ -140,6 +140,11 @@ impl Accel {
             (Shim::None, false) => Path::Fast,
             _ => Path::Shim,
         };
+        let inside = if run.clock {
+            InsideClock::new()
+        } else {
+            InsideClock::off()
+        };
         Ok(Accel {
             prims,
             n_degenerate: scene.degenerate_count(),
@@ -149,7 +154,7 @@ impl Accel {
             run,
             report_path,
             counters: ThreadCounters::new(),
-            inside: InsideClock::new(),
+            inside,
             t_b: (built_at - start).as_secs_f64(),
             // T_R without a bracket starts when the accel is ready, after
             // the trace is open or loaded.
@@ -459,7 +464,7 @@ impl Accel {
     pub fn output(&self) -> Output {
         let totals = self.counters.merged();
         let t_inside = self.inside.seconds(totals.all().queries + totals.invalid);
-        make_output(OutputParts {
+        let mut out = make_output(OutputParts {
             accel: self.rsa.describe(),
             n_obj: self.prims.len() as u64,
             n_degenerate: self.n_degenerate,
@@ -474,7 +479,11 @@ impl Accel {
             k: self.run.k,
             valid: self.valid(),
             details: self.rsa.details(),
-        })
+        });
+        if !self.inside.is_on() {
+            out.accel.push_str(";clock=off");
+        }
+        out
     }
 
     /// The facts of the mode for the JSON report: the trace, and in verify
@@ -508,6 +517,10 @@ impl Accel {
             .cpu_seconds(self.built_cpu);
         m.insert("t_r_cpu".into(), cpu.into());
         m.insert("t_inside_threads".into(), self.inside.threads().into());
+        m.insert(
+            "clock".into(),
+            if self.inside.is_on() { "on" } else { "off" }.into(),
+        );
         m.insert("clock_sample".into(), clock::sample_rate().into());
         m.insert("clock_overhead_ns".into(), clock::overhead_ns().into());
         m

@@ -55,6 +55,8 @@ pub struct RunOptions {
     pub replay: Replay,
     pub k: u32,
     pub count: bool,
+    /// Whether the in-library clock times the calls (`t_inside`).
+    pub clock: bool,
     pub report: Option<String>,
     /// As `trace_from_option`, for `report`.
     pub report_from_option: bool,
@@ -68,7 +70,7 @@ pub struct Spec {
     pub run: RunOptions,
 }
 
-const RUN_KEYS: [&str; 6] = ["mode", "trace", "k", "replay", "count", "report"];
+const RUN_KEYS: [&str; 7] = ["mode", "trace", "k", "replay", "count", "clock", "report"];
 
 /// The largest K (`k=`, `RSA_K`): every intersection test is performed K
 /// times, so a run takes about K times as long as its tests; METHOD.md's
@@ -111,6 +113,7 @@ pub fn parse(
     let mut run = RunOptions {
         k: 1,
         count: true,
+        clock: true,
         ..Default::default()
     };
     let set = |key: &str, v: &str, from_option: bool, run: &mut RunOptions| -> Result<()> {
@@ -141,6 +144,7 @@ pub fn parse(
                 }
             }
             "count" => run.count = parse_flag(v).ok_or_else(|| bad("on or off"))?,
+            "clock" => run.clock = parse_flag(v).ok_or_else(|| bad("on or off"))?,
             "report" => {
                 run.report = Some(v.to_string());
                 run.report_from_option = from_option;
@@ -194,6 +198,21 @@ mod tests {
         assert_eq!(s.options.get("mailbox"), Some("off"));
         assert_eq!(s.run.k, 3);
         assert!(!s.run.count);
+    }
+
+    #[test]
+    fn the_clock_is_on_unless_turned_off() {
+        assert!(parse(Some("bvh"), "bvh", &no_env).unwrap().run.clock);
+        assert!(
+            !parse(Some("bvh;clock=off"), "bvh", &no_env)
+                .unwrap()
+                .run
+                .clock
+        );
+        let env = |k: &str| (k == "RSA_CLOCK").then(|| "off".to_string());
+        assert!(!parse(Some("bvh"), "bvh", &env).unwrap().run.clock);
+        assert!(parse(Some("bvh;clock=on"), "bvh", &env).unwrap().run.clock);
+        assert!(parse(Some("bvh;clock=maybe"), "bvh", &no_env).is_err());
     }
 
     #[test]

@@ -168,6 +168,11 @@ struct Slot {
 pub struct InsideClock {
     /// Padded to cache lines of their own, as the counters' slots are.
     slots: ThreadLocal<CachePadded<Slot>>,
+    /// No call is timed (`clock=off`): the two reads of the counter are
+    /// the largest fixed cost of a call (docs/measurements.md, "The fixed
+    /// cost of a call"), which a program that does not measure need not
+    /// pay.
+    off: bool,
 }
 
 /// The start of a timed call, or `None` for a call not drawn.
@@ -186,10 +191,23 @@ impl InsideClock {
         Self::default()
     }
 
+    /// A clock that times no call: `t_inside` stays 0.
+    pub fn off() -> Self {
+        InsideClock {
+            off: true,
+            ..Self::default()
+        }
+    }
+
+    /// Whether calls are timed at all.
+    pub fn is_on(&self) -> bool {
+        !self.off
+    }
+
     /// Start timing a call, when it is drawn.
     #[inline(always)]
     pub fn start(&self) -> Start {
-        if draw() {
+        if !self.off && draw() {
             Start(Some(now()))
         } else {
             Start(None)

@@ -1,6 +1,8 @@
-//! `rsa_accel_memory`: the bytes of every RSA's structure, Embree's by its
-//! device's memory monitor, checked against what each structure must at
-//! least hold for the mesh it was built over.
+//! What an accel costs beside its answers: `rsa_accel_memory`, the bytes
+//! of every RSA's structure (Embree's by its device's memory monitor),
+//! checked against what each structure must at least hold for the mesh it
+//! was built over; and `clock=off`, the run option that spares a call the
+//! in-library clock's reads.
 
 use std::ffi::CString;
 use std::ptr::null_mut;
@@ -117,4 +119,53 @@ fn null_arguments_are_errors() {
             rsa_status::RSA_ERR_NULL
         );
     }
+}
+
+/// The in-library clock's `t_inside`, and the accel string, of a run of
+/// `n` queries with `accel`.
+fn timed_run(accel: &str, n: usize) -> (f64, String) {
+    let scene = sheet(10);
+    let name = CString::new(accel).unwrap();
+    let mut a: *mut rsa_accel = null_mut();
+    // SAFETY: a live scene, a C string and a writable out pointer.
+    assert_eq!(
+        unsafe { rsa_build(scene, name.as_ptr(), &mut a) },
+        rsa_status::RSA_OK
+    );
+    let ray = rsa_ray {
+        org: [5.3, 5.1, 4.0],
+        tmin: 0.0,
+        dir: [0.0, 0.0, -1.0],
+        tmax: f32::INFINITY,
+    };
+    let mut hit = std::mem::MaybeUninit::<rsa_hit>::uninit();
+    for _ in 0..n {
+        // SAFETY: a live accel, a ray and a writable hit.
+        assert!(unsafe { rsa_shoot(a, &ray, hit.as_mut_ptr()) });
+    }
+    let mut buf = vec![0u8; 1 << 16];
+    let mut written = 0usize;
+    // SAFETY: a live accel and a buffer of `buf.len()` bytes.
+    let st = unsafe { rsa_report_json(a, buf.as_mut_ptr().cast(), buf.len(), &mut written) };
+    assert_eq!(st, rsa_status::RSA_OK);
+    let json: serde_json::Value = serde_json::from_slice(&buf[..written]).unwrap();
+    // SAFETY: the accel and scene made above, each freed once.
+    unsafe {
+        rsa_free(a);
+        rsa_scene_free(scene);
+    }
+    (
+        json["t_inside"].as_f64().unwrap(),
+        json["accel"].as_str().unwrap().to_string(),
+    )
+}
+
+#[test]
+fn clock_off_times_nothing_and_says_so() {
+    let (on, on_name) = timed_run("bvh", 2000);
+    assert!(on > 0.0, "t_inside {on} with the clock on");
+    assert!(!on_name.contains("clock"), "{on_name}");
+    let (off, off_name) = timed_run("bvh;clock=off", 2000);
+    assert_eq!(off, 0.0);
+    assert!(off_name.ends_with(";clock=off"), "{off_name}");
 }
