@@ -628,7 +628,7 @@ int main(int argc, char **argv) {
     static double t[KINDS][2 + 2 * MAX_RSA][MAX_ROUNDS];
     int failed = 0;
 
-    printf("\n%-8s %-22s %10s %12s %s\n", "rays", "checked", "differ", "ties", "verdict");
+    printf("\n%-8s %-34s %10s %12s %s\n", "rays", "checked", "differ", "ties", "verdict");
     for (int ki = 0; ki < nkinds; ki++) {
         int k = kinds[ki], any = k == SHADOW;
         shoot_embree(&e, rays[k], n, any, &ref);
@@ -652,7 +652,7 @@ int main(int argc, char **argv) {
              * otherwise: a ray grazing an edge may be decided either way,
              * so a few answers in 10^4 may differ. */
             int wrong = (double)bad > ceil(1e-4 * (double)n);
-            printf("%-8s %-22s %10zu %12zu %s\n", kind_name[k], name, bad, ties,
+            printf("%-8s %-34s %10zu %12zu %s\n", kind_name[k], name, bad, ties,
                    wrong ? "WRONG" : "ok");
             failed |= wrong;
         }
@@ -678,7 +678,7 @@ int main(int argc, char **argv) {
         }
 
     const char *sep = markdown ? " | " : "  ";
-    printf("\n%s%-8s%s%-22s%s%9s%s%9s%s%18s%s\n", markdown ? "| " : "", "rays", sep, "contestant",
+    printf("\n%s%-8s%s%-34s%s%9s%s%9s%s%18s%s\n", markdown ? "| " : "", "rays", sep, "contestant",
            sep, "Mrays/s", sep, "ns/ray", sep, "/ Embree (range)", markdown ? " |" : "");
     if (markdown)
         printf("|---|---|---:|---:|---:|\n");
@@ -701,18 +701,18 @@ int main(int argc, char **argv) {
                 snprintf(name, sizeof name, "%s %s", rsa[(c - 2) % nrsa].spec,
                          c >= 2 + nrsa ? "rsa_shoot_n" : any ? "rsa_occluded" : "rsa_shoot");
             snprintf(rs, sizeof rs, "%.3f (%.3f-%.3f)", median(ratio, rounds), lo, hi);
-            printf("%s%-8s%s%-22s%s%9.2f%s%9.1f%s%18s%s\n", markdown ? "| " : "", kind_name[k], sep,
+            printf("%s%-8s%s%-34s%s%9.2f%s%9.1f%s%18s%s\n", markdown ? "| " : "", kind_name[k], sep,
                    name, sep, (double)n / med * 1e-6, sep, med / (double)n * 1e9, sep, rs,
                    markdown ? " |" : "");
         }
     }
 
-    printf("\n%s%-22s%s%10s%s%18s%s%10s%s\n", markdown ? "| " : "", "build", sep, "ms", sep,
+    printf("\n%s%-34s%s%10s%s%18s%s%10s%s\n", markdown ? "| " : "", "build", sep, "ms", sep,
            "/ Embree (range)", sep, "B/prim", markdown ? " |" : "");
     if (markdown)
         printf("|---|---:|---:|---:|\n");
     size_t per = ntri + nsph ? ntri + nsph : 1;
-    printf("%s%-22s%s%10.1f%s%18s%s%10.1f%s\n", markdown ? "| " : "", "embree", sep,
+    printf("%s%-34s%s%10.1f%s%18s%s%10.1f%s\n", markdown ? "| " : "", "embree", sep,
            1e3 * median(e.build, rounds), sep, "1", sep, (double)e.bytes / (double)per,
            markdown ? " |" : "");
     for (int c = 0; c < nrsa; c++) {
@@ -726,7 +726,7 @@ int main(int argc, char **argv) {
             snprintf(bytes, sizeof bytes, "%.1f", (double)rsa[c].bytes / (double)per);
         else
             snprintf(bytes, sizeof bytes, "-");
-        printf("%s%-22s%s%10.1f%s%18s%s%10s%s\n", markdown ? "| " : "", rsa[c].spec, sep,
+        printf("%s%-34s%s%10.1f%s%18s%s%10s%s\n", markdown ? "| " : "", rsa[c].spec, sep,
                1e3 * median(rsa[c].build, rounds), sep, rs, sep, bytes, markdown ? " |" : "");
     }
 
