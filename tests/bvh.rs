@@ -189,6 +189,10 @@ fn mixed_scenes_match_naive() {
             let text = format!("bvh:leaf_size={leaf_size},bins=4");
             check_against_naive(&scene, &rays, &text, "mixed scene, leaf sizes");
         }
+        for order in ["near", "far"] {
+            let text = format!("bvh:any_order={order}");
+            check_against_naive(&scene, &rays, &text, "mixed scene, any-hit orders");
+        }
     }
 }
 
@@ -431,6 +435,7 @@ fn options_are_checked() {
         "bvh:threads=0",
         "bvh:simd=neon",
         "bvh:width=wide",
+        "bvh:any_order=random",
     ] {
         assert!(
             Accel::build_with_env(&scene, Some(bad), &|_| None).is_err(),
@@ -439,11 +444,11 @@ fn options_are_checked() {
     }
     let a = accel(
         &scene,
-        "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar",
+        "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar,any_order=near",
     );
     assert_eq!(
         a.output().accel,
-        "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar"
+        "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar,any_order=near"
     );
     let d = accel(&scene, "bvh").output();
     assert!(d.accel.starts_with("bvh:width=8,leaf_size="), "{}", d.accel);

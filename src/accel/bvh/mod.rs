@@ -34,6 +34,9 @@
 //! - `simd=auto` (or avx512, avx2, sse2, scalar): the kernel; `auto` is the
 //!   best this CPU has. All give the same answers, bit for bit, and the
 //!   same counts (the tests check it).
+//! - `any_order=far` (or near): the order of an any-hit query, farthest
+//!   child first or near to far (see `traverse`); the answers are the
+//!   same, the steps and tests differ.
 //!
 //! Answers: triangles are tested with the library's own watertight test,
 //! vectorised operation for operation, so `t`, `u`, `v` are those of
@@ -109,6 +112,10 @@ pub struct Config {
     pub bins: usize,
     pub threads: usize,
     pub simd: Simd,
+    /// Any-hit queries descend into the child entered farthest along the
+    /// ray first (`any_order=far`), or near to far as closest-hit ones do
+    /// (`near`).
+    pub any_far: bool,
 }
 
 impl Default for Config {
@@ -121,12 +128,16 @@ impl Default for Config {
                 .map_or(1, |n| n.get())
                 .min(MAX_THREADS as usize),
             simd: Simd::best(),
+            any_far: true,
         }
     }
 }
 
 pub fn build(scene: &Scene, opts: &Options) -> Result<Box<dyn DynRsa>> {
-    opts.expect_only("bvh", &["width", "leaf_size", "bins", "threads", "simd"])?;
+    opts.expect_only(
+        "bvh",
+        &["width", "leaf_size", "bins", "threads", "simd", "any_order"],
+    )?;
     let d = Config::default();
     let width = int(opts, "width", d.width, 4, 8)?;
     if width != 4 && width != 8 {
@@ -157,6 +168,15 @@ pub fn build(scene: &Scene, opts: &Options) -> Result<Box<dyn DynRsa>> {
         bins: int(opts, "bins", d.bins, 2, build::MAX_BINS)?,
         threads: int(opts, "threads", d.threads, 1, MAX_THREADS as usize)?,
         simd,
+        any_far: match opts.get("any_order") {
+            None | Some("far") => true,
+            Some("near") => false,
+            Some(v) => {
+                return Err(Error::invalid(format!(
+                    "option any_order={v}: expected far or near"
+                )))
+            }
+        },
     };
     Ok(Box::new(Bvh::new(scene, cfg)?))
 }
@@ -317,6 +337,7 @@ impl Bvh {
             blocks: wide.blocks,
             root: wide.root,
             moeller,
+            any_far: cfg.any_far,
         };
         Ok((tree, facts))
     }
@@ -384,12 +405,13 @@ impl Rsa for Bvh {
     fn describe(&self) -> String {
         let c = &self.cfg;
         format!(
-            "bvh:width={},leaf_size={},bins={},threads={},simd={}",
+            "bvh:width={},leaf_size={},bins={},threads={},simd={},any_order={}",
             c.width,
             c.leaf_size,
             c.bins,
             c.threads,
-            c.simd.name()
+            c.simd.name(),
+            if c.any_far { "far" } else { "near" }
         )
     }
 

@@ -3,11 +3,17 @@
 //! does that), generic over the instrument, the width and the stack size,
 //! so each combination compiles to its own straight code.
 //!
-//! Children entered are visited near to far (sorted by entry distance; the
-//! nearest is descended into at once, the others pushed). Closest hit:
+//! Closest hit: children entered are visited near to far (sorted by entry
+//! distance; the nearest is descended into at once, the others pushed),
 //! `tmax` shrinks with every hit, and a popped node whose entry distance
-//! lies beyond it is skipped. Any hit: the first hit ends the query (near
-//! to far finds one sooner on average). When several children are
+//! lies beyond it is skipped. Any hit: the first hit ends the query, and
+//! the child entered farthest along the ray is descended into first, the
+//! others pushed unsorted. An any-hit ray mostly leaves a surface (a
+//! shadow ray to a light), and the nearest child holds that surface and
+//! its neighbours, which face away and rarely block it: near to far took
+//! 1.2-2.0 x Embree's `rtcOccluded1` on shadow rays, farthest first
+//! 1.1-1.5 x (docs/measurements.md, "The order of an any-hit
+//! traversal"). When several children are
 //! entered, all their first cache lines are prefetched (on the 1M-triangle
 //! sphere that made occlusion queries 1.3x faster).
 //!
@@ -33,6 +39,8 @@ pub struct Tree<const W: usize> {
     /// Whether the triangle blocks hold triangles with Embree's test
     /// ([`crate::geometry::moeller`]) rather than the library's.
     pub moeller: bool,
+    /// Any hit: farthest child first (`Config::any_far`).
+    pub any_far: bool,
 }
 
 /// Whether to prefetch the children entered when there are several (a
@@ -142,6 +150,28 @@ macro_rules! queries {
                         while m != 0 {
                             tree.prefetch(node.child[pop_bit(&mut m) & (W - 1)]);
                         }
+                    }
+                    if ANY && tree.any_far {
+                        // Any hit: the child entered farthest along the
+                        // ray first, then the others unsorted (see the
+                        // module's documentation).
+                        let mut far = i0;
+                        let mut m = mask;
+                        while m != 0 {
+                            let i = pop_bit(&mut m) & (W - 1);
+                            if dist[i] > dist[far] {
+                                far = i;
+                            }
+                        }
+                        let mut m = (mask | (1 << i0)) & !(1 << far);
+                        while m != 0 {
+                            let i = pop_bit(&mut m) & (W - 1);
+                            st_ref[sp & (S - 1)] = node.child[i];
+                            st_dist[sp & (S - 1)] = dist[i];
+                            sp += 1;
+                        }
+                        cur = node.child[far];
+                        continue;
                     }
                     let i1 = pop_bit(&mut mask) & (W - 1);
                     if mask == 0 {
