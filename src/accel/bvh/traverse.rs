@@ -10,10 +10,10 @@
 //! the child entered farthest along the ray is descended into first, the
 //! others pushed unsorted. An any-hit ray mostly leaves a surface (a
 //! shadow ray to a light), and the nearest child holds that surface and
-//! its neighbours, which face away and rarely block it: near to far took
-//! 1.2-2.0 x Embree's `rtcOccluded1` on shadow rays, farthest first
-//! 1.1-1.5 x (docs/measurements.md, "The order of an any-hit
-//! traversal"). When several children are
+//! its neighbours, which face away and rarely block it: farthest first is
+//! faster on most meshes and scenes measured, up to 2.3 x on hair
+//! (docs/measurements.md, "The order of an any-hit traversal"). When
+//! several children are
 //! entered, all their first cache lines are prefetched (on the 1M-triangle
 //! sphere that made occlusion queries 1.3x faster).
 //!
