@@ -150,6 +150,10 @@ struct Split {
     axis: usize,
     pos: f32,
     planar_left: bool,
+    /// The objects of each child, as the sweep counts them (straddlers on
+    /// both sides, planar objects in the plane on the side chosen).
+    n_below: usize,
+    n_above: usize,
 }
 
 /// What every task of a build reads.
@@ -358,12 +362,22 @@ impl<'s, 'a> Builder<'s, 'a> {
             r.lo[split.axis] = split.pos;
             (l, r)
         };
-        let (left, n_l, right, n_r) = self.divide(&ev, &split, &left_box, &right_box)?;
-        if (n_l + n_r) as f64 > budget {
-            self.stats.budget_limited_leaves += 1;
-            return self.leaf(ev.axis(0), depth);
-        }
-        drop(ev);
+        // A split that cuts off empty space (most splits of a fine mesh:
+        // the clipped straddlers of a split leave room to cut off in the
+        // other axes) has no straddlers: the full child's events are the
+        // node's, in order, and move down without a pass over them.
+        let (left, n_l, right, n_r) = if split.n_below == 0 {
+            (Events::default(), 0, ev, n)
+        } else if split.n_above == 0 {
+            (ev, n, Events::default(), 0)
+        } else {
+            let (left, n_l, right, n_r) = self.divide(&ev, &split, &left_box, &right_box)?;
+            if (n_l + n_r) as f64 > budget {
+                self.stats.budget_limited_leaves += 1;
+                return self.leaf(ev.axis(0), depth);
+            }
+            (left, n_l, right, n_r)
+        };
         let share = budget / (n_l + n_r) as f64;
         let (b_l, b_r) = (share * n_l as f64, share * n_r as f64);
         try_reserve(&mut self.nodes, 1, "the kdtree's nodes")?;
@@ -489,10 +503,17 @@ impl<'s, 'a> Builder<'s, 'a> {
                 };
                 if c < best_cost {
                     best_cost = c;
+                    let (n_below, n_above) = if planar_left {
+                        (n_l + planars, n_r)
+                    } else {
+                        (n_l, n_r + planars)
+                    };
                     best = Some(Split {
                         axis,
                         pos,
                         planar_left,
+                        n_below,
+                        n_above,
                     });
                 }
                 n_l += starts + planars;
