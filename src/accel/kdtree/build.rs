@@ -290,8 +290,9 @@ fn too_many_nodes() -> Error {
 
 impl<'s, 'a> Builder<'s, 'a> {
     fn new(sh: &'s Shared<'a>) -> Result<Self> {
-        let mut side = try_vec(sh.prims.len(), "the kdtree's object sides")?;
-        side.resize(sh.prims.len(), 0);
+        // One side an object, and a spare slot (see `divide`).
+        let mut side = try_vec(sh.prims.len() + 1, "the kdtree's object sides")?;
+        side.resize(sh.prims.len() + 1, 0);
         Ok(Builder {
             sh,
             side,
@@ -371,7 +372,7 @@ impl<'s, 'a> Builder<'s, 'a> {
         } else if split.n_above == 0 {
             (ev, n, Events::default(), 0)
         } else {
-            let (left, n_l, right, n_r) = self.divide(&ev, &split, &left_box, &right_box)?;
+            let (left, n_l, right, n_r) = self.divide(&ev, &split, n, &left_box, &right_box)?;
             if (n_l + n_r) as f64 > budget {
                 self.stats.budget_limited_leaves += 1;
                 return self.leaf(ev.axis(0), depth);
@@ -522,56 +523,68 @@ impl<'s, 'a> Builder<'s, 'a> {
         best
     }
 
-    /// The events of the two children, and their object counts.
+    /// The events of the two children, and their object counts, for a
+    /// split with objects on both sides.
     fn divide(
         &mut self,
         ev: &Events,
         split: &Split,
+        n: usize,
         left_box: &Aabb,
         right_box: &Aabb,
     ) -> Result<(Events, usize, Events, usize)> {
-        let k = split.axis;
+        let (k, p) = (split.axis, split.pos);
         let on_axis = ev.axis(k);
+        // The list is sorted: the events below the plane, those in it, and
+        // those above are three runs, and each object's side follows from
+        // where its events lie.
+        let below = on_axis.partition_point(|e| e.pos < p);
+        let at = below + on_axis[below..].partition_point(|e| e.pos <= p);
         let side = &mut self.side;
-        for e in on_axis {
-            if e.kind() != END {
-                side[e.prim()] = BOTH;
-            }
+        let dummy = side.len() - 1;
+        // Below: a start makes its object straddle, until its end (later in
+        // the list, since an extent that is not flat starts before it ends)
+        // shows that it is wholly below; a planar object is below.
+        const BELOW: [u8; 3] = [LEFT, LEFT, BOTH];
+        for e in &on_axis[..below] {
+            side[e.prim()] = BELOW[e.kind() as usize];
         }
-        for e in on_axis {
-            let s = &mut side[e.prim()];
-            match e.kind() {
-                END if e.pos <= split.pos => *s = LEFT,
-                START if e.pos >= split.pos => *s = RIGHT,
-                PLANAR => {
-                    *s = if e.pos < split.pos || (e.pos == split.pos && split.planar_left) {
-                        LEFT
-                    } else {
-                        RIGHT
-                    }
-                }
-                _ => {}
-            }
+        // In the plane: an end is below, a start above, a planar object
+        // where the sweep put it.
+        let in_plane = [LEFT, if split.planar_left { LEFT } else { RIGHT }, RIGHT];
+        for e in &on_axis[below..at] {
+            side[e.prim()] = in_plane[e.kind() as usize];
         }
-        let (mut only_l, mut only_r) = (0usize, 0usize);
+        // Above: starts and planar objects are above; an end leaves its
+        // object as its start made it (the write goes to a spare slot, which
+        // is faster than the branch).
+        for e in &on_axis[at..] {
+            let i = if e.kind() == END { dummy } else { e.prim() };
+            side[i] = RIGHT;
+        }
+        // The sweep counted the objects with a part on each side.
+        let (only_l, only_r) = (n - split.n_above, n - split.n_below);
+        let straddling = split.n_below + split.n_above - n;
         self.both.clear();
-        try_reserve(
-            &mut self.both,
-            on_axis.len(),
-            "the kdtree's straddling objects",
-        )?;
-        for e in on_axis.iter().filter(|e| e.kind() != END) {
-            match side[e.prim()] {
-                LEFT => only_l += 1,
-                RIGHT => only_r += 1,
-                _ => self.both.push(e.prim() as u32),
-            }
+        if straddling > 0 {
+            try_reserve(
+                &mut self.both,
+                straddling,
+                "the kdtree's straddling objects",
+            )?;
+            self.both.extend(
+                on_axis[..below]
+                    .iter()
+                    .filter(|e| e.kind() == START && side[e.prim()] == BOTH)
+                    .map(|e| e.prim() as u32),
+            );
         }
+        debug_assert_eq!(self.both.len(), straddling);
 
         // The straddling objects, clipped to each child.
         for l in self.new_l.iter_mut().chain(self.new_r.iter_mut()) {
             l.clear();
-            try_reserve(l, 2 * self.both.len(), "the kdtree's events")?;
+            try_reserve(l, 2 * self.both.len() + 1, "the kdtree's events")?;
         }
         let (mut n_l, mut n_r) = (only_l, only_r);
         for &id in &self.both {
@@ -594,16 +607,17 @@ impl<'s, 'a> Builder<'s, 'a> {
         }
         for l in self.new_l.iter_mut().chain(self.new_r.iter_mut()) {
             sort(l);
+            l.push(SENTINEL);
         }
 
-        // At most two events an object and axis.
+        // At most two events an object and axis, and a spare slot.
         let news = |lists: &Lists| lists.iter().map(Vec::len).sum::<usize>();
         let mut left = Events {
-            ev: try_vec(6 * only_l + news(&self.new_l), "the kdtree's events")?,
+            ev: try_vec(6 * only_l + news(&self.new_l) + 1, "the kdtree's events")?,
             bound: [0; 4],
         };
         let mut right = Events {
-            ev: try_vec(6 * only_r + news(&self.new_r), "the kdtree's events")?,
+            ev: try_vec(6 * only_r + news(&self.new_r) + 1, "the kdtree's events")?,
             bound: [0; 4],
         };
         for axis in 0..3 {
@@ -620,38 +634,65 @@ impl<'s, 'a> Builder<'s, 'a> {
     }
 }
 
+/// The end of a list of new events: after every event there can be.
+const SENTINEL: Event = Event {
+    pos: f32::INFINITY,
+    tag: START,
+};
+
 /// One pass over the sorted `src`: the events of objects on the left go to
 /// the left list, merged with the sorted new events of the straddling
-/// objects clipped to the left child; the same on the right. Both lists
-/// come out sorted.
+/// objects clipped to the left child (`extra_l`, ending in [`SENTINEL`]);
+/// the same on the right. Both lists come out sorted, and an event of
+/// `src` goes before a new one at the same position and of the same kind.
+///
+/// Each event is written to both lists and kept only on its side: the
+/// sides of consecutive events are as good as random, and a branch on them
+/// costs more than the second write. A new event is written out before the
+/// first event of `src` it comes before, whatever that event's side: the
+/// events of `src` before it on its side come before it too.
 fn distribute(
     src: &[Event],
     side: &[u8],
     (extra_l, out_l): (&[Event], &mut Vec<Event>),
     (extra_r, out_r): (&[Event], &mut Vec<Event>),
 ) {
-    let (mut i, mut j) = (0, 0);
+    // The caller reserves room for the events kept and one more slot, where
+    // the last unkept write goes (indexing the spare slots checks it).
+    let (len_l, len_r) = (out_l.len(), out_r.len());
+    let (spare_l, spare_r) = (out_l.spare_capacity_mut(), out_r.spare_capacity_mut());
+    let (mut i, mut j, mut kl, mut kr) = (0, 0, 0, 0);
     for e in src {
-        match side[e.prim()] {
-            LEFT => {
-                while i < extra_l.len() && extra_l[i].before(e) {
-                    out_l.push(extra_l[i]);
-                    i += 1;
-                }
-                out_l.push(*e);
-            }
-            RIGHT => {
-                while j < extra_r.len() && extra_r[j].before(e) {
-                    out_r.push(extra_r[j]);
-                    j += 1;
-                }
-                out_r.push(*e);
-            }
-            _ => {}
+        while extra_l[i].before(e) {
+            spare_l[kl].write(extra_l[i]);
+            kl += 1;
+            i += 1;
         }
+        while extra_r[j].before(e) {
+            spare_r[kr].write(extra_r[j]);
+            kr += 1;
+            j += 1;
+        }
+        let s = side[e.prim()];
+        spare_l[kl].write(*e);
+        kl += (s == LEFT) as usize;
+        spare_r[kr].write(*e);
+        kr += (s == RIGHT) as usize;
     }
-    out_l.extend_from_slice(&extra_l[i..]);
-    out_r.extend_from_slice(&extra_r[j..]);
+    for e in &extra_l[i..extra_l.len() - 1] {
+        spare_l[kl].write(*e);
+        kl += 1;
+    }
+    for e in &extra_r[j..extra_r.len() - 1] {
+        spare_r[kr].write(*e);
+        kr += 1;
+    }
+    // SAFETY: the first `kl` (`kr`) spare slots were written: a slot is
+    // written before the count passes it.
+    unsafe {
+        out_l.set_len(len_l + kl);
+        out_r.set_len(len_r + kr);
+    }
 }
 
 /// The model's expectations for a ray that crosses the root box.
