@@ -88,8 +88,20 @@ impl Event {
     }
 }
 
+/// Sort by position, then kind (`f32::total_cmp`, then the kind), as one
+/// integer comparison: the order is the same for every pair, so the sort
+/// makes the same permutation, ties included.
 fn sort(v: &mut [Event]) {
-    v.sort_unstable_by(|a, b| a.pos.total_cmp(&b.pos).then(a.kind().cmp(&b.kind())));
+    v.sort_unstable_by_key(|e| {
+        let bits = e.pos.to_bits();
+        // The bits of an `f32` in `total_cmp`'s order, as an unsigned number.
+        let ordered = if bits >> 31 == 1 {
+            !bits
+        } else {
+            bits | 1 << 31
+        };
+        (ordered as u64) << 2 | e.kind() as u64
+    });
 }
 
 /// A node's events: the three sorted lists, one after the other in one
