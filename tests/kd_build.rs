@@ -4,8 +4,8 @@
 //! field; every build on one thread.
 //!
 //! `cargo test --release --test kd_build -- --ignored --nocapture`;
-//! `KD_BUILD_SCENES` picks scenes (sphere, soup, field, and Table 1 names,
-//! comma-separated), `KD_BUILD_ACCELS` the accelerator strings
+//! `KD_BUILD_SCENES` picks scenes (sphere, soup, field, the same with a
+//! size, and Table 1 names, comma-separated), `KD_BUILD_ACCELS` the accelerator strings
 //! (';'-separated, each built with `threads=1` unless it says otherwise),
 //! `KD_BUILD_ROUNDS` the rounds (median of, default 3).
 //!
@@ -104,6 +104,11 @@ fn height_field(n: usize) -> Scene {
     s
 }
 
+fn size<T: std::str::FromStr>(text: &str) -> T {
+    text.parse()
+        .unwrap_or_else(|_| panic!("KD_BUILD_SCENES: a size, not {text:?}"))
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -143,6 +148,14 @@ fn build_times_against_embree() {
             "sphere" => bumpy_sphere(494),
             "soup" => soup(100_000, 0.01),
             "field" => height_field(401),
+            // Other sizes: sphereN (2 N^2 triangles), fieldN (2 (N - 1)^2),
+            // soupN (N triangles, the edge scaled with the spacing).
+            t if t.starts_with("sphere") => bumpy_sphere(size(&t[6..])),
+            t if t.starts_with("field") => height_field(size(&t[5..])),
+            t if t.starts_with("soup") => {
+                let n: usize = size(&t[4..]);
+                soup(n, 0.01 * (100_000.0 / n as f32).cbrt())
+            }
             t => rsa::spd::load::to_scene(&rsa::spd::load::load(t).unwrap()).unwrap(),
         };
         let mut t = vec![Vec::new(); accels.len()];
