@@ -9,7 +9,20 @@
 //! one side keep their events, in order; objects that straddle the plane
 //! are clipped to each child ([`super::clip`]), and only their new events
 //! are sorted and merged in. Planar objects in the split plane go to the
-//! side the cost model prefers.
+//! side the cost model prefers. A split that cuts off empty space has no
+//! straddlers: its full child takes the node's lists as they are.
+//!
+//! The work is O(N log N) on every mesh: its time over N log2 N stays flat
+//! or falls from 10k to 630k triangles. Its constant is the sum over the
+//! nodes of the objects each holds, which grows with the copies of
+//! straddling objects and with the depth. A closed curved mesh is the
+//! costly case: every plane through it cuts triangles, so the leaves of a
+//! bumpy sphere hold 5.1 references a triangle (a height field's 1.5) and
+//! the sum comes to 57 a triangle (30). Most of the time goes to the nodes
+//! of at most 16 objects, where clipping and the fixed costs of a node
+//! weigh most. A lower `max_depth` would cut it, but the SAH cost of the
+//! sphere's tree still falls down to the default depth. The figures are in
+//! docs/measurements.md, "The kd-tree's build".
 //!
 //! Termination: a node becomes a leaf when it holds at most `leaf_size`
 //! objects, is at `max_depth`, has no area, when no split costs less than
@@ -27,6 +40,9 @@
 //! With more than one thread, subtrees of at least [`PARALLEL_MIN`]
 //! references are built as rayon tasks, each with its own scratch, and
 //! joined in depth-first order: the tree is the same as the one-thread one.
+//! Two threads take 0.55 to 0.59 of one thread's time on large meshes; the
+//! levels above the first tasks run on one thread, which bounds the gain
+//! on many cores (docs/measurements.md, "The kd-tree's build").
 
 use crate::accel::options::MAX_THREADS;
 use crate::error::{try_reserve, try_vec, Error, Result, Status};

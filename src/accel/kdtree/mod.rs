@@ -68,7 +68,10 @@
 //! table1_testing_procedure_times -- --ignored --nocapture`, on a 2.6 GHz
 //! Xeon (2 vCPUs, shared). The builds take 1 to 60 ms for the SPD scenes
 //! and about 5 s of one core for the bench's million-triangle teapot
-//! (`teapot_mesh_times`).
+//! (`teapot_mesh_times`); on one core, 5 to 6 times Embree's build for a
+//! height field or a soup of small triangles and 14 times for a closed
+//! bumpy sphere, whose tree is the largest (docs/measurements.md, "The
+//! kd-tree's build"; `cargo test --release --test kd_build -- --ignored`).
 
 pub mod build;
 pub mod clip;
