@@ -584,8 +584,8 @@ impl<'s, 'a> Builder<'s, 'a> {
             side[e.prim()] = in_plane[e.kind() as usize];
         }
         // Above: starts and planar objects are above; an end leaves its
-        // object as its start made it (the write goes to a spare slot, which
-        // is faster than the branch).
+        // object as its start made it (its write goes to a spare slot, so
+        // that the kinds, as mixed as the sides, take no branch).
         for e in &on_axis[at..] {
             let i = if e.kind() == END { dummy } else { e.prim() };
             side[i] = RIGHT;
@@ -676,9 +676,12 @@ const SENTINEL: Event = Event {
 ///
 /// Each event is written to both lists and kept only on its side: the
 /// sides of consecutive events are as good as random, and a branch on them
-/// costs more than the second write. A new event is written out before the
-/// first event of `src` it comes before, whatever that event's side: the
-/// events of `src` before it on its side come before it too.
+/// costs more than the second write (this and the one pass of `divide`
+/// cut the build's mispredicted branches by a third to a half,
+/// docs/measurements.md, "The kd-tree's build"). A new event is written
+/// out before the first event of `src` it comes before, whatever that
+/// event's side: the events of `src` before it on its side come before it
+/// too.
 fn distribute(
     src: &[Event],
     side: &[u8],
