@@ -9,7 +9,20 @@
 //! one side keep their events, in order; objects that straddle the plane
 //! are clipped to each child ([`super::clip`]), and only their new events
 //! are sorted and merged in. Planar objects in the split plane go to the
-//! side the cost model prefers.
+//! side the cost model prefers. A split that cuts off empty space has no
+//! straddlers: its full child takes the node's lists as they are.
+//!
+//! The work is O(N log N) on every mesh: its time over N log2 N stays flat
+//! or falls from 10k to 630k triangles. Its constant is the sum over the
+//! nodes of the objects each holds, which grows with the copies of
+//! straddling objects and with the depth. A closed curved mesh is the
+//! costly case: every plane through it cuts triangles, so the leaves of a
+//! bumpy sphere hold 5.1 references a triangle (a height field's 1.5) and
+//! the sum comes to 57 a triangle (30). Most of the time goes to the nodes
+//! of at most 16 objects, where clipping and the fixed costs of a node
+//! weigh most. A lower `max_depth` would cut it, but the SAH cost of the
+//! sphere's tree still falls down to the default depth. The figures are in
+//! docs/measurements.md, "The kd-tree's build".
 //!
 //! Termination: a node becomes a leaf when it holds at most `leaf_size`
 //! objects, is at `max_depth`, has no area, when no split costs less than
@@ -27,6 +40,9 @@
 //! With more than one thread, subtrees of at least [`PARALLEL_MIN`]
 //! references are built as rayon tasks, each with its own scratch, and
 //! joined in depth-first order: the tree is the same as the one-thread one.
+//! Two threads take 0.55 to 0.59 of one thread's time on large meshes; the
+//! levels above the first tasks run on one thread, which bounds the gain
+//! on many cores (docs/measurements.md, "The kd-tree's build").
 
 use crate::accel::options::MAX_THREADS;
 use crate::error::{try_reserve, try_vec, Error, Result, Status};
@@ -88,8 +104,20 @@ impl Event {
     }
 }
 
+/// Sort by position, then kind (`f32::total_cmp`, then the kind), as one
+/// integer comparison: the order is the same for every pair, so the sort
+/// makes the same permutation, ties included.
 fn sort(v: &mut [Event]) {
-    v.sort_unstable_by(|a, b| a.pos.total_cmp(&b.pos).then(a.kind().cmp(&b.kind())));
+    v.sort_unstable_by_key(|e| {
+        let bits = e.pos.to_bits();
+        // The bits of an `f32` in `total_cmp`'s order, as an unsigned number.
+        let ordered = if bits >> 31 == 1 {
+            !bits
+        } else {
+            bits | 1 << 31
+        };
+        (ordered as u64) << 2 | e.kind() as u64
+    });
 }
 
 /// A node's events: the three sorted lists, one after the other in one
@@ -150,6 +178,10 @@ struct Split {
     axis: usize,
     pos: f32,
     planar_left: bool,
+    /// The objects of each child, as the sweep counts them (straddlers on
+    /// both sides, planar objects in the plane on the side chosen).
+    n_below: usize,
+    n_above: usize,
 }
 
 /// What every task of a build reads.
@@ -286,8 +318,9 @@ fn too_many_nodes() -> Error {
 
 impl<'s, 'a> Builder<'s, 'a> {
     fn new(sh: &'s Shared<'a>) -> Result<Self> {
-        let mut side = try_vec(sh.prims.len(), "the kdtree's object sides")?;
-        side.resize(sh.prims.len(), 0);
+        // One side an object, and a spare slot (see `divide`).
+        let mut side = try_vec(sh.prims.len() + 1, "the kdtree's object sides")?;
+        side.resize(sh.prims.len() + 1, 0);
         Ok(Builder {
             sh,
             side,
@@ -358,12 +391,22 @@ impl<'s, 'a> Builder<'s, 'a> {
             r.lo[split.axis] = split.pos;
             (l, r)
         };
-        let (left, n_l, right, n_r) = self.divide(&ev, &split, &left_box, &right_box)?;
-        if (n_l + n_r) as f64 > budget {
-            self.stats.budget_limited_leaves += 1;
-            return self.leaf(ev.axis(0), depth);
-        }
-        drop(ev);
+        // A split that cuts off empty space (most splits of a fine mesh:
+        // the clipped straddlers of a split leave room to cut off in the
+        // other axes) has no straddlers: the full child's events are the
+        // node's, in order, and move down without a pass over them.
+        let (left, n_l, right, n_r) = if split.n_below == 0 {
+            (Events::default(), 0, ev, n)
+        } else if split.n_above == 0 {
+            (ev, n, Events::default(), 0)
+        } else {
+            let (left, n_l, right, n_r) = self.divide(&ev, &split, n, &left_box, &right_box)?;
+            if (n_l + n_r) as f64 > budget {
+                self.stats.budget_limited_leaves += 1;
+                return self.leaf(ev.axis(0), depth);
+            }
+            (left, n_l, right, n_r)
+        };
         let share = budget / (n_l + n_r) as f64;
         let (b_l, b_r) = (share * n_l as f64, share * n_r as f64);
         try_reserve(&mut self.nodes, 1, "the kdtree's nodes")?;
@@ -489,10 +532,17 @@ impl<'s, 'a> Builder<'s, 'a> {
                 };
                 if c < best_cost {
                     best_cost = c;
+                    let (n_below, n_above) = if planar_left {
+                        (n_l + planars, n_r)
+                    } else {
+                        (n_l, n_r + planars)
+                    };
                     best = Some(Split {
                         axis,
                         pos,
                         planar_left,
+                        n_below,
+                        n_above,
                     });
                 }
                 n_l += starts + planars;
@@ -501,56 +551,68 @@ impl<'s, 'a> Builder<'s, 'a> {
         best
     }
 
-    /// The events of the two children, and their object counts.
+    /// The events of the two children, and their object counts, for a
+    /// split with objects on both sides.
     fn divide(
         &mut self,
         ev: &Events,
         split: &Split,
+        n: usize,
         left_box: &Aabb,
         right_box: &Aabb,
     ) -> Result<(Events, usize, Events, usize)> {
-        let k = split.axis;
+        let (k, p) = (split.axis, split.pos);
         let on_axis = ev.axis(k);
+        // The list is sorted: the events below the plane, those in it, and
+        // those above are three runs, and each object's side follows from
+        // where its events lie.
+        let below = on_axis.partition_point(|e| e.pos < p);
+        let at = below + on_axis[below..].partition_point(|e| e.pos <= p);
         let side = &mut self.side;
-        for e in on_axis {
-            if e.kind() != END {
-                side[e.prim()] = BOTH;
-            }
+        let dummy = side.len() - 1;
+        // Below: a start makes its object straddle, until its end (later in
+        // the list, since an extent that is not flat starts before it ends)
+        // shows that it is wholly below; a planar object is below.
+        const BELOW: [u8; 3] = [LEFT, LEFT, BOTH];
+        for e in &on_axis[..below] {
+            side[e.prim()] = BELOW[e.kind() as usize];
         }
-        for e in on_axis {
-            let s = &mut side[e.prim()];
-            match e.kind() {
-                END if e.pos <= split.pos => *s = LEFT,
-                START if e.pos >= split.pos => *s = RIGHT,
-                PLANAR => {
-                    *s = if e.pos < split.pos || (e.pos == split.pos && split.planar_left) {
-                        LEFT
-                    } else {
-                        RIGHT
-                    }
-                }
-                _ => {}
-            }
+        // In the plane: an end is below, a start above, a planar object
+        // where the sweep put it.
+        let in_plane = [LEFT, if split.planar_left { LEFT } else { RIGHT }, RIGHT];
+        for e in &on_axis[below..at] {
+            side[e.prim()] = in_plane[e.kind() as usize];
         }
-        let (mut only_l, mut only_r) = (0usize, 0usize);
+        // Above: starts and planar objects are above; an end leaves its
+        // object as its start made it (its write goes to a spare slot, so
+        // that the kinds, as mixed as the sides, take no branch).
+        for e in &on_axis[at..] {
+            let i = if e.kind() == END { dummy } else { e.prim() };
+            side[i] = RIGHT;
+        }
+        // The sweep counted the objects with a part on each side.
+        let (only_l, only_r) = (n - split.n_above, n - split.n_below);
+        let straddling = split.n_below + split.n_above - n;
         self.both.clear();
-        try_reserve(
-            &mut self.both,
-            on_axis.len(),
-            "the kdtree's straddling objects",
-        )?;
-        for e in on_axis.iter().filter(|e| e.kind() != END) {
-            match side[e.prim()] {
-                LEFT => only_l += 1,
-                RIGHT => only_r += 1,
-                _ => self.both.push(e.prim() as u32),
-            }
+        if straddling > 0 {
+            try_reserve(
+                &mut self.both,
+                straddling,
+                "the kdtree's straddling objects",
+            )?;
+            self.both.extend(
+                on_axis[..below]
+                    .iter()
+                    .filter(|e| e.kind() == START && side[e.prim()] == BOTH)
+                    .map(|e| e.prim() as u32),
+            );
         }
+        debug_assert_eq!(self.both.len(), straddling);
 
         // The straddling objects, clipped to each child.
         for l in self.new_l.iter_mut().chain(self.new_r.iter_mut()) {
             l.clear();
-            try_reserve(l, 2 * self.both.len(), "the kdtree's events")?;
+            try_reserve(l, 2 * self.both.len() + 1, "the kdtree's events")?;
         }
         let (mut n_l, mut n_r) = (only_l, only_r);
         for &id in &self.both {
@@ -573,16 +635,17 @@ impl<'s, 'a> Builder<'s, 'a> {
         }
         for l in self.new_l.iter_mut().chain(self.new_r.iter_mut()) {
             sort(l);
+            l.push(SENTINEL);
         }
 
-        // At most two events an object and axis.
+        // At most two events an object and axis, and a spare slot.
         let news = |lists: &Lists| lists.iter().map(Vec::len).sum::<usize>();
         let mut left = Events {
-            ev: try_vec(6 * only_l + news(&self.new_l), "the kdtree's events")?,
+            ev: try_vec(6 * only_l + news(&self.new_l) + 1, "the kdtree's events")?,
             bound: [0; 4],
         };
         let mut right = Events {
-            ev: try_vec(6 * only_r + news(&self.new_r), "the kdtree's events")?,
+            ev: try_vec(6 * only_r + news(&self.new_r) + 1, "the kdtree's events")?,
             bound: [0; 4],
         };
         for axis in 0..3 {
@@ -599,38 +662,68 @@ impl<'s, 'a> Builder<'s, 'a> {
     }
 }
 
+/// The end of a list of new events: after every event there can be.
+const SENTINEL: Event = Event {
+    pos: f32::INFINITY,
+    tag: START,
+};
+
 /// One pass over the sorted `src`: the events of objects on the left go to
 /// the left list, merged with the sorted new events of the straddling
-/// objects clipped to the left child; the same on the right. Both lists
-/// come out sorted.
+/// objects clipped to the left child (`extra_l`, ending in [`SENTINEL`]);
+/// the same on the right. Both lists come out sorted, and an event of
+/// `src` goes before a new one at the same position and of the same kind.
+///
+/// Each event is written to both lists and kept only on its side: the
+/// sides of consecutive events are as good as random, and a branch on them
+/// costs more than the second write (this and the one pass of `divide`
+/// cut the build's mispredicted branches by a third to a half,
+/// docs/measurements.md, "The kd-tree's build"). A new event is written
+/// out before the first event of `src` it comes before, whatever that
+/// event's side: the events of `src` before it on its side come before it
+/// too.
 fn distribute(
     src: &[Event],
     side: &[u8],
     (extra_l, out_l): (&[Event], &mut Vec<Event>),
     (extra_r, out_r): (&[Event], &mut Vec<Event>),
 ) {
-    let (mut i, mut j) = (0, 0);
+    // The caller reserves room for the events kept and one more slot, where
+    // the last unkept write goes (indexing the spare slots checks it).
+    let (len_l, len_r) = (out_l.len(), out_r.len());
+    let (spare_l, spare_r) = (out_l.spare_capacity_mut(), out_r.spare_capacity_mut());
+    let (mut i, mut j, mut kl, mut kr) = (0, 0, 0, 0);
     for e in src {
-        match side[e.prim()] {
-            LEFT => {
-                while i < extra_l.len() && extra_l[i].before(e) {
-                    out_l.push(extra_l[i]);
-                    i += 1;
-                }
-                out_l.push(*e);
-            }
-            RIGHT => {
-                while j < extra_r.len() && extra_r[j].before(e) {
-                    out_r.push(extra_r[j]);
-                    j += 1;
-                }
-                out_r.push(*e);
-            }
-            _ => {}
+        while extra_l[i].before(e) {
+            spare_l[kl].write(extra_l[i]);
+            kl += 1;
+            i += 1;
         }
+        while extra_r[j].before(e) {
+            spare_r[kr].write(extra_r[j]);
+            kr += 1;
+            j += 1;
+        }
+        let s = side[e.prim()];
+        spare_l[kl].write(*e);
+        kl += (s == LEFT) as usize;
+        spare_r[kr].write(*e);
+        kr += (s == RIGHT) as usize;
     }
-    out_l.extend_from_slice(&extra_l[i..]);
-    out_r.extend_from_slice(&extra_r[j..]);
+    for e in &extra_l[i..extra_l.len() - 1] {
+        spare_l[kl].write(*e);
+        kl += 1;
+    }
+    for e in &extra_r[j..extra_r.len() - 1] {
+        spare_r[kr].write(*e);
+        kr += 1;
+    }
+    // SAFETY: the first `kl` (`kr`) spare slots were written: a slot is
+    // written before the count passes it.
+    unsafe {
+        out_l.set_len(len_l + kl);
+        out_r.set_len(len_r + kr);
+    }
 }
 
 /// The model's expectations for a ray that crosses the root box.
