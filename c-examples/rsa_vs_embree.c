@@ -66,8 +66,8 @@ typedef struct {
 typedef struct {
     RTCDevice device;
     RTCScene scene;
-    uint32_t *tri_ids;    /* Embree primID of the triangle geometry -> id */
-    uint32_t *sphere_ids; /* primID of the sphere geometry -> id */
+    const uint32_t *tri_ids;    /* Embree primID of the triangle geometry -> id */
+    const uint32_t *sphere_ids; /* primID of the sphere geometry -> id */
     int64_t held;         /* bytes the device holds, by its monitor */
     double build[MAX_ROUNDS];
     size_t bytes;
@@ -183,8 +183,8 @@ static double embree_build(embree *e, const float *tri, const uint32_t *tri_ids,
     rtcCommitScene(e->scene);
     double t = now(CLOCK_MONOTONIC) - t0;
     e->bytes = (size_t)(e->held - buffers);
-    e->tri_ids = (uint32_t *)tri_ids;
-    e->sphere_ids = (uint32_t *)sph_ids;
+    e->tri_ids = tri_ids;
+    e->sphere_ids = sph_ids;
     return t;
 }
 

@@ -17,7 +17,7 @@ use rsa::scene::Scene;
 use rsa::stats::{Counting, Ctx, NoCount};
 
 mod common;
-use common::{rays_for, Rng};
+use common::{bumpy_sphere, rays_for, Rng};
 
 /// The application's own objects: spheres of radius 0.3, tested by the
 /// user callback (through `Ctx::test`).
@@ -466,40 +466,6 @@ fn options_are_checked() {
 // BVH_BENCH picks scenes (5k, miss, 200k, 1m, teapot, spd; BVH_SPD names
 // Table 1 scenes), BVH_ACCELS the accelerator strings (';'-separated,
 // default "bvh;embree"), BVH_ROUNDS the rounds (best of, default 5).
-
-/// A sphere of radius 1 with bumps, `2 * n * n` triangles.
-fn bumpy_sphere(n: u32) -> Scene {
-    let mut xyz = Vec::with_capacity(((n + 1) * (n + 1)) as usize);
-    for j in 0..=n {
-        let th = std::f32::consts::PI * j as f32 / n as f32;
-        for i in 0..=n {
-            let ph = 2.0 * std::f32::consts::PI * i as f32 / n as f32;
-            let r = 1.0 + 0.05 * (12.0 * th).sin() * (12.0 * ph).sin();
-            xyz.push([
-                r * th.sin() * ph.cos(),
-                r * th.sin() * ph.sin(),
-                r * th.cos(),
-            ]);
-        }
-    }
-    let mut idx = Vec::with_capacity((2 * n * n) as usize);
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i;
-            let (b, c, d) = (a + 1, a + n + 1, a + n + 2);
-            // Skip the zero-area triangles at the poles.
-            if j != 0 {
-                idx.push([a, b, d]);
-            }
-            if j != n - 1 {
-                idx.push([a, d, c]);
-            }
-        }
-    }
-    let mut s = Scene::new();
-    s.add_triangles(&xyz, &idx).unwrap();
-    s
-}
 
 /// Random rays: origins in the scene box, directions uniform.
 fn random_rays(scene: &Scene, n: usize) -> Vec<Ray> {

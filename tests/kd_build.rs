@@ -20,44 +20,10 @@ use rsa::run::Accel;
 use rsa::scene::Scene;
 
 mod common;
-use common::Rng;
+use common::{bumpy_sphere, height_field, Rng};
 
 fn no_env(_: &str) -> Option<String> {
     None
-}
-
-/// A sphere of radius 1 with bumps, about `2 * n * n` triangles (the
-/// generator of tests/bvh.rs).
-fn bumpy_sphere(n: u32) -> Scene {
-    let mut xyz = Vec::with_capacity(((n + 1) * (n + 1)) as usize);
-    for j in 0..=n {
-        let th = std::f32::consts::PI * j as f32 / n as f32;
-        for i in 0..=n {
-            let ph = 2.0 * std::f32::consts::PI * i as f32 / n as f32;
-            let r = 1.0 + 0.05 * (12.0 * th).sin() * (12.0 * ph).sin();
-            xyz.push([
-                r * th.sin() * ph.cos(),
-                r * th.sin() * ph.sin(),
-                r * th.cos(),
-            ]);
-        }
-    }
-    let mut idx = Vec::with_capacity((2 * n * n) as usize);
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i;
-            let (b, c, d) = (a + 1, a + n + 1, a + n + 2);
-            if j != 0 {
-                idx.push([a, b, d]);
-            }
-            if j != n - 1 {
-                idx.push([a, d, c]);
-            }
-        }
-    }
-    let mut s = Scene::new();
-    s.add_triangles(&xyz, &idx).unwrap();
-    s
 }
 
 /// `n` triangles in the unit box, each a random corner and two random
@@ -73,31 +39,6 @@ fn soup(n: usize, edge: f32) -> Scene {
         xyz.extend([a, b, c].map(|v: Vec3| v.to_array()));
         let k = 3 * i as u32;
         idx.push([k, k + 1, k + 2]);
-    }
-    let mut s = Scene::new();
-    s.add_triangles(&xyz, &idx).unwrap();
-    s
-}
-
-/// A height field of `2 (n - 1)^2` triangles over the unit square (the
-/// sheet of tests/kdtree.rs's million-triangle mesh).
-fn height_field(n: usize) -> Scene {
-    let mut xyz = Vec::with_capacity(n * n);
-    for j in 0..n {
-        for i in 0..n {
-            let (u, v) = (i as f32 / (n - 1) as f32, j as f32 / (n - 1) as f32);
-            let h = 0.1 * ((u * 40.0).sin() * (v * 37.0).cos()) + 0.3 * (u * 3.0).sin();
-            xyz.push([u, v, h]);
-        }
-    }
-    let mut idx = Vec::with_capacity(2 * (n - 1) * (n - 1));
-    for j in 0..n - 1 {
-        for i in 0..n - 1 {
-            let a = (j * n + i) as u32;
-            let (b, c, d) = (a + 1, a + n as u32, a + n as u32 + 1);
-            idx.push([a, b, d]);
-            idx.push([a, d, c]);
-        }
     }
     let mut s = Scene::new();
     s.add_triangles(&xyz, &idx).unwrap();

@@ -13,7 +13,7 @@ use rsa::run::Accel;
 use rsa::scene::Scene;
 
 mod common;
-use common::{rays_for, Rng, TABLE1};
+use common::{height_field, rays_for, Rng, TABLE1};
 
 fn no_env(_: &str) -> Option<String> {
     None
@@ -875,26 +875,7 @@ fn table1_build_report() {
 #[test]
 #[ignore]
 fn million_triangle_mesh() {
-    let n = 708; // (n - 1)^2 * 2 triangles
-    let mut xyz = Vec::with_capacity(n * n);
-    for j in 0..n {
-        for i in 0..n {
-            let (u, v) = (i as f32 / (n - 1) as f32, j as f32 / (n - 1) as f32);
-            let h = 0.1 * ((u * 40.0).sin() * (v * 37.0).cos()) + 0.3 * (u * 3.0).sin();
-            xyz.push([u, v, h]);
-        }
-    }
-    let mut idx = Vec::with_capacity(2 * (n - 1) * (n - 1));
-    for j in 0..n - 1 {
-        for i in 0..n - 1 {
-            let a = (j * n + i) as u32;
-            let (b, c, d) = (a + 1, a + n as u32, a + n as u32 + 1);
-            idx.push([a, b, d]);
-            idx.push([a, d, c]);
-        }
-    }
-    let mut s = Scene::new();
-    s.add_triangles(&xyz, &idx).unwrap();
+    let s = height_field(708); // 2 (n - 1)^2 triangles
     let t = Instant::now();
     let all = accel(&s, "kdtree:threads=0");
     let t_all = t.elapsed().as_secs_f64();

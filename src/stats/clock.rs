@@ -168,10 +168,9 @@ struct Slot {
 pub struct InsideClock {
     /// Padded to cache lines of their own, as the counters' slots are.
     slots: ThreadLocal<CachePadded<Slot>>,
-    /// No call is timed (`clock=off`): the two reads of the counter are
-    /// the largest fixed cost of a call (docs/measurements.md, "The fixed
-    /// cost of a call"), which a program that does not measure need not
-    /// pay.
+    /// No call is timed (`clock=off`): a program that only shoots rays
+    /// need not pay the two reads of the counter that every call costs
+    /// otherwise (docs/measurements.md, "The fixed cost of a call").
     off: bool,
 }
 

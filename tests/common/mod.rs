@@ -173,3 +173,62 @@ impl Drop for Mount {
         let _ = std::process::Command::new("umount").arg(&self.0).status();
     }
 }
+
+/// A sphere of radius 1 with bumps, `2 * n * (n - 1)` triangles (the
+/// poles' zero-area ones left out).
+pub fn bumpy_sphere(n: u32) -> Scene {
+    let mut xyz = Vec::with_capacity(((n + 1) * (n + 1)) as usize);
+    for j in 0..=n {
+        let th = std::f32::consts::PI * j as f32 / n as f32;
+        for i in 0..=n {
+            let ph = 2.0 * std::f32::consts::PI * i as f32 / n as f32;
+            let r = 1.0 + 0.05 * (12.0 * th).sin() * (12.0 * ph).sin();
+            xyz.push([
+                r * th.sin() * ph.cos(),
+                r * th.sin() * ph.sin(),
+                r * th.cos(),
+            ]);
+        }
+    }
+    let mut idx = Vec::with_capacity((2 * n * n) as usize);
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            let (b, c, d) = (a + 1, a + n + 1, a + n + 2);
+            // Skip the zero-area triangles at the poles.
+            if j != 0 {
+                idx.push([a, b, d]);
+            }
+            if j != n - 1 {
+                idx.push([a, d, c]);
+            }
+        }
+    }
+    let mut s = Scene::new();
+    s.add_triangles(&xyz, &idx).unwrap();
+    s
+}
+
+/// A folded height field of `2 (n - 1)^2` triangles over the unit square.
+pub fn height_field(n: usize) -> Scene {
+    let mut xyz = Vec::with_capacity(n * n);
+    for j in 0..n {
+        for i in 0..n {
+            let (u, v) = (i as f32 / (n - 1) as f32, j as f32 / (n - 1) as f32);
+            let h = 0.1 * ((u * 40.0).sin() * (v * 37.0).cos()) + 0.3 * (u * 3.0).sin();
+            xyz.push([u, v, h]);
+        }
+    }
+    let mut idx = Vec::with_capacity(2 * (n - 1) * (n - 1));
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let a = (j * n + i) as u32;
+            let (b, c, d) = (a + 1, a + n as u32, a + n as u32 + 1);
+            idx.push([a, b, d]);
+            idx.push([a, d, c]);
+        }
+    }
+    let mut s = Scene::new();
+    s.add_triangles(&xyz, &idx).unwrap();
+    s
+}
