@@ -281,7 +281,7 @@ fn rayshoot_table_in_every_format() {
     let dir = work().join("table");
     std::fs::create_dir_all(&dir).unwrap();
     let svg = dir.join("chart.svg");
-    let base = |fmt: &str, o: &Path| {
+    let base = |fmt: &str, o: &Path, extra: &[&str]| {
         let out = rayshoot()
             .args([
                 "table",
@@ -303,18 +303,21 @@ fn rayshoot_table_in_every_format() {
             .arg(&svg)
             .arg("-o")
             .arg(o)
+            .args(extra)
             .output()
             .unwrap();
         assert!(out.status.success(), "{fmt}: {}", text(&out));
         std::fs::read_to_string(o).unwrap()
     };
-    let json = base("json", &dir.join("t.json"));
+    let json = base("json", &dir.join("t.json"), &[]);
     let doc: serde_json::Value = serde_json::from_str(&json).unwrap();
     schema::validate("table", &doc);
     let c = &doc["conditions"];
     assert_eq!(c["procedure"]["image_size"], 16, "{c:#}");
     assert_eq!(c["procedure"]["scenes"][1]["name"], "tetra1", "{c:#}");
     assert!(c["load_average"]["end"].is_array(), "{c:#}");
+    let kind = c["procedure"]["kind"].as_str().unwrap();
+    assert!(kind.contains("in a worker process of its own"), "{kind}");
     let rows = doc["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 4);
     for key in ["scene", "accel"].into_iter().chain(common::PARAMS).chain([
@@ -331,13 +334,18 @@ fn rayshoot_table_in_every_format() {
     }
     assert_eq!(rows[0]["scene"], "balls1");
     assert_eq!(rows[1]["accel"], "grid");
-    let md = base("md", &dir.join("t.md"));
+    let md = base("md", &dir.join("t.md"), &[]);
+    assert!(
+        md.contains("each round's timed runs in a process of its own"),
+        "{md}"
+    );
     assert!(md.contains("### Table 1 for `kdtree`"), "{md}");
     assert!(md.contains("| Scene | N_OBJ | N_G | N_E | N_EE | N_ER | r_ITM | N_TS | N_ETS | N_EETS | Θ_A | Θ_IT | Θ_TS | T_B | T_R |"));
-    let csv = base("csv", &dir.join("t.csv"));
+    // The rounds in the table's own process give the same rows.
+    let csv = base("csv", &dir.join("t.csv"), &["--in-process"]);
     assert!(csv.starts_with("scene,accel,n_obj,"), "{csv}");
     assert_eq!(csv.lines().count(), 5);
-    let tex = base("latex", &dir.join("t.tex"));
+    let tex = base("latex", &dir.join("t.tex"), &[]);
     assert!(tex.contains("\\begin{tabular}"));
     let chart = std::fs::read_to_string(&svg).unwrap();
     assert!(

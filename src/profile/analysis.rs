@@ -299,14 +299,32 @@ pub(super) struct Intervals {
 }
 
 /// 90 % bootstrap intervals of `Theta_IT + Theta_TS` and of its two
-/// parts: the runs of each kind drawn again with replacement, as many as
-/// there were, and solved the same way. The spread over rounds says how
-/// far one round's runs stray; this says how well all of them pin the
-/// figures down: it is what a reader needs to know of a small
-/// `T_RSA_MIN` (a difference of two run times a few per cent apart).
+/// parts, drawn in two stages: the rounds again with replacement, as many
+/// as there were, then within each drawn round its runs of each kind,
+/// with replacement, as many as it had; solved the same way. The spread
+/// over rounds says how far one round's runs stray; this says how well
+/// all of them pin the figures down: it is what a reader needs to know of
+/// a small `T_RSA_MIN` (a difference of two run times a few per cent
+/// apart). The rounds are drawn whole because the runs of one round are
+/// not independent of each other: they share a spell of the machine and,
+/// when each round has a process of its own, that process's pages, which
+/// move the same run's time by more than the rounds of one process
+/// differ (docs/measurements.md, "Rounds in processes of their own").
+/// Drawn run by run, the interval described the one process and a rerun
+/// fell outside it.
 pub(super) fn bootstrap(runs: &[RunRecord], counts: &Counts, cfg: &Config) -> Intervals {
-    let by_kind: [Vec<&RunRecord>; 6] =
-        std::array::from_fn(|i| runs.iter().filter(|r| r.kind == i).collect());
+    let n_rounds = runs.iter().map(|r| r.round + 1).max().unwrap_or(0);
+    // The runs of each kind in each round, the empty rounds left out.
+    let cells: Vec<[Vec<&RunRecord>; 6]> = (0..n_rounds)
+        .map(|round| {
+            std::array::from_fn(|i| {
+                runs.iter()
+                    .filter(|r| r.kind == i && r.round == round)
+                    .collect()
+            })
+        })
+        .filter(|c: &[Vec<&RunRecord>; 6]| c.iter().any(|v| !v.is_empty()))
+        .collect();
     // xorshift64*: a fixed seed, so that a profile's intervals are those
     // of its runs and nothing else.
     let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -319,11 +337,20 @@ pub(super) fn bootstrap(runs: &[RunRecord], counts: &Counts, cfg: &Config) -> In
     let mut theta = Vec::with_capacity(RESAMPLES);
     let mut t_rsa_min = Vec::with_capacity(RESAMPLES);
     let mut shooting = Vec::with_capacity(RESAMPLES);
+    let mut drawn: [Vec<&RunRecord>; 6] = Default::default();
     for _ in 0..RESAMPLES {
-        let f: [Fastest; 6] = std::array::from_fn(|i| {
-            let v = &by_kind[i];
-            Fastest::of((0..v.len()).map(|_| v[draw(v.len())]))
-        });
+        for v in drawn.iter_mut() {
+            v.clear();
+        }
+        for _ in 0..cells.len() {
+            let cell = &cells[draw(cells.len())];
+            for (i, v) in cell.iter().enumerate() {
+                for _ in 0..v.len() {
+                    drawn[i].push(v[draw(v.len())]);
+                }
+            }
+        }
+        let f: [Fastest; 6] = std::array::from_fn(|i| Fastest::of(drawn[i].iter().copied()));
         let s = equations::solve(
             counts,
             &pooled_times(&f, cfg.differences, cfg.eq10),

@@ -29,6 +29,7 @@ pub mod schedule;
 pub mod session;
 pub mod spd;
 pub mod table;
+pub mod worker;
 
 #[cfg(test)]
 mod tests;

@@ -4,14 +4,14 @@
 //! ([`Config::runs`]), which the progress bar is sized by and which the
 //! rounds of [`super::session`] keep to.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::report::estimator::Config;
 use crate::report::run_report::RunReport;
 
 /// The mode of one run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum RunKind {
     Record,
     Normal,
@@ -19,7 +19,7 @@ pub enum RunKind {
 }
 
 /// One run to make.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RunSpec {
     pub kind: RunKind,
     pub k: u32,
@@ -80,6 +80,14 @@ pub trait Runner {
     /// program's own choice) as `spec` says, with the trace of this accel
     /// (written by the record run, read by the replays).
     fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport>;
+
+    /// The same, as a run of round `round` (counted from 0; the record
+    /// run is of round 0). A runner whose rounds run in processes of
+    /// their own ([`super::worker`]) sends it to that round's process.
+    fn run_in_round(&mut self, accel: &str, spec: &RunSpec, round: usize) -> Result<RunReport> {
+        let _ = round;
+        self.run(accel, spec)
+    }
 }
 
 /// Told before and after every run.

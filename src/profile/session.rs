@@ -65,7 +65,7 @@ fn one(
     } else {
         format!("{label} (round {}/{rounds})", round + 1)
     });
-    let r = runner.run(accel, spec);
+    let r = runner.run_in_round(accel, spec, round);
     progress.end();
     r.map_err(|e| e.context(&format!("run {label}")))
 }

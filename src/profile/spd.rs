@@ -87,8 +87,17 @@ impl SpdRunner {
     }
 }
 
-impl Runner for SpdRunner {
-    fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
+/// One run as it left the library: its JSON report and the CPU time of
+/// the tracing thread, which is what a worker process sends back.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct RawRun {
+    pub report: String,
+    pub cpu: f64,
+}
+
+impl SpdRunner {
+    /// Make the run, as the library reports it.
+    pub fn run_raw(&self, accel: &str, spec: &RunSpec) -> Result<RawRun> {
         let a = self.build(accel, spec)?;
         let cpu = cpu_time::ThreadTime::now();
         tracer::render(&self.nff, &a, &self.options)?;
@@ -96,10 +105,26 @@ impl Runner for SpdRunner {
         if spec.kind == RunKind::Record {
             a.close_trace()?;
         }
-        let mut r = RunReport::from_json(&a.report_json(), &spec.label())?;
+        Ok(RawRun {
+            report: a.report_json(),
+            cpu,
+        })
+    }
+
+    /// A run's report read, with T_R as the tracing thread's CPU time
+    /// when [`SpdRunner::cpu_time`] says so.
+    pub fn read(&self, raw: &RawRun, spec: &RunSpec) -> Result<RunReport> {
+        let mut r = RunReport::from_json(&raw.report, &spec.label())?;
         if self.cpu_time && self.options.threads == 1 {
-            r.use_cpu_time(cpu);
+            r.use_cpu_time(raw.cpu);
         }
         Ok(r)
+    }
+}
+
+impl Runner for SpdRunner {
+    fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
+        let raw = self.run_raw(accel, spec)?;
+        self.read(&raw, spec)
     }
 }

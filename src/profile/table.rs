@@ -29,6 +29,8 @@ use super::analysis::with_shared_replays;
 use super::schedule::{Progress, RunSpec};
 use super::session::Session;
 use super::spd::SpdRunner;
+pub use super::worker::WorkerCommand;
+use super::worker::{Pool, Setup};
 
 /// The scenes of Table 1, in its order.
 pub fn table1_scenes() -> Vec<String> {
@@ -49,6 +51,9 @@ pub struct TableConfig {
     pub replay_cost: bool,
     /// T_R as CPU time of the tracing thread (else wall-clock time).
     pub cpu_time: bool,
+    /// The timed runs of each round in a worker process of its own,
+    /// started so ([`super::worker`]); `None`: all in this process.
+    pub worker: Option<WorkerCommand>,
 }
 
 /// The accels of the table by default: the fastest and the kd-tree.
@@ -190,13 +195,24 @@ pub fn run(cfg: &TableConfig, progress: &mut dyn TableProgress) -> Result<Vec<Ro
             sessions.push((i, accel, s));
         }
     }
+    let mut pool = cfg
+        .worker
+        .clone()
+        .map(|w| Pool::new(w, Setup::new(&cfg.scenes, &cfg.tracer, &cfg.dir)));
     for round in 0..=cfg.profile.rounds {
         for (i, accel, s) in sessions.iter_mut() {
-            let runner = &mut runners[*i];
-            let what = format!("{} {accel}", runner.name);
+            let what = format!("{} {accel}", runners[*i].name);
             let mut p = Named {
                 inner: &mut *progress,
                 prefix: what.clone(),
+            };
+            let mut remote;
+            let runner: &mut dyn super::schedule::Runner = match &mut pool {
+                Some(pool) => {
+                    remote = pool.runner(*i, &runners[*i]);
+                    &mut remote
+                }
+                None => &mut runners[*i],
             };
             // The last pass: the runs for precision, each profile's own.
             let done = if round < cfg.profile.rounds {
@@ -204,9 +220,10 @@ pub fn run(cfg: &TableConfig, progress: &mut dyn TableProgress) -> Result<Vec<Ro
             } else {
                 s.refine(runner, &cfg.profile, &mut p)
             };
-            done.map_err(|e| e.context(&format!("{}, {accel}", runner.name)))?;
+            done.map_err(|e| e.context(&what.replacen(' ', ", ", 1)))?;
         }
     }
+    drop(pool);
     let mut sessions = sessions.into_iter().peekable();
     let mut rows = Vec::new();
     for (i, runner) in runners.iter().enumerate() {

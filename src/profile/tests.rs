@@ -517,3 +517,74 @@ fn a_diverged_replay_stops_the_profile() {
     let e = profile(&mut Bad, "", &Config::default(), &mut |_: &str| {}).unwrap_err();
     assert!(e.message.contains("diverged at query 3"), "{}", e.message);
 }
+
+/// The model in one process a round, each process's RSA slower than the
+/// ideal one by its own share (the pages it got), and every run a little
+/// off by a fixed sequence.
+struct Processes {
+    model: Model,
+    shift: Vec<f64>,
+    x: u32,
+}
+
+impl Runner for Processes {
+    fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
+        self.run_in_round(accel, spec, 0)
+    }
+
+    fn run_in_round(&mut self, accel: &str, spec: &RunSpec, round: usize) -> Result<RunReport> {
+        let mut r = self.model.run(accel, spec)?;
+        self.x ^= self.x << 13;
+        self.x ^= self.x >> 17;
+        self.x ^= self.x << 5;
+        let mut slow = 1.0 + 0.005 * (self.x % 1000) as f64 / 1000.0;
+        if spec.kind == RunKind::Normal {
+            slow *= 1.0 + self.shift[round % self.shift.len()];
+        }
+        r.t_r *= slow;
+        r.t_inside *= slow;
+        Ok(r)
+    }
+}
+
+#[test]
+fn the_interval_holds_a_rerun_whose_processes_differ() {
+    // The rounds of `rayshoot table`: several runs of each kind a round.
+    let cfg = Config {
+        rounds: 5,
+        repeats: 4,
+        repeats_min: 4,
+        repeat_seconds: 0.4,
+        replays: 25,
+        replays_min: 25,
+        replay_seconds: 0.5,
+        ..Config::default()
+    };
+    let run = |shift: Vec<f64>| {
+        let mut m = Processes {
+            model: Model {
+                round_noise: vec![0.0],
+                calls: 0,
+            },
+            shift,
+            x: 0x2545_F491,
+        };
+        profile(&mut m, "", &cfg, &mut |_: &str| {}).unwrap()
+    };
+    // One lucky process in the first invocation, none in the rerun.
+    let first = run(vec![0.0, 0.10, 0.16, 0.06, 0.12]);
+    let rerun = run(vec![0.08, 0.12, 0.06, 0.16, 0.10]);
+    let (lo, hi) = first.theta_rsa_ci;
+    assert!(
+        rerun.theta_rsa() > 1.03 * first.theta_rsa(),
+        "{} {}",
+        rerun.theta_rsa(),
+        first.theta_rsa()
+    );
+    assert!(
+        lo <= first.theta_rsa() && rerun.theta_rsa() <= hi,
+        "the interval {lo}-{hi} of {} does not hold the rerun's {}",
+        first.theta_rsa(),
+        rerun.theta_rsa()
+    );
+}

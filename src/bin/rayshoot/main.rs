@@ -67,6 +67,9 @@ enum Command {
     Table(table::TableArgs),
     /// Section 7 of the paper over saved outputs of `table --json` and `profile --json`: the measures per scene, their ratios to a baseline RSA, statistics over the scenes
     Compare(compare::CompareArgs),
+    /// The worker process of `table`: the timed runs of one round, asked on standard input
+    #[command(hide = true)]
+    TableWorker,
 }
 
 /// A failure, with the exit code it gives.
@@ -133,6 +136,7 @@ fn main() -> ExitCode {
         Command::Profile(a) => profile::run(a),
         Command::Table(a) => table::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::TableWorker => table::worker(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

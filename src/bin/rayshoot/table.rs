@@ -79,6 +79,9 @@ pub(crate) struct TableArgs {
     /// Skip the direct measure of the replay machinery on each scene
     #[arg(long)]
     no_replay_cost: bool,
+    /// Make every round's runs in this process (default: each round's timed runs in a fresh process of their own, so that the rounds, and the intervals, sample how much the same run's time moves from one process to the next)
+    #[arg(long)]
+    in_process: bool,
     /// The paper's own estimator: the differences between run kinds from the run times, with K = 2 for T_R(K) and for the ideal RSA's T_R_MIN(K), and the plain eq. 10
     #[arg(long, conflicts_with_all = ["differences", "eq10", "k", "k_min"])]
     paper: bool,
@@ -164,6 +167,19 @@ pub(crate) fn run(a: TableArgs) -> Result<(), Fail> {
         cpu_time: !a.wall,
         dir: dir.path.clone(),
         replay_cost: !a.no_replay_cost,
+        worker: if a.in_process {
+            None
+        } else {
+            let program = std::env::current_exe().map_err(|e| {
+                Fail::failure(format!(
+                    "cannot find this program to start its workers: {e}"
+                ))
+            })?;
+            Some(table::WorkerCommand {
+                program,
+                args: vec!["table-worker".into()],
+            })
+        },
     };
     let total = cfg.scenes.len() * cfg.accels.len() * cfg.profile.runs();
     let mut bar = progress::Bar::new(total as u64);
@@ -175,7 +191,11 @@ pub(crate) fn run(a: TableArgs) -> Result<(), Fail> {
     let rows = rows.map_err(|e| Fail::failure(e.message))?;
     conditions.load_average.end = rsa::report::conditions::load_average();
     conditions.procedure = rsa::report::conditions::Procedure {
-        kind: "the SPD testing procedure, in this process".into(),
+        kind: if a.in_process {
+            "the SPD testing procedure, in this process".into()
+        } else {
+            "the SPD testing procedure, the record runs in this process, each round's timed runs in a worker process of its own".into()
+        },
         scenes: table::scene_ids(&cfg.scenes)?,
         image_size: Some(cfg.tracer.size),
         max_depth: Some(cfg.tracer.max_depth),
@@ -196,10 +216,11 @@ pub(crate) fn run(a: TableArgs) -> Result<(), Fail> {
     conditions.estimator = cfg.profile.estimator();
     let cmd = std::env::args().collect::<Vec<_>>().join(" ");
     let line = format!(
-        "`{cmd}`: {} scenes x {} RSAs, SPD procedure at {s} x {s} pixels on 1 thread, T_R as {}; record + {} rounds of T_R, T_R(K), T_R(K2) (each run {} to {} times, for {} s) and {} to {} triples of T_R_MIN, T_R_MIN(K), T_R_MIN(K2) (for {} s), the fastest of each kind in a round, medians over rounds (K = {}, the replays' K = {}, K2 = {}); {:.0} s; load average {} before, {} after",
+        "`{cmd}`: {} scenes x {} RSAs, SPD procedure at {s} x {s} pixels on 1 thread, T_R as {}; {}record + {} rounds of T_R, T_R(K), T_R(K2) (each run {} to {} times, for {} s) and {} to {} triples of T_R_MIN, T_R_MIN(K), T_R_MIN(K2) (for {} s), the fastest of each kind in a round, medians over rounds (K = {}, the replays' K = {}, K2 = {}); {:.0} s; load average {} before, {} after",
         cfg.scenes.len(),
         cfg.accels.len(),
         if a.wall { "wall-clock time" } else { "CPU time of the tracing thread" },
+        if a.in_process { "" } else { "each round's timed runs in a process of its own; " },
         cfg.profile.rounds,
         cfg.profile.repeats_min.min(cfg.profile.repeats),
         cfg.profile.repeats,
@@ -242,5 +263,14 @@ pub(crate) fn run(a: TableArgs) -> Result<(), Fail> {
         "rayshoot: the chart of the Theta split is in {}",
         svg_path.display()
     );
+    Ok(())
+}
+
+/// `rayshoot table-worker`: serve one table's runs on standard input and
+/// output.
+pub(crate) fn worker() -> Result<(), Fail> {
+    let stdin = std::io::stdin();
+    let stdout = std::io::stdout();
+    rsa::profile::worker::serve(stdin.lock(), stdout.lock())?;
     Ok(())
 }
