@@ -558,6 +558,21 @@ fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
         );
     }
     assert!(s["t_app"].as_f64().unwrap() > 0.0, "{s:#}");
+    // One ideal RSA for all: the records that gave the same answers share
+    // their replays, so that the Thetas are ratios to one T_RSA_MIN.
+    let shares = |i: usize, name: &str| {
+        ps[i]["replays_shared_with"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|x| x == name)
+    };
+    assert!(shares(1, "bvh") && shares(2, "kdtree"), "{v:#}");
+    let t_rsa_min = |i: usize| ps[i]["solution"]["t_rsa_min"].as_f64().unwrap();
+    assert_eq!(t_rsa_min(1), t_rsa_min(2));
+    if shares(0, "bvh") {
+        assert_eq!(t_rsa_min(0), t_rsa_min(2));
+    }
     assert!(s["c_succ"].as_f64().unwrap() > 0.0, "{s:#}");
     for unknown in ["theta_it", "theta_ts", "c_fail", "c_ts"] {
         assert!(s[unknown].is_null(), "{unknown} is unknown: {s:#}");

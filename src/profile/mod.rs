@@ -14,6 +14,8 @@
 //!   runs for precision, each checked ([`profile`], [`Session`]).
 //! - [`analysis`]: what the runs give: the fastest of each kind, the
 //!   solution, its spreads, the bootstrap intervals and the check.
+//! - [`shared`]: the replays that the profiles of several RSAs of one
+//!   program share, where their records gave the same answers.
 //! - [`command`]: the runner of `rayshoot profile -- COMMAND`: the program
 //!   run as a subprocess with the environment of each mode (`RSA_MODE`,
 //!   `RSA_TRACE`, `RSA_K`, `RSA_COUNT`, `RSA_REPORT`), its JSON report read.
@@ -21,12 +23,14 @@
 //!   this process, the mode in the accel string.
 //! - [`table`]: `rayshoot table`: every scene profiled with every RSA,
 //!   their rounds in turn, into the rows of Table 1.
+//! - [`worker`]: the rounds of `rayshoot table` in processes of their own.
 
 pub mod analysis;
 pub mod command;
 pub mod equations;
 pub mod schedule;
 pub mod session;
+pub mod shared;
 pub mod spd;
 pub mod table;
 pub mod worker;
@@ -39,4 +43,4 @@ pub use crate::report::profile::Profile;
 pub use crate::report::run_report::RunReport;
 pub use equations::{Corrections, Counts, Solution, Times};
 pub use schedule::{Progress, RunKind, RunSpec, Runner};
-pub use session::{profile, Session};
+pub use session::{profile, profile_interleaved, Session};

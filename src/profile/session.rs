@@ -86,6 +86,43 @@ pub fn profile(
     Ok(s.finish(cfg))
 }
 
+/// Profile each of `accels` through `runner`, their rounds in turn (the
+/// record runs, then round 1 of each, round 2 of each, ..., then the runs
+/// for precision of each): a slow spell of the machine falls on one round
+/// of every RSA rather than on all the rounds of one, and the RSAs'
+/// figures, which a reader compares, are made under the same conditions.
+/// An error names its accel (when it has a name).
+pub fn profile_interleaved(
+    runner: &mut dyn Runner,
+    accels: &[String],
+    cfg: &Config,
+    progress: &mut dyn Progress,
+) -> Result<Vec<Profile>> {
+    let named = |accel: &str, e: Error| {
+        if accel.is_empty() {
+            e
+        } else {
+            e.context(accel)
+        }
+    };
+    let mut sessions = Vec::new();
+    for accel in accels {
+        let s = Session::start(runner, accel, cfg, progress).map_err(|e| named(accel, e))?;
+        sessions.push(s);
+    }
+    for round in 0..=cfg.rounds {
+        for (accel, s) in accels.iter().zip(sessions.iter_mut()) {
+            let done = if round < cfg.rounds {
+                s.round(runner, cfg, round, progress)
+            } else {
+                s.refine(runner, cfg, progress)
+            };
+            done.map_err(|e| named(accel, e))?;
+        }
+    }
+    Ok(sessions.into_iter().map(|s| s.finish(cfg)).collect())
+}
+
 /// A profile under way, run by run, so that the profiles of several
 /// programs (the scenes of `rayshoot table`) can take their rounds in
 /// turn: a slow spell of the machine, which lasts tens of seconds, then

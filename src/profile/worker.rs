@@ -121,10 +121,10 @@ fn failed(e: &Error) -> Reply {
 }
 
 fn send<T: Serialize>(out: &mut impl Write, v: &T) -> Result<()> {
-    let line = serde_json::to_string(v).map_err(|e| io("cannot write a reply", e))?;
+    let line = serde_json::to_string(v).map_err(|e| io("cannot write a line", e))?;
     writeln!(out, "{line}")
         .and_then(|_| out.flush())
-        .map_err(|e| io("cannot write a reply", e))
+        .map_err(|e| io("cannot write a line", e))
 }
 
 /// Serve one table's runs: the setup from `input`, then every request in
@@ -222,8 +222,19 @@ impl Worker {
             from: BufReader::new(from),
             round,
         };
-        w.send(setup)?;
-        let line = w.line()?;
+        // A worker that fails at once may have written why before its
+        // input closed: its line, when there is one, says more than the
+        // broken pipe.
+        let sent = match &mut w.to {
+            Some(to) => send(to, setup),
+            None => Ok(()),
+        };
+        let line = match (w.line_or_end(), sent) {
+            (Ok(Some(line)), _) => line,
+            (Ok(None), Err(e)) => return Err(w.ended(e)),
+            (Ok(None), Ok(())) => return Err(w.ended(Error::new(Status::ErrIo, "no reply"))),
+            (Err(e), _) => return Err(w.ended(e)),
+        };
         if serde_json::from_str::<Ready>(&line).is_err() {
             return Err(w.error_of(&line));
         }
@@ -248,12 +259,21 @@ impl Worker {
         )
     }
 
-    fn line(&mut self) -> Result<String> {
+    /// The next line, or `None` at the end of the worker's output.
+    fn line_or_end(&mut self) -> Result<Option<String>> {
         let mut line = String::new();
         match self.from.read_line(&mut line) {
-            Ok(0) => Err(self.ended(Error::new(Status::ErrIo, "no reply"))),
-            Ok(_) => Ok(line),
-            Err(e) => Err(self.ended(io("cannot read its reply", e))),
+            Ok(0) => Ok(None),
+            Ok(_) => Ok(Some(line)),
+            Err(e) => Err(io("cannot read its reply", e)),
+        }
+    }
+
+    fn line(&mut self) -> Result<String> {
+        match self.line_or_end() {
+            Ok(Some(line)) => Ok(line),
+            Ok(None) => Err(self.ended(Error::new(Status::ErrIo, "no reply"))),
+            Err(e) => Err(self.ended(e)),
         }
     }
 

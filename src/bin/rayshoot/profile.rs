@@ -100,19 +100,20 @@ pub(crate) fn run(a: ProfileArgs) -> Result<(), Fail> {
     let what = a.command.join(" ");
     let mut conditions = rsa::report::conditions::here(rsa::accel::bvh::Simd::best().name());
     let mut bar = progress::Bar::new((cfg.runs() * accels.len()) as u64);
-    let mut profiles = Vec::new();
-    for accel in &accels {
-        let p = rsa::profile::profile(&mut runner, accel, &cfg, &mut bar).map_err(|e| {
-            bar.finish();
-            Fail::failure(if accel.is_empty() {
-                e.message
-            } else {
-                format!("{accel}: {}", e.message)
-            })
-        })?;
-        profiles.push(p);
-    }
+    let profiles = rsa::profile::profile_interleaved(&mut runner, &accels, &cfg, &mut bar);
     bar.finish();
+    let profiles = profiles.map_err(|e| Fail::failure(e.message))?;
+    // The RSAs whose records gave the same answers share their replays:
+    // one ideal RSA, one T_RSA_MIN and T_app for all of them.
+    let answers: Vec<Option<Vec<u32>>> = accels
+        .iter()
+        .map(|a| {
+            rsa::ideal::Trace::read(&runner.trace(a))
+                .ok()
+                .map(|t| t.ids)
+        })
+        .collect();
+    let profiles = rsa::profile::shared::share_replays(&profiles, &accels, &answers);
     let mut out = String::new();
     for p in &profiles {
         out.push_str(&profile_text(p, &what));
