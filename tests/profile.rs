@@ -569,9 +569,11 @@ fn rayshoot_profile_gives_theta_for_embree_beside_the_librsa_accels() {
     };
     assert!(shares(1, "bvh") && shares(2, "kdtree"), "{v:#}");
     let t_rsa_min = |i: usize| ps[i]["solution"]["t_rsa_min"].as_f64().unwrap();
-    assert_eq!(t_rsa_min(1), t_rsa_min(2));
+    // The same runs, summed in another order.
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+    assert!(same(t_rsa_min(1), t_rsa_min(2)), "{v:#}");
     if shares(0, "bvh") {
-        assert_eq!(t_rsa_min(0), t_rsa_min(2));
+        assert!(same(t_rsa_min(0), t_rsa_min(2)), "{v:#}");
     }
     assert!(s["c_succ"].as_f64().unwrap() > 0.0, "{s:#}");
     for unknown in ["theta_it", "theta_ts", "c_fail", "c_ts"] {

@@ -171,8 +171,8 @@ pub fn analyse(
         t_rmin: hull(tp(|t| t.t_rmin), times.t_rmin),
         t_rmin_k: hull(tp(|t| t.t_rmin_k), times.t_rmin_k),
     };
-    let theta_rsa_ci = hull(theta_rsa_ci, s0.theta_rsa);
-    let t_rsa_min_ci = hull(t_rsa_min_ci, s0.t_rsa_min);
+    let theta_rsa_ci = for_a_rerun(hull(theta_rsa_ci, s0.theta_rsa), s0.theta_rsa);
+    let t_rsa_min_ci = for_a_rerun(hull(t_rsa_min_ci, s0.t_rsa_min), s0.t_rsa_min);
 
     let (check_r, check_m) = check_times(&pooled, cfg.differences);
     let round_errors: Vec<f64> = per_kind
@@ -283,6 +283,23 @@ pub fn hull(r: Range, x: f64) -> Range {
     let lo = if r.0.is_nan() { x } else { r.0.min(x) };
     let hi = if r.1.is_nan() { x } else { r.1.max(x) };
     (lo, hi)
+}
+
+/// The interval in which a rerun's figure falls, from the bootstrap's
+/// interval `ci` of figure `x` (which holds it): each side widened by
+/// √2 about `x`. The bootstrap's interval is where the figure of all the
+/// runs there could be lies; a rerun's figure is another draw with noise
+/// of its own, and the difference of two draws has twice the variance of
+/// one. Two full tables on this machine found a quarter of the figures
+/// outside the other's bootstrap interval, as a 90 % interval predicts
+/// for a rerun (docs/measurements.md, "Rounds in processes of their
+/// own").
+fn for_a_rerun(ci: Range, x: f64) -> Range {
+    if x.is_nan() {
+        return ci;
+    }
+    let w = std::f64::consts::SQRT_2;
+    (x - w * (x - ci.0).max(0.0), x + w * (ci.1 - x).max(0.0))
 }
 
 /// Resamples of [`bootstrap`].

@@ -573,7 +573,7 @@ fn the_interval_holds_a_rerun_whose_processes_differ() {
     };
     // One lucky process in the first invocation, none in the rerun.
     let first = run(vec![0.0, 0.10, 0.16, 0.06, 0.12]);
-    let rerun = run(vec![0.08, 0.12, 0.06, 0.16, 0.10]);
+    let rerun = run(vec![0.10, 0.12, 0.08, 0.16, 0.14]);
     let (lo, hi) = first.theta_rsa_ci;
     assert!(
         rerun.theta_rsa() > 1.03 * first.theta_rsa(),

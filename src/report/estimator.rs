@@ -145,7 +145,7 @@ impl Config {
             Eq10::Plain => "T_app by the plain eq. 10 (the ideal RSA's machinery counted as the application's)",
         };
         format!(
-            "{diff}; {eq10}; T_R(K) with K = {}, the ideal RSA's T_R_MIN(K) with K_min = {}, the check runs with K2 = {}; each run kind's time the mean of the fastest fifth of its runs over {} rounds; Theta_IT + Theta_TS with a 90 % bootstrap interval over all the runs{corr}",
+            "{diff}; {eq10}; T_R(K) with K = {}, the ideal RSA's T_R_MIN(K) with K_min = {}, the check runs with K2 = {}; each run kind's time the mean of the fastest fifth of its runs over {} rounds; Theta_IT + Theta_TS with the 90 % interval of a rerun (the bootstrap's over whole rounds, widened by sqrt 2){corr}",
             self.k, self.k_min, self.check_k, self.rounds
         )
     }

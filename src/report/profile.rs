@@ -103,9 +103,10 @@ pub struct Profile {
     /// The counts the record run's report does not know, by key: `null`
     /// in the JSON and "—" in the tables.
     pub partial: Vec<Partial>,
-    /// 90 % bootstrap interval of `Theta_IT + Theta_TS`, over all the runs.
+    /// 90 % interval of a rerun's `Theta_IT + Theta_TS`: the bootstrap's
+    /// over whole rounds, widened by √2 about the figure.
     pub theta_rsa_ci: Range,
-    /// 90 % bootstrap interval of `T_RSA_MIN`.
+    /// The same of `T_RSA_MIN`.
     pub t_rsa_min_ci: Range,
     /// The RSAs whose replay runs this profile's ideal RSA shares
     /// (`analysis::with_shared_replays`).
@@ -234,7 +235,7 @@ pub fn profile_text(p: &Profile, what: &str) -> String {
     let _ = writeln!(o, "  Theta_TS     {}", split(s.theta_ts, sp.theta_ts));
     let _ = writeln!(
         o,
-        "  Theta_IT+TS  {}  {}   (times slower than the ideal RSA; 90 % bootstrap interval {})",
+        "  Theta_IT+TS  {}  {}   (times slower than the ideal RSA; 90 % interval of a rerun {})",
         f(s.theta_rsa),
         fr(sp.theta_rsa),
         fr(p.theta_rsa_ci)

@@ -82,9 +82,10 @@ pub struct Row {
     pub c_fail_spread: Range,
     pub c_ts_spread: Range,
     pub t_rsa_min_spread: Range,
-    /// 90 % bootstrap interval of Θ_IT + Θ_TS over all the runs.
+    /// 90 % interval of a rerun's Θ_IT + Θ_TS (the bootstrap's over whole
+    /// rounds, widened by √2).
     pub theta_rsa_ci: Range,
-    /// 90 % bootstrap interval of T_RSA_MIN.
+    /// The same of T_RSA_MIN.
     pub t_rsa_min_ci: Range,
     /// The replay runs' own cost per query by the in-library clock (s).
     pub replay_cost_per_query: f64,

@@ -159,8 +159,8 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
         let _ = writeln!(
             s,
             "\nCosts and checks for `{accel}` (costs in ns; spreads are min–max over rounds, \
-             holding the headline; the 90 % interval of Θ_IT+Θ_TS is the bootstrap's over all \
-             the runs; {eq10}; T_app (clock) is T_R − t_inside; machinery: the replay runs' time \
+             holding the headline; the 90 % interval of Θ_IT+Θ_TS is where a rerun's falls: the \
+             bootstrap's over whole rounds, widened by √2; {eq10}; T_app (clock) is T_R − t_inside; machinery: the replay runs' time \
              in the library per query less r_SI·C_succ)\n"
         );
         let head = [
