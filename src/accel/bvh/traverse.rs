@@ -17,7 +17,8 @@
 //! entered, all their first cache lines are prefetched (on the 1M-triangle
 //! sphere that made occlusion queries 1.3x faster).
 //!
-//! The stack is a fixed array. A node with `c` children puts at most `c`
+//! The stack is a fixed array (`kernel::Stack`, uninitialised until
+//! pushed). A node with `c` children puts at most `c`
 //! entries on it and leaves `c - 1`, so the most a query can ever hold is
 //! the largest sum of `c - 1` along a root-to-leaf path, plus one: the
 //! collapse computes it and `Bvh` picks a stack size above it.
@@ -109,8 +110,8 @@ macro_rules! queries {
             ray: &$crate::geometry::Ray,
             ctx: &mut $crate::stats::Ctx<'_, I>,
         ) -> Option<$crate::geometry::Hit> {
-            use $crate::accel::bvh::kernel::{Kernel as _, LaneHits, MoellerHits, RayPre};
-            use $crate::accel::bvh::node::{NodeRef, LANES, OTHER, PAD};
+            use $crate::accel::bvh::kernel::{Kernel as _, LaneHits, MoellerHits, RayPre, Stack};
+            use $crate::accel::bvh::node::{LANES, OTHER, PAD};
             use $crate::accel::bvh::traverse::{hit_record, pop_bit, Best, PREFETCH};
             use $crate::geometry::{Hit, Ray};
             use $crate::stats::NodeKind;
@@ -119,12 +120,9 @@ macro_rules! queries {
             let pre = RayPre::new(ray);
             let mut tmax = ray.tmax;
             let mut best = Best::None;
-            // The stack, as locals so that its top stays in a register.
-            // Indices are masked (a no-op: `Bvh` picks S above the deepest
-            // possible use) so that no bounds check is needed.
-            let mut st_ref = [NodeRef::NONE; S];
-            let mut st_dist = [0.0f32; S];
-            let mut sp = 0usize;
+            // The stack, uninitialised until pushed (`Stack`), whose
+            // count stays in a register.
+            let mut st = Stack::<S>::new();
             let mut dist = [0.0f32; W];
             // Written by the triangle test for the lanes it hits, read
             // only for those: one for the whole query.
@@ -166,9 +164,7 @@ macro_rules! queries {
                         let mut m = (mask | (1 << i0)) & !(1 << far);
                         while m != 0 {
                             let i = pop_bit(&mut m) & (W - 1);
-                            st_ref[sp & (S - 1)] = node.child[i];
-                            st_dist[sp & (S - 1)] = dist[i];
-                            sp += 1;
+                            st.push(node.child[i], dist[i]);
                         }
                         cur = node.child[far];
                         continue;
@@ -176,15 +172,13 @@ macro_rules! queries {
                     let i1 = pop_bit(&mut mask) & (W - 1);
                     if mask == 0 {
                         let (near, far) = if dist[i0] <= dist[i1] { (i0, i1) } else { (i1, i0) };
-                        st_ref[sp & (S - 1)] = node.child[far];
-                        st_dist[sp & (S - 1)] = dist[far];
-                        sp += 1;
+                        st.push(node.child[far], dist[far]);
                         cur = node.child[near];
                         continue;
                     }
                     // Three or more: push all, sorted so that the nearest
                     // is on top (insertion sort of at most W entries).
-                    let base = sp;
+                    let base = st.len();
                     let mut todo = [i0, i1];
                     let mut n_todo = 2;
                     loop {
@@ -196,20 +190,14 @@ macro_rules! queries {
                         } else {
                             break;
                         };
-                        let (r, d) = (node.child[i], dist[i]);
-                        let mut j = sp;
-                        while j > base && st_dist[(j - 1) & (S - 1)] < d {
-                            st_ref[j & (S - 1)] = st_ref[(j - 1) & (S - 1)];
-                            st_dist[j & (S - 1)] = st_dist[(j - 1) & (S - 1)];
-                            j -= 1;
-                        }
-                        st_ref[j & (S - 1)] = r;
-                        st_dist[j & (S - 1)] = d;
-                        sp += 1;
+                        st.insert_sorted(base, node.child[i], dist[i]);
                     }
                     let _ = &mut todo;
-                    sp -= 1;
-                    cur = st_ref[sp & (S - 1)];
+                    // At least three were pushed: the pop finds the nearest.
+                    cur = match st.pop() {
+                        Some((r, _)) => r,
+                        None => break 'query,
+                    };
                 }
                 if cur.is_leaf() {
                     ctx.step(NodeKind::Elementary);
@@ -264,12 +252,11 @@ macro_rules! queries {
                     }
                 }
                 loop {
-                    if sp == 0 {
+                    let Some((r, d)) = st.pop() else {
                         break 'query;
-                    }
-                    sp -= 1;
-                    if st_dist[sp & (S - 1)] <= tmax {
-                        cur = st_ref[sp & (S - 1)];
+                    };
+                    if d <= tmax {
+                        cur = r;
                         break;
                     }
                 }

@@ -57,7 +57,7 @@ use crate::geometry::triangle::Triangle;
 use crate::geometry::{Hit, Ray};
 use crate::stats::{Ctx, Instrument};
 
-use super::node::{Block, WideNode, LANES};
+use super::node::{Block, NodeRef, WideNode, LANES};
 use super::traverse::Tree;
 
 /// `(plane - org) * inv` for the 4 (`_mm`) or 8 (`_mm256`) floats of
@@ -137,25 +137,21 @@ impl RayPre {
             near[a] = 2 * a + neg;
             far[a] = 2 * a + 1 - neg;
         }
-        // Exactly as Triangle::intersect chooses them.
+        // The axes exactly as Triangle::intersect chooses them, but by
+        // selects rather than branches: a ray's largest axis and the sign
+        // along it are a coin toss from one query to the next, and the
+        // branches of the nested ifs were mispredicted on about every
+        // other ray, the largest cost of a query that misses the scene
+        // (docs/measurements.md, "The fixed cost of a call, cut").
         let ad = d.abs();
-        let kz = if ad.x > ad.y {
-            if ad.x > ad.z {
-                0
-            } else {
-                2
-            }
-        } else if ad.y > ad.z {
-            1
-        } else {
-            2
-        };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        if d[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
-        }
-        let sz = 1.0 / d[kz];
+        let x_gt_y = ad.x > ad.y;
+        let is_x = x_gt_y & (ad.x > ad.z);
+        let is_y = !x_gt_y & (ad.y > ad.z);
+        let kz = 2 - 2 * is_x as usize - is_y as usize;
+        let da = d.to_array();
+        let (kx, ky) = ([1, 2, 0][kz], [2, 0, 1][kz]);
+        let (kx, ky) = if da[kz] < 0.0 { (ky, kx) } else { (kx, ky) };
+        let sz = 1.0 / da[kz];
         RayPre {
             ray: *ray,
             org: ray.org.to_array(),
@@ -164,8 +160,104 @@ impl RayPre {
             near,
             far,
             k: [kx, ky, kz],
-            shear: [d[kx] * sz, d[ky] * sz, sz],
+            shear: [da[kx] * sz, da[ky] * sz, sz],
         }
+    }
+}
+
+/// The traversal stack of one query: `S` (a power of two) node references
+/// with their entry distances, and the count of entries.
+///
+/// Its slots are left uninitialised: zeroing a 128-entry stack of both
+/// (1 KiB) at the start of every query was a fixed cost each query paid
+/// whether it pushed anything or not (docs/measurements.md, "The fixed
+/// cost of a call, cut"). Soundness rests on one invariant, kept by every
+/// method: the slot of every position below `len` (`position & (S - 1)`)
+/// has been written. A push writes the slot of `len` before counting it; a
+/// pop reads the slot of `len - 1`; a sorted insert reads only positions
+/// in `[base, len)` and writes positions in `[base, len]`. Positions are
+/// masked, so no access is out of bounds even if a query pushed more than
+/// `S` (`Bvh` picks `S` above the deepest possible use; past it, entries
+/// would be overwritten, never read uninitialised: every slot below
+/// `min(len, S)` has been written).
+pub struct Stack<const S: usize> {
+    refs: [std::mem::MaybeUninit<NodeRef>; S],
+    dist: [std::mem::MaybeUninit<f32>; S],
+    len: usize,
+}
+
+impl<const S: usize> Stack<S> {
+    const MASK: usize = {
+        assert!(S.is_power_of_two());
+        S - 1
+    };
+
+    #[inline(always)]
+    pub fn new() -> Self {
+        Stack {
+            refs: [std::mem::MaybeUninit::uninit(); S],
+            dist: [std::mem::MaybeUninit::uninit(); S],
+            len: 0,
+        }
+    }
+
+    #[inline(always)]
+    pub fn push(&mut self, r: NodeRef, d: f32) {
+        let i = self.len & Self::MASK;
+        self.refs[i] = std::mem::MaybeUninit::new(r);
+        self.dist[i] = std::mem::MaybeUninit::new(d);
+        self.len += 1;
+    }
+
+    /// The entries pushed so far (a base for [`Stack::insert_sorted`]).
+    #[inline(always)]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// The top entry, removed.
+    #[inline(always)]
+    pub fn pop(&mut self) -> Option<(NodeRef, f32)> {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        let i = self.len & Self::MASK;
+        // SAFETY: position `len - 1` is below the old `len`, so its slot
+        // has been written (the invariant in the type's documentation).
+        Some(unsafe { (self.refs[i].assume_init(), self.dist[i].assume_init()) })
+    }
+
+    /// Pushes `(r, d)` among the entries above `base` so that they stay
+    /// sorted by decreasing distance from `base` up (the nearest on top):
+    /// an insertion sort's step, with equal distances kept in the order
+    /// pushed below the new entry.
+    #[inline(always)]
+    pub fn insert_sorted(&mut self, base: usize, r: NodeRef, d: f32) {
+        let base = base.min(self.len);
+        let mut j = self.len;
+        while j > base {
+            let below = (j - 1) & Self::MASK;
+            // SAFETY: `base <= j - 1 < len`: a position below `len`, whose
+            // slot has been written.
+            let dj = unsafe { self.dist[below].assume_init() };
+            if dj < d {
+                self.refs[j & Self::MASK] = self.refs[below];
+                self.dist[j & Self::MASK] = self.dist[below];
+                j -= 1;
+            } else {
+                break;
+            }
+        }
+        self.refs[j & Self::MASK] = std::mem::MaybeUninit::new(r);
+        self.dist[j & Self::MASK] = std::mem::MaybeUninit::new(d);
+        self.len += 1;
+    }
+}
+
+impl<const S: usize> Default for Stack<S> {
+    fn default() -> Self {
+        Self::new()
     }
 }
 
