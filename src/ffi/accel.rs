@@ -30,6 +30,7 @@ impl Opaque for rsa_accel {
 ///
 /// # Safety
 /// `accel` is NULL or an accel handle not freed during the borrow.
+#[inline(always)]
 pub(crate) unsafe fn accel_ref<'a>(accel: *const rsa_accel) -> Result<&'a Accel> {
     // SAFETY: forwarded to the caller.
     Ok(&unsafe { handle::borrow(accel, "accel") }?.accel)
@@ -102,8 +103,7 @@ pub unsafe extern "C" fn rsa_shoot(
         // SAFETY: the caller passes NULL or a readable ray.
         let ray = unsafe { read_ray(accel, ray) }?;
         if hit.is_null() {
-            accel.count_invalid(1);
-            return Err(Error::null("hit is NULL"));
+            return Err(null_arg(accel, "hit is NULL"));
         }
         let found = accel.closest(&ray)?;
         if let Some(h) = found {
@@ -131,16 +131,27 @@ pub unsafe extern "C" fn rsa_occluded(accel: *mut rsa_accel, ray: *const rsa_ray
 }
 
 /// `*ray`, or the error of a NULL ray (counted as an invalid query).
+/// Inlined into the single calls, whose fixed cost it is part of; the
+/// error is made out of line ([`null_arg`]).
 ///
 /// # Safety
 /// `ray` is NULL or readable.
+#[inline(always)]
 unsafe fn read_ray(accel: &Accel, ray: *const rsa_ray) -> Result<Ray> {
     if ray.is_null() {
-        accel.count_invalid(1);
-        return Err(Error::null("ray is NULL"));
+        return Err(null_arg(accel, "ray is NULL"));
     }
     // SAFETY: non-NULL, and the caller guarantees it is readable.
     Ok(unsafe { ray.read() }.into())
+}
+
+/// The error of a NULL ray or hit of a single call, counted as an invalid
+/// query.
+#[cold]
+#[inline(never)]
+fn null_arg(accel: &Accel, message: &'static str) -> Error {
+    accel.count_invalid(1);
+    Error::null(message)
 }
 
 /// The closest hits of `n` rays into `hits[0 .. n]`. Every ray is

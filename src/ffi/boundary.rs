@@ -112,13 +112,17 @@ impl fmt::Display for Panic {
 /// from C. The body's state is discarded on a panic (or left behind
 /// poisoned-but-recovered mutexes): nothing observes it broken, so the
 /// closure is taken as unwind safe.
+#[inline(always)]
 pub fn catch<R>(body: impl FnOnce() -> R) -> std::result::Result<R, Panic> {
     catch_unwind(AssertUnwindSafe(body)).map_err(|p| Panic::of(&*p))
 }
 
 /// Run the body of the exported function `function`: an `Err` becomes the
 /// last error and the function's failure value, a panic the same with
-/// `RSA_ERR_INTERNAL`. Used only through [`entry!`].
+/// `RSA_ERR_INTERNAL`. Used only through [`entry!`]. Inlined into each
+/// exported function, with the failure out of line, so that a call that
+/// succeeds runs straight through (`rsa_shoot`'s fixed cost).
+#[inline(always)]
 pub(crate) fn run<R: FailValue>(function: &str, body: impl FnOnce() -> Result<R>) -> R {
     match catch(body) {
         Ok(Ok(value)) => value,
@@ -130,6 +134,8 @@ pub(crate) fn run<R: FailValue>(function: &str, body: impl FnOnce() -> Result<R>
     }
 }
 
+#[cold]
+#[inline(never)]
 fn fail<R: FailValue>(function: &str, e: Error) -> R {
     // Formatting the message must not unwind into C either.
     let status = rsa_status::from(e.status);

@@ -52,15 +52,18 @@ pub(crate) fn into_raw<H: Opaque>(value: H::Inner) -> *mut H {
 }
 
 /// The allocation behind `ptr`, after checking that it is not NULL, is
-/// aligned and carries `H`'s live tag.
+/// aligned and carries `H`'s live tag. The check of a live handle
+/// inlines into every call (it is part of the fixed cost of `rsa_shoot`);
+/// the message of a bad one is built out of line ([`not_live`]).
 ///
 /// # Safety
 /// `ptr` is NULL or points to at least 8 readable bytes (any handle this
 /// module made, live or freed, as long as the memory is still mapped: the
 /// ABI cannot do better with a pointer from far away).
+#[inline(always)]
 unsafe fn tagged<'a, H: Opaque>(ptr: *const H, arg: &str) -> Result<&'a Tagged<H::Inner>> {
     if ptr.is_null() {
-        return Err(Error::null(format!("{arg} is NULL")));
+        return Err(null_handle(arg));
     }
     let misaligned = !(ptr as usize).is_multiple_of(std::mem::align_of::<Tagged<H::Inner>>());
     let magic = if misaligned {
@@ -76,6 +79,20 @@ unsafe fn tagged<'a, H: Opaque>(ptr: *const H, arg: &str) -> Result<&'a Tagged<H
         // into a `Tagged<H::Inner>` that is live until `take` overwrites it.
         return Ok(unsafe { &*ptr.cast::<Tagged<H::Inner>>() });
     }
+    Err(not_live::<H>(ptr.cast(), magic, arg))
+}
+
+#[cold]
+#[inline(never)]
+fn null_handle(arg: &str) -> Error {
+    Error::null(format!("{arg} is NULL"))
+}
+
+/// Why the handle `ptr`, whose tag is `magic` (`None`: misaligned), is
+/// not a live `H`.
+#[cold]
+#[inline(never)]
+fn not_live<H: Opaque>(ptr: *const u8, magic: Option<u64>, arg: &str) -> Error {
     let why = match magic {
         None => "misaligned pointer".to_string(),
         Some(FREED) => "already freed".to_string(),
@@ -84,10 +101,7 @@ unsafe fn tagged<'a, H: Opaque>(ptr: *const H, arg: &str) -> Result<&'a Tagged<H
             None => "freed, or not a handle".to_string(),
         },
     };
-    Err(Error::invalid(format!(
-        "{arg} ({ptr:p}) is not a live {} ({why})",
-        H::NAME
-    )))
+    Error::invalid(format!("{arg} ({ptr:p}) is not a live {} ({why})", H::NAME))
 }
 
 /// A shared borrow of the value behind a live handle.
@@ -96,6 +110,7 @@ unsafe fn tagged<'a, H: Opaque>(ptr: *const H, arg: &str) -> Result<&'a Tagged<H
 /// As [`tagged`]; the value must not be freed or mutated while borrowed
 /// (the ABI's rule: no `_free` or scene edit concurrent with other calls on
 /// the same handle).
+#[inline(always)]
 pub(crate) unsafe fn borrow<'a, H: Opaque>(ptr: *const H, arg: &str) -> Result<&'a H::Inner> {
     // SAFETY: forwarded to the caller.
     Ok(&unsafe { tagged(ptr, arg) }?.value)
@@ -145,6 +160,7 @@ pub(crate) unsafe fn take<H: Opaque>(ptr: *mut H, arg: &str) -> Result<Option<H:
 ///
 /// # Safety
 /// `ptr` is NULL or valid for writing a `T`.
+#[inline(always)]
 pub(crate) unsafe fn write_opt<T>(ptr: *mut T, value: T) {
     if !ptr.is_null() {
         // SAFETY: non-NULL, and the caller guarantees it is writable.

@@ -224,7 +224,12 @@ impl Accel {
     }
 
     /// The closest hit, or `Err` for an invalid query (counted as such) or
-    /// a replay that diverged.
+    /// a replay that diverged. This and what it calls on the normal paths
+    /// inline into the caller (`rsa_shoot`), with record, replay and
+    /// verify out of line: a call that is not inlined costs its stores and
+    /// reloads of the ray and the answer (docs/measurements.md, "The fixed
+    /// cost of a call, cut").
+    #[inline(always)]
     pub fn closest(&self, ray: &Ray) -> Result<Option<Hit>> {
         let start = self.inside.start();
         let hit = self.closest_inner(ray);
@@ -232,7 +237,7 @@ impl Accel {
         hit
     }
 
-    #[inline]
+    #[inline(always)]
     fn closest_inner(&self, ray: &Ray) -> Result<Option<Hit>> {
         self.check(ray)?;
         match self.path {
@@ -242,7 +247,7 @@ impl Accel {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn closest_fast(&self, ray: &Ray) -> Option<Hit> {
         let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
         let hit = self.rsa.closest_fast(ray, &mut ctx);
@@ -251,7 +256,7 @@ impl Accel {
         hit
     }
 
-    #[inline]
+    #[inline(always)]
     fn closest_counted(&self, ray: &Ray) -> Option<Hit> {
         let mut ctx = Ctx::<Counting>::new(&self.prims, self.run.k);
         let hit = self.rsa.closest_counted(ray, &mut ctx);
@@ -270,6 +275,7 @@ impl Accel {
         }
     }
 
+    #[inline(never)]
     fn closest_shim(&self, ray: &Ray) -> Result<Option<Hit>> {
         match &self.shim {
             Shim::Replay(r) => {
@@ -304,7 +310,8 @@ impl Accel {
     }
 
     /// Whether anything blocks the ray, or `Err` for an invalid query or a
-    /// replay that diverged.
+    /// replay that diverged (inlined as [`Accel::closest`] is).
+    #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> Result<bool> {
         let start = self.inside.start();
         let hit = self.occluded_inner(ray);
@@ -333,7 +340,7 @@ impl Accel {
         &self.inside
     }
 
-    #[inline]
+    #[inline(always)]
     fn occluded_inner(&self, ray: &Ray) -> Result<bool> {
         self.check(ray)?;
         match self.path {
@@ -343,7 +350,7 @@ impl Accel {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn occluded_fast(&self, ray: &Ray) -> bool {
         let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
         let hit = self.rsa.occluded_fast(ray, &mut ctx);
@@ -351,7 +358,7 @@ impl Accel {
         hit
     }
 
-    #[inline]
+    #[inline(always)]
     fn occluded_counted(&self, ray: &Ray) -> bool {
         let mut ctx = Ctx::<Counting>::new(&self.prims, self.run.k);
         let hit = self.rsa.occluded_counted(ray, &mut ctx);
@@ -379,6 +386,7 @@ impl Accel {
         }
     }
 
+    #[inline(never)]
     fn occluded_shim(&self, ray: &Ray) -> Result<bool> {
         match &self.shim {
             Shim::Replay(r) => {
