@@ -121,7 +121,9 @@ pub fn catch<R>(body: impl FnOnce() -> R) -> std::result::Result<R, Panic> {
 /// last error and the function's failure value, a panic the same with
 /// `RSA_ERR_INTERNAL`. Used only through [`entry!`]. Inlined into each
 /// exported function, with the failure out of line, so that a call that
-/// succeeds runs straight through (`rsa_shoot`'s fixed cost).
+/// succeeds runs straight through, with no store and reload of the ray
+/// and the answer between layers (part of `rsa_shoot`'s fixed cost:
+/// docs/measurements.md, "The fixed cost of a call, cut").
 #[inline(always)]
 pub(crate) fn run<R: FailValue>(function: &str, body: impl FnOnce() -> Result<R>) -> R {
     match catch(body) {

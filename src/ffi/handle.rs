@@ -53,8 +53,9 @@ pub(crate) fn into_raw<H: Opaque>(value: H::Inner) -> *mut H {
 
 /// The allocation behind `ptr`, after checking that it is not NULL, is
 /// aligned and carries `H`'s live tag. The check of a live handle
-/// inlines into every call (it is part of the fixed cost of `rsa_shoot`);
-/// the message of a bad one is built out of line ([`not_live`]).
+/// inlines into every call, being part of the fixed cost of `rsa_shoot`
+/// (docs/measurements.md, "The fixed cost of a call, cut"); the message
+/// of a bad one is built out of line ([`not_live`]).
 ///
 /// # Safety
 /// `ptr` is NULL or points to at least 8 readable bytes (any handle this

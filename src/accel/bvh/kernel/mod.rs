@@ -50,8 +50,9 @@
 //!
 //! `unsafe` is in this module's files only: calling a function compiled
 //! for an instruction set (sound because the kernel's token exists only
-//! after the set was detected) and the SIMD loads and stores (in bounds
-//! by the array types).
+//! after the set was detected), the SIMD loads and stores (in bounds
+//! by the array types), and the reads of the traversal's [`Stack`],
+//! whose slots are initialised only as they are pushed.
 
 use crate::geometry::triangle::Triangle;
 use crate::geometry::{Hit, Ray};
@@ -139,9 +140,9 @@ impl RayPre {
         }
         // The axes exactly as Triangle::intersect chooses them, but by
         // selects rather than branches: a ray's largest axis and the sign
-        // along it are a coin toss from one query to the next, and the
-        // branches of the nested ifs were mispredicted on about every
-        // other ray, the largest cost of a query that misses the scene
+        // along it are a coin toss from one query to the next, so
+        // branches on them mispredict on about every other ray, the
+        // largest cost of a query that misses the scene
         // (docs/measurements.md, "The fixed cost of a call, cut").
         let ad = d.abs();
         let x_gt_y = ad.x > ad.y;
@@ -169,9 +170,9 @@ impl RayPre {
 /// with their entry distances, and the count of entries.
 ///
 /// Its slots are left uninitialised: zeroing a 128-entry stack of both
-/// (1 KiB) at the start of every query was a fixed cost each query paid
-/// whether it pushed anything or not (docs/measurements.md, "The fixed
-/// cost of a call, cut"). Soundness rests on one invariant, kept by every
+/// (1 KiB) at the start of every query is a fixed cost each query would
+/// pay whether it pushes anything or not (docs/measurements.md, "The
+/// fixed cost of a call, cut"). Soundness rests on one invariant, kept by every
 /// method: the slot of every position below `len` (`position & (S - 1)`)
 /// has been written. A push writes the slot of `len` before counting it; a
 /// pop reads the slot of `len - 1`; a sorted insert reads only positions
