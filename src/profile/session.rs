@@ -230,6 +230,14 @@ impl Session {
     /// `replay_seconds`, at most `replays`), as four blocks, the first block
     /// turning with the round. The check runs are in every round, so that
     /// they see the same conditions as the runs they are predicted from.
+    ///
+    /// The blocks take their runs in turn, one run (a triple of replays)
+    /// of each block still short of its count or its time, then the next:
+    /// a slow spell of the machine, which lasts seconds, then falls on
+    /// every kind of run alike rather than on all the runs of one kind,
+    /// and the fastest runs of each kind come from the same spells. With
+    /// one run a block (the defaults of `profile`) the order is the
+    /// blocks' own.
     pub fn round(
         &mut self,
         runner: &mut dyn Runner,
@@ -238,6 +246,10 @@ impl Session {
         progress: &mut dyn Progress,
     ) -> Result<()> {
         let m_max = cfg.replays.max(1);
+        // Per block: the units made, the time they took, whether it is done.
+        let mut made = [0usize; 4];
+        let mut took = [0f64; 4];
+        let mut done = [false; 4];
         for b in 0..4 {
             let block = (round + b) % 4;
             if !self.counts.tests_known && (block == 1 || block == 2) {
@@ -248,40 +260,47 @@ impl Session {
                     1
                 };
                 progress.fewer(announced as u64);
-                continue;
+                done[block] = true;
             }
-            let started = std::time::Instant::now();
-            let mut triples = 0;
-            loop {
+        }
+        while done.iter().any(|d| !d) {
+            for b in 0..4 {
+                let block = (round + b) % 4;
+                if done[block] {
+                    continue;
+                }
                 let todo: &[usize] = match block {
                     0 => &[0],
                     1 => &[1],
                     2 => &[2],
                     _ => &[3, 4, 5],
                 };
+                let started = std::time::Instant::now();
                 for &i in todo {
                     let r = self.timed(runner, cfg, i, round, progress)?;
                     self.runs.push(r);
                 }
-                triples += 1;
-                let elapsed = started.elapsed().as_secs_f64();
+                took[block] += started.elapsed().as_secs_f64();
+                made[block] += 1;
+                let (units, elapsed) = (made[block], took[block]);
                 let more = if block == 3 {
-                    triples < m_max
-                        && (triples < cfg.replays_min
+                    units < m_max
+                        && (units < cfg.replays_min
                             || cfg.replay_seconds <= 0.0
                             || elapsed < cfg.replay_seconds)
                 } else {
-                    triples < cfg.repeats.max(1)
+                    units < cfg.repeats.max(1)
                         && cfg.repeat_seconds > 0.0
-                        && (triples < cfg.repeats_min || elapsed < cfg.repeat_seconds)
+                        && (units < cfg.repeats_min || elapsed < cfg.repeat_seconds)
                 };
                 if !more {
-                    break;
+                    done[block] = true;
+                    continue;
                 }
                 let announced = if block == 3 {
-                    cfg.replay_seconds <= 0.0 || triples < cfg.replays_min.max(1)
+                    cfg.replay_seconds <= 0.0 || units < cfg.replays_min.max(1)
                 } else {
-                    cfg.repeat_seconds > 0.0 && triples < cfg.repeats_min.min(cfg.repeats)
+                    cfg.repeat_seconds > 0.0 && units < cfg.repeats_min.min(cfg.repeats)
                 };
                 if !announced {
                     progress.more(todo.len() as u64);

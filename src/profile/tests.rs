@@ -588,3 +588,42 @@ fn the_interval_holds_a_rerun_whose_processes_differ() {
         rerun.theta_rsa()
     );
 }
+
+#[test]
+fn the_blocks_of_a_round_take_their_runs_in_turn() {
+    // Two runs of each kind a round, as `rayshoot table` makes them.
+    let cfg = Config {
+        rounds: 2,
+        repeats: 2,
+        repeats_min: 2,
+        repeat_seconds: 0.4,
+        replays: 2,
+        replays_min: 2,
+        replay_seconds: 0.5,
+        ..Config::default()
+    };
+    let mut m = Model {
+        round_noise: vec![0.0],
+        calls: 0,
+    };
+    let mut labels = Vec::new();
+    profile(&mut m, "", &cfg, &mut |s: &str| labels.push(s.to_string())).unwrap();
+    let round1: Vec<&str> = labels[1..13]
+        .iter()
+        .map(|l| l.trim_end_matches(" (round 1/2)"))
+        .collect();
+    let cycle = [
+        "T_R",
+        "T_R(2)",
+        "T_R(3)",
+        "T_R_MIN",
+        "T_R_MIN(8)",
+        "T_R_MIN(3)",
+    ];
+    assert_eq!(round1, [cycle, cycle].concat(), "{labels:?}");
+    // The second round starts with the second block, and turns the same way.
+    assert_eq!(labels[13], "T_R(2) (round 2/2)");
+    assert_eq!(labels[17], "T_R_MIN(3) (round 2/2)");
+    assert_eq!(labels[18], "T_R (round 2/2)");
+    assert_eq!(labels[19], "T_R(2) (round 2/2)");
+}
