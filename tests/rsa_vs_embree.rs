@@ -23,15 +23,8 @@ fn program() -> &'static PathBuf {
         librsa_so();
         let exe = cbuild::work_dir("rsa_vs_embree").join("rsa_vs_embree");
         let out = Command::new("cc")
-            .args([
-                "-std=c99",
-                "-Wall",
-                "-Wextra",
-                "-Werror",
-                "-pedantic",
-                "-O2",
-                "-I",
-            ])
+            .args(cbuild::C_FLAGS)
+            .arg("-I")
             .arg(root().join("include"))
             .arg(root().join("c-examples/rsa_vs_embree.c"))
             .arg("-o")
