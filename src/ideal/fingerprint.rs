@@ -1,10 +1,8 @@
-//! The fingerprint of a query: a 64-bit hash of the bits of its origin,
+//! The fingerprint of a query: a 64-bit hash (XXH3) of the bits of its origin,
 //! direction, `tmin`, `tmax` and its kind. Two queries with the same
 //! fingerprint are, but for a chance of about `n^2 / 2^65` among `n`
 //! queries, the same query; so a replay compares the fingerprint of each
 //! query with the recorded one, and keyed replay looks answers up by it.
-
-use xxhash_rust::xxh3::xxh3_64;
 
 use crate::geometry::Ray;
 use crate::stats::QueryKind;
@@ -25,7 +23,8 @@ pub const MAX_EXTRA: usize = 7;
 #[inline]
 pub fn fingerprint_with(ray: &Ray, kind: QueryKind, extra: &[u32]) -> u64 {
     assert!(extra.len() <= MAX_EXTRA, "at most {MAX_EXTRA} extra words");
-    let words = [
+    let mut words = [0u32; 9 + MAX_EXTRA];
+    words[..9].copy_from_slice(&[
         ray.org.x.to_bits(),
         ray.org.y.to_bits(),
         ray.org.z.to_bits(),
@@ -35,18 +34,110 @@ pub fn fingerprint_with(ray: &Ray, kind: QueryKind, extra: &[u32]) -> u64 {
         ray.dir.z.to_bits(),
         ray.tmax.to_bits(),
         kind as u32,
-    ];
-    let mut bytes = [0u8; 4 * (9 + MAX_EXTRA)];
-    for (chunk, w) in bytes.chunks_exact_mut(4).zip(words.iter().chain(extra)) {
-        chunk.copy_from_slice(&w.to_le_bytes());
-    }
-    xxh3_64(&bytes[..4 * (9 + extra.len())])
+    ]);
+    words[9..9 + extra.len()].copy_from_slice(extra);
+    xxh3_of_words(&words[..9 + extra.len()])
+}
+
+/// The first 64 bytes of XXH3's default secret (the one `xxh3_64` uses),
+/// as little-endian words.
+const SECRET: [u64; 8] = [
+    0xbe4b_a423_396c_feb8,
+    0x1cad_21f7_2c81_017c,
+    0xdb97_9083_e96d_d4de,
+    0x1f67_b3b7_a4a4_4072,
+    0x78e5_c0cc_4ee6_79cb,
+    0x2172_ffcc_7dd0_5a82,
+    0x8e24_43f7_7446_08b8,
+    0x4c26_3a81_e690_35e0,
+];
+const PRIME64_1: u64 = 0x9e37_79b1_85eb_ca87;
+
+/// XXH3-64 (seed 0) of the little-endian bytes of `w`, 9 to 16 words (36
+/// to 64 bytes, XXH3's path for 33 to 64 bytes), computed on the words in
+/// registers: `xxh3_64` of the bytes in a buffer loads 8 bytes at every
+/// fourth byte, across the 4-byte stores that built the buffer, and the
+/// processor cannot forward such stores to the loads; the stalls doubled
+/// the fingerprint's cost (docs/measurements.md, "The replay machinery,
+/// layer by layer"). The value is the crate's, bit for bit (tested), so
+/// that traces written before stay readable.
+#[inline(always)]
+fn xxh3_of_words(w: &[u32]) -> u64 {
+    let n = w.len();
+    debug_assert!((9..=16).contains(&n));
+    // The 8 bytes at byte 4j.
+    let at = |j: usize| u64::from(w[j]) | (u64::from(w[j + 1]) << 32);
+    let mix = |j: usize, s: usize| {
+        let p = u128::from(at(j) ^ SECRET[s]) * u128::from(at(j + 2) ^ SECRET[s + 1]);
+        (p as u64) ^ ((p >> 64) as u64)
+    };
+    let acc = ((4 * n) as u64)
+        .wrapping_mul(PRIME64_1)
+        .wrapping_add(mix(0, 0))
+        .wrapping_add(mix(n - 4, 2))
+        .wrapping_add(mix(4, 4))
+        .wrapping_add(mix(n - 8, 6));
+    let h = (acc ^ (acc >> 37)).wrapping_mul(0x1656_6791_9e37_79f9);
+    h ^ (h >> 32)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use glam::Vec3;
+    use xxhash_rust::xxh3::xxh3_64;
+
+    /// The fingerprint as the crate computes it, from the bytes.
+    fn by_bytes(ray: &Ray, kind: QueryKind, extra: &[u32]) -> u64 {
+        let words = [
+            ray.org.x.to_bits(),
+            ray.org.y.to_bits(),
+            ray.org.z.to_bits(),
+            ray.tmin.to_bits(),
+            ray.dir.x.to_bits(),
+            ray.dir.y.to_bits(),
+            ray.dir.z.to_bits(),
+            ray.tmax.to_bits(),
+            kind as u32,
+        ];
+        let bytes: Vec<u8> = words
+            .iter()
+            .chain(extra)
+            .flat_map(|w| w.to_le_bytes())
+            .collect();
+        xxh3_64(&bytes)
+    }
+
+    #[test]
+    fn the_words_hash_to_the_crates_xxh3_of_their_bytes() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x as u32
+        };
+        for i in 0..20_000 {
+            let mut f = || f32::from_bits(next());
+            let r = Ray {
+                org: Vec3::new(f(), f(), f()),
+                dir: Vec3::new(f(), f(), f()),
+                tmin: f(),
+                tmax: f(),
+            };
+            let kind = if i % 2 == 0 {
+                QueryKind::Closest
+            } else {
+                QueryKind::Any
+            };
+            let extra: Vec<u32> = (0..i % (MAX_EXTRA + 1)).map(|_| next()).collect();
+            assert_eq!(
+                fingerprint_with(&r, kind, &extra),
+                by_bytes(&r, kind, &extra),
+                "{r:?} {extra:?}"
+            );
+        }
+    }
 
     #[test]
     fn extra_words_extend_the_hash_of_the_same_bytes() {

@@ -290,10 +290,9 @@ pub fn hull(r: Range, x: f64) -> Range {
 /// √2 about `x`. The bootstrap's interval is where the figure of all the
 /// runs there could be lies; a rerun's figure is another draw with noise
 /// of its own, and the difference of two draws has twice the variance of
-/// one. Two full tables on this machine found a quarter of the figures
-/// outside the other's bootstrap interval, as a 90 % interval predicts
-/// for a rerun (docs/measurements.md, "Rounds in processes of their
-/// own").
+/// one, so a 90 % interval of one draw holds a rerun's figure far less
+/// often than 90 % of the time (docs/measurements.md, "Rounds in
+/// processes of their own", has the counts).
 fn for_a_rerun(ci: Range, x: f64) -> Range {
     if x.is_nan() {
         return ci;
@@ -327,8 +326,8 @@ pub(super) struct Intervals {
 /// when each round has a process of its own, that process's pages, which
 /// move the same run's time by more than the rounds of one process
 /// differ (docs/measurements.md, "Rounds in processes of their own").
-/// Drawn run by run, the interval described the one process and a rerun
-/// fell outside it.
+/// Runs drawn one by one would describe the one invocation's processes,
+/// not the spread a rerun in other processes has.
 pub(super) fn bootstrap(runs: &[RunRecord], counts: &Counts, cfg: &Config) -> Intervals {
     let n_rounds = runs.iter().map(|r| r.round + 1).max().unwrap_or(0);
     // The runs of each kind in each round, the empty rounds left out.

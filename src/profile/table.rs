@@ -97,17 +97,6 @@ pub fn scene_label(name: &str) -> String {
     }
 }
 
-/// Time `f` `reps` times, keep the fastest (seconds).
-fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
-    (0..reps)
-        .map(|_| {
-            let t = cpu_time::ThreadTime::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
 /// The replay machinery measured directly on the scene of `runner`, from
 /// the trace `accel`'s record run left.
 pub fn measure_replay(runner: &SpdRunner, accel: &str) -> Result<ReplayCost> {
@@ -126,44 +115,55 @@ pub fn measure_replay(runner: &SpdRunner, accel: &str) -> Result<ReplayCost> {
         ));
     }
     let prims = runner.scene.primitives();
-    let bare = best_of(3, || {
+    let bare_once = || {
+        let t = cpu_time::ThreadTime::now();
         for (q, &id) in list.iter().zip(&trace.ids) {
             if id != NO_HIT {
                 black_box(prims[id as usize].intersect(black_box(&q.ray)));
             }
         }
-    });
-    let replay_with = |keyed: bool| -> Result<f64> {
-        let mut best = f64::INFINITY;
-        for _ in 0..3 {
-            let mut s = runner.accel_string(accel, &RunSpec::t_rmin(1));
-            if keyed {
-                s.push_str(";replay=keyed");
-            }
-            let a = crate::run::Accel::build_with_env(&runner.scene, Some(&s), &|_| None)?;
-            let t = cpu_time::ThreadTime::now();
-            for q in &list {
-                if q.kind.is_any_hit() {
-                    black_box(a.occluded(&q.ray)?);
-                } else {
-                    black_box(a.closest(&q.ray)?);
-                }
-            }
-            best = best.min(t.elapsed().as_secs_f64());
-        }
-        Ok(best)
+        t.elapsed().as_secs_f64()
     };
-    let replay = replay_with(false)?;
-    let keyed = replay_with(true)?;
-    let n = list.len() as f64;
+    let replay_once = |options: &str| -> Result<f64> {
+        let s = runner.accel_string(accel, &RunSpec::t_rmin(1)) + options;
+        let a = crate::run::Accel::build_with_env(&runner.scene, Some(&s), &|_| None)?;
+        let t = cpu_time::ThreadTime::now();
+        for q in &list {
+            if q.kind.is_any_hit() {
+                black_box(a.occluded(&q.ray)?);
+            } else {
+                black_box(a.closest(&q.ray)?);
+            }
+        }
+        Ok(t.elapsed().as_secs_f64())
+    };
+    // The four loops in turn, the fastest of each: a slow spell of the
+    // machine falls on all four alike.
+    let mut best = [f64::INFINITY; 4];
+    for _ in 0..REPLAY_COST_ROUNDS {
+        let times = [
+            bare_once(),
+            replay_once("")?,
+            replay_once(";clock=off")?,
+            replay_once(";replay=keyed")?,
+        ];
+        for (b, t) in best.iter_mut().zip(times) {
+            *b = b.min(t);
+        }
+    }
+    let per_query = |t: f64| t / list.len() as f64 * 1e9;
     Ok(ReplayCost {
         queries: list.len() as u64,
         clock_ns: crate::stats::clock::overhead_ns() as f64,
-        replay_ns: replay / n * 1e9,
-        bare_ns: bare / n * 1e9,
-        keyed_ns: keyed / n * 1e9,
+        bare_ns: per_query(best[0]),
+        replay_ns: per_query(best[1]),
+        unclocked_ns: per_query(best[2]),
+        keyed_ns: per_query(best[3]),
     })
 }
+
+/// Rounds of the direct measure of the replay machinery.
+const REPLAY_COST_ROUNDS: usize = 5;
 
 /// Profile every scene with every accel.
 pub fn run(cfg: &TableConfig, progress: &mut dyn TableProgress) -> Result<Vec<Row>> {

@@ -13,13 +13,16 @@ use super::{Params, Partial, Range};
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct ReplayCost {
     pub queries: u64,
-    /// What the in-library clock's two reads cost a call (they are in the
-    /// replay loop's time, not in `t_inside`).
+    /// What the in-library clock's two reads take off each call's time
+    /// inside (their calibrated back-to-back delta, which `t_inside`
+    /// leaves out).
     pub clock_ns: f64,
     /// Per query: the ideal RSA (sequence replay) through the accel, the
-    /// same answers by bare tests, and keyed replay.
+    /// same answers by bare tests, the sequence replay with the clock
+    /// off, and keyed replay.
     pub replay_ns: f64,
     pub bare_ns: f64,
+    pub unclocked_ns: f64,
     pub keyed_ns: f64,
 }
 
@@ -27,6 +30,16 @@ impl ReplayCost {
     /// Replay less a bare successful test, per query.
     pub fn machinery_ns(&self) -> f64 {
         self.replay_ns - self.bare_ns
+    }
+    /// What the clock's two reads add to a replayed query's time: the
+    /// replay with the clock on less the replay with it off.
+    pub fn clock_reads_ns(&self) -> f64 {
+        self.replay_ns - self.unclocked_ns
+    }
+    /// The machinery but the clock: the replay with the clock off less the
+    /// bare tests.
+    pub fn unclocked_machinery_ns(&self) -> f64 {
+        self.unclocked_ns - self.bare_ns
     }
     /// What keyed replay adds to sequence replay, per query.
     pub fn keyed_extra_ns(&self) -> f64 {

@@ -296,7 +296,7 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
     if !costs.is_empty() {
         let _ = writeln!(
             s,
-            "\n### The replay machinery, measured directly (ns per query: the ideal RSA over the procedure's queries in a loop, less the bare tests of the recorded objects)\n"
+            "\n### The replay machinery, measured directly (ns per query: the ideal RSA over the procedure's queries in a loop, less the bare tests of the recorded objects; the clock's reads are the replay with the clock on less the replay with it off, each loop the fastest of five taken in turn; the calibrated delta is what `t_inside` leaves out of each call)\n"
         );
         let head = [
             "Scene",
@@ -305,6 +305,8 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
             "replay",
             "machinery",
             "of which clock reads",
+            "beyond the clock",
+            "clock's calibrated delta",
             "keyed replay",
             "keyed extra",
         ];
@@ -318,6 +320,8 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
                     format!("{:.1}", c.bare_ns),
                     format!("{:.1}", c.replay_ns),
                     format!("{:.1}", c.machinery_ns()),
+                    format!("{:.1}", c.clock_reads_ns()),
+                    format!("{:.1}", c.unclocked_machinery_ns()),
                     format!("{:.1}", c.clock_ns),
                     format!("{:.1}", c.keyed_ns),
                     format!("{:.1}", c.keyed_extra_ns()),
