@@ -645,6 +645,73 @@ fn shoot_n_answers_every_ray_and_names_the_first_invalid() {
 }
 
 #[test]
+fn a_batch_of_many_parts_answers_as_single_calls_and_counts_alike() {
+    let s = rsa_scene_new();
+    let sph = [
+        5.0f32, 0.0, 0.0, 1.0, -5.0, 0.0, 0.0, 1.0, 0.0, 5.0, 0.0, 2.0,
+    ];
+    // SAFETY: a live scene and three spheres.
+    unsafe {
+        assert_eq!(
+            rsa_scene_add_spheres(s, sph.as_ptr(), 3, null_mut()),
+            rsa_status::RSA_OK
+        )
+    };
+    // More rays than one part of the batch holds, with invalid ones in a
+    // later part.
+    let n = 200;
+    let rays: Vec<rsa_ray> = (0..n)
+        .map(|i| {
+            let a = i as f32 * 0.1;
+            match i {
+                150 => ray([0.0; 3], [0.0; 3]),
+                170 => ray([f32::NAN; 3], [1.0, 0.0, 0.0]),
+                _ => ray([0.0; 3], [a.cos(), a.sin(), 0.0]),
+            }
+        })
+        .collect();
+    for name in [
+        "bvh",
+        "bvh;count=off",
+        "kdtree;count=off",
+        "naive;count=off",
+    ] {
+        let batch = build(s, name).unwrap();
+        let single = build(s, name).unwrap();
+        let mut hits = vec![blank_hit(); n];
+        // SAFETY: n rays and n hits.
+        let st = unsafe { rsa_shoot_n(batch, rays.as_ptr(), hits.as_mut_ptr(), n) };
+        assert_eq!(st, rsa_status::RSA_ERR_INVALID_ARGUMENT, "{name}");
+        assert_error("rsa_shoot_n", &["ray 150 of 200", "zero direction"]);
+        for (i, (r, h)) in rays.iter().zip(&hits).enumerate() {
+            let mut one = blank_hit();
+            // SAFETY: a live accel, one ray and one hit.
+            let found = unsafe { rsa_shoot(single, r, &mut one) };
+            assert_eq!(found, h.id != RSA_NO_HIT, "{name}: ray {i}");
+            assert_eq!(
+                (h.id, h.t.to_bits()),
+                (one.id, one.t.to_bits()),
+                "{name}: ray {i}"
+            );
+        }
+        let (b, o) = (report(batch), report(single));
+        assert_eq!(
+            (b.n_rays, b.n_hits, b.n_invalid),
+            (o.n_rays, o.n_hits, o.n_invalid),
+            "{name}"
+        );
+        assert_eq!((b.n_rays, b.n_invalid), (198, 2), "{name}");
+        // SAFETY: freed once.
+        unsafe {
+            rsa_free(batch);
+            rsa_free(single);
+        }
+    }
+    // SAFETY: freed once.
+    unsafe { rsa_scene_free(s) };
+}
+
+#[test]
 fn failed_adds_change_nothing_and_ids_continue() {
     let s = rsa_scene_new();
     let mut id = 0u32;

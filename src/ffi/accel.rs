@@ -7,6 +7,7 @@ use std::sync::{Arc, OnceLock};
 use crate::error::{Error, Result};
 use crate::geometry::{Hit, Ray};
 use crate::run::Accel;
+use glam::Vec3;
 
 use super::boundary::{entry, set_last_error};
 use super::handle::{self, Opaque, ACCEL_TAG};
@@ -171,35 +172,61 @@ pub unsafe extern "C" fn rsa_shoot_n(
     entry!("rsa_shoot_n", {
         // SAFETY: the caller passes NULL or an accel handle.
         let accel = unsafe { accel_ref(accel) }?;
-        // The rays are copied out before the hits are borrowed for writing,
-        // so that the two arrays are never borrowed at once.
+        // Checked whole first (NULL, alignment, size), nothing borrowed yet.
         // SAFETY: the caller guarantees `n` readable rays or NULL.
-        let rays = unsafe { handle::slice(rays, n, "rays", "n") }
-            .map(|r| r.iter().map(|r| Ray::from(*r)).collect::<Vec<Ray>>());
+        let rays_ok = unsafe { handle::slice(rays, n, "rays", "n") }.map(|_| ());
         // SAFETY: the caller guarantees `n` writable hits or NULL.
-        let mut hits_out = unsafe { handle::slice_mut(hits, n, "hits", "n") };
-        if let Ok(h) = &mut hits_out {
-            h.fill(rsa_hit::miss());
-        }
-        let (rays, hits_out) = match (rays, hits_out) {
-            (Ok(r), Ok(h)) => (r, h),
-            (Err(e), _) | (_, Err(e)) => {
-                // No query can be answered: all `n` are invalid (unless `n`
-                // is too large to be an array at all).
-                if e.status == crate::error::Status::ErrNull {
-                    accel.count_invalid(n as u64);
-                }
-                return Err(e);
+        let hits_ok = unsafe { handle::slice_mut(hits, n, "hits", "n") }.map(|h| {
+            if rays_ok.is_err() {
+                h.fill(rsa_hit::miss());
             }
-        };
-        let mut answers = vec![Hit::none(); n];
-        let result = accel.closest_n(&rays, &mut answers);
-        for (out, h) in hits_out.iter_mut().zip(answers) {
-            *out = h.into();
+        });
+        if let Err(e) = rays_ok.and(hits_ok) {
+            // No query can be answered: all `n` are invalid (unless `n` is
+            // too large to be an array at all).
+            if e.status == crate::error::Status::ErrNull {
+                accel.count_invalid(n as u64);
+            }
+            return Err(e);
         }
-        result.map(|()| rsa_status::RSA_OK)
+        // A part at a time through buffers on the stack: the rays of a
+        // part are copied out before its hits are borrowed for writing, so
+        // that the two arrays are never borrowed at once, and no batch
+        // allocates. The clock is read once for all `n`.
+        let clock = accel.inside_clock();
+        let start = clock.start();
+        let mut ray_buf = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0, 0.0); BATCH_PART];
+        let mut hit_buf = [Hit::none(); BATCH_PART];
+        let mut first_bad = None;
+        for at in (0..n).step_by(BATCH_PART) {
+            let m = BATCH_PART.min(n - at);
+            // SAFETY: `rays[0 .. n]` is readable and aligned (checked), and
+            // `at + m <= n`; the slice ends with this statement.
+            let part = unsafe { std::slice::from_raw_parts(rays.add(at), m) };
+            for (to, from) in ray_buf.iter_mut().zip(part) {
+                *to = Ray::from(*from);
+            }
+            if let Some((i, e)) = accel.closest_batch(&ray_buf[..m], &mut hit_buf[..m]) {
+                first_bad.get_or_insert((at + i, e));
+            }
+            // SAFETY: `hits[0 .. n]` is writable and aligned (checked), and
+            // `at + m <= n`; no slice of the rays lives now.
+            let out = unsafe { std::slice::from_raw_parts_mut(hits.add(at), m) };
+            for (to, from) in out.iter_mut().zip(&hit_buf[..m]) {
+                *to = (*from).into();
+            }
+        }
+        clock.stop(start, n as u64);
+        match first_bad {
+            None => Ok(rsa_status::RSA_OK),
+            Some((i, e)) => Err(e.context(&format!("ray {i} of {n}"))),
+        }
     })
 }
+
+/// Rays of a batch answered at a time from buffers on the stack
+/// ([`rsa_shoot_n`]): 2.5 KiB of rays and 2.5 KiB of hits.
+const BATCH_PART: usize = 64;
 
 /// The bytes the accel's structure takes, in `*bytes`: nodes, leaves
 /// (with the copies of the primitives they hold) and object references;

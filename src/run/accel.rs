@@ -30,6 +30,16 @@ use crate::stats::{Counting, Ctx, NoCount, QueryKind, ThreadCounters};
 use super::procedure::{next_number, numbered, process_cpu, trace_path, Tp};
 use super::spec::{self, Mode, Replay, RunOptions};
 
+/// The error of an invalid query with `ray`.
+#[cold]
+#[inline(never)]
+fn invalid_ray(ray: &Ray) -> Error {
+    Error::invalid(
+        ray.invalid_reason()
+            .unwrap_or_else(|| "invalid ray".to_string()),
+    )
+}
+
 /// What a query does, decided at build.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Path {
@@ -211,10 +221,7 @@ impl Accel {
     #[inline(never)]
     fn refuse(&self, ray: &Ray) -> Result<()> {
         self.counters.add_invalid(1);
-        Err(Error::invalid(
-            ray.invalid_reason()
-                .unwrap_or_else(|| "invalid ray".to_string()),
-        ))
+        Err(invalid_ray(ray))
     }
 
     /// Count `n` invalid queries that have no ray to check (a NULL ray or
@@ -426,21 +433,55 @@ impl Accel {
     /// first invalid one. The in-library clock is read once for the batch.
     pub fn closest_n(&self, rays: &[Ray], hits: &mut [Hit]) -> Result<()> {
         let start = self.inside.start();
-        let mut first_bad = None;
-        for (i, (ray, out)) in rays.iter().zip(hits.iter_mut()).enumerate() {
-            *out = match self.closest_inner(ray) {
-                Ok(h) => h.unwrap_or_else(Hit::none),
-                Err(e) => {
-                    first_bad.get_or_insert((i, e));
-                    Hit::none()
-                }
-            };
-        }
+        let bad = self.closest_batch(rays, hits);
         self.inside.stop(start, rays.len() as u64);
-        match first_bad {
+        match bad {
             None => Ok(()),
             Some((i, e)) => Err(e.context(&format!("ray {i} of {}", rays.len()))),
         }
+    }
+
+    /// [`Accel::closest_n`] without the clock, for a caller that times a
+    /// larger batch of its own in parts (the C entry point): the first
+    /// invalid ray's index in `rays` and its error. In normal mode without
+    /// counting the batch takes the RSA's fast query ray by ray and adds
+    /// to the counters once, not once a ray (docs/measurements.md, "A
+    /// batch through `rsa_shoot_n`").
+    pub fn closest_batch(&self, rays: &[Ray], hits: &mut [Hit]) -> Option<(usize, Error)> {
+        if self.path != Path::Fast {
+            let mut first_bad = None;
+            for (i, (ray, out)) in rays.iter().zip(hits.iter_mut()).enumerate() {
+                *out = match self.closest_inner(ray) {
+                    Ok(h) => h.unwrap_or_else(Hit::none),
+                    Err(e) => {
+                        first_bad.get_or_insert((i, e));
+                        Hit::none()
+                    }
+                };
+            }
+            return first_bad;
+        }
+        let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
+        let (mut answered, mut found, mut bad) = (0u64, 0u64, 0u64);
+        let mut first_bad = None;
+        for (i, (ray, out)) in rays.iter().zip(hits.iter_mut()).enumerate() {
+            if ray.is_valid() {
+                let h = self.rsa.closest_fast(ray, &mut ctx);
+                answered += 1;
+                found += h.is_some() as u64;
+                *out = h.unwrap_or_else(Hit::none);
+            } else {
+                bad += 1;
+                first_bad.get_or_insert(i);
+                *out = Hit::none();
+            }
+        }
+        self.counters
+            .add_uncounted(QueryKind::Closest, answered, found);
+        first_bad.map(|i| {
+            self.counters.add_invalid(bad);
+            (i, invalid_ray(&rays[i]))
+        })
     }
 
     pub fn tp_begin(&self) {
