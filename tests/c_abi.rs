@@ -701,6 +701,9 @@ fn a_batch_of_many_parts_answers_as_single_calls_and_counts_alike() {
             "{name}"
         );
         assert_eq!((b.n_rays, b.n_invalid), (198, 2), "{name}");
+        if !name.contains("count=off") {
+            assert!(b.n_it_succ > 0 && b.n_it_fail > 0, "{name}: counted");
+        }
         // SAFETY: freed once.
         unsafe {
             rsa_free(batch);

@@ -40,6 +40,42 @@ fn invalid_ray(ray: &Ray) -> Error {
     )
 }
 
+/// What [`answer_batch`] did: queries answered and hit, and the first
+/// invalid ray with the number of invalid ones.
+struct Batch {
+    answered: u64,
+    found: u64,
+    bad: Option<(usize, u64)>,
+}
+
+/// Answer the valid rays of a batch by `query` (misses and invalid rays
+/// give [`Hit::none`]).
+#[inline(always)]
+fn answer_batch(
+    rays: &[Ray],
+    hits: &mut [Hit],
+    mut query: impl FnMut(&Ray) -> Option<Hit>,
+) -> Batch {
+    let mut b = Batch {
+        answered: 0,
+        found: 0,
+        bad: None,
+    };
+    for (i, (ray, out)) in rays.iter().zip(hits.iter_mut()).enumerate() {
+        if ray.is_valid() {
+            let h = query(ray);
+            b.answered += 1;
+            b.found += h.is_some() as u64;
+            *out = h.unwrap_or_else(Hit::none);
+        } else {
+            let (_, n) = b.bad.get_or_insert((i, 0));
+            *n += 1;
+            *out = Hit::none();
+        }
+    }
+    b
+}
+
 /// What a query does, decided at build.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Path {
@@ -443,43 +479,43 @@ impl Accel {
 
     /// [`Accel::closest_n`] without the clock, for a caller that times a
     /// larger batch of its own in parts (the C entry point): the first
-    /// invalid ray's index in `rays` and its error. In normal mode without
-    /// counting the batch takes the RSA's fast query ray by ray and adds
-    /// to the counters once, not once a ray (docs/measurements.md, "A
-    /// batch through `rsa_shoot_n`").
+    /// invalid ray's index in `rays` and its error. In normal mode the
+    /// batch takes the RSA's query ray by ray, in one context, and adds to
+    /// the counters once, not once a ray (docs/measurements.md, "A batch
+    /// through `rsa_shoot_n`").
     pub fn closest_batch(&self, rays: &[Ray], hits: &mut [Hit]) -> Option<(usize, Error)> {
-        if self.path != Path::Fast {
-            let mut first_bad = None;
-            for (i, (ray, out)) in rays.iter().zip(hits.iter_mut()).enumerate() {
-                *out = match self.closest_inner(ray) {
-                    Ok(h) => h.unwrap_or_else(Hit::none),
-                    Err(e) => {
-                        first_bad.get_or_insert((i, e));
-                        Hit::none()
-                    }
-                };
+        let b = match self.path {
+            Path::Fast => {
+                let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
+                let b = answer_batch(rays, hits, |r| self.rsa.closest_fast(r, &mut ctx));
+                self.counters
+                    .add_uncounted(QueryKind::Closest, b.answered, b.found);
+                b
             }
-            return first_bad;
-        }
-        let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
-        let (mut answered, mut found, mut bad) = (0u64, 0u64, 0u64);
-        let mut first_bad = None;
-        for (i, (ray, out)) in rays.iter().zip(hits.iter_mut()).enumerate() {
-            if ray.is_valid() {
-                let h = self.rsa.closest_fast(ray, &mut ctx);
-                answered += 1;
-                found += h.is_some() as u64;
-                *out = h.unwrap_or_else(Hit::none);
-            } else {
-                bad += 1;
-                first_bad.get_or_insert(i);
-                *out = Hit::none();
+            Path::Counted => {
+                // One context for the batch: its counts are the batch's sum.
+                let mut ctx = Ctx::<Counting>::new(&self.prims, self.run.k);
+                let b = answer_batch(rays, hits, |r| self.rsa.closest_counted(r, &mut ctx));
+                self.counters
+                    .add_queries(QueryKind::Closest, b.answered, b.found, &ctx.inst);
+                b
             }
-        }
-        self.counters
-            .add_uncounted(QueryKind::Closest, answered, found);
-        first_bad.map(|i| {
-            self.counters.add_invalid(bad);
+            Path::Shim => {
+                let mut first_bad = None;
+                for (i, (ray, out)) in rays.iter().zip(hits.iter_mut()).enumerate() {
+                    *out = match self.closest_inner(ray) {
+                        Ok(h) => h.unwrap_or_else(Hit::none),
+                        Err(e) => {
+                            first_bad.get_or_insert((i, e));
+                            Hit::none()
+                        }
+                    };
+                }
+                return first_bad;
+            }
+        };
+        b.bad.map(|(i, n)| {
+            self.counters.add_invalid(n);
             (i, invalid_ray(&rays[i]))
         })
     }

@@ -68,6 +68,20 @@ impl ThreadCounters {
         bump(&s[SUCC], c.succ);
     }
 
+    /// Add `queries` finished queries, `hits` of them hits, whose
+    /// operations sum to `c` (a batch counted in one context).
+    #[inline]
+    pub fn add_queries(&self, kind: QueryKind, queries: u64, hits: u64, c: &Counting) {
+        let s = &self.slots.get_or_default().by_kind[kind as usize];
+        bump(&s[QUERIES], queries);
+        bump(&s[HITS], hits);
+        bump(&s[GENERIC], c.nodes[NodeKind::Generic as usize]);
+        bump(&s[ELEM], c.nodes[NodeKind::Elementary as usize]);
+        bump(&s[EMPTY], c.nodes[NodeKind::Empty as usize]);
+        bump(&s[TESTS], c.tests);
+        bump(&s[SUCC], c.succ);
+    }
+
     /// Add finished queries whose operations were not counted.
     #[inline]
     pub fn add_uncounted(&self, kind: QueryKind, queries: u64, hits: u64) {
