@@ -38,6 +38,7 @@ fn bench_runs_and_prints_every_column() {
         "T_RSA ms",
         "Mrays/s",
         "xEmbree",
+        "x wrapped",
         "build xE",
         "on/off",
         "2T/1T",
@@ -65,7 +66,8 @@ fn bench_runs_and_prints_every_column() {
             for (what, s) in [
                 ("T_RSA", r.t_rsa),
                 ("Mrays/s", r.mrays),
-                ("xEmbree", r.vs_embree),
+                ("xEmbree", r.vs_direct),
+                ("x wrapped", r.vs_embree),
                 ("2T/1T", r.two_threads),
             ] {
                 let s = s.unwrap_or_else(|| panic!("{} {}: no {what}", sc.name, r.rsa));
@@ -80,6 +82,10 @@ fn bench_runs_and_prints_every_column() {
                 );
                 // Two threads / one twice a round.
                 assert_eq!(s.n, if what == "2T/1T" { 4 } else { 2 }, "{what}");
+            }
+            if r.rsa == bench::measure::DIRECT {
+                let own = r.vs_direct.expect("the straight row's own ratio");
+                assert_eq!((own.min, own.max), (1.0, 1.0), "{}", sc.name);
             }
             if r.rsa != bench::measure::DIRECT {
                 // Counting on / off: both sides timed chunk by chunk in
@@ -158,6 +164,7 @@ fn bench_runs_and_prints_every_column() {
 
     let json: serde_json::Value = serde_json::from_str(&report.to_json()).expect("valid JSON");
     assert!(json["scenes"][0]["rows"][0]["vs_embree"]["median"].is_number());
+    assert!(json["scenes"][0]["rows"][0]["vs_direct"]["median"].is_number());
     assert!(json["sweep"]["alpha"][0]["fit"]["alpha"].is_number());
 }
 

@@ -139,8 +139,12 @@ pub struct Row {
     pub t_counting: Option<Spread>,
     /// Millions of queries per second, counting off.
     pub mrays: Option<Spread>,
-    /// T_RSA / Embree's T_RSA, round by round.
+    /// T_RSA / Embree's T_RSA through the library's `Accel` wrapper,
+    /// round by round (a diagnostic: the wrapper's own cost is in it).
     pub vs_embree: Option<Spread>,
+    /// T_RSA / the T_RSA of Embree called straight (`DIRECT`), round by
+    /// round: the headline, when that row was measured.
+    pub vs_direct: Option<Spread>,
     /// T_B / Embree's T_B, round by round.
     pub build_vs_embree: Option<Spread>,
     /// T_RSA counting on / counting off, round by round.
@@ -157,6 +161,14 @@ pub struct Row {
     /// The RSA's own facts (`details` of the report).
     pub details: serde_json::Value,
     pub samples: Samples,
+}
+
+impl Row {
+    /// The ratio to Embree that headlines: to Embree called straight when
+    /// it was measured, else to Embree through the wrapper.
+    pub fn vs_reference(&self) -> Option<Spread> {
+        self.vs_direct.or(self.vs_embree)
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -455,6 +467,10 @@ pub fn measure(
     // 5. Rows.
     let ref_off = slots[r].samples.count_off.clone();
     let ref_build = slots[r].samples.build.clone();
+    let direct_off = slots
+        .iter()
+        .find(|s| s.label == DIRECT && s.error.is_none())
+        .map(|s| s.samples.count_off.clone());
     let queries = list.len();
     let rows = slots
         .into_iter()
@@ -481,6 +497,9 @@ pub fn measure(
                 mrays: t_rsa.map(|t| t.map_decreasing(|x| queries as f64 / x / 1e6)),
                 t_rsa,
                 vs_embree: Spread::of(&ratios(&s.samples.count_off, &ref_off)),
+                vs_direct: direct_off
+                    .as_ref()
+                    .and_then(|d| Spread::of(&ratios(&s.samples.count_off, d))),
                 build_vs_embree: Spread::of(&ratios(&s.samples.build, &ref_build)),
                 counting_ratio: Spread::of(&ratios(
                     &s.samples.count_on,

@@ -325,7 +325,7 @@ pub fn run(cfg: &Config, progress: &mut dyn FnMut(&str)) -> Result<Report> {
                 format!(
                     "{} {}",
                     r.rsa,
-                    r.vs_embree
+                    r.vs_reference()
                         .map_or("n/a".into(), |v| format!("{:.2}x", v.median))
                 )
             })

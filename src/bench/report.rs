@@ -129,7 +129,8 @@ pub struct SceneResult {
 pub struct Summary {
     pub rsa: String,
     pub scenes: usize,
-    /// Geometric mean over scenes of the median T_RSA / Embree's.
+    /// Geometric mean over scenes of the median T_RSA / Embree's (Embree
+    /// called straight where it was measured: `Row::vs_reference`).
     pub geomean_vs_embree: f64,
     pub worst_vs_embree: Option<(f64, String)>,
     pub geomean_build_vs_embree: f64,

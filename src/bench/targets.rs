@@ -61,10 +61,10 @@ pub fn summarize(scenes: &[SceneResult]) -> Vec<Summary> {
                 geomean_vs_embree: geomean(
                     &rows
                         .iter()
-                        .map(|(_, r)| med(&r.vs_embree))
+                        .map(|(_, r)| med(&r.vs_reference()))
                         .collect::<Vec<_>>(),
                 ),
-                worst_vs_embree: worst(at(|r| med(&r.vs_embree)), true),
+                worst_vs_embree: worst(at(|r| med(&r.vs_reference())), true),
                 geomean_build_vs_embree: geomean(
                     &rows
                         .iter()
@@ -235,7 +235,7 @@ pub fn judge(scenes: &[SceneResult], sweep: Option<&Sweep>) -> Vec<TargetCheck> 
             true,
             limit,
             rows,
-            |r| med(&r.vs_embree),
+            |r| med(&r.vs_reference()),
         ));
     }
     let mut rows = j.scene_rows("bvh");

@@ -85,7 +85,7 @@ pub fn render(rep: &Report) -> String {
     let _ = writeln!(
         s,
         "columns: T_B build ms; T_RSA ms to shoot the whole list (closest for eye/secondary, occluded for shadow), counting off, \
-         as the shooting thread's CPU time; xEmbree = T_RSA / Embree's T_RSA; build xE = T_B / Embree's T_B; on/off = T_RSA counting on / off; \
+         as the shooting thread's CPU time; xEmbree = T_RSA / the T_RSA of Embree called straight (its row below), x wrapped = T_RSA / Embree's T_RSA through this library's Accel wrapper; build xE = T_B / Embree's T_B; on/off = T_RSA counting on / off; \
          2T/1T = throughput from 2 threads at once / 1 thread, in wall-clock time; B/prim = memory_bytes() / N_OBJ"
     );
     let _ = writeln!(
@@ -143,6 +143,7 @@ pub fn render(rep: &Report) -> String {
             ("T_RSA ms", R),
             ("Mrays/s", R),
             ("xEmbree", R),
+            ("x wrapped", R),
             ("build xE", R),
             ("on/off", R),
             ("2T/1T", R),
@@ -157,6 +158,7 @@ pub fn render(rep: &Report) -> String {
                     spread(r.build, 1e3, num),
                     spread(r.t_rsa, 1e3, num),
                     spread(r.mrays, 1.0, num),
+                    spread(r.vs_reference(), 1.0, ratio),
                     spread(r.vs_embree, 1.0, ratio),
                     spread(r.build_vs_embree, 1.0, ratio),
                     spread(r.counting_ratio, 1.0, ratio),
@@ -233,7 +235,7 @@ pub fn render(rep: &Report) -> String {
                     spread(r.build_vs_embree, 1.0, ratio),
                     spread(r.t_rsa, 1e9 / p.queries.max(1) as f64, num),
                     spread(r.mrays, 1.0, num),
-                    spread(r.vs_embree, 1.0, ratio),
+                    spread(r.vs_reference(), 1.0, ratio),
                     bytes(r),
                     check_cell(r),
                 ]);
