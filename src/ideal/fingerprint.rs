@@ -24,7 +24,16 @@ pub const MAX_EXTRA: usize = 7;
 pub fn fingerprint_with(ray: &Ray, kind: QueryKind, extra: &[u32]) -> u64 {
     assert!(extra.len() <= MAX_EXTRA, "at most {MAX_EXTRA} extra words");
     let mut words = [0u32; 9 + MAX_EXTRA];
-    words[..9].copy_from_slice(&[
+    words[..9].copy_from_slice(&query_words(ray, kind));
+    words[9..9 + extra.len()].copy_from_slice(extra);
+    xxh3_of_words(&words[..9 + extra.len()])
+}
+
+/// The words hashed for a query, in their order: the ray's origin, `tmin`,
+/// direction, `tmax` (its fields as they lie in a C `rsa_ray`), the kind.
+#[inline(always)]
+fn query_words(ray: &Ray, kind: QueryKind) -> [u32; 9] {
+    [
         ray.org.x.to_bits(),
         ray.org.y.to_bits(),
         ray.org.z.to_bits(),
@@ -34,9 +43,7 @@ pub fn fingerprint_with(ray: &Ray, kind: QueryKind, extra: &[u32]) -> u64 {
         ray.dir.z.to_bits(),
         ray.tmax.to_bits(),
         kind as u32,
-    ]);
-    words[9..9 + extra.len()].copy_from_slice(extra);
-    xxh3_of_words(&words[..9 + extra.len()])
+    ]
 }
 
 /// The first 64 bytes of XXH3's default secret (the one `xxh3_64` uses),
@@ -89,18 +96,7 @@ mod tests {
 
     /// The fingerprint as the crate computes it, from the bytes.
     fn by_bytes(ray: &Ray, kind: QueryKind, extra: &[u32]) -> u64 {
-        let words = [
-            ray.org.x.to_bits(),
-            ray.org.y.to_bits(),
-            ray.org.z.to_bits(),
-            ray.tmin.to_bits(),
-            ray.dir.x.to_bits(),
-            ray.dir.y.to_bits(),
-            ray.dir.z.to_bits(),
-            ray.tmax.to_bits(),
-            kind as u32,
-        ];
-        let bytes: Vec<u8> = words
+        let bytes: Vec<u8> = query_words(ray, kind)
             .iter()
             .chain(extra)
             .flat_map(|w| w.to_le_bytes())
