@@ -225,7 +225,7 @@ pub unsafe extern "C" fn rsa_shoot_n(
 }
 
 /// Rays of a batch answered at a time from buffers on the stack
-/// ([`rsa_shoot_n`]): 2.5 KiB of rays and 2.5 KiB of hits.
+/// ([`rsa_shoot_n`]): 2 KiB of rays and 1.75 KiB of hits.
 const BATCH_PART: usize = 64;
 
 /// The bytes the accel's structure takes, in `*bytes`: nodes, leaves
