@@ -223,35 +223,62 @@ fn target(
     }
 }
 
-/// The targets: the worst median of each over where it applies.
+/// The targets of the race against Embree (Embree called straight where
+/// it was measured): the worst median of each over where it applies.
 pub fn judge(scenes: &[SceneResult], sweep: Option<&Sweep>) -> Vec<TargetCheck> {
     let j = Judge { scenes, sweep };
     let mut out = Vec::new();
-    for (name, limit) in [("bvh", 1.5), ("kdtree", 2.0)] {
+    // T_RSA against Embree called straight: bvh at most 1.0 on every SPD
+    // scene and 1.1 on the meshes, never above 1.25; the kd-tree at most
+    // 2.0 everywhere.
+    out.push(target(
+        "bvh T_RSA / Embree T_RSA, every SPD scene".into(),
+        true,
+        1.0,
+        j.scene_rows("bvh"),
+        |r| med(&r.vs_reference()),
+    ));
+    out.push(target(
+        "bvh T_RSA / Embree T_RSA, the meshes of the sweep".into(),
+        true,
+        1.1,
+        j.sweep_rows("bvh"),
+        |r| med(&r.vs_reference()),
+    ));
+    let mut everywhere = j.scene_rows("bvh");
+    everywhere.extend(j.sweep_rows("bvh"));
+    out.push(target(
+        "bvh T_RSA / Embree T_RSA, anywhere".into(),
+        true,
+        1.25,
+        everywhere,
+        |r| med(&r.vs_reference()),
+    ));
+    let mut rows = j.scene_rows("kdtree");
+    rows.extend(j.sweep_rows("kdtree"));
+    out.push(target(
+        "kdtree T_RSA / Embree T_RSA, every SPD scene and mesh".into(),
+        true,
+        2.0,
+        rows,
+        |r| med(&r.vs_reference()),
+    ));
+    for (name, limit) in [("bvh", 1.5), ("kdtree", 4.0)] {
         let mut rows = j.scene_rows(name);
-        rows.extend(j.largest_rows(name));
+        rows.extend(j.sweep_rows(name));
         out.push(target(
-            format!("{name} T_RSA / Embree T_RSA, every SPD scene and the largest mesh"),
+            format!("{name} T_B (1 thread) / Embree T_B (1 thread)"),
             true,
             limit,
             rows,
-            |r| med(&r.vs_reference()),
+            |r| med(&r.build_vs_embree),
         ));
     }
-    let mut rows = j.scene_rows("bvh");
-    rows.extend(j.sweep_rows("bvh"));
-    out.push(target(
-        "bvh T_B (1 thread) / Embree T_B (1 thread)".into(),
-        true,
-        3.0,
-        rows,
-        |r| med(&r.build_vs_embree),
-    ));
     for name in ["kdtree", "bvh"] {
         out.push(target(
             format!("{name} T_RSA counting on / counting off"),
             true,
-            1.05,
+            1.02,
             j.scene_rows(name),
             |r| med(&r.counting_ratio),
         ));
