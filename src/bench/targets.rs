@@ -173,6 +173,13 @@ impl Judge<'_> {
         )
     }
 
+    /// The SPD scenes' rows and the sweep's.
+    fn all_rows(&self, name: &str) -> Vec<(String, &Row)> {
+        let mut rows = self.scene_rows(name);
+        rows.extend(self.sweep_rows(name));
+        rows
+    }
+
     fn sweep_rows(&self, name: &str) -> Vec<(String, &Row)> {
         let Some(s) = self.sweep else {
             return Vec::new();
@@ -231,46 +238,31 @@ pub fn judge(scenes: &[SceneResult], sweep: Option<&Sweep>) -> Vec<TargetCheck> 
     // T_RSA against Embree called straight: bvh at most 1.0 on every SPD
     // scene and 1.1 on the meshes, never above 1.25; the kd-tree at most
     // 2.0 everywhere.
-    out.push(target(
-        "bvh T_RSA / Embree T_RSA, every SPD scene".into(),
-        true,
-        1.0,
-        j.scene_rows("bvh"),
-        |r| med(&r.vs_reference()),
-    ));
-    out.push(target(
-        "bvh T_RSA / Embree T_RSA, the meshes of the sweep".into(),
-        true,
-        1.1,
-        j.sweep_rows("bvh"),
-        |r| med(&r.vs_reference()),
-    ));
-    let mut everywhere = j.scene_rows("bvh");
-    everywhere.extend(j.sweep_rows("bvh"));
-    out.push(target(
-        "bvh T_RSA / Embree T_RSA, anywhere".into(),
-        true,
-        1.25,
-        everywhere,
-        |r| med(&r.vs_reference()),
-    ));
-    let mut rows = j.scene_rows("kdtree");
-    rows.extend(j.sweep_rows("kdtree"));
-    out.push(target(
-        "kdtree T_RSA / Embree T_RSA, every SPD scene and mesh".into(),
-        true,
-        2.0,
-        rows,
-        |r| med(&r.vs_reference()),
-    ));
+    for (name, over, limit, rows) in [
+        ("bvh", "every SPD scene", 1.0, j.scene_rows("bvh")),
+        ("bvh", "the meshes of the sweep", 1.1, j.sweep_rows("bvh")),
+        ("bvh", "anywhere", 1.25, j.all_rows("bvh")),
+        (
+            "kdtree",
+            "every SPD scene and mesh",
+            2.0,
+            j.all_rows("kdtree"),
+        ),
+    ] {
+        out.push(target(
+            format!("{name} T_RSA / Embree T_RSA, {over}"),
+            true,
+            limit,
+            rows,
+            |r| med(&r.vs_reference()),
+        ));
+    }
     for (name, limit) in [("bvh", 1.5), ("kdtree", 4.0)] {
-        let mut rows = j.scene_rows(name);
-        rows.extend(j.sweep_rows(name));
         out.push(target(
             format!("{name} T_B (1 thread) / Embree T_B (1 thread)"),
             true,
             limit,
-            rows,
+            j.all_rows(name),
             |r| med(&r.build_vs_embree),
         ));
     }

@@ -140,7 +140,7 @@ pub fn measure_replay(runner: &SpdRunner, accel: &str) -> Result<ReplayCost> {
     // The four loops in turn, the fastest of each: a slow spell of the
     // machine falls on all four alike.
     let mut best = [f64::INFINITY; 4];
-    for _ in 0..REPLAY_COST_ROUNDS {
+    for _ in 0..ReplayCost::PASSES {
         let times = [
             bare_once(),
             replay_once("")?,
@@ -161,9 +161,6 @@ pub fn measure_replay(runner: &SpdRunner, accel: &str) -> Result<ReplayCost> {
         keyed_ns: per_query(best[3]),
     })
 }
-
-/// Rounds of the direct measure of the replay machinery.
-const REPLAY_COST_ROUNDS: usize = 5;
 
 /// Profile every scene with every accel.
 pub fn run(cfg: &TableConfig, progress: &mut dyn TableProgress) -> Result<Vec<Row>> {
@@ -298,4 +295,33 @@ pub fn scene_ids(names: &[String]) -> Result<Vec<SceneId>> {
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::profile::Runner;
+
+    #[test]
+    fn the_replay_machinery_is_measured_on_the_procedures_queries() {
+        let dir = tempfile::tempdir().unwrap();
+        let options = tracer::Options {
+            size: 16,
+            threads: 1,
+            ..tracer::Options::default()
+        };
+        let nff = load::load("balls1").unwrap();
+        let mut runner = SpdRunner::new("balls1", nff, options, dir.path()).unwrap();
+        let record = runner.run("bvh", &RunSpec::record()).unwrap();
+        let c = measure_replay(&runner, "bvh").unwrap();
+        assert_eq!(c.queries, record.n_rays, "{c:?}");
+        for (what, ns) in [
+            ("bare", c.bare_ns),
+            ("replay", c.replay_ns),
+            ("unclocked", c.unclocked_ns),
+            ("keyed", c.keyed_ns),
+        ] {
+            assert!(ns.is_finite() && ns > 0.0, "{what}: {c:?}");
+        }
+    }
 }

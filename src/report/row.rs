@@ -27,6 +27,10 @@ pub struct ReplayCost {
 }
 
 impl ReplayCost {
+    /// Passes of each loop of the direct measure, taken in turn; each
+    /// figure is the fastest of them.
+    pub const PASSES: usize = 5;
+
     /// Replay less a bare successful test, per query.
     pub fn machinery_ns(&self) -> f64 {
         self.replay_ns - self.bare_ns

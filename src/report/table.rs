@@ -11,7 +11,7 @@ use crate::report::conditions::{Conditions, SCHEMA_VERSION};
 use crate::report::digits::seconds;
 use crate::report::estimator::Eq10;
 use crate::report::paper::{paper_row, PaperRow};
-use crate::report::row::Row;
+use crate::report::row::{ReplayCost, Row};
 use crate::report::schema::{Cell, Field, Group, Kind, PARAMS, PARAM_KEYS};
 use crate::report::{Params, Partial, Range};
 
@@ -296,7 +296,8 @@ pub fn markdown(rows: &[Row], cfg_line: &str) -> String {
     if !costs.is_empty() {
         let _ = writeln!(
             s,
-            "\n### The replay machinery, measured directly (ns per query: the ideal RSA over the procedure's queries in a loop, less the bare tests of the recorded objects; the clock's reads are the replay with the clock on less the replay with it off, each loop the fastest of five taken in turn; the calibrated delta is what `t_inside` leaves out of each call)\n"
+            "\n### The replay machinery, measured directly (ns per query: the ideal RSA over the procedure's queries in a loop, less the bare tests of the recorded objects; the clock's reads are the replay with the clock on less the replay with it off, each loop the fastest of {} taken in turn; the calibrated delta is what `t_inside` leaves out of each call)\n",
+            ReplayCost::PASSES
         );
         let head = [
             "Scene",

@@ -58,14 +58,7 @@ impl ThreadCounters {
     /// Add one finished query.
     #[inline]
     pub fn add_query(&self, kind: QueryKind, hit: bool, c: &Counting) {
-        let s = &self.slots.get_or_default().by_kind[kind as usize];
-        bump(&s[QUERIES], 1);
-        bump(&s[HITS], hit as u64);
-        bump(&s[GENERIC], c.nodes[NodeKind::Generic as usize]);
-        bump(&s[ELEM], c.nodes[NodeKind::Elementary as usize]);
-        bump(&s[EMPTY], c.nodes[NodeKind::Empty as usize]);
-        bump(&s[TESTS], c.tests);
-        bump(&s[SUCC], c.succ);
+        self.add_queries(kind, 1, hit as u64, c);
     }
 
     /// Add `queries` finished queries, `hits` of them hits, whose
