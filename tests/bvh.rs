@@ -795,3 +795,68 @@ fn extreme_rays_match_naive() {
         wrong[..wrong.len().min(12)].join("\n")
     );
 }
+
+/// A concave star (simple: it goes in as its triangles) and a bow tie
+/// (not simple: tested whole), answered as naive answers them: the same
+/// polygon, t, u, v and normal.
+#[test]
+fn polygons_in_pieces_answer_as_the_polygon() {
+    let mut s = Scene::new();
+    let star: Vec<[f32; 3]> = (0..24)
+        .map(|i| {
+            let a = i as f32 * std::f32::consts::TAU / 24.0;
+            let r = if i % 2 == 0 { 4.0 } else { 1.5 };
+            [r * a.cos(), r * a.sin(), 0.3 * r * a.cos()]
+        })
+        .collect();
+    let star_id = s.add_polygon(&star).unwrap();
+    let bow = [
+        [6.0, 0.0, 1.0],
+        [9.0, 3.0, 1.0],
+        [9.0, 0.0, 1.0],
+        [6.0, 3.0, 1.0],
+    ];
+    let bow_id = s.add_polygon(&bow).unwrap();
+    let naive = accel(&s, "naive;count=off");
+    let bvh = accel(&s, "bvh:threads=1");
+    let details = bvh.output().details;
+    assert_eq!(details["polygon_triangles"], 22, "{details}");
+    let mut rng = Rng(7);
+    let mut hits = [0usize; 2];
+    for i in 0..20000 {
+        let org = rng.v_in(-5.0, 10.0) + Vec3::new(0.0, 0.0, 8.0);
+        let aim = if i % 2 == 0 {
+            rng.v_in(-4.0, 4.0)
+        } else {
+            rng.v_in(5.5, 9.5) - Vec3::new(0.0, 6.0, 0.0)
+        };
+        let ray = Ray::new(
+            org,
+            aim.with_z(1.0 + 0.2 * rng.f()) - org,
+            0.0,
+            f32::INFINITY,
+        );
+        let (want, got) = (naive.closest(&ray).unwrap(), bvh.closest(&ray).unwrap());
+        match (want, got) {
+            (None, None) => {}
+            (Some(w), Some(g)) => {
+                assert_eq!(g.id, w.id, "ray {i}");
+                assert!(close(g.t, w.t), "ray {i}: t {} against {}", g.t, w.t);
+                assert!(
+                    (g.u - w.u).abs() < 1e-4 && (g.v - w.v).abs() < 1e-4,
+                    "ray {i}: {g:?} {w:?}"
+                );
+                assert_eq!(g.normal, w.normal, "ray {i}");
+                hits[(w.id == bow_id) as usize] += 1;
+                assert!(w.id == star_id || w.id == bow_id);
+            }
+            _ => panic!("ray {i} {ray:?}: bvh {got:?}, naive {want:?}"),
+        }
+        assert_eq!(
+            bvh.occluded(&ray).unwrap(),
+            naive.occluded(&ray).unwrap(),
+            "ray {i}"
+        );
+    }
+    assert!(hits[0] > 1000 && hits[1] > 1000, "{hits:?}");
+}

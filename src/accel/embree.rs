@@ -37,7 +37,6 @@
 
 use crate::embree::{Config, EmbreeScene, Layout, Quality};
 use crate::error::{Error, Result};
-use crate::geometry::triangulate::pieces;
 use crate::geometry::{Hit, Primitive, Ray};
 use crate::scene::Scene;
 use crate::stats::{Ctx, Instrument, Sigma};
@@ -131,15 +130,10 @@ impl Embree {
             // Embree's own test, whose normal is the one Embree gives.
             Primitive::Moeller(_) => {}
             Primitive::Polygon(p) => {
-                let v = p.vertices();
-                let n = p.normal().as_dvec3().normalize();
-                let e1 = (v[1] - v[0]).as_dvec3().normalize();
-                let e2 = n.cross(e1);
-                let at = ray.org.as_dvec3() + ray.dir.as_dvec3() * h.t as f64;
-                let r = at - v[0].as_dvec3();
-                h.u = r.dot(e1) as f32;
-                h.v = r.dot(e2) as f32;
-                h.normal = p.normal();
+                h = Hit {
+                    id: h.id,
+                    ..p.hit_at(ray, h.t)
+                }
             }
             _ => {}
         }
@@ -161,10 +155,10 @@ pub fn layout(prims: &[Primitive], geometry: Geometry) -> (Layout, usize) {
             }
             // Never hit: Embree gets nothing that its rounding could hit.
             (_, Primitive::ZeroArea(_)) => {}
-            (Geometry::Native, Primitive::Polygon(poly)) if poly.is_simple() => {
+            (Geometry::Native, Primitive::Polygon(poly)) if poly.triangles().is_some() => {
                 polygons += 1;
-                for tri in pieces(poly) {
-                    out.triangles.push(tri);
+                for tri in poly.triangles().unwrap_or_default() {
+                    out.triangles.push(*tri);
                     out.triangle_ids.push(id);
                 }
             }

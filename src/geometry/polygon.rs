@@ -3,13 +3,18 @@
 //! wrong): plane intersection, then an even-odd crossings test in the plane
 //! projected along the normal's dominant axis.
 
+use std::sync::OnceLock;
+
 use glam::{DVec2, DVec3, Vec3};
 
 use super::{Aabb, Hit, Ray, NO_HIT};
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Polygon {
     verts: Vec<Vec3>,
+    /// The triangles of a simple polygon ([`Polygon::triangles`]),
+    /// computed when first asked.
+    triangles: OnceLock<Option<Vec<[Vec3; 3]>>>,
     /// Newell normal: the front normal, whatever the vertex count.
     normal: DVec3,
     /// The two axes kept by the projection.
@@ -18,6 +23,14 @@ pub struct Polygon {
     origin: DVec3,
     e1: DVec3,
     e2: DVec3,
+}
+
+/// Two polygons are equal when their vertices are (all else follows
+/// from them).
+impl PartialEq for Polygon {
+    fn eq(&self, o: &Polygon) -> bool {
+        self.verts == o.verts
+    }
 }
 
 impl Polygon {
@@ -95,6 +108,7 @@ impl Polygon {
         let e2 = nn.cross(e1);
         Ok(Some(Polygon {
             verts,
+            triangles: OnceLock::new(),
             normal,
             axes,
             proj,
@@ -106,6 +120,16 @@ impl Polygon {
 
     pub fn vertices(&self) -> &[Vec3] {
         &self.verts
+    }
+
+    /// The triangles that cover a simple polygon exactly, as Embree and
+    /// the triangle-based RSAs get them ([`super::triangulate::pieces`]),
+    /// computed once per polygon; none for one that is not simple (see
+    /// [`Polygon::is_simple`]).
+    pub fn triangles(&self) -> Option<&[[Vec3; 3]]> {
+        self.triangles
+            .get_or_init(|| self.is_simple().then(|| super::triangulate::pieces(self)))
+            .as_deref()
     }
 
     /// The front normal (Newell's), unnormalised.
@@ -169,6 +193,18 @@ impl Polygon {
     /// plane, from vertex 0 along the first edge and across it.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let (p, t) = self.plane_hit(ray)?;
+        let q = DVec2::new(p[self.axes.0], p[self.axes.1]);
+        if !inside(&self.proj, q) {
+            return None;
+        }
+        Some(self.record(p, t))
+    }
+
+    /// Where the ray meets the polygon's plane within its range: the point
+    /// and the distance.
+    #[inline]
+    fn plane_hit(&self, ray: &Ray) -> Option<(DVec3, f32)> {
         let n = self.normal;
         let o = ray.org.as_dvec3();
         let d = ray.dir.as_dvec3();
@@ -181,19 +217,38 @@ impl Polygon {
         if !(t32 > ray.tmin && t32 < ray.tmax) {
             return None;
         }
-        let p = o + d * t;
-        let q = DVec2::new(p[self.axes.0], p[self.axes.1]);
-        if !inside(&self.proj, q) {
-            return None;
-        }
+        Some((o + d * t, t32))
+    }
+
+    /// The answer of a hit at distance `t` along `ray` found by a test of
+    /// one of the polygon's triangles (`triangulate::pieces`): that `t`,
+    /// with the polygon's own `u`, `v` and normal at the point, as
+    /// [`Polygon::intersect`] gives them.
+    pub fn hit_at(&self, ray: &Ray, t: f32) -> Hit {
+        let p = ray.org.as_dvec3() + ray.dir.as_dvec3() * t as f64;
+        self.record(p, t)
+    }
+
+    /// [`Polygon::intersect`] for a ray already known to cross the
+    /// polygon's outline (one of its triangles was hit): the same plane
+    /// distance, range check and answer, without the test of the inside.
+    /// A ray leaving the polygon's own surface is not hit by it, whatever
+    /// the rounding of its triangles' planes.
+    #[inline]
+    pub fn intersect_inside(&self, ray: &Ray) -> Option<Hit> {
+        let (p, t) = self.plane_hit(ray)?;
+        Some(self.record(p, t))
+    }
+
+    fn record(&self, p: DVec3, t: f32) -> Hit {
         let r = p - self.origin;
-        Some(Hit {
-            t: t32,
+        Hit {
+            t,
             id: NO_HIT,
             u: r.dot(self.e1) as f32,
             v: r.dot(self.e2) as f32,
             normal: self.normal(),
-        })
+        }
     }
 }
 

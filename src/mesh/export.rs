@@ -19,11 +19,10 @@ pub fn triangles(scene: &Scene, mut f: impl FnMut(u32, [Vec3; 3])) {
         let id = id as u32;
         match p {
             Primitive::Triangle(t) | Primitive::Moeller(t) => f(id, t.v),
-            Primitive::Polygon(poly) => {
-                for t in pieces(poly) {
-                    f(id, t);
-                }
-            }
+            Primitive::Polygon(poly) => match poly.triangles() {
+                Some(ts) => ts.iter().for_each(|t| f(id, *t)),
+                None => pieces(poly).into_iter().for_each(|t| f(id, t)),
+            },
             Primitive::ZeroArea(v) => {
                 for i in 1..v.len().saturating_sub(1) {
                     f(id, [v[0], v[i], v[i + 1]]);

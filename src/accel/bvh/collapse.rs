@@ -10,7 +10,8 @@ use crate::error::{try_reserve, try_vec, Error, Result, Status};
 use crate::geometry::Primitive;
 
 use super::build::{BNode, PrimRef};
-use super::node::{Block, NodeRef, WideNode, LANES, OTHER};
+use super::node::{Block, NodeRef, WideNode, LANES, OTHER, PIECE};
+use super::polygons::Pieces;
 use super::sah::SahCost;
 
 /// The wide BVH and the facts of it that the report needs.
@@ -38,6 +39,7 @@ struct Collapser<'a, const W: usize> {
     bnodes: &'a [BNode],
     refs: &'a [PrimRef],
     prims: &'a [Primitive],
+    pieces: &'a Pieces,
     cost: SahCost,
     out: Wide<W>,
 }
@@ -46,12 +48,14 @@ pub fn collapse<const W: usize>(
     bnodes: &[BNode],
     refs: &[PrimRef],
     prims: &[Primitive],
+    pieces: &Pieces,
     cost: SahCost,
 ) -> Result<Wide<W>> {
     let mut c = Collapser {
         bnodes,
         refs,
         prims,
+        pieces,
         cost,
         out: Wide {
             nodes: try_vec(refs.len() / (2 * W) + 1, "the bvh's wide nodes")?,
@@ -182,15 +186,32 @@ impl<const W: usize> Collapser<'_, W> {
         )?;
         let mut tris = Vec::with_capacity(LANES);
         let mut others = Vec::with_capacity(LANES);
+        // Objects in the leaf (N_ER counts a polygon once however many of
+        // its pieces are here).
+        let object = |r: &PrimRef| {
+            if r.id & PIECE != 0 {
+                self.pieces.triangle(r.id).0
+            } else {
+                r.id
+            }
+        };
+        let objects = (0..rs.len())
+            .filter(|&i| !rs[..i].iter().any(|q| object(q) == object(&rs[i])))
+            .count() as u64;
         for r in rs {
             if r.id & OTHER != 0 {
                 continue;
             }
-            let (Primitive::Triangle(t) | Primitive::Moeller(t)) = &self.prims[r.id as usize]
-            else {
-                unreachable!("a reference without OTHER is a triangle")
+            let lane = if r.id & PIECE != 0 {
+                self.pieces.triangle(r.id)
+            } else {
+                let (Primitive::Triangle(t) | Primitive::Moeller(t)) = &self.prims[r.id as usize]
+                else {
+                    unreachable!("a reference without OTHER is a triangle")
+                };
+                (r.id, t.v)
             };
-            tris.push((r.id, t.v));
+            tris.push(lane);
             if tris.len() == LANES {
                 self.out.blocks.push(Block::triangles(&tris));
                 self.out.tri_lanes += LANES as u64;
@@ -225,7 +246,7 @@ impl<const W: usize> Collapser<'_, W> {
         }
         assert!(count >= 1 && count as u32 <= NodeRef::MAX_BLOCKS);
         self.out.leaves += 1;
-        self.out.refs += rs.len() as u64;
+        self.out.refs += objects;
         Ok(NodeRef::leaf(start as u32, count as u32))
     }
 }

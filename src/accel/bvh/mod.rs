@@ -9,12 +9,15 @@
 //! (N_G = wide nodes, however many children it has), every leaf one
 //! elementary node (N_E = leaves). A BVH has no empty leaves (N_EE = 0;
 //! only the empty scene has its one empty elementary node, as `naive`).
-//! N_ER = object references in all leaves, which is N_OBJ: every object is
-//! in exactly one leaf (no spatial splits). A query makes one traversal
-//! step per wide node it visits and one per leaf; each lane of a triangle
-//! block tested is one intersection test (through `Ctx::test_packed`,
-//! succeeded or failed, repeated K times with its block), each other
-//! object (sphere, cone, polygon, user object) one `Ctx::test`.
+//! N_ER = the objects referenced by each leaf, summed over the leaves: N_OBJ
+//! when every object is in one leaf, more when a polygon's triangles
+//! (`polygons`: simple polygons of more than three vertices go in as the
+//! triangles of their triangulation, as in Embree) lie in several. A query
+//! makes one traversal step per wide node it visits and one per leaf;
+//! each lane of a triangle block tested is one intersection test (through
+//! `Ctx::test_packed`, succeeded or failed, repeated K times with its
+//! block), a polygon's triangle included, each other object (sphere,
+//! cone, self-intersecting polygon, user object) one `Ctx::test`.
 //!
 //! Options (`bvh:key=value,...`), with their defaults and why:
 //!
@@ -70,6 +73,12 @@
 //! single-threaded build of the 1M mesh takes 0.57-0.60 s of CPU
 //! (Embree's: 0.45-0.66 s).
 //!
+//! Spatial splits before the build (Karras and Aila's pre-splits of the
+//! triangles with the largest boxes, by a budget of 10 % or 30 % more
+//! references) were tried and are not kept: no gain beyond the noise on
+//! teapot12, a stadium, a soup and hair (docs/measurements.md, "Polygons
+//! as triangles in the bvh, and pre-splits").
+//!
 //! The layout (`node`), the builder (`build`, with its costs in `sah`), the
 //! collapse to wide nodes (`collapse`), the kernels (`kernel`) and the
 //! traversal (`traverse`) are apart, in the manner of madmann91/bvh.
@@ -78,6 +87,7 @@ mod build;
 mod collapse;
 mod kernel;
 mod node;
+mod polygons;
 mod sah;
 mod traverse;
 
@@ -86,14 +96,15 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::error::{try_vec, Error, Result};
-use crate::geometry::{Hit, Primitive, Ray};
+use crate::geometry::{Aabb, Hit, Primitive, Ray};
 use crate::scene::Scene;
 use crate::stats::{Ctx, Instrument, NodeKind, Sigma};
 
 use self::build::{Params, PrimRef};
 use self::kernel::Detected;
 pub use self::kernel::Simd;
-use self::node::{Block, WideNode, OTHER};
+use self::node::{Block, WideNode, OTHER, PIECE};
+use self::polygons::Pieces;
 use self::sah::SahCost;
 use self::traverse::Tree;
 
@@ -211,6 +222,8 @@ struct Facts {
     stack: u32,
     sah: f64,
     bytes: u64,
+    /// Triangles of the polygons that went in as those.
+    pieces: u64,
     ms_refs: f64,
     ms_binary: f64,
     ms_collapse: f64,
@@ -235,11 +248,11 @@ impl Bvh {
             )
         })?;
         let prims = scene.primitives();
-        if prims.len() >= OTHER as usize {
+        if prims.len() >= PIECE as usize {
             return Err(Error::invalid(format!(
                 "bvh: {} objects; at most {} are supported",
                 prims.len(),
-                OTHER - 1
+                PIECE - 1
             )));
         }
         let mut bvh = Bvh {
@@ -294,15 +307,29 @@ impl Bvh {
                 id: i as u32 | other,
             }
         };
-        // Zero-area primitives are never hit: in no leaf.
-        let placed = |(_, p): &(usize, &Primitive)| !p.never_hit();
-        let n = prims.iter().filter(|p| !p.never_hit()).count();
+        let pieces = Pieces::of(prims, !moeller)?;
+        // Zero-area primitives are never hit: in no leaf; polygons cut into
+        // pieces go in as those.
+        let placed = |(i, p): &(usize, &Primitive)| {
+            let in_pieces = matches!(p, Primitive::Polygon(_)) && pieces.has(*i as u32);
+            !p.never_hit() && !in_pieces
+        };
+        let n = prims.iter().filter(|p| !p.never_hit()).count() + pieces.len();
         let mut refs: Vec<PrimRef> = try_vec(n, "the bvh's primitive references")?;
         if parallel {
             refs.par_extend(prims.par_iter().enumerate().filter(placed).map(prim_ref));
         } else {
             refs.extend(prims.iter().enumerate().filter(placed).map(prim_ref));
         }
+        refs.extend(pieces.refs().map(|(id, t)| {
+            let mut b = Aabb::EMPTY;
+            t.iter().for_each(|&v| b.grow(v));
+            PrimRef {
+                lo: b.lo.into(),
+                hi: b.hi.into(),
+                id,
+            }
+        }));
         let t1 = Instant::now();
         let cost = SahCost::default();
         let params = Params {
@@ -313,7 +340,7 @@ impl Bvh {
         };
         let bnodes = build::build(&mut refs, &params)?;
         let t2 = Instant::now();
-        let wide = collapse::collapse::<W>(&bnodes, &refs, prims, cost)?;
+        let wide = collapse::collapse::<W>(&bnodes, &refs, prims, &pieces, cost)?;
         let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
         let facts = Facts {
@@ -328,6 +355,7 @@ impl Bvh {
             sah: wide.sah,
             bytes: (wide.nodes.len() * std::mem::size_of::<WideNode<W>>()
                 + wide.blocks.len() * std::mem::size_of::<Block>()) as u64,
+            pieces: pieces.len() as u64,
             ms_refs: ms(t0, t1),
             ms_binary: ms(t1, t2),
             ms_collapse: ms(t2, t3),
@@ -338,6 +366,7 @@ impl Bvh {
             root: wide.root,
             moeller,
             any_far: cfg.any_far,
+            pieces,
         };
         Ok((tree, facts))
     }
@@ -442,6 +471,7 @@ impl Rsa for Bvh {
             } else {
                 0.0
             },
+            "polygon_triangles": f.pieces,
             "bytes": f.bytes,
             "bytes_per_primitive": f.bytes as f64 / n,
             "build_ms": {

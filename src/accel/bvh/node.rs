@@ -11,8 +11,14 @@ pub const LANES: usize = 4;
 pub const PAD: u32 = u32::MAX;
 
 /// Marks the ids of a block of non-triangle objects (tested one by one
-/// through `Ctx::test`). Object ids are below 2^31 (checked at build).
+/// through `Ctx::test`).
 pub const OTHER: u32 = 1 << 31;
+
+/// Marks a triangle lane that is a piece of a polygon (the lane's id is
+/// the polygon's, the hit is finished by `polygons`), and a builder's
+/// reference to such a piece (its index among the pieces). Object ids are
+/// below 2^30 (checked at build).
+pub const PIECE: u32 = 1 << 30;
 
 /// A child reference: an inner node's index, or a leaf as a range of
 /// blocks (`LEAF` set, start in the low 27 bits, count - 1 in the next 4).

@@ -42,6 +42,9 @@ pub struct Tree<const W: usize> {
     pub moeller: bool,
     /// Any hit: farthest child first (`Config::any_far`).
     pub any_far: bool,
+    /// The polygons whose triangles are in the blocks (lanes marked
+    /// `PIECE`), which answer for them.
+    pub pieces: super::polygons::Pieces,
 }
 
 /// Whether to prefetch the children entered when there are several (a
@@ -111,7 +114,7 @@ macro_rules! queries {
             ctx: &mut $crate::stats::Ctx<'_, I>,
         ) -> Option<$crate::geometry::Hit> {
             use $crate::accel::bvh::kernel::{Kernel as _, LaneHits, MoellerHits, RayPre, Stack};
-            use $crate::accel::bvh::node::{LANES, OTHER, PAD};
+            use $crate::accel::bvh::node::{LANES, OTHER, PAD, PIECE};
             use $crate::accel::bvh::traverse::{hit_record, pop_bit, Best, PREFETCH};
             use $crate::geometry::{Hit, Ray};
             use $crate::stats::NodeKind;
@@ -224,12 +227,21 @@ macro_rules! queries {
                             let lanes = if I::COUNTING { b.lanes() } else { LANES as u32 };
                             let mut m =
                                 ctx.test_packed(lanes, || k.triangles(b, &pre, tmax, &mut out));
-                            if ANY && m != 0 {
-                                return Some(Hit::none());
-                            }
                             while m != 0 {
                                 let l = pop_bit(&mut m) & (LANES - 1);
-                                if out.t[l] < tmax {
+                                if b.id[l] & PIECE != 0 {
+                                    // A polygon's triangle: the polygon
+                                    // answers (its plane's distance).
+                                    if let Some(h) = tree.pieces.hit(b.id[l], ray, tmax) {
+                                        if ANY {
+                                            return Some(h);
+                                        }
+                                        tmax = h.t;
+                                        best = Best::Other(h);
+                                    }
+                                } else if ANY {
+                                    return Some(Hit::none());
+                                } else if out.t[l] < tmax {
                                     tmax = out.t[l];
                                     best = Best::Triangle(bi, l, out.v[l], out.w[l], out.det[l]);
                                 }
