@@ -487,7 +487,7 @@ fn empty_scene() {
     // Every option in effect, defaults filled in (N = 0 gives depth 8).
     assert_eq!(
         a.output().accel,
-        "kdtree:c_ts=1,c_it=1.5,empty_bonus=0.2,max_depth=8,leaf_size=1,mailbox=on,threads=1"
+        "kdtree:c_ts=1,c_it=1.5,empty_bonus=0.08,max_depth=8,leaf_size=1,mailbox=on,threads=1"
     );
 }
 

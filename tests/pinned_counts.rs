@@ -155,3 +155,28 @@ fn every_instruction_set_level_gives_the_same_counts() {
         );
     }
 }
+
+/// The kd-tree takes at most the traversal steps a ray of the paper's
+/// kd-tree took (Table 1's N_TS) on each of the ten scenes: the pinned
+/// counts are the measured ones (the test above), so this holds of the
+/// tree as built.
+#[test]
+fn the_kd_trees_steps_are_at_most_table_1s() {
+    let mut scenes = 0;
+    for l in pinned() {
+        let f: Vec<&str> = l.split_whitespace().collect();
+        if f[1] != "kdtree" {
+            continue;
+        }
+        let n_ts: f64 = f[11].parse().unwrap();
+        let paper = rsa::report::paper::paper_row(f[0]).unwrap_or_else(|| panic!("{}", f[0]));
+        assert!(
+            n_ts <= paper.params.n_ts,
+            "{}: N_TS {n_ts:.2} above Table 1's {}",
+            f[0],
+            paper.params.n_ts
+        );
+        scenes += 1;
+    }
+    assert_eq!(scenes, 10);
+}

@@ -366,7 +366,7 @@ impl Bvh {
             root: wide.root,
             moeller,
             any_far: cfg.any_far,
-            pieces,
+            pieces: pieces.for_queries(),
         };
         Ok((tree, facts))
     }

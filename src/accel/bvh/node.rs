@@ -14,10 +14,10 @@ pub const PAD: u32 = u32::MAX;
 /// through `Ctx::test`).
 pub const OTHER: u32 = 1 << 31;
 
-/// Marks a triangle lane that is a piece of a polygon (the lane's id is
-/// the polygon's, the hit is finished by `polygons`), and a builder's
-/// reference to such a piece (its index among the pieces). Object ids are
-/// below 2^30 (checked at build).
+/// Marks a triangle lane that is a piece of a polygon (the rest of the
+/// lane's id is the polygon's index in `polygons::Pieces`, which answers
+/// for it), and a builder's reference to such a piece (its index among
+/// the pieces). Object ids are below 2^30 (checked at build).
 pub const PIECE: u32 = 1 << 30;
 
 /// A child reference: an inner node's index, or a leaf as a range of

@@ -87,6 +87,13 @@ impl Pieces {
         self.tris.len()
     }
 
+    /// What the queries need once the leaves are written: the polygons,
+    /// not their triangles (the blocks hold those).
+    pub fn for_queries(mut self) -> Pieces {
+        self.tris = Vec::new();
+        self
+    }
+
     /// The polygon's answer for a ray that hit one of its triangles (the
     /// lane id `lane`) before `tmax`: the polygon's own distance, `u`, `v`
     /// and normal ([`Polygon::intersect_inside`]), or none where the

@@ -25,7 +25,7 @@ impl Cost {
     pub const DEFAULT: Cost = Cost {
         c_ts: 1.0,
         c_it: 1.5,
-        empty_bonus: 0.2,
+        empty_bonus: 0.08,
     };
 
     /// Making a leaf of `n` objects.
