@@ -1049,3 +1049,49 @@ fn rays_beyond_embrees_range_are_answered_as_naive_answers_them() {
         wrong[..wrong.len().min(12)].join("\n")
     );
 }
+
+/// Embree called as C calls it (the bench's straight row): a ray Embree
+/// takes as it is gets, through `closest_as_is` and `occluded_as_is`,
+/// the answers of the checked calls bit for bit; a ray that starts
+/// behind its origin is not taken as it is.
+#[test]
+fn embree_as_is_answers_as_the_checked_calls() {
+    use rsa::accel::embree::{Embree, Geometry};
+    if !embree_install::require("embree_as_is_answers_as_the_checked_calls") {
+        return;
+    }
+    let mut scene = Scene::new();
+    let mut rng = common::Rng(11);
+    for i in 0..400 {
+        let c = rng.v_in(0.0, 10.0);
+        if i % 3 == 0 {
+            scene.add_spheres(&[[c.x, c.y, c.z, 0.3]]).unwrap();
+        } else {
+            let p = [c, c + rng.v_in(-1.0, 1.0), c + rng.v_in(-1.0, 1.0)].map(|v| v.to_array());
+            scene.add_triangles(&p, &[[0, 1, 2]]).unwrap();
+        }
+    }
+    let e = Embree::new(&scene, Geometry::Native, &Default::default()).unwrap();
+    let s = e.embree_scene();
+    let mut hits = 0;
+    for i in 0..5000 {
+        let ray = Ray::new(
+            rng.v_in(-2.0, 12.0),
+            rng.v_in(-1.0, 1.0),
+            0.0,
+            if i % 2 == 0 { f32::INFINITY } else { 5.0 },
+        );
+        assert!(s.takes_as_is(&ray), "ray {i}");
+        let (a, b) = (s.closest_as_is(&ray), s.closest(&ray));
+        assert_eq!(
+            a.map(|h| (h.id, h.t.to_bits(), h.u.to_bits(), h.v.to_bits())),
+            b.map(|h| (h.id, h.t.to_bits(), h.u.to_bits(), h.v.to_bits())),
+            "ray {i}"
+        );
+        assert_eq!(s.occluded_as_is(&ray), s.occluded(&ray), "ray {i}");
+        hits += a.is_some() as usize;
+    }
+    assert!(hits > 500, "{hits}");
+    let behind = Ray::new(Vec3::ZERO, Vec3::X, -1.0, f32::INFINITY);
+    assert!(!s.takes_as_is(&behind));
+}

@@ -322,7 +322,11 @@ pub fn measure(
             ..EmbreeConfig::default()
         };
         match Embree::new(scene, Geometry::Native, &cfg) {
-            Ok(e) => s.off = Some(Target::Direct(e)),
+            Ok(embree) => {
+                let es = embree.embree_scene();
+                let as_is = list.queries.iter().all(|q| es.takes_as_is(&q.ray));
+                s.off = Some(Target::Direct { embree, as_is });
+            }
             Err(e) => s.fail(format!("build failed: {}", e.message)),
         }
         slots.push(s);
@@ -482,7 +486,7 @@ pub fn measure(
             Row {
                 accel: match (&out, &s.off) {
                     (Some(o), _) => o.accel.trim_end_matches(";count=off").to_string(),
-                    (None, Some(Target::Direct(_))) => {
+                    (None, Some(Target::Direct { .. })) => {
                         "embree:geometry=native via rtcIntersect1/rtcOccluded1, no wrapper".into()
                     }
                     _ => s.spec.clone().unwrap_or_default(),

@@ -20,8 +20,14 @@ pub enum Target {
     Accel(Box<Accel>),
     /// Embree's own `rtcIntersect1` / `rtcOccluded1` on the same scene,
     /// without the [`Accel`] around it (no counters, no per-query context,
-    /// no normal or `u, v` fix-up for polygons).
-    Direct(Embree),
+    /// no normal or `u, v` fix-up for polygons); with `as_is`, every ray of
+    /// the list goes to Embree as it is, as a C program calls it (the
+    /// binding's checks of Embree's range made once for the list, before
+    /// any timing, not at every call).
+    Direct {
+        embree: Embree,
+        as_is: bool,
+    },
 }
 
 impl Target {
@@ -30,14 +36,14 @@ impl Target {
     pub fn set_counting(&mut self, on: bool) -> bool {
         match self {
             Target::Accel(a) => a.set_counting(on),
-            Target::Direct(_) => false,
+            Target::Direct { .. } => false,
         }
     }
 
     pub fn accel(&self) -> Option<&Accel> {
         match self {
             Target::Accel(a) => Some(a),
-            Target::Direct(_) => None,
+            Target::Direct { .. } => None,
         }
     }
 
@@ -49,9 +55,13 @@ impl Target {
                 |r| a.closest(r).ok().flatten(),
                 |r| a.occluded(r).unwrap_or(false),
             ),
-            Target::Direct(e) => {
-                let s = e.embree_scene();
-                run(list, |r| s.closest(r), |r| s.occluded(r))
+            Target::Direct { embree, as_is } => {
+                let s = embree.embree_scene();
+                if *as_is {
+                    run(list, |r| s.closest_as_is(r), |r| s.occluded_as_is(r))
+                } else {
+                    run(list, |r| s.closest(r), |r| s.occluded(r))
+                }
             }
         }
     }
@@ -185,12 +195,20 @@ impl Target {
         let closest = |r: &Ray| -> Option<Hit> {
             match self {
                 Target::Accel(a) => a.closest(r).ok().flatten(),
-                Target::Direct(e) => e.embree_scene().closest(r),
+                Target::Direct {
+                    embree,
+                    as_is: true,
+                } => embree.embree_scene().closest_as_is(r),
+                Target::Direct { embree, .. } => embree.embree_scene().closest(r),
             }
         };
         let occluded = |r: &Ray| match self {
             Target::Accel(a) => a.occluded(r).unwrap_or(false),
-            Target::Direct(e) => e.embree_scene().occluded(r),
+            Target::Direct {
+                embree,
+                as_is: true,
+            } => embree.embree_scene().occluded_as_is(r),
+            Target::Direct { embree, .. } => embree.embree_scene().occluded(r),
         };
         list.iter()
             .map(|q| {

@@ -869,14 +869,50 @@ impl EmbreeScene {
             Segment::Empty => return None,
             Segment::Outside => return self.closest_by_testing_all(ray, test),
         };
+        let mut h = self.intersect1(org, dir, tnear, tfar, test)?;
         // Back in the caller's units.
-        let t = |te: f32| {
-            if scale == 1.0 {
-                te + shift
-            } else {
-                ((te + shift) as f64 / scale) as f32
-            }
+        h.t = if scale == 1.0 {
+            h.t + shift
+        } else {
+            ((h.t + shift) as f64 / scale) as f32
         };
+        Some(h)
+    }
+
+    /// Whether Embree takes `ray` as it is, as a C program gives it to
+    /// `rtcIntersect1`: no shift of its origin, no scale of its direction,
+    /// nothing out of Embree's range ([`Self::closest_as_is`] may answer
+    /// it).
+    pub fn takes_as_is(&self, ray: &Ray) -> bool {
+        matches!(self.segment(ray), Segment::Embree { shift, scale, .. } if shift == 0.0 && scale == 1.0)
+    }
+
+    /// [`Self::closest`] of a ray that [`Self::takes_as_is`], without the
+    /// segment's checks: `rtcIntersect1` on an `RTCRayHit` built in place
+    /// from the ray, as a C program calls it. A ray Embree does not take
+    /// as it is gets Embree's answer for it, not the library's.
+    #[inline]
+    pub fn closest_as_is(&self, ray: &Ray) -> Option<Hit> {
+        self.intersect1(ray.org, ray.dir, ray.tmin, ray.tmax, None)
+    }
+
+    /// [`Self::occluded`] of a ray that [`Self::takes_as_is`], as
+    /// [`Self::closest_as_is`].
+    #[inline]
+    pub fn occluded_as_is(&self, ray: &Ray) -> bool {
+        self.occluded1(ray.org, ray.dir, ray.tmin, ray.tmax, None)
+    }
+
+    /// `rtcIntersect1` of the segment, distances in its units.
+    #[inline]
+    fn intersect1(
+        &self,
+        org: Vec3,
+        dir: Vec3,
+        tnear: f32,
+        tfar: f32,
+        test: Option<Tester<'_>>,
+    ) -> Option<Hit> {
         let mut rh = RTCRayHit {
             ray: RTCRay {
                 org_x: org.x,
@@ -907,16 +943,13 @@ impl EmbreeScene {
         let h = &rh.hit;
         match h.geom_id {
             GEOM_TRIANGLES => Some(Hit {
-                t: t(rh.ray.tfar),
+                t: rh.ray.tfar,
                 id: self.triangle_ids[h.prim_id as usize],
                 u: h.u,
                 v: h.v,
                 normal: Vec3::new(h.ng_x, h.ng_y, h.ng_z),
             }),
-            GEOM_USER => user_hit.map(|mut u| {
-                u.t = t(u.t);
-                u
-            }),
+            GEOM_USER => user_hit,
             _ => None,
         }
     }
@@ -934,6 +967,19 @@ impl EmbreeScene {
             Segment::Empty => return false,
             Segment::Outside => return self.occluded_by_testing_all(ray, test),
         };
+        self.occluded1(org, dir, tnear, tfar, test)
+    }
+
+    /// `rtcOccluded1` of the segment.
+    #[inline]
+    fn occluded1(
+        &self,
+        org: Vec3,
+        dir: Vec3,
+        tnear: f32,
+        tfar: f32,
+        test: Option<Tester<'_>>,
+    ) -> bool {
         let mut r = RTCRay {
             org_x: org.x,
             org_y: org.y,
@@ -949,7 +995,7 @@ impl EmbreeScene {
             flags: 0,
         };
         self.query(test, |ctx| {
-            // SAFETY: as in `closest_with`; `r` is an aligned RTCRay.
+            // SAFETY: as in `intersect1`; `r` is an aligned RTCRay.
             unsafe { (self.api.occluded1)(self.scene, ctx, &mut r) }
         });
         r.tfar == f32::NEG_INFINITY
