@@ -155,13 +155,18 @@ pub fn layout(prims: &[Primitive], geometry: Geometry) -> (Layout, usize) {
             }
             // Never hit: Embree gets nothing that its rounding could hit.
             (_, Primitive::ZeroArea(_)) => {}
-            (Geometry::Native, Primitive::Polygon(poly)) if poly.triangles().is_some() => {
-                polygons += 1;
-                for tri in poly.triangles().unwrap_or_default() {
-                    out.triangles.push(*tri);
-                    out.triangle_ids.push(id);
+            (Geometry::Native, Primitive::Polygon(poly)) => match poly.triangles() {
+                Some(tris) => {
+                    polygons += 1;
+                    for tri in tris {
+                        out.triangles.push(*tri);
+                        out.triangle_ids.push(id);
+                    }
                 }
-            }
+                // Not simple: its even-odd inside is not what the pieces
+                // cover.
+                None => out.user_ids.push(id),
+            },
             _ => out.user_ids.push(id),
         }
     }

@@ -486,9 +486,14 @@ pub fn measure(
             Row {
                 accel: match (&out, &s.off) {
                     (Some(o), _) => o.accel.trim_end_matches(";count=off").to_string(),
-                    (None, Some(Target::Direct { .. })) => {
-                        "embree:geometry=native via rtcIntersect1/rtcOccluded1, no wrapper".into()
-                    }
+                    (None, Some(Target::Direct { as_is, .. })) => format!(
+                        "embree:geometry=native via rtcIntersect1/rtcOccluded1, no wrapper{}",
+                        if *as_is {
+                            ""
+                        } else {
+                            ", the binding's range checks at each call"
+                        }
+                    ),
                     _ => s.spec.clone().unwrap_or_default(),
                 },
                 rsa: s.label,

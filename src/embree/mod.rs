@@ -459,6 +459,25 @@ fn panic_message(p: &(dyn Any + Send)) -> String {
     }
 }
 
+/// Embree's ray of the segment, every mask bit set, at time 0.
+#[inline(always)]
+fn rtc_ray(org: Vec3, dir: Vec3, tnear: f32, tfar: f32) -> RTCRay {
+    RTCRay {
+        org_x: org.x,
+        org_y: org.y,
+        org_z: org.z,
+        tnear,
+        dir_x: dir.x,
+        dir_y: dir.y,
+        dir_z: dir.z,
+        time: 0.0,
+        tfar,
+        mask: u32::MAX,
+        id: 0,
+        flags: 0,
+    }
+}
+
 impl EmbreeScene {
     /// Build and commit a scene. `prims` are the scene's primitives by id;
     /// every id in `layout` must index them.
@@ -869,7 +888,7 @@ impl EmbreeScene {
             Segment::Empty => return None,
             Segment::Outside => return self.closest_by_testing_all(ray, test),
         };
-        let mut h = self.intersect1(org, dir, tnear, tfar, test)?;
+        let mut h = self.intersect1(rtc_ray(org, dir, tnear, tfar), test)?;
         // Back in the caller's units.
         h.t = if scale == 1.0 {
             h.t + shift
@@ -893,41 +912,21 @@ impl EmbreeScene {
     /// as it is gets Embree's answer for it, not the library's.
     #[inline]
     pub fn closest_as_is(&self, ray: &Ray) -> Option<Hit> {
-        self.intersect1(ray.org, ray.dir, ray.tmin, ray.tmax, None)
+        self.intersect1(rtc_ray(ray.org, ray.dir, ray.tmin, ray.tmax), None)
     }
 
     /// [`Self::occluded`] of a ray that [`Self::takes_as_is`], as
     /// [`Self::closest_as_is`].
     #[inline]
     pub fn occluded_as_is(&self, ray: &Ray) -> bool {
-        self.occluded1(ray.org, ray.dir, ray.tmin, ray.tmax, None)
+        self.occluded1(rtc_ray(ray.org, ray.dir, ray.tmin, ray.tmax), None)
     }
 
-    /// `rtcIntersect1` of the segment, distances in its units.
+    /// `rtcIntersect1` of Embree's ray, distances in its units.
     #[inline]
-    fn intersect1(
-        &self,
-        org: Vec3,
-        dir: Vec3,
-        tnear: f32,
-        tfar: f32,
-        test: Option<Tester<'_>>,
-    ) -> Option<Hit> {
+    fn intersect1(&self, ray: RTCRay, test: Option<Tester<'_>>) -> Option<Hit> {
         let mut rh = RTCRayHit {
-            ray: RTCRay {
-                org_x: org.x,
-                org_y: org.y,
-                org_z: org.z,
-                tnear,
-                dir_x: dir.x,
-                dir_y: dir.y,
-                dir_z: dir.z,
-                time: 0.0,
-                tfar,
-                mask: u32::MAX,
-                id: 0,
-                flags: 0,
-            },
+            ray,
             hit: RTCHit {
                 geom_id: RTC_INVALID_GEOMETRY_ID,
                 prim_id: RTC_INVALID_GEOMETRY_ID,
@@ -967,33 +966,12 @@ impl EmbreeScene {
             Segment::Empty => return false,
             Segment::Outside => return self.occluded_by_testing_all(ray, test),
         };
-        self.occluded1(org, dir, tnear, tfar, test)
+        self.occluded1(rtc_ray(org, dir, tnear, tfar), test)
     }
 
-    /// `rtcOccluded1` of the segment.
+    /// `rtcOccluded1` of Embree's ray.
     #[inline]
-    fn occluded1(
-        &self,
-        org: Vec3,
-        dir: Vec3,
-        tnear: f32,
-        tfar: f32,
-        test: Option<Tester<'_>>,
-    ) -> bool {
-        let mut r = RTCRay {
-            org_x: org.x,
-            org_y: org.y,
-            org_z: org.z,
-            tnear,
-            dir_x: dir.x,
-            dir_y: dir.y,
-            dir_z: dir.z,
-            time: 0.0,
-            tfar,
-            mask: u32::MAX,
-            id: 0,
-            flags: 0,
-        };
+    fn occluded1(&self, mut r: RTCRay, test: Option<Tester<'_>>) -> bool {
         self.query(test, |ctx| {
             // SAFETY: as in `intersect1`; `r` is an aligned RTCRay.
             unsafe { (self.api.occluded1)(self.scene, ctx, &mut r) }

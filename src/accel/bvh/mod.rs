@@ -73,11 +73,11 @@
 //! single-threaded build of the 1M mesh takes 0.57-0.60 s of CPU
 //! (Embree's: 0.45-0.66 s).
 //!
-//! Spatial splits before the build (Karras and Aila's pre-splits of the
-//! triangles with the largest boxes, by a budget of 10 % or 30 % more
-//! references) were tried and are not kept: no gain beyond the noise on
-//! teapot12, a stadium, a soup and hair (docs/measurements.md, "Polygons
-//! as triangles in the bvh, and pre-splits").
+//! A triangle goes into one leaf, whole: pre-splitting the triangles with
+//! the largest boxes (Karras and Aila, 10 % or 30 % more references) gains
+//! nothing beyond the noise on teapot12, a stadium, a soup and hair, for
+//! a slower build (docs/measurements.md, "Polygons as triangles in the
+//! bvh, and pre-splits").
 //!
 //! The layout (`node`), the builder (`build`, with its costs in `sah`), the
 //! collapse to wide nodes (`collapse`), the kernels (`kernel`) and the

@@ -30,12 +30,11 @@
 //!   taken off a split that cuts off empty space (one child without
 //!   objects and with volume), which makes the tree wrap objects in empty
 //!   leaves that rays cross in one step. Wald & Havran's `lambda = 0.8` is
-//!   0.2; here it wraps more than pays: on the SPD testing procedure 0.2
-//!   takes 45.1 steps a ray on rings7 against the 37.4 of the paper's
-//!   Table 1, 0.08 36.8, and 0.08 is at or below Table 1's steps on all
-//!   ten scenes (0 and 0.02 take more on tetra6) for the same time in
-//!   the geometric mean (docs/measurements.md, "The kd-tree's empty-space
-//!   bonus").
+//!   0.2, which wraps more than pays here (rings7 and tree11 then take
+//!   more steps a ray than the paper's Table 1); 0.08 is the largest
+//!   bonus tried that keeps every SPD scene at or below Table 1's steps,
+//!   for the same time in the geometric mean (docs/measurements.md, "The
+//!   kd-tree's empty-space bonus").
 //! - `max_depth` (default `round(8 + 1.3 log2 N)`, at most [`MAX_DEPTH`]):
 //!   pbrt's rule, a little deeper than Havran's `1.2 log2 N + 2`, since the
 //!   cost model, not the depth, should end most branches.
