@@ -229,8 +229,12 @@ impl InsideClock {
     /// clock's reads included) of `calls` calls answering `queries`
     /// queries. A caller that times one call in many adds each timed call
     /// times the calls it stands for, so that [`InsideClock::seconds`]
-    /// scales the same sums as for calls timed here.
+    /// scales the same sums as for calls timed here. A clock that is off
+    /// takes none: its `t_inside` stays 0 whoever timed the calls.
     pub fn add_weighted(&self, ticks: u64, calls: u64, queries: u64) {
+        if self.off {
+            return;
+        }
         let s = self.slots.get_or_default();
         s.ticks
             .store(s.ticks.load(Relaxed).saturating_add(ticks), Relaxed);
@@ -306,5 +310,16 @@ mod tests {
             calibrated().clock.delta_as_nanos(0, spent) as f64 - 100.0 * overhead_ns() as f64;
         assert!(inside >= 0.9 * at_least, "{inside} < {at_least}");
         assert!(clock.sampled() == 100 || sample_rate() > 1);
+    }
+
+    #[test]
+    fn a_clock_that_is_off_takes_no_time_from_elsewhere() {
+        let off = InsideClock::off();
+        off.add_weighted(1 << 20, 1, 1);
+        assert_eq!(off.seconds(1), 0.0);
+        assert_eq!(off.threads(), 0);
+        let on = InsideClock::new();
+        on.add_weighted(1 << 20, 1, 1);
+        assert!(on.seconds(1) > 0.0);
     }
 }
