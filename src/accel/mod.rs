@@ -39,7 +39,18 @@ pub trait Rsa: Send + Sync + 'static {
     fn memory_bytes(&self) -> Option<usize> {
         None
     }
+    /// The closest hits of up to [`PACKET`] valid rays at once, uncounted,
+    /// into `out`, when the RSA has a path for such a packet and takes
+    /// these rays; false (nothing written) otherwise, and the caller asks
+    /// ray by ray. The answers are those of [`Rsa::closest`].
+    fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
+        let _ = (rays, out);
+        false
+    }
 }
+
+/// The most rays [`Rsa::closest_packet`] takes at once.
+pub const PACKET: usize = bvh::PACKET;
 
 /// The object-safe face of [`Rsa`], with both instantiations.
 pub trait DynRsa: Send + Sync {
@@ -51,6 +62,7 @@ pub trait DynRsa: Send + Sync {
     fn describe(&self) -> String;
     fn details(&self) -> serde_json::Value;
     fn memory_bytes(&self) -> Option<usize>;
+    fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> bool;
 }
 
 impl<T: Rsa> DynRsa for T {
@@ -77,6 +89,9 @@ impl<T: Rsa> DynRsa for T {
     }
     fn memory_bytes(&self) -> Option<usize> {
         Rsa::memory_bytes(self)
+    }
+    fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
+        Rsa::closest_packet(self, rays, out)
     }
 }
 

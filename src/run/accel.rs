@@ -16,6 +16,7 @@ use std::time::Instant;
 use serde_json::{Map, Value};
 
 use crate::accel::ideal::{ideal_closest, ideal_occluded, IdealRsa};
+use crate::accel::PACKET;
 use crate::accel::{self, DynRsa};
 use crate::error::{try_vec, Error, Result};
 use crate::geometry::{Hit, Primitive, Ray, NO_HIT};
@@ -71,6 +72,44 @@ fn answer_batch(
             let (_, n) = b.bad.get_or_insert((i, 0));
             *n += 1;
             *out = Hit::none();
+        }
+    }
+    b
+}
+
+/// [`answer_batch`], with the rays taken [`PACKET`] at a time by
+/// `packet` wherever a whole packet is valid and the RSA takes it (a
+/// packet is answered as its rays would be one by one), ray by ray
+/// otherwise.
+#[inline(always)]
+fn answer_batch_packets(
+    rays: &[Ray],
+    hits: &mut [Hit],
+    packet: impl Fn(&[Ray], &mut [Option<Hit>]) -> bool,
+    mut query: impl FnMut(&Ray) -> Option<Hit>,
+) -> Batch {
+    let mut b = Batch {
+        answered: 0,
+        found: 0,
+        bad: None,
+    };
+    let mut found = [None; PACKET];
+    for (k, (rs, hs)) in rays.chunks(PACKET).zip(hits.chunks_mut(PACKET)).enumerate() {
+        let out = &mut found[..rs.len()];
+        if rs.iter().all(Ray::is_valid) && packet(rs, out) {
+            for (h, o) in hs.iter_mut().zip(out.iter()) {
+                b.found += o.is_some() as u64;
+                *h = o.unwrap_or_else(Hit::none);
+            }
+            b.answered += rs.len() as u64;
+            continue;
+        }
+        let part = answer_batch(rs, hs, &mut query);
+        b.answered += part.answered;
+        b.found += part.found;
+        if let Some((i, n)) = part.bad {
+            let (_, total) = b.bad.get_or_insert((k * PACKET + i, 0));
+            *total += n;
         }
     }
     b
@@ -487,7 +526,18 @@ impl Accel {
         let b = match self.path {
             Path::Fast => {
                 let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
-                let b = answer_batch(rays, hits, |r| self.rsa.closest_fast(r, &mut ctx));
+                // Packets only without repetitions: K repeats each test of
+                // the single-ray traversal, which a packet does not make.
+                let b = if self.run.k == 1 {
+                    answer_batch_packets(
+                        rays,
+                        hits,
+                        |rs, out| self.rsa.closest_packet(rs, out),
+                        |r| self.rsa.closest_fast(r, &mut ctx),
+                    )
+                } else {
+                    answer_batch(rays, hits, |r| self.rsa.closest_fast(r, &mut ctx))
+                };
                 self.counters
                     .add_uncounted(QueryKind::Closest, b.answered, b.found);
                 b

@@ -80,13 +80,16 @@
 //! bvh, and pre-splits").
 //!
 //! The layout (`node`), the builder (`build`, with its costs in `sah`), the
-//! collapse to wide nodes (`collapse`), the kernels (`kernel`) and the
-//! traversal (`traverse`) are apart, in the manner of madmann91/bvh.
+//! collapse to wide nodes (`collapse`), the kernels (`kernel`), the
+//! traversal (`traverse`) and that of packets of coherent rays (`packet`,
+//! for the uncounted batches of `rsa_shoot_n`) are apart, in the manner
+//! of madmann91/bvh.
 
 mod build;
 mod collapse;
 mod kernel;
 mod node;
+mod packet;
 mod polygons;
 mod sah;
 mod traverse;
@@ -110,6 +113,9 @@ use self::traverse::Tree;
 
 use super::options::{Options, MAX_THREADS};
 use super::{DynRsa, Rsa};
+
+/// The most rays a packet holds (the `packet` module).
+pub const PACKET: usize = packet::P;
 
 /// Stack entries of the usual traversal, and of the one for deep trees.
 const STACK: usize = 128;
@@ -237,6 +243,9 @@ pub struct Bvh {
     cfg: Config,
     n_obj: usize,
     facts: Facts,
+    /// Whether packets of rays can answer (`packet::takes_packets`, and a
+    /// stack of the usual size).
+    packets: bool,
 }
 
 impl Bvh {
@@ -262,6 +271,7 @@ impl Bvh {
             cfg,
             n_obj: prims.len(),
             facts: Facts::default(),
+            packets: false,
         };
         // Zero-area primitives are placed nowhere (never hit); a scene of
         // only those is the empty tree.
@@ -280,6 +290,7 @@ impl Bvh {
             work()?
         };
         bvh.deep = facts.stack as usize > STACK;
+        bvh.packets = !bvh.deep && matches!(&tree, Trees::W8(t) if packet::takes_packets(t));
         bvh.tree = Some(tree);
         bvh.facts = facts;
         Ok(bvh)
@@ -375,9 +386,25 @@ impl Bvh {
     pub fn simd(&self) -> Simd {
         self.kernel.simd()
     }
+
+    /// Whether a batch's packets of coherent rays go through the packet
+    /// traversal (the `packet` module): a wide tree of triangles only, with the
+    /// library's test, and a kernel of AVX2 or AVX-512.
+    pub fn takes_packets(&self) -> bool {
+        self.packets && matches!(self.kernel.simd(), Simd::Avx512 | Simd::Avx2)
+    }
 }
 
 impl Rsa for Bvh {
+    fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
+        match &self.tree {
+            Some(Trees::W8(tree)) if self.packets && !rays.is_empty() && rays.len() <= PACKET => {
+                self.kernel.packet(tree, rays, out)
+            }
+            _ => false,
+        }
+    }
+
     fn closest<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> Option<Hit> {
         let k = self.kernel;
         match (&self.tree, self.deep) {
@@ -454,6 +481,7 @@ impl Rsa for Bvh {
         serde_json::json!({
             "width": self.cfg.width,
             "simd": self.kernel.simd().name(),
+            "packets": self.takes_packets(),
             "sah_cost": f.sah,
             "sah_constants": {
                 "node": SahCost::default().node,

@@ -21,6 +21,19 @@ queries!(
     Avx2(())
 );
 
+/// The packet traversal ([`crate::accel::bvh::packet`]) compiled for AVX2.
+///
+/// # Safety
+/// Only after AVX2, AVX, FMA, BMI1/2, LZCNT and POPCNT were detected.
+#[target_feature(enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt")]
+pub unsafe fn packet_avx2(
+    tree: &crate::accel::bvh::traverse::Tree<8>,
+    rays: &[crate::geometry::Ray],
+    out: &mut [Option<crate::geometry::Hit>],
+) -> bool {
+    crate::accel::bvh::packet::closest(Avx2(()), tree, rays, out)
+}
+
 /// What sets the AVX-512 kernel apart from the AVX2 one; the rest of both
 /// is the one implementation of [`Kernel`] for every `Avx`, generic
 /// rather than written twice, and monomorphised into each query so that

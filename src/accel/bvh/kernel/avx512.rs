@@ -16,6 +16,20 @@ queries!(
     Avx512(())
 );
 
+/// The packet traversal ([`crate::accel::bvh::packet`]) compiled for
+/// AVX-512, whose 16 lanes hold a whole packet.
+///
+/// # Safety
+/// Only after AVX-512F/VL and the AVX2 set were detected.
+#[target_feature(enable = "avx512f,avx512vl,avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt")]
+pub unsafe fn packet_avx512(
+    tree: &crate::accel::bvh::traverse::Tree<8>,
+    rays: &[crate::geometry::Ray],
+    out: &mut [Option<crate::geometry::Hit>],
+) -> bool {
+    crate::accel::bvh::packet::closest(Avx512(()), tree, rays, out)
+}
+
 // SAFETY: an `Avx512` token is made only by `query_avx512`, compiled for
 // AVX-512F/VL, AVX2, AVX and FMA and run only after they were detected
 // (`Detected`).

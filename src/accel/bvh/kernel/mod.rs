@@ -105,20 +105,20 @@ const FAR_WIDEN: f32 = 1.0 + 1.0 / (1 << 20) as f32;
 /// What both tests need of a ray, computed once per query.
 #[derive(Debug, Clone, Copy)]
 pub struct RayPre {
-    ray: Ray,
-    org: [f32; 3],
+    pub(in crate::accel::bvh) ray: Ray,
+    pub(in crate::accel::bvh) org: [f32; 3],
     /// The inverse direction, finite, for the near planes.
-    inv: [f32; 3],
+    pub(in crate::accel::bvh) inv: [f32; 3],
     /// The inverse direction widened by `FAR_WIDEN`, infinite for a zero
     /// component, for the far planes.
-    inv_far: [f32; 3],
+    pub(in crate::accel::bvh) inv_far: [f32; 3],
     /// Plane index (in `WideNode::planes`) of the near and far side of a
     /// box on each axis.
-    near: [usize; 3],
-    far: [usize; 3],
+    pub(in crate::accel::bvh) near: [usize; 3],
+    pub(in crate::accel::bvh) far: [usize; 3],
     /// The watertight test's axes (kx, ky, kz) and shear (sx, sy, sz).
-    k: [usize; 3],
-    shear: [f32; 3],
+    pub(in crate::accel::bvh) k: [usize; 3],
+    pub(in crate::accel::bvh) shear: [f32; 3],
 }
 
 impl RayPre {
@@ -471,6 +471,24 @@ impl Detected {
 
     pub fn simd(self) -> Simd {
         self.0
+    }
+
+    /// The closest hits of a packet of rays ([`super::packet::closest`]),
+    /// compiled for this kernel; false (nothing answered) for the kernels
+    /// whose lanes are too narrow to gain (SSE2, scalar).
+    #[inline(always)]
+    pub fn packet(self, tree: &Tree<8>, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
+        match self.0 {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: a `Detected` holds `Avx512` only if AVX-512F/VL and
+            // the AVX2 set were detected.
+            Simd::Avx512 => unsafe { avx512::packet_avx512(tree, rays, out) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: a `Detected` holds `Avx2` only if AVX2, AVX, FMA,
+            // BMI1/2, LZCNT and POPCNT were detected.
+            Simd::Avx2 => unsafe { avx2::packet_avx2(tree, rays, out) },
+            _ => false,
+        }
     }
 
     /// The closest hit (with `ANY`, whether there is one: `Some` of a
