@@ -5,7 +5,8 @@
  * a polygon, a cone and two objects of the program's own, through
  * callbacks), builds an accelerator (the name given as argv[1], or NULL for
  * RSA_ACCEL or the default), shoots rays whose answers it knows with
- * rsa_shoot, rsa_occluded and rsa_shoot_n, prints the report, and shows how
+ * rsa_shoot, rsa_occluded, rsa_shoot_n and rsa_occluded_n, prints the
+ * report, and shows how
  * an error reads. It exits with 1 on any wrong answer.
  *
  *     make && ./minimal grid        (see the Makefile)
@@ -155,6 +156,7 @@ int main(int argc, char **argv)
     rsa_accel *accel = NULL, *bad = NULL;
     rsa_ray rays[N];
     rsa_hit hit, hits[N];
+    bool blocked[N];
     rsa_output out;
     char *json = NULL;
     size_t cap = 0, written = 0;
@@ -206,6 +208,9 @@ int main(int argc, char **argv)
     CHECK(rsa_shoot_n(accel, rays, hits, N) == RSA_OK, "rsa_shoot_n");
     for (i = 0; i < N; i++)
         CHECK(hits[i].id == known[i].id || (known[i].id == 0 && hits[i].id == 1), "rsa_shoot_n ids");
+    CHECK(rsa_occluded_n(accel, rays, blocked, N) == RSA_OK, "rsa_occluded_n");
+    for (i = 0; i < N; i++)
+        CHECK(blocked[i] == (known[i].id != RSA_NO_HIT), "rsa_occluded_n answers");
 
     /* An invalid query is a miss with a message; so is a bad ray in a batch. */
     rays[0].dir[0] = NAN;
@@ -226,7 +231,9 @@ int main(int argc, char **argv)
            (unsigned long long)out.n_invalid, (unsigned long long)out.n_it_succ,
            (unsigned long long)out.n_it_fail, out.r_si);
     CHECK(out.n_obj == 7, "n_obj");
-    CHECK(out.n_rays == (3 * N - 2) + N + (N - 1), "n_rays counts the valid queries");
+    /* rsa_shoot and two rsa_occluded of the hitting rays, two batches of
+     * N, and the batch with one bad ray. */
+    CHECK(out.n_rays == (3 * N - 2) + 2 * N + (N - 1), "n_rays counts the valid queries");
     CHECK(out.n_invalid == 2, "n_invalid");
     CHECK(out.mode == RSA_MODE_NORMAL, "normal mode");
     CHECK(balls.tests > 0, "the balls were tested through the callback");

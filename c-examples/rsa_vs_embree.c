@@ -10,8 +10,8 @@
  * Embree triangles and Embree sphere points (a scene with cones or user
  * objects is refused: `rayshoot bench` compares those). Embree is called
  * with rtcIntersect1 / rtcOccluded1 on an struct RTCRayHit built in place, and
- * with rtcIntersect1M for the batch; librsa with rsa_shoot, rsa_occluded
- * and rsa_shoot_n.
+ * with rtcIntersect1M / rtcOccluded1M for the batch; librsa with rsa_shoot,
+ * rsa_occluded, rsa_shoot_n and rsa_occluded_n.
  *
  * The rays, per kind: camera (a pinhole camera outside the box, rows in
  * order: coherent), random (origins in the box, uniform directions:
@@ -365,7 +365,8 @@ static void secondary_rays(const embree *e, const box *b, const rsa_ray *cam, rs
 /* ---- shooting -------------------------------------------------------- */
 
 /* One contestant's pass over the rays: 0 = Embree one by one, 1 = Embree
- * rtcIntersect1M, 2 = librsa one by one, 3 = librsa rsa_shoot_n. */
+ * rtcIntersect1M (rtcOccluded1M), 2 = librsa one by one, 3 = librsa
+ * rsa_shoot_n (rsa_occluded_n). */
 typedef struct {
     rsa_hit *hits;
     bool *blocked;
@@ -390,7 +391,7 @@ static double shoot_embree(const embree *e, const rsa_ray *rays, size_t n, int a
     return now(CLOCK_THREAD_CPUTIME_ID) - t0;
 }
 
-static double shoot_embree_m(const embree *e, const rsa_ray *rays, size_t n, answers *a) {
+static double shoot_embree_m(const embree *e, const rsa_ray *rays, size_t n, int any, answers *a) {
     double t0 = now(CLOCK_THREAD_CPUTIME_ID);
     struct RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
@@ -399,9 +400,16 @@ static double shoot_embree_m(const embree *e, const rsa_ray *rays, size_t n, ans
         size_t m = n - i < batch ? n - i : batch;
         for (size_t j = 0; j < m; j++)
             to_rtc(&rays[i + j], &a->rh[j]);
-        rtcIntersect1M(e->scene, &ctx, a->rh, (unsigned)m, sizeof(struct RTCRayHit));
-        for (size_t j = 0; j < m; j++)
-            a->hits[i + j] = embree_hit(e, &a->rh[j]);
+        if (any) {
+            /* The rays in place in the RTCRayHit array, its stride. */
+            rtcOccluded1M(e->scene, &ctx, &a->rh[0].ray, (unsigned)m, sizeof(struct RTCRayHit));
+            for (size_t j = 0; j < m; j++)
+                a->blocked[i + j] = a->rh[j].ray.tfar < 0;
+        } else {
+            rtcIntersect1M(e->scene, &ctx, a->rh, (unsigned)m, sizeof(struct RTCRayHit));
+            for (size_t j = 0; j < m; j++)
+                a->hits[i + j] = embree_hit(e, &a->rh[j]);
+        }
     }
     return now(CLOCK_THREAD_CPUTIME_ID) - t0;
 }
@@ -417,12 +425,18 @@ static double shoot_rsa(rsa_accel *accel, const rsa_ray *rays, size_t n, int any
     return now(CLOCK_THREAD_CPUTIME_ID) - t0;
 }
 
-static double shoot_rsa_n(rsa_accel *accel, const rsa_ray *rays, size_t n, answers *a) {
+static double shoot_rsa_n(rsa_accel *accel, const rsa_ray *rays, size_t n, int any, answers *a) {
     double t0 = now(CLOCK_THREAD_CPUTIME_ID);
     const size_t batch = 256;
-    for (size_t i = 0; i < n; i += batch)
-        if (rsa_shoot_n(accel, rays + i, a->hits + i, n - i < batch ? n - i : batch) != RSA_OK)
+    for (size_t i = 0; i < n; i += batch) {
+        size_t m = n - i < batch ? n - i : batch;
+        if (any) {
+            if (rsa_occluded_n(accel, rays + i, a->blocked + i, m) != RSA_OK)
+                die_rsa("rsa_occluded_n");
+        } else if (rsa_shoot_n(accel, rays + i, a->hits + i, m) != RSA_OK) {
             die_rsa("rsa_shoot_n");
+        }
+    }
     return now(CLOCK_THREAD_CPUTIME_ID) - t0;
 }
 
@@ -633,21 +647,19 @@ int main(int argc, char **argv) {
         int k = kinds[ki], any = k == SHADOW;
         shoot_embree(&e, rays[k], n, any, &ref);
         for (int c = 1; c < ncont; c++) {
-            if (any && (c == 1 || c >= 2 + nrsa))
-                continue;
             if (c == 1)
-                shoot_embree_m(&e, rays[k], n, &got);
+                shoot_embree_m(&e, rays[k], n, any, &got);
             else if (c < 2 + nrsa)
                 shoot_rsa(rsa[c - 2].accel, rays[k], n, any, &got);
             else
-                shoot_rsa_n(rsa[c - 2 - nrsa].accel, rays[k], n, &got);
+                shoot_rsa_n(rsa[c - 2 - nrsa].accel, rays[k], n, any, &got);
             size_t ties, bad = differ(&ref, &got, n, any, &ties);
             char name[64];
             if (c == 1)
-                snprintf(name, sizeof name, "embree rtcIntersect1M");
+                snprintf(name, sizeof name, "embree %s", any ? "rtcOccluded1M" : "rtcIntersect1M");
             else
                 snprintf(name, sizeof name, "%s%s", rsa[(c - 2) % nrsa].spec,
-                         c < 2 + nrsa ? "" : " rsa_shoot_n");
+                         c < 2 + nrsa ? "" : any ? " rsa_occluded_n" : " rsa_shoot_n");
             /* Embree's triangle test is not watertight and rounds
              * otherwise: a ray grazing an edge may be decided either way,
              * so a few answers in 10^4 may differ. */
@@ -664,16 +676,14 @@ int main(int argc, char **argv) {
             int k = kinds[ki], any = k == SHADOW;
             for (int j = 0; j < ncont; j++) {
                 int c = (j + r) % ncont;
-                if (any && (c == 1 || c >= 2 + nrsa))
-                    continue;
                 if (c == 0)
                     t[k][c][r] = shoot_embree(&e, rays[k], n, any, &got);
                 else if (c == 1)
-                    t[k][c][r] = shoot_embree_m(&e, rays[k], n, &got);
+                    t[k][c][r] = shoot_embree_m(&e, rays[k], n, any, &got);
                 else if (c < 2 + nrsa)
                     t[k][c][r] = shoot_rsa(rsa[c - 2].accel, rays[k], n, any, &got);
                 else
-                    t[k][c][r] = shoot_rsa_n(rsa[c - 2 - nrsa].accel, rays[k], n, &got);
+                    t[k][c][r] = shoot_rsa_n(rsa[c - 2 - nrsa].accel, rays[k], n, any, &got);
             }
         }
 
@@ -685,8 +695,6 @@ int main(int argc, char **argv) {
     for (int ki = 0; ki < nkinds; ki++) {
         int k = kinds[ki], any = k == SHADOW;
         for (int c = 0; c < ncont; c++) {
-            if (any && (c == 1 || c >= 2 + nrsa))
-                continue;
             double ratio[MAX_ROUNDS], lo, hi;
             for (int r = 0; r < rounds; r++)
                 ratio[r] = t[k][c][r] / t[k][0][r];
@@ -696,10 +704,11 @@ int main(int argc, char **argv) {
             if (c == 0)
                 snprintf(name, sizeof name, "embree %s", any ? "rtcOccluded1" : "rtcIntersect1");
             else if (c == 1)
-                snprintf(name, sizeof name, "embree rtcIntersect1M");
+                snprintf(name, sizeof name, "embree %s", any ? "rtcOccluded1M" : "rtcIntersect1M");
             else
                 snprintf(name, sizeof name, "%s %s", rsa[(c - 2) % nrsa].spec,
-                         c >= 2 + nrsa ? "rsa_shoot_n" : any ? "rsa_occluded" : "rsa_shoot");
+                         c >= 2 + nrsa ? (any ? "rsa_occluded_n" : "rsa_shoot_n")
+                                       : any ? "rsa_occluded" : "rsa_shoot");
             snprintf(rs, sizeof rs, "%.3f (%.3f-%.3f)", median(ratio, rounds), lo, hi);
             printf("%s%-8s%s%-34s%s%9.2f%s%9.1f%s%18s%s\n", markdown ? "| " : "", kind_name[k], sep,
                    name, sep, (double)n / med * 1e-6, sep, med / (double)n * 1e9, sep, rs,

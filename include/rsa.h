@@ -434,6 +434,18 @@ bool rsa_occluded(rsa_accel *accel, const rsa_ray *ray);
 rsa_status rsa_shoot_n(rsa_accel *accel, const rsa_ray *rays, rsa_hit *hits, size_t n);
 
 /**
+ * Whether each of `n` rays is occluded, into `occluded[0 .. n]`. Every
+ * ray is answered; an invalid one is false, and the call then returns
+ * RSA_ERR_INVALID_ARGUMENT naming the first. As `rsa_shoot_n` is for
+ * closest hits.
+ *
+ * # Safety
+ * `accel` is NULL or an accel handle; `rays` holds `n` readable rays and
+ * `occluded` `n` writable `bool`s (either may be NULL when `n` is 0).
+ */
+rsa_status rsa_occluded_n(rsa_accel *accel, const rsa_ray *rays, bool *occluded, size_t n);
+
+/**
  * The bytes the accel's structure takes, in `*bytes`: nodes, leaves
  * (with the copies of the primitives they hold) and object references;
  * for `embree`, what Embree's commit allocated, by its memory monitor.

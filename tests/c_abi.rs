@@ -715,6 +715,118 @@ fn a_batch_of_many_parts_answers_as_single_calls_and_counts_alike() {
 }
 
 #[test]
+fn a_batch_of_occlusion_queries_answers_as_single_calls() {
+    // A tilted grid of triangles (packets of coherent rays, with counting
+    // off) and a sphere beside it (no packets).
+    let k = 12u32;
+    let mut xyz = Vec::new();
+    for j in 0..=k {
+        for i in 0..=k {
+            let (x, y) = (i as f32 * 0.2 - 1.2, j as f32 * 0.2 - 1.2);
+            xyz.extend([x, y, 0.1 * x + 0.05 * y]);
+        }
+    }
+    let mut idx = Vec::new();
+    for j in 0..k {
+        for i in 0..k {
+            let a = j * (k + 1) + i;
+            idx.extend([a, a + 1, a + k + 2, a, a + k + 2, a + k + 1]);
+        }
+    }
+    for with_sphere in [false, true] {
+        let s = rsa_scene_new();
+        // SAFETY: a live scene, the vertices and indices above.
+        unsafe {
+            assert_eq!(
+                rsa_scene_add_triangles(
+                    s,
+                    xyz.as_ptr(),
+                    xyz.len() / 3,
+                    idx.as_ptr(),
+                    idx.len() / 3,
+                    null_mut()
+                ),
+                rsa_status::RSA_OK
+            );
+            if with_sphere {
+                let sph = [3.0f32, 0.0, 0.0, 0.5];
+                assert_eq!(
+                    rsa_scene_add_spheres(s, sph.as_ptr(), 1, null_mut()),
+                    rsa_status::RSA_OK
+                );
+            }
+        }
+        // Rays from above towards the grid and past it, some short of it,
+        // and two invalid ones in a later part of the batch.
+        let n = 300;
+        let rays: Vec<rsa_ray> = (0..n)
+            .map(|i| {
+                let (x, y) = ((i % 20) as f32 * 0.15 - 1.5, (i / 20) as f32 * 0.15 - 1.1);
+                let mut r = ray([0.2, 0.1, 3.0], [x - 0.2, y - 0.1, -3.0]);
+                if i % 7 == 0 {
+                    r.tmax = 0.5;
+                }
+                match i {
+                    150 => ray([0.0; 3], [0.0; 3]),
+                    170 => ray([f32::NAN; 3], [1.0, 0.0, 0.0]),
+                    _ => r,
+                }
+            })
+            .collect();
+        for name in [
+            "bvh",
+            "bvh;count=off",
+            "kdtree;count=off",
+            "naive;count=off",
+        ] {
+            let batch = build(s, name).unwrap();
+            let single = build(s, name).unwrap();
+            let mut out = vec![true; n];
+            // SAFETY: n rays and n bools.
+            let st = unsafe { rsa_occluded_n(batch, rays.as_ptr(), out.as_mut_ptr(), n) };
+            assert_eq!(st, rsa_status::RSA_ERR_INVALID_ARGUMENT, "{name}");
+            assert_error("rsa_occluded_n", &["ray 150 of 300", "zero direction"]);
+            let mut blocked = 0;
+            for (i, (r, &o)) in rays.iter().zip(&out).enumerate() {
+                // SAFETY: a live accel and one ray.
+                let one = unsafe { rsa_occluded(single, r) };
+                assert_eq!(o, one, "{name}: ray {i}");
+                blocked += o as usize;
+            }
+            assert!(
+                blocked > 100 && blocked < n - 50,
+                "{name}: {blocked} blocked"
+            );
+            let (b, o) = (report(batch), report(single));
+            assert_eq!(
+                (b.n_rays, b.n_hits, b.n_invalid),
+                (o.n_rays, o.n_hits, o.n_invalid),
+                "{name}"
+            );
+            assert_eq!((b.n_rays, b.n_invalid), (298, 2), "{name}");
+            // SAFETY: NULL answers for a non-empty batch, and an empty one.
+            unsafe {
+                assert_eq!(
+                    rsa_occluded_n(batch, rays.as_ptr(), null_mut(), 3),
+                    rsa_status::RSA_ERR_NULL
+                );
+                assert_eq!(
+                    rsa_occluded_n(batch, null(), null_mut(), 0),
+                    rsa_status::RSA_OK
+                );
+            }
+            // SAFETY: freed once.
+            unsafe {
+                rsa_free(batch);
+                rsa_free(single);
+            }
+        }
+        // SAFETY: freed once.
+        unsafe { rsa_scene_free(s) };
+    }
+}
+
+#[test]
 fn failed_adds_change_nothing_and_ids_continue() {
     let s = rsa_scene_new();
     let mut id = 0u32;

@@ -105,8 +105,8 @@ fn assert_passes(args: &[&str], env: &[(&str, &str)], accel: &str) {
         "ray from x=55: no hit",
         "unknown accelerator 'kdtre' (known: naive, grid",
         "rsa_shoot_n: ray 0 of 7",
-        "n_obj 7, n_rays 32, n_hits 23, n_invalid 2",
-        "\"n_rays\": 32",
+        "n_obj 7, n_rays 39, n_hits 29, n_invalid 2",
+        "\"n_rays\": 39",
         "\"t_inside\"",
         "minimal: all ",
     ] {

@@ -92,6 +92,7 @@ fn header_declares_the_contract() {
         "bool rsa_shoot(rsa_accel *accel, const rsa_ray *ray, rsa_hit *hit);",
         "bool rsa_occluded(rsa_accel *accel, const rsa_ray *ray);",
         "rsa_status rsa_shoot_n(rsa_accel *accel, const rsa_ray *rays, rsa_hit *hits, size_t n);",
+        "rsa_status rsa_occluded_n(rsa_accel *accel, const rsa_ray *rays, bool *occluded, size_t n);",
         "void rsa_free(rsa_accel *accel);",
         "size_t rsa_accel_names(const char **names, size_t capacity);",
         "rsa_status rsa_report(rsa_accel *accel, rsa_output *out);",

@@ -1,6 +1,7 @@
-//! Packets of coherent rays in the bvh (`Rsa::closest_packet`, taken by a
-//! batch through `Accel::closest_n` when counting is off): the same
-//! answers as one ray at a time, bit for bit, on the SPD scenes, meshes,
+//! Packets of coherent rays in the bvh (`Rsa::closest_packet` and
+//! `Rsa::occluded_packet`, taken by a batch through `Accel::closest_n` and
+//! `Accel::occluded_n` when counting is off): the same answers as one ray
+//! at a time, bit for bit, on the SPD scenes, meshes,
 //! rays through shared edges and vertices, and polygons; and the packet
 //! path is taken where it should be and declined where it should not.
 
@@ -102,8 +103,18 @@ fn check(rsa: &dyn DynRsa, scene: &Scene, rays: &[Ray], what: &str) -> usize {
             continue;
         }
         taken += 1;
+        let mut blocked = vec![false; part.len()];
+        assert!(
+            rsa.occluded_packet(part, &mut blocked),
+            "[{what}] any hit declined"
+        );
         for (i, (ray, got)) in part.iter().zip(&out).enumerate() {
             let mut ctx = Ctx::<NoCount>::new(prims, 1);
+            assert_eq!(
+                blocked[i],
+                rsa.occluded_fast(ray, &mut ctx),
+                "[{what}] packet {p} ray {i} {ray:?}: occluded"
+            );
             let want = rsa.closest_fast(ray, &mut ctx);
             let tie = matches!((got, want), (Some(g), Some(w)) if g.t == w.t);
             assert!(
@@ -230,8 +241,18 @@ fn a_batch_takes_packets_only_without_counting_and_answers_alike() {
             };
             assert_eq!(bits(Some(*got)), bits(Some(want)), "[{text}] ray {i}");
         }
+        let mut blocked = vec![true; rays.len()];
+        let err = a.occluded_n(&rays, &mut blocked).unwrap_err();
+        assert!(err.to_string().contains("ray 100 of"), "[{text}] {err}");
+        for (i, (ray, &got)) in rays.iter().zip(&blocked).enumerate() {
+            let want = ray.is_valid() && a.occluded(ray).unwrap();
+            assert_eq!(got, want, "[{text}] ray {i} occluded");
+        }
         let o = a.output();
-        assert_eq!(o.n_invalid, 2, "[{text}] the batch's two invalid rays");
+        assert_eq!(
+            o.n_invalid, 4,
+            "[{text}] the batches' two invalid rays, twice"
+        );
     }
 }
 

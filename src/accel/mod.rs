@@ -47,6 +47,12 @@ pub trait Rsa: Send + Sync + 'static {
         let _ = (rays, out);
         false
     }
+    /// As [`Rsa::closest_packet`], whether each ray is occluded: the
+    /// answers of [`Rsa::occluded`].
+    fn occluded_packet(&self, rays: &[Ray], out: &mut [bool]) -> bool {
+        let _ = (rays, out);
+        false
+    }
 }
 
 /// The most rays [`Rsa::closest_packet`] takes at once.
@@ -63,6 +69,7 @@ pub trait DynRsa: Send + Sync {
     fn details(&self) -> serde_json::Value;
     fn memory_bytes(&self) -> Option<usize>;
     fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> bool;
+    fn occluded_packet(&self, rays: &[Ray], out: &mut [bool]) -> bool;
 }
 
 impl<T: Rsa> DynRsa for T {
@@ -92,6 +99,9 @@ impl<T: Rsa> DynRsa for T {
     }
     fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
         Rsa::closest_packet(self, rays, out)
+    }
+    fn occluded_packet(&self, rays: &[Ray], out: &mut [bool]) -> bool {
+        Rsa::occluded_packet(self, rays, out)
     }
 }
 

@@ -224,6 +224,68 @@ pub unsafe extern "C" fn rsa_shoot_n(
     })
 }
 
+/// Whether each of `n` rays is occluded, into `occluded[0 .. n]`. Every
+/// ray is answered; an invalid one is false, and the call then returns
+/// RSA_ERR_INVALID_ARGUMENT naming the first. As `rsa_shoot_n` is for
+/// closest hits.
+///
+/// # Safety
+/// `accel` is NULL or an accel handle; `rays` holds `n` readable rays and
+/// `occluded` `n` writable `bool`s (either may be NULL when `n` is 0).
+#[no_mangle]
+pub unsafe extern "C" fn rsa_occluded_n(
+    accel: *mut rsa_accel,
+    rays: *const rsa_ray,
+    occluded: *mut bool,
+    n: usize,
+) -> rsa_status {
+    entry!("rsa_occluded_n", {
+        // SAFETY: the caller passes NULL or an accel handle.
+        let accel = unsafe { accel_ref(accel) }?;
+        // SAFETY: the caller guarantees `n` readable rays or NULL.
+        let rays_ok = unsafe { handle::slice(rays, n, "rays", "n") }.map(|_| ());
+        // SAFETY: the caller guarantees `n` writable bools or NULL.
+        let out_ok = unsafe { handle::slice_mut(occluded, n, "occluded", "n") }.map(|o| {
+            if rays_ok.is_err() {
+                o.fill(false);
+            }
+        });
+        if let Err(e) = rays_ok.and(out_ok) {
+            if e.status == crate::error::Status::ErrNull {
+                accel.count_invalid(n as u64);
+            }
+            return Err(e);
+        }
+        // A part at a time, the rays copied out first, as in `rsa_shoot_n`.
+        let clock = accel.inside_clock();
+        let start = clock.start();
+        let mut ray_buf = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0, 0.0); BATCH_PART];
+        let mut out_buf = [false; BATCH_PART];
+        let mut first_bad = None;
+        for at in (0..n).step_by(BATCH_PART) {
+            let m = BATCH_PART.min(n - at);
+            // SAFETY: `rays[0 .. n]` is readable and aligned (checked), and
+            // `at + m <= n`; the slice ends with this statement.
+            let part = unsafe { std::slice::from_raw_parts(rays.add(at), m) };
+            for (to, from) in ray_buf.iter_mut().zip(part) {
+                *to = Ray::from(*from);
+            }
+            if let Some((i, e)) = accel.occluded_batch(&ray_buf[..m], &mut out_buf[..m]) {
+                first_bad.get_or_insert((at + i, e));
+            }
+            // SAFETY: `occluded[0 .. n]` is writable (checked), and
+            // `at + m <= n`; no slice of the rays lives now.
+            let out = unsafe { std::slice::from_raw_parts_mut(occluded.add(at), m) };
+            out.copy_from_slice(&out_buf[..m]);
+        }
+        clock.stop(start, n as u64);
+        match first_bad {
+            None => Ok(rsa_status::RSA_OK),
+            Some((i, e)) => Err(e.context(&format!("ray {i} of {n}"))),
+        }
+    })
+}
+
 /// Rays of a batch answered at a time from buffers on the stack
 /// ([`rsa_shoot_n`]): 2 KiB of rays and 1.75 KiB of hits.
 const BATCH_PART: usize = 64;

@@ -49,29 +49,74 @@ struct Batch {
     bad: Option<(usize, u64)>,
 }
 
+/// What a batch writes for each ray: its hit record (a closest-hit
+/// batch), or whether it is occluded (an any-hit one).
+trait Answer: Copy {
+    /// What the RSA's query gives.
+    type Found: Copy;
+    /// The found value of no hit, which starts a packet's buffer.
+    const NOTHING: Self::Found;
+    /// The answer of a miss and of an invalid ray.
+    fn none() -> Self;
+    fn of(found: Self::Found) -> Self;
+    fn is_hit(found: &Self::Found) -> bool;
+}
+
+impl Answer for Hit {
+    type Found = Option<Hit>;
+    const NOTHING: Option<Hit> = None;
+    fn none() -> Hit {
+        Hit::none()
+    }
+    #[inline(always)]
+    fn of(found: Option<Hit>) -> Hit {
+        found.unwrap_or_else(Hit::none)
+    }
+    #[inline(always)]
+    fn is_hit(found: &Option<Hit>) -> bool {
+        found.is_some()
+    }
+}
+
+impl Answer for bool {
+    type Found = bool;
+    const NOTHING: bool = false;
+    fn none() -> bool {
+        false
+    }
+    #[inline(always)]
+    fn of(found: bool) -> bool {
+        found
+    }
+    #[inline(always)]
+    fn is_hit(found: &bool) -> bool {
+        *found
+    }
+}
+
 /// Answer the valid rays of a batch by `query` (misses and invalid rays
-/// give [`Hit::none`]).
+/// give [`Answer::none`]).
 #[inline(always)]
-fn answer_batch(
+fn answer_batch<T: Answer>(
     rays: &[Ray],
-    hits: &mut [Hit],
-    mut query: impl FnMut(&Ray) -> Option<Hit>,
+    answers: &mut [T],
+    mut query: impl FnMut(&Ray) -> T::Found,
 ) -> Batch {
     let mut b = Batch {
         answered: 0,
         found: 0,
         bad: None,
     };
-    for (i, (ray, out)) in rays.iter().zip(hits.iter_mut()).enumerate() {
+    for (i, (ray, out)) in rays.iter().zip(answers.iter_mut()).enumerate() {
         if ray.is_valid() {
             let h = query(ray);
             b.answered += 1;
-            b.found += h.is_some() as u64;
-            *out = h.unwrap_or_else(Hit::none);
+            b.found += T::is_hit(&h) as u64;
+            *out = T::of(h);
         } else {
             let (_, n) = b.bad.get_or_insert((i, 0));
             *n += 1;
-            *out = Hit::none();
+            *out = T::none();
         }
     }
     b
@@ -82,24 +127,28 @@ fn answer_batch(
 /// packet is answered as its rays would be one by one), ray by ray
 /// otherwise.
 #[inline(always)]
-fn answer_batch_packets(
+fn answer_batch_packets<T: Answer>(
     rays: &[Ray],
-    hits: &mut [Hit],
-    packet: impl Fn(&[Ray], &mut [Option<Hit>]) -> bool,
-    mut query: impl FnMut(&Ray) -> Option<Hit>,
+    answers: &mut [T],
+    packet: impl Fn(&[Ray], &mut [T::Found]) -> bool,
+    mut query: impl FnMut(&Ray) -> T::Found,
 ) -> Batch {
     let mut b = Batch {
         answered: 0,
         found: 0,
         bad: None,
     };
-    let mut found = [None; PACKET];
-    for (k, (rs, hs)) in rays.chunks(PACKET).zip(hits.chunks_mut(PACKET)).enumerate() {
+    let mut found = [T::NOTHING; PACKET];
+    for (k, (rs, hs)) in rays
+        .chunks(PACKET)
+        .zip(answers.chunks_mut(PACKET))
+        .enumerate()
+    {
         let out = &mut found[..rs.len()];
         if rs.iter().all(Ray::is_valid) && packet(rs, out) {
             for (h, o) in hs.iter_mut().zip(out.iter()) {
-                b.found += o.is_some() as u64;
-                *h = o.unwrap_or_else(Hit::none);
+                b.found += T::is_hit(o) as u64;
+                *h = T::of(*o);
             }
             b.answered += rs.len() as u64;
             continue;
@@ -558,6 +607,66 @@ impl Accel {
                         Err(e) => {
                             first_bad.get_or_insert((i, e));
                             Hit::none()
+                        }
+                    };
+                }
+                return first_bad;
+            }
+        };
+        b.bad.map(|(i, n)| {
+            self.counters.add_invalid(n);
+            (i, invalid_ray(&rays[i]))
+        })
+    }
+
+    /// Whether each ray of a batch is occluded; an invalid ray gives
+    /// false. Fails, after answering every valid ray, naming the first
+    /// invalid one. The in-library clock is read once for the batch.
+    pub fn occluded_n(&self, rays: &[Ray], occluded: &mut [bool]) -> Result<()> {
+        let start = self.inside.start();
+        let bad = self.occluded_batch(rays, occluded);
+        self.inside.stop(start, rays.len() as u64);
+        match bad {
+            None => Ok(()),
+            Some((i, e)) => Err(e.context(&format!("ray {i} of {}", rays.len()))),
+        }
+    }
+
+    /// [`Accel::occluded_n`] without the clock, as
+    /// [`Accel::closest_batch`] is for closest hits.
+    pub fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) -> Option<(usize, Error)> {
+        let b = match self.path {
+            Path::Fast => {
+                let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
+                let b = if self.run.k == 1 {
+                    answer_batch_packets(
+                        rays,
+                        occluded,
+                        |rs, out| self.rsa.occluded_packet(rs, out),
+                        |r| self.rsa.occluded_fast(r, &mut ctx),
+                    )
+                } else {
+                    answer_batch(rays, occluded, |r| self.rsa.occluded_fast(r, &mut ctx))
+                };
+                self.counters
+                    .add_uncounted(QueryKind::Any, b.answered, b.found);
+                b
+            }
+            Path::Counted => {
+                let mut ctx = Ctx::<Counting>::new(&self.prims, self.run.k);
+                let b = answer_batch(rays, occluded, |r| self.rsa.occluded_counted(r, &mut ctx));
+                self.counters
+                    .add_queries(QueryKind::Any, b.answered, b.found, &ctx.inst);
+                b
+            }
+            Path::Shim => {
+                let mut first_bad = None;
+                for (i, (ray, out)) in rays.iter().zip(occluded.iter_mut()).enumerate() {
+                    *out = match self.occluded_inner(ray) {
+                        Ok(h) => h,
+                        Err(e) => {
+                            first_bad.get_or_insert((i, e));
+                            false
                         }
                     };
                 }

@@ -399,7 +399,24 @@ impl Rsa for Bvh {
     fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
         match &self.tree {
             Some(Trees::W8(tree)) if self.packets && !rays.is_empty() && rays.len() <= PACKET => {
-                self.kernel.packet(tree, rays, out)
+                self.kernel.packet::<false>(tree, rays, out)
+            }
+            _ => false,
+        }
+    }
+
+    fn occluded_packet(&self, rays: &[Ray], out: &mut [bool]) -> bool {
+        match &self.tree {
+            Some(Trees::W8(tree)) if self.packets && !rays.is_empty() && rays.len() <= PACKET => {
+                let mut found = [None; PACKET];
+                let found = &mut found[..rays.len()];
+                if !self.kernel.packet::<true>(tree, rays, found) {
+                    return false;
+                }
+                for (o, f) in out.iter_mut().zip(found.iter()) {
+                    *o = f.is_some();
+                }
+                true
             }
             _ => false,
         }

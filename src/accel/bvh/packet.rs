@@ -243,12 +243,18 @@ pub fn takes_packets<const W: usize>(tree: &Tree<W>) -> bool {
     W == 8 && !tree.moeller && tree.blocks.iter().all(|b| b.is_triangles())
 }
 
-/// The closest hits of `rays` (1 to `P` valid rays) into `out`, or false
-/// (nothing written) when the rays do not go the same way on every axis.
-/// The tree must take packets ([`takes_packets`]) and its stack fit
-/// [`STACK`].
+/// The closest hits of `rays` (1 to `P` valid rays) into `out` (with
+/// `ANY`, whether each is occluded: `Some` of a placeholder at its first
+/// hit), or false (nothing written) when the rays do not go the same way
+/// on every axis. The tree must take packets ([`takes_packets`]) and its
+/// stack fit [`STACK`].
 #[inline(always)]
-pub fn closest<K: Kernel>(k: K, tree: &Tree<8>, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
+pub fn query<K: Kernel, const ANY: bool>(
+    k: K,
+    tree: &Tree<8>,
+    rays: &[Ray],
+    out: &mut [Option<Hit>],
+) -> bool {
     debug_assert!(!rays.is_empty() && rays.len() <= P && out.len() >= rays.len());
     // The directions' signs first: a packet of rays that go different
     // ways (a path tracer's bounces) is declined before any set-up.
@@ -268,9 +274,17 @@ pub fn closest<K: Kernel>(k: K, tree: &Tree<8>, rays: &[Ray], out: &mut [Option<
     let mut best = [Best::None; P];
     let mut stack = [(NodeRef::NONE, 0u32); STACK];
     let mut sp = 0usize;
+    // Any hit: the rays not yet occluded (a ray that is leaves the packet).
+    let mut live = all;
+    // Any hit, as a single ray takes it (`Config::any_far`): the child
+    // entered farthest first.
+    let far_first = ANY && tree.any_far;
     let (mut cur, mut mask) = (tree.root, all);
     loop {
-        if !cur.is_leaf() {
+        mask &= live;
+        if mask == 0 {
+            // Every ray of this entry is occluded: nothing to visit.
+        } else if !cur.is_leaf() {
             let node = &tree.nodes[cur.index()];
             let mut kids = [(NodeRef::NONE, 0u32, 0.0f32); 8];
             let mut n = 0;
@@ -291,12 +305,18 @@ pub fn closest<K: Kernel>(k: K, tree: &Tree<8>, rays: &[Ray], out: &mut [Option<
                     }
                 }
             } else {
+                // The slots in use only: a wide node has 3.8 children on
+                // the 300k-triangle sphere, and its empty slots' boxes
+                // (inverted) would take a whole test each to fail.
                 for (slot, e) in entered.iter_mut().enumerate() {
-                    *e = l.enter(&node.planes, slot, mask);
+                    if node.child[slot] != NodeRef::NONE {
+                        *e = l.enter(&node.planes, slot, mask);
+                    }
                 }
             }
             for (slot, &(m, key)) in entered.iter().enumerate() {
                 if m != 0 {
+                    let key = if far_first { -key } else { key };
                     // Sorted by entry, farthest first, by insertion.
                     let mut j = n;
                     while j > 0 && kids[j - 1].2 < key {
@@ -321,6 +341,19 @@ pub fn closest<K: Kernel>(k: K, tree: &Tree<8>, rays: &[Ray], out: &mut [Option<
             } else {
                 leaf(tree, rays, &mut l, cur, mask, &mut best);
             }
+            if ANY {
+                let mut m = mask;
+                while m != 0 {
+                    let i = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    if !matches!(best[i], Best::None) {
+                        live &= !(1 << i);
+                    }
+                }
+                if live == 0 {
+                    break;
+                }
+            }
         }
         if sp == 0 {
             break;
@@ -331,6 +364,7 @@ pub fn closest<K: Kernel>(k: K, tree: &Tree<8>, rays: &[Ray], out: &mut [Option<
     for (i, o) in out.iter_mut().enumerate().take(l.n) {
         *o = match best[i] {
             Best::None => None,
+            _ if ANY => Some(Hit::none()),
             Best::Other(h) => Some(h),
             Best::Triangle(bi, lane, v, w, det) => Some(hit_record(
                 &tree.blocks[bi as usize],

@@ -26,12 +26,12 @@ queries!(
 /// # Safety
 /// Only after AVX2, AVX, FMA, BMI1/2, LZCNT and POPCNT were detected.
 #[target_feature(enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt")]
-pub unsafe fn packet_avx2(
+pub unsafe fn packet_avx2<const ANY: bool>(
     tree: &crate::accel::bvh::traverse::Tree<8>,
     rays: &[crate::geometry::Ray],
     out: &mut [Option<crate::geometry::Hit>],
 ) -> bool {
-    crate::accel::bvh::packet::closest(Avx2(()), tree, rays, out)
+    crate::accel::bvh::packet::query::<_, ANY>(Avx2(()), tree, rays, out)
 }
 
 /// What sets the AVX-512 kernel apart from the AVX2 one; the rest of both

@@ -22,12 +22,12 @@ queries!(
 /// # Safety
 /// Only after AVX-512F/VL and the AVX2 set were detected.
 #[target_feature(enable = "avx512f,avx512vl,avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt")]
-pub unsafe fn packet_avx512(
+pub unsafe fn packet_avx512<const ANY: bool>(
     tree: &crate::accel::bvh::traverse::Tree<8>,
     rays: &[crate::geometry::Ray],
     out: &mut [Option<crate::geometry::Hit>],
 ) -> bool {
-    crate::accel::bvh::packet::closest(Avx512(()), tree, rays, out)
+    crate::accel::bvh::packet::query::<_, ANY>(Avx512(()), tree, rays, out)
 }
 
 // SAFETY: an `Avx512` token is made only by `query_avx512`, compiled for

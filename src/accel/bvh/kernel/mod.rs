@@ -473,20 +473,26 @@ impl Detected {
         self.0
     }
 
-    /// The closest hits of a packet of rays ([`super::packet::closest`]),
+    /// The closest hits (with `ANY`, whether each ray is occluded) of a
+    /// packet of rays ([`super::packet::query`]),
     /// compiled for this kernel; false (nothing answered) for the kernels
     /// whose lanes are too narrow to gain (SSE2, scalar).
     #[inline(always)]
-    pub fn packet(self, tree: &Tree<8>, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
+    pub fn packet<const ANY: bool>(
+        self,
+        tree: &Tree<8>,
+        rays: &[Ray],
+        out: &mut [Option<Hit>],
+    ) -> bool {
         match self.0 {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: a `Detected` holds `Avx512` only if AVX-512F/VL and
             // the AVX2 set were detected.
-            Simd::Avx512 => unsafe { avx512::packet_avx512(tree, rays, out) },
+            Simd::Avx512 => unsafe { avx512::packet_avx512::<ANY>(tree, rays, out) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: a `Detected` holds `Avx2` only if AVX2, AVX, FMA,
             // BMI1/2, LZCNT and POPCNT were detected.
-            Simd::Avx2 => unsafe { avx2::packet_avx2(tree, rays, out) },
+            Simd::Avx2 => unsafe { avx2::packet_avx2::<ANY>(tree, rays, out) },
             _ => false,
         }
     }
