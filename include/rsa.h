@@ -437,7 +437,7 @@ rsa_status rsa_shoot_n(rsa_accel *accel, const rsa_ray *rays, rsa_hit *hits, siz
  * Whether each of `n` rays is occluded, into `occluded[0 .. n]`. Every
  * ray is answered; an invalid one is false, and the call then returns
  * RSA_ERR_INVALID_ARGUMENT naming the first. As `rsa_shoot_n` is for
- * closest hits.
+ * closest hits (an addition to API.md).
  *
  * # Safety
  * `accel` is NULL or an accel handle; `rays` holds `n` readable rays and

@@ -227,7 +227,7 @@ pub unsafe extern "C" fn rsa_shoot_n(
 /// Whether each of `n` rays is occluded, into `occluded[0 .. n]`. Every
 /// ray is answered; an invalid one is false, and the call then returns
 /// RSA_ERR_INVALID_ARGUMENT naming the first. As `rsa_shoot_n` is for
-/// closest hits.
+/// closest hits (an addition to API.md).
 ///
 /// # Safety
 /// `accel` is NULL or an accel handle; `rays` holds `n` readable rays and
