@@ -436,6 +436,7 @@ fn options_are_checked() {
         "bvh:simd=neon",
         "bvh:width=wide",
         "bvh:any_order=random",
+        "bvh:packets=maybe",
     ] {
         assert!(
             Accel::build_with_env(&scene, Some(bad), &|_| None).is_err(),
@@ -444,11 +445,11 @@ fn options_are_checked() {
     }
     let a = accel(
         &scene,
-        "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar,any_order=near",
+        "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar,any_order=near,packets=off",
     );
     assert_eq!(
         a.output().accel,
-        "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar,any_order=near"
+        "bvh:width=4,leaf_size=2,bins=8,threads=1,simd=scalar,any_order=near,packets=off"
     );
     let d = accel(&scene, "bvh").output();
     assert!(d.accel.starts_with("bvh:width=8,leaf_size="), "{}", d.accel);

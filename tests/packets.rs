@@ -275,7 +275,12 @@ fn packets_decline_what_they_cannot_take() {
     let mut many = vec![None; PACKET + 1];
     assert!(!rsa.closest_packet(&camera(&scene, 5)[..PACKET + 1], &mut many));
     assert!(!rsa.closest_packet(&[], &mut []));
-    for text in ["bvh:width=4", "bvh:simd=scalar", "bvh:simd=sse2"] {
+    for text in [
+        "bvh:width=4",
+        "bvh:simd=scalar",
+        "bvh:simd=sse2",
+        "bvh:packets=off",
+    ] {
         let r = build_rsa(text, &scene);
         assert!(!r.closest_packet(&rays[4..4 + PACKET], &mut out), "{text}");
     }

@@ -40,6 +40,13 @@
 //! - `any_order=far` (or near): the order of an any-hit query, farthest
 //!   child first or near to far (see `traverse`); the answers are the
 //!   same, the steps and tests differ.
+//! - `packets=on` (or off): uncounted batches (`rsa_shoot_n`,
+//!   `rsa_occluded_n` with `count=off`) answer coherent rays 16 at a time
+//!   (`packet`). The answers are the same; camera rays take 0.75-0.99 of
+//!   the single rays' time on the meshes measured and shadow rays
+//!   0.82-1.07, but on hair the shadow rays take 1.2 times as long, which
+//!   `off` avoids (docs/measurements.md, "Packets of coherent rays through
+//!   `rsa_shoot_n`").
 //!
 //! Answers: triangles are tested with the library's own watertight test,
 //! vectorised operation for operation, so `t`, `u`, `v` are those of
@@ -133,6 +140,8 @@ pub struct Config {
     /// ray first (`any_order=far`), or near to far as closest-hit ones do
     /// (`near`).
     pub any_far: bool,
+    /// Uncounted batches take packets of coherent rays (`packets=on`).
+    pub packets: bool,
 }
 
 impl Default for Config {
@@ -146,6 +155,7 @@ impl Default for Config {
                 .min(MAX_THREADS as usize),
             simd: Simd::best(),
             any_far: true,
+            packets: true,
         }
     }
 }
@@ -153,7 +163,15 @@ impl Default for Config {
 pub fn build(scene: &Scene, opts: &Options) -> Result<Box<dyn DynRsa>> {
     opts.expect_only(
         "bvh",
-        &["width", "leaf_size", "bins", "threads", "simd", "any_order"],
+        &[
+            "width",
+            "leaf_size",
+            "bins",
+            "threads",
+            "simd",
+            "any_order",
+            "packets",
+        ],
     )?;
     let d = Config::default();
     let width = int(opts, "width", d.width, 4, 8)?;
@@ -191,6 +209,15 @@ pub fn build(scene: &Scene, opts: &Options) -> Result<Box<dyn DynRsa>> {
             Some(v) => {
                 return Err(Error::invalid(format!(
                     "option any_order={v}: expected far or near"
+                )))
+            }
+        },
+        packets: match opts.get("packets") {
+            None | Some("on") => true,
+            Some("off") => false,
+            Some(v) => {
+                return Err(Error::invalid(format!(
+                    "option packets={v}: expected on or off"
                 )))
             }
         },
@@ -391,14 +418,16 @@ impl Bvh {
     /// traversal (the `packet` module): a wide tree of triangles only, with the
     /// library's test, and a kernel of AVX2 or AVX-512.
     pub fn takes_packets(&self) -> bool {
-        self.packets && matches!(self.kernel.simd(), Simd::Avx512 | Simd::Avx2)
+        self.cfg.packets && self.packets && matches!(self.kernel.simd(), Simd::Avx512 | Simd::Avx2)
     }
 }
 
 impl Rsa for Bvh {
     fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
         match &self.tree {
-            Some(Trees::W8(tree)) if self.packets && !rays.is_empty() && rays.len() <= PACKET => {
+            Some(Trees::W8(tree))
+                if self.takes_packets() && !rays.is_empty() && rays.len() <= PACKET =>
+            {
                 self.kernel.packet::<false>(tree, rays, out)
             }
             _ => false,
@@ -407,7 +436,9 @@ impl Rsa for Bvh {
 
     fn occluded_packet(&self, rays: &[Ray], out: &mut [bool]) -> bool {
         match &self.tree {
-            Some(Trees::W8(tree)) if self.packets && !rays.is_empty() && rays.len() <= PACKET => {
+            Some(Trees::W8(tree))
+                if self.takes_packets() && !rays.is_empty() && rays.len() <= PACKET =>
+            {
                 let mut found = [None; PACKET];
                 let found = &mut found[..rays.len()];
                 if !self.kernel.packet::<true>(tree, rays, found) {
@@ -478,13 +509,14 @@ impl Rsa for Bvh {
     fn describe(&self) -> String {
         let c = &self.cfg;
         format!(
-            "bvh:width={},leaf_size={},bins={},threads={},simd={},any_order={}",
+            "bvh:width={},leaf_size={},bins={},threads={},simd={},any_order={},packets={}",
             c.width,
             c.leaf_size,
             c.bins,
             c.threads,
             c.simd.name(),
-            if c.any_far { "far" } else { "near" }
+            if c.any_far { "far" } else { "near" },
+            if c.packets { "on" } else { "off" }
         )
     }
 
