@@ -17,7 +17,7 @@ use rsa::scene::Scene;
 use rsa::stats::{Counting, Ctx, NoCount};
 
 mod common;
-use common::{bumpy_sphere, rays_for, Rng};
+use common::{bumpy_sphere, grid_triangles, rays_for, Rng};
 
 /// The application's own objects: spheres of radius 0.3, tested by the
 /// user callback (through `Ctx::test`).
@@ -82,20 +82,6 @@ fn mixed_scene(seed: u64, n: usize) -> Scene {
     let user = (0..(n / 20).max(2)).map(|_| r.v_in(0.0, 10.0)).collect();
     s.add_user(Arc::new(UserSpheres(user))).unwrap();
     s
-}
-
-/// The triangles of an `n` x `n` grid of quads whose `(n + 1)^2`
-/// vertices are numbered row by row, two a quad.
-fn grid_triangles(n: u32) -> Vec<[u32; 3]> {
-    let mut idx = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i;
-            idx.push([a, a + 1, a + n + 2]);
-            idx.push([a, a + n + 2, a + n + 1]);
-        }
-    }
-    idx
 }
 
 /// A flat `n` x `n` grid of quads split into triangles at height `o.z`.

@@ -1692,10 +1692,25 @@ mod capi {
                     } else {
                         hits.as_mut_ptr()
                     };
-                    // SAFETY: n rays and n hits, or NULL.
-                    let st = unsafe { rsa_shoot_n(a as *mut rsa_accel, rays_ptr, hits_ptr, n) };
+                    // Half the batches ask for occlusion instead (the same
+                    // checks, the answers into bools).
+                    let mut blocked = vec![true; n];
+                    let any = b >= 128;
+                    let blocked_ptr = if b % 8 == 1 {
+                        null_mut()
+                    } else {
+                        blocked.as_mut_ptr()
+                    };
+                    // SAFETY: n rays and n hits (or bools), or NULL.
+                    let st = unsafe {
+                        if any {
+                            rsa_occluded_n(a as *mut rsa_accel, rays_ptr, blocked_ptr, n)
+                        } else {
+                            rsa_shoot_n(a as *mut rsa_accel, rays_ptr, hits_ptr, n)
+                        }
+                    };
                     check_status(
-                        "rsa_shoot_n",
+                        if any { "rsa_occluded_n" } else { "rsa_shoot_n" },
                         st,
                         e,
                         Kind::Accel,

@@ -14,7 +14,7 @@ use rsa::run::{spec, Accel};
 use rsa::scene::Scene;
 use rsa::stats::{Ctx, NoCount};
 
-use common::{bumpy_sphere, height_field, Rng};
+use common::{bumpy_sphere, grid_triangles, height_field, Rng};
 
 /// The kernels that have a packet path, of those this CPU has.
 fn packet_kernels() -> Vec<Simd> {
@@ -135,16 +135,8 @@ fn tilted_grid(n: u32) -> (Scene, Vec<[f32; 3]>) {
             xyz.push([x, y, 0.3 * x + 0.2 * y]);
         }
     }
-    let mut idx = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i;
-            idx.push([a, a + 1, a + n + 2]);
-            idx.push([a, a + n + 2, a + n + 1]);
-        }
-    }
     let mut s = Scene::new();
-    s.add_triangles(&xyz, &idx).unwrap();
+    s.add_triangles(&xyz, &grid_triangles(n)).unwrap();
     (s, xyz)
 }
 

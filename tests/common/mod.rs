@@ -232,3 +232,17 @@ pub fn height_field(n: usize) -> Scene {
     s.add_triangles(&xyz, &idx).unwrap();
     s
 }
+
+/// The triangles of an `n` x `n` grid of quads whose `(n + 1)^2`
+/// vertices are numbered row by row, two a quad.
+pub fn grid_triangles(n: u32) -> Vec<[u32; 3]> {
+    let mut idx = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            idx.push([a, a + 1, a + n + 2]);
+            idx.push([a, a + n + 2, a + n + 1]);
+        }
+    }
+    idx
+}
