@@ -1,6 +1,9 @@
-//! Closest hits of packets of coherent rays: up to [`P`] rays that go the
-//! same way on every axis traverse the wide tree together, each node's
-//! boxes and each triangle tested for all of them at once, lane by ray.
+//! Closest hits and occlusion of packets of coherent rays: up to [`P`]
+//! rays that go the same way on every axis traverse the wide tree
+//! together, each node's boxes and each triangle tested for all of them at
+//! once, lane by ray. An any-hit packet takes the child entered farthest
+//! first, as a single ray does (`Config::any_far`), and drops each ray at
+//! its first hit.
 //!
 //! Why: rays that start near one another and go the same way (a
 //! camera's, a light's) enter mostly the same nodes. One ray at a time,
