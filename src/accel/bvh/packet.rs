@@ -39,7 +39,7 @@
 use crate::geometry::triangle::Triangle;
 use crate::geometry::{Hit, Ray};
 
-use super::kernel::{Kernel, LaneHits, RayPre};
+use super::kernel::RayPre;
 use super::node::{NodeRef, LANES, PAD, PIECE};
 use super::traverse::{hit_record, Tree};
 
@@ -252,11 +252,11 @@ pub fn takes_packets<const W: usize>(tree: &Tree<W>) -> bool {
 /// on every axis. The tree must take packets ([`takes_packets`]) and its
 /// stack fit [`STACK`].
 #[inline(always)]
-pub fn query<K: Kernel, const ANY: bool>(
-    k: K,
+pub fn query<const ANY: bool>(
     tree: &Tree<8>,
     rays: &[Ray],
     out: &mut [Option<Hit>],
+    alone: impl Fn(NodeRef, &Ray) -> Option<Hit>,
 ) -> bool {
     debug_assert!(!rays.is_empty() && rays.len() <= P && out.len() >= rays.len());
     // The directions' signs first: a packet of rays that go different
@@ -287,37 +287,20 @@ pub fn query<K: Kernel, const ANY: bool>(
         mask &= live;
         if mask == 0 {
             // Every ray of this entry is occluded: nothing to visit.
+        } else if mask.count_ones() <= FEW {
+            go_alone::<ANY>(rays, &mut l, cur, mask, &mut best, &alone);
         } else if !cur.is_leaf() {
             let node = &tree.nodes[cur.index()];
             let mut kids = [(NodeRef::NONE, 0u32, 0.0f32); 8];
             let mut n = 0;
-            let mut entered = [(0u32, f32::INFINITY); 8];
-            if mask.count_ones() <= FEW {
-                // A few rays: each ray's own box test, gathered by child.
-                let mut dist = [0.0f32; 8];
-                let mut m = mask;
-                while m != 0 {
-                    let i = m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    let mut c = k.boxes(node, &pre[i], l.tmax[i], &mut dist);
-                    while c != 0 {
-                        let slot = c.trailing_zeros() as usize;
-                        c &= c - 1;
-                        entered[slot].0 |= 1 << i;
-                        entered[slot].1 = mn(entered[slot].1, dist[slot]);
-                    }
+            // The slots in use only: a wide node has 3.8 children on the
+            // 300k-triangle sphere, and its empty slots' boxes (inverted)
+            // would take a whole test each to fail.
+            for slot in 0..8 {
+                if node.child[slot] == NodeRef::NONE {
+                    continue;
                 }
-            } else {
-                // The slots in use only: a wide node has 3.8 children on
-                // the 300k-triangle sphere, and its empty slots' boxes
-                // (inverted) would take a whole test each to fail.
-                for (slot, e) in entered.iter_mut().enumerate() {
-                    if node.child[slot] != NodeRef::NONE {
-                        *e = l.enter(&node.planes, slot, mask);
-                    }
-                }
-            }
-            for (slot, &(m, key)) in entered.iter().enumerate() {
+                let (m, key) = l.enter(&node.planes, slot, mask);
                 if m != 0 {
                     let key = if far_first { -key } else { key };
                     // Sorted by entry, farthest first, by insertion.
@@ -339,23 +322,19 @@ pub fn query<K: Kernel, const ANY: bool>(
                 continue;
             }
         } else {
-            if mask.count_ones() <= FEW {
-                leaf_one_by_one(k, tree, rays, &pre, &mut l, cur, mask, &mut best);
-            } else {
-                leaf(tree, rays, &mut l, cur, mask, &mut best);
+            leaf(tree, rays, &mut l, cur, mask, &mut best);
+        }
+        if ANY {
+            let mut m = mask;
+            while m != 0 {
+                let i = m.trailing_zeros() as usize;
+                m &= m - 1;
+                if !matches!(best[i], Best::None) {
+                    live &= !(1 << i);
+                }
             }
-            if ANY {
-                let mut m = mask;
-                while m != 0 {
-                    let i = m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    if !matches!(best[i], Best::None) {
-                        live &= !(1 << i);
-                    }
-                }
-                if live == 0 {
-                    break;
-                }
+            if live == 0 {
+                break;
             }
         }
         if sp == 0 {
@@ -454,47 +433,32 @@ fn leaf(
     }
 }
 
-/// The blocks of leaf `cur` for each ray of `mask` on its own, by the
-/// single ray's kernel, exactly as the single ray's traversal takes them.
+/// The rays of `mask` on their own from `cur` down, each by a single
+/// ray's query of that subtree (`alone`) within its `tmax` so far: where a
+/// packet has few rays left, most of its lanes would idle, and each ray
+/// takes its own order (an any-hit ray, its own farthest child first).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn leaf_one_by_one<K: Kernel>(
-    k: K,
-    tree: &Tree<8>,
+fn go_alone<const ANY: bool>(
     rays: &[Ray],
-    pre: &[RayPre; P],
     l: &mut Lanes,
     cur: NodeRef,
     mask: u32,
     best: &mut [Best; P],
+    alone: &impl Fn(NodeRef, &Ray) -> Option<Hit>,
 ) {
-    let mut out = LaneHits::default();
     let mut m = mask;
     while m != 0 {
         let i = m.trailing_zeros() as usize;
         m &= m - 1;
-        for bi in cur.blocks() {
-            let b = &tree.blocks[bi];
-            let mut hit = k.triangles(b, &pre[i], l.tmax[i], &mut out);
-            while hit != 0 {
-                let lane = hit.trailing_zeros() as usize & (LANES - 1);
-                hit &= hit - 1;
-                if b.id[lane] & PIECE != 0 {
-                    if let Some(h) = tree.pieces.hit(b.id[lane], &rays[i], l.tmax[i]) {
-                        l.tmax[i] = h.t;
-                        best[i] = Best::Other(h);
-                    }
-                } else if out.t[lane] < l.tmax[i] {
-                    l.tmax[i] = out.t[lane];
-                    best[i] = Best::Triangle(
-                        bi as u32,
-                        lane as u8,
-                        out.v[lane],
-                        out.w[lane],
-                        out.det[lane],
-                    );
-                }
+        let ray = Ray {
+            tmax: l.tmax[i],
+            ..rays[i]
+        };
+        if let Some(h) = alone(cur, &ray) {
+            if !ANY {
+                l.tmax[i] = h.t;
             }
+            best[i] = Best::Other(h);
         }
     }
 }

@@ -103,13 +103,16 @@ pub fn hit_record(b: &Block, lane: usize, t: f32, v: f32, w: f32, det: f32) -> H
 /// Defines `$name`, the query with kernel `$kernel`, with the attributes
 /// given (the instruction set to compile for): the closest hit, or with
 /// `ANY` whether there is any (`Some` of a placeholder at the first hit
-/// found). The body is here, not in a generic function, so that its
-/// closures are compiled for the same instruction set.
+/// found), in the subtree of `from` (the root for a query; a node of the
+/// tree for a packet's rays that go on alone, `packet`). The body is
+/// here, not in a generic function, so that its closures are compiled for
+/// the same instruction set.
 macro_rules! queries {
     ($(#[$attr:meta])* $name:ident, $kernel:expr) => {
         $(#[$attr])*
         pub fn $name<I: $crate::stats::Instrument, const W: usize, const S: usize, const ANY: bool>(
             tree: &$crate::accel::bvh::traverse::Tree<W>,
+            from: $crate::accel::bvh::node::NodeRef,
             ray: &$crate::geometry::Ray,
             ctx: &mut $crate::stats::Ctx<'_, I>,
         ) -> Option<$crate::geometry::Hit> {
@@ -131,7 +134,7 @@ macro_rules! queries {
             // only for those: one for the whole query.
             let mut out = LaneHits::default();
             let mut mh = MoellerHits::default();
-            let mut cur = tree.root;
+            let mut cur = from;
             'query: loop {
                 'descend: while !cur.is_leaf() {
                     ctx.step(NodeKind::Generic);

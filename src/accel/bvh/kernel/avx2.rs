@@ -31,7 +31,16 @@ pub unsafe fn packet_avx2<const ANY: bool>(
     rays: &[crate::geometry::Ray],
     out: &mut [Option<crate::geometry::Hit>],
 ) -> bool {
-    crate::accel::bvh::packet::query::<_, ANY>(Avx2(()), tree, rays, out)
+    // The rays a packet leaves to go on alone: a single ray's query
+    // from that node. A packet's tree holds triangles only, so the
+    // query never asks the context for a primitive.
+    let alone = |from, ray: &crate::geometry::Ray| {
+        let mut ctx = crate::stats::Ctx::<crate::stats::NoCount>::new(&[], 1);
+        // Safe to call here: the closure has this function's instruction
+        // sets, which are the query's.
+        query_avx2::<_, 8, { crate::accel::bvh::STACK }, ANY>(tree, from, ray, &mut ctx)
+    };
+    crate::accel::bvh::packet::query::<ANY>(tree, rays, out, alone)
 }
 
 /// What sets the AVX-512 kernel apart from the AVX2 one; the rest of both

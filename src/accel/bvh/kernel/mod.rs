@@ -510,14 +510,16 @@ impl Detected {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: a `Detected` holds `Avx512` only if AVX-512F/VL and
             // the AVX2 set were detected.
-            Simd::Avx512 => unsafe { avx512::query_avx512::<I, W, S, ANY>(tree, ray, ctx) },
+            Simd::Avx512 => unsafe {
+                avx512::query_avx512::<I, W, S, ANY>(tree, tree.root, ray, ctx)
+            },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: a `Detected` holds `Avx2` only if AVX2, AVX, FMA,
             // BMI1/2, LZCNT and POPCNT were detected.
-            Simd::Avx2 => unsafe { avx2::query_avx2::<I, W, S, ANY>(tree, ray, ctx) },
+            Simd::Avx2 => unsafe { avx2::query_avx2::<I, W, S, ANY>(tree, tree.root, ray, ctx) },
             #[cfg(target_arch = "x86_64")]
-            Simd::Sse2 => sse2::query_sse2::<I, W, S, ANY>(tree, ray, ctx),
-            _ => scalar::query_scalar::<I, W, S, ANY>(tree, ray, ctx),
+            Simd::Sse2 => sse2::query_sse2::<I, W, S, ANY>(tree, tree.root, ray, ctx),
+            _ => scalar::query_scalar::<I, W, S, ANY>(tree, tree.root, ray, ctx),
         }
     }
 }
