@@ -50,21 +50,44 @@ struct Batch {
 }
 
 /// What a batch writes for each ray: its hit record (a closest-hit
-/// batch), or whether it is occluded (an any-hit one).
+/// batch), or whether it is occluded (an any-hit one); and the queries of
+/// that kind, so that one batch serves both.
 trait Answer: Copy {
     /// What the RSA's query gives.
     type Found: Copy;
     /// The found value of no hit, which starts a packet's buffer.
     const NOTHING: Self::Found;
+    const KIND: QueryKind;
     /// The answer of a miss and of an invalid ray.
     fn none() -> Self;
     fn of(found: Self::Found) -> Self;
     fn is_hit(found: &Self::Found) -> bool;
+    fn packet(rsa: &dyn DynRsa, rays: &[Ray], out: &mut [Self::Found]) -> bool;
+    fn fast(rsa: &dyn DynRsa, ray: &Ray, ctx: &mut Ctx<'_, NoCount>) -> Self::Found;
+    fn counted(rsa: &dyn DynRsa, ray: &Ray, ctx: &mut Ctx<'_, Counting>) -> Self::Found;
+    /// The query through the mode (record, replay, verify).
+    fn moded(accel: &Accel, ray: &Ray) -> Result<Self::Found>;
 }
 
 impl Answer for Hit {
     type Found = Option<Hit>;
     const NOTHING: Option<Hit> = None;
+    const KIND: QueryKind = QueryKind::Closest;
+    #[inline(always)]
+    fn packet(rsa: &dyn DynRsa, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
+        rsa.closest_packet(rays, out)
+    }
+    #[inline(always)]
+    fn fast(rsa: &dyn DynRsa, ray: &Ray, ctx: &mut Ctx<'_, NoCount>) -> Option<Hit> {
+        rsa.closest_fast(ray, ctx)
+    }
+    #[inline(always)]
+    fn counted(rsa: &dyn DynRsa, ray: &Ray, ctx: &mut Ctx<'_, Counting>) -> Option<Hit> {
+        rsa.closest_counted(ray, ctx)
+    }
+    fn moded(accel: &Accel, ray: &Ray) -> Result<Option<Hit>> {
+        accel.closest_inner(ray)
+    }
     fn none() -> Hit {
         Hit::none()
     }
@@ -81,6 +104,22 @@ impl Answer for Hit {
 impl Answer for bool {
     type Found = bool;
     const NOTHING: bool = false;
+    const KIND: QueryKind = QueryKind::Any;
+    #[inline(always)]
+    fn packet(rsa: &dyn DynRsa, rays: &[Ray], out: &mut [bool]) -> bool {
+        rsa.occluded_packet(rays, out)
+    }
+    #[inline(always)]
+    fn fast(rsa: &dyn DynRsa, ray: &Ray, ctx: &mut Ctx<'_, NoCount>) -> bool {
+        rsa.occluded_fast(ray, ctx)
+    }
+    #[inline(always)]
+    fn counted(rsa: &dyn DynRsa, ray: &Ray, ctx: &mut Ctx<'_, Counting>) -> bool {
+        rsa.occluded_counted(ray, ctx)
+    }
+    fn moded(accel: &Accel, ray: &Ray) -> Result<bool> {
+        accel.occluded_inner(ray)
+    }
     fn none() -> bool {
         false
     }
@@ -556,13 +595,7 @@ impl Accel {
     /// [`Hit::none`]. Fails, after answering every valid ray, naming the
     /// first invalid one. The in-library clock is read once for the batch.
     pub fn closest_n(&self, rays: &[Ray], hits: &mut [Hit]) -> Result<()> {
-        let start = self.inside.start();
-        let bad = self.closest_batch(rays, hits);
-        self.inside.stop(start, rays.len() as u64);
-        match bad {
-            None => Ok(()),
-            Some((i, e)) => Err(e.context(&format!("ray {i} of {}", rays.len()))),
-        }
+        self.batch_n(rays, hits)
     }
 
     /// [`Accel::closest_n`] without the clock, for a caller that times a
@@ -572,6 +605,33 @@ impl Accel {
     /// the counters once, not once a ray (docs/measurements.md, "A batch
     /// through `rsa_shoot_n`").
     pub fn closest_batch(&self, rays: &[Ray], hits: &mut [Hit]) -> Option<(usize, Error)> {
+        self.batch(rays, hits)
+    }
+
+    /// Whether each ray of a batch is occluded; an invalid ray gives
+    /// false. As [`Accel::closest_n`].
+    pub fn occluded_n(&self, rays: &[Ray], occluded: &mut [bool]) -> Result<()> {
+        self.batch_n(rays, occluded)
+    }
+
+    /// [`Accel::occluded_n`] without the clock, as
+    /// [`Accel::closest_batch`].
+    pub fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) -> Option<(usize, Error)> {
+        self.batch(rays, occluded)
+    }
+
+    fn batch_n<T: Answer>(&self, rays: &[Ray], answers: &mut [T]) -> Result<()> {
+        let start = self.inside.start();
+        let bad = self.batch(rays, answers);
+        self.inside.stop(start, rays.len() as u64);
+        match bad {
+            None => Ok(()),
+            Some((i, e)) => Err(e.context(&format!("ray {i} of {}", rays.len()))),
+        }
+    }
+
+    fn batch<T: Answer>(&self, rays: &[Ray], answers: &mut [T]) -> Option<(usize, Error)> {
+        let rsa = &*self.rsa;
         let b = match self.path {
             Path::Fast => {
                 let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
@@ -580,93 +640,32 @@ impl Accel {
                 let b = if self.run.k == 1 {
                     answer_batch_packets(
                         rays,
-                        hits,
-                        |rs, out| self.rsa.closest_packet(rs, out),
-                        |r| self.rsa.closest_fast(r, &mut ctx),
+                        answers,
+                        |rs, out| T::packet(rsa, rs, out),
+                        |r| T::fast(rsa, r, &mut ctx),
                     )
                 } else {
-                    answer_batch(rays, hits, |r| self.rsa.closest_fast(r, &mut ctx))
+                    answer_batch(rays, answers, |r| T::fast(rsa, r, &mut ctx))
                 };
-                self.counters
-                    .add_uncounted(QueryKind::Closest, b.answered, b.found);
+                self.counters.add_uncounted(T::KIND, b.answered, b.found);
                 b
             }
             Path::Counted => {
                 // One context for the batch: its counts are the batch's sum.
                 let mut ctx = Ctx::<Counting>::new(&self.prims, self.run.k);
-                let b = answer_batch(rays, hits, |r| self.rsa.closest_counted(r, &mut ctx));
+                let b = answer_batch(rays, answers, |r| T::counted(rsa, r, &mut ctx));
                 self.counters
-                    .add_queries(QueryKind::Closest, b.answered, b.found, &ctx.inst);
+                    .add_queries(T::KIND, b.answered, b.found, &ctx.inst);
                 b
             }
             Path::Shim => {
                 let mut first_bad = None;
-                for (i, (ray, out)) in rays.iter().zip(hits.iter_mut()).enumerate() {
-                    *out = match self.closest_inner(ray) {
-                        Ok(h) => h.unwrap_or_else(Hit::none),
+                for (i, (ray, out)) in rays.iter().zip(answers.iter_mut()).enumerate() {
+                    *out = match T::moded(self, ray) {
+                        Ok(h) => T::of(h),
                         Err(e) => {
                             first_bad.get_or_insert((i, e));
-                            Hit::none()
-                        }
-                    };
-                }
-                return first_bad;
-            }
-        };
-        b.bad.map(|(i, n)| {
-            self.counters.add_invalid(n);
-            (i, invalid_ray(&rays[i]))
-        })
-    }
-
-    /// Whether each ray of a batch is occluded; an invalid ray gives
-    /// false. Fails, after answering every valid ray, naming the first
-    /// invalid one. The in-library clock is read once for the batch.
-    pub fn occluded_n(&self, rays: &[Ray], occluded: &mut [bool]) -> Result<()> {
-        let start = self.inside.start();
-        let bad = self.occluded_batch(rays, occluded);
-        self.inside.stop(start, rays.len() as u64);
-        match bad {
-            None => Ok(()),
-            Some((i, e)) => Err(e.context(&format!("ray {i} of {}", rays.len()))),
-        }
-    }
-
-    /// [`Accel::occluded_n`] without the clock, as
-    /// [`Accel::closest_batch`] is for closest hits.
-    pub fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) -> Option<(usize, Error)> {
-        let b = match self.path {
-            Path::Fast => {
-                let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
-                let b = if self.run.k == 1 {
-                    answer_batch_packets(
-                        rays,
-                        occluded,
-                        |rs, out| self.rsa.occluded_packet(rs, out),
-                        |r| self.rsa.occluded_fast(r, &mut ctx),
-                    )
-                } else {
-                    answer_batch(rays, occluded, |r| self.rsa.occluded_fast(r, &mut ctx))
-                };
-                self.counters
-                    .add_uncounted(QueryKind::Any, b.answered, b.found);
-                b
-            }
-            Path::Counted => {
-                let mut ctx = Ctx::<Counting>::new(&self.prims, self.run.k);
-                let b = answer_batch(rays, occluded, |r| self.rsa.occluded_counted(r, &mut ctx));
-                self.counters
-                    .add_queries(QueryKind::Any, b.answered, b.found, &ctx.inst);
-                b
-            }
-            Path::Shim => {
-                let mut first_bad = None;
-                for (i, (ray, out)) in rays.iter().zip(occluded.iter_mut()).enumerate() {
-                    *out = match self.occluded_inner(ray) {
-                        Ok(h) => h,
-                        Err(e) => {
-                            first_bad.get_or_insert((i, e));
-                            false
+                            T::none()
                         }
                     };
                 }

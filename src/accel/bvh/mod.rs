@@ -42,11 +42,11 @@
 //!   same, the steps and tests differ.
 //! - `packets=on` (or off): uncounted batches (`rsa_shoot_n`,
 //!   `rsa_occluded_n` with `count=off`) answer coherent rays 16 at a time
-//!   (`packet`). The answers are the same; camera rays take 0.75-0.99 of
+//!   (`packet`). The answers are the same; camera rays take 0.66-1.05 of
 //!   the single rays' time on the meshes measured and shadow rays
-//!   0.82-1.07, but on hair the shadow rays take 1.2 times as long, which
-//!   `off` avoids (docs/measurements.md, "Packets of coherent rays through
-//!   `rsa_shoot_n`").
+//!   0.82-1.07, but on hair the shadow rays take 1.04-1.12 times as long,
+//!   which `off` avoids (docs/measurements.md, "Packets of coherent rays
+//!   through `rsa_shoot_n`").
 //!
 //! Answers: triangles are tested with the library's own watertight test,
 //! vectorised operation for operation, so `t`, `u`, `v` are those of

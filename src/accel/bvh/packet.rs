@@ -31,10 +31,11 @@
 //! with objects other than triangles in its leaves, with Embree's
 //! triangle test, or deeper than the usual stack, answers ray by ray, as
 //! do the SSE2 and scalar kernels, whose lanes are too few to gain. Where
-//! [`FEW`] rays or fewer are left at a node or leaf, each is tested on its
-//! own by the single ray's kernel: the packet's lanes would mostly idle
-//! (docs/measurements.md, "Packets of coherent rays through
-//! `rsa_shoot_n`").
+//! [`FEW`] rays or fewer are left at a node or leaf, each goes on alone
+//! through that subtree by the single ray's query: the packet's lanes
+//! would mostly idle, and each ray then takes its own order, which an
+//! any-hit ray on hair needs (docs/measurements.md, "Packets of coherent
+//! rays through `rsa_shoot_n`").
 
 use crate::geometry::triangle::Triangle;
 use crate::geometry::{Hit, Ray};
@@ -46,9 +47,9 @@ use super::traverse::{hit_record, Tree};
 /// Rays in a packet.
 pub const P: usize = 16;
 
-/// The most rays active at a node or leaf that are tested one at a time,
-/// by the single ray's kernel, rather than all lanes at once: below it,
-/// most of the packet's lanes would be idle work.
+/// The most rays active at a node or leaf that go on alone, each by the
+/// single ray's query of the subtree, rather than all lanes at once:
+/// below it, most of the packet's lanes would be idle work.
 const FEW: u32 = 4;
 
 /// Stack entries of a packet: as many as a ray's stack
