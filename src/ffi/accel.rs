@@ -170,56 +170,19 @@ pub unsafe extern "C" fn rsa_shoot_n(
     n: usize,
 ) -> rsa_status {
     entry!("rsa_shoot_n", {
-        // SAFETY: the caller passes NULL or an accel handle.
-        let accel = unsafe { accel_ref(accel) }?;
-        // Checked whole first (NULL, alignment, size), nothing borrowed yet.
-        // SAFETY: the caller guarantees `n` readable rays or NULL.
-        let rays_ok = unsafe { handle::slice(rays, n, "rays", "n") }.map(|_| ());
-        // SAFETY: the caller guarantees `n` writable hits or NULL.
-        let hits_ok = unsafe { handle::slice_mut(hits, n, "hits", "n") }.map(|h| {
-            if rays_ok.is_err() {
-                h.fill(rsa_hit::miss());
-            }
-        });
-        if let Err(e) = rays_ok.and(hits_ok) {
-            // No query can be answered: all `n` are invalid (unless `n` is
-            // too large to be an array at all).
-            if e.status == crate::error::Status::ErrNull {
-                accel.count_invalid(n as u64);
-            }
-            return Err(e);
-        }
-        // A part at a time through buffers on the stack: the rays of a
-        // part are copied out before its hits are borrowed for writing, so
-        // that the two arrays are never borrowed at once, and no batch
-        // allocates. The clock is read once for all `n`.
-        let clock = accel.inside_clock();
-        let start = clock.start();
-        let mut ray_buf = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0, 0.0); BATCH_PART];
-        let mut hit_buf = [Hit::none(); BATCH_PART];
-        let mut first_bad = None;
-        for at in (0..n).step_by(BATCH_PART) {
-            let m = BATCH_PART.min(n - at);
-            // SAFETY: `rays[0 .. n]` is readable and aligned (checked), and
-            // `at + m <= n`; the slice ends with this statement.
-            let part = unsafe { std::slice::from_raw_parts(rays.add(at), m) };
-            for (to, from) in ray_buf.iter_mut().zip(part) {
-                *to = Ray::from(*from);
-            }
-            if let Some((i, e)) = accel.closest_batch(&ray_buf[..m], &mut hit_buf[..m]) {
-                first_bad.get_or_insert((at + i, e));
-            }
-            // SAFETY: `hits[0 .. n]` is writable and aligned (checked), and
-            // `at + m <= n`; no slice of the rays lives now.
-            let out = unsafe { std::slice::from_raw_parts_mut(hits.add(at), m) };
-            for (to, from) in out.iter_mut().zip(&hit_buf[..m]) {
-                *to = (*from).into();
-            }
-        }
-        clock.stop(start, n as u64);
-        match first_bad {
-            None => Ok(rsa_status::RSA_OK),
-            Some((i, e)) => Err(e.context(&format!("ray {i} of {n}"))),
+        // SAFETY: the caller's promises, passed on.
+        unsafe {
+            batch(
+                accel,
+                rays,
+                hits,
+                n,
+                "hits",
+                rsa_hit::miss(),
+                Hit::none(),
+                Accel::closest_batch,
+                rsa_hit::from,
+            )
         }
     })
 }
@@ -240,50 +203,97 @@ pub unsafe extern "C" fn rsa_occluded_n(
     n: usize,
 ) -> rsa_status {
     entry!("rsa_occluded_n", {
-        // SAFETY: the caller passes NULL or an accel handle.
-        let accel = unsafe { accel_ref(accel) }?;
-        // SAFETY: the caller guarantees `n` readable rays or NULL.
-        let rays_ok = unsafe { handle::slice(rays, n, "rays", "n") }.map(|_| ());
-        // SAFETY: the caller guarantees `n` writable bools or NULL.
-        let out_ok = unsafe { handle::slice_mut(occluded, n, "occluded", "n") }.map(|o| {
-            if rays_ok.is_err() {
-                o.fill(false);
-            }
-        });
-        if let Err(e) = rays_ok.and(out_ok) {
-            if e.status == crate::error::Status::ErrNull {
-                accel.count_invalid(n as u64);
-            }
-            return Err(e);
-        }
-        // A part at a time, the rays copied out first, as in `rsa_shoot_n`.
-        let clock = accel.inside_clock();
-        let start = clock.start();
-        let mut ray_buf = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0, 0.0); BATCH_PART];
-        let mut out_buf = [false; BATCH_PART];
-        let mut first_bad = None;
-        for at in (0..n).step_by(BATCH_PART) {
-            let m = BATCH_PART.min(n - at);
-            // SAFETY: `rays[0 .. n]` is readable and aligned (checked), and
-            // `at + m <= n`; the slice ends with this statement.
-            let part = unsafe { std::slice::from_raw_parts(rays.add(at), m) };
-            for (to, from) in ray_buf.iter_mut().zip(part) {
-                *to = Ray::from(*from);
-            }
-            if let Some((i, e)) = accel.occluded_batch(&ray_buf[..m], &mut out_buf[..m]) {
-                first_bad.get_or_insert((at + i, e));
-            }
-            // SAFETY: `occluded[0 .. n]` is writable (checked), and
-            // `at + m <= n`; no slice of the rays lives now.
-            let out = unsafe { std::slice::from_raw_parts_mut(occluded.add(at), m) };
-            out.copy_from_slice(&out_buf[..m]);
-        }
-        clock.stop(start, n as u64);
-        match first_bad {
-            None => Ok(rsa_status::RSA_OK),
-            Some((i, e)) => Err(e.context(&format!("ray {i} of {n}"))),
+        // SAFETY: the caller's promises, passed on.
+        unsafe {
+            batch(
+                accel,
+                rays,
+                occluded,
+                n,
+                "occluded",
+                false,
+                false,
+                Accel::occluded_batch,
+                |b| b,
+            )
         }
     })
+}
+
+/// An accel's batch of one kind: the first invalid ray and its error.
+type BatchOf<T> = fn(&Accel, &[Ray], &mut [T]) -> Option<(usize, Error)>;
+
+/// The body of [`rsa_shoot_n`] and [`rsa_occluded_n`]: the arrays checked
+/// whole, then answered a part at a time through buffers on the stack by
+/// `answer` (the accel's batch of that kind), each answer written out as
+/// `out_of` makes it. The rays of a part are copied out before its
+/// answers are borrowed for writing, so that the two arrays are never
+/// borrowed at once, and no batch allocates. The clock is read once for
+/// all `n`.
+///
+/// # Safety
+/// `accel` is NULL or an accel handle; `rays` holds `n` readable rays and
+/// `out` `n` writable answers (either may be NULL when `n` is 0).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+unsafe fn batch<T: Copy, O: Copy>(
+    accel: *mut rsa_accel,
+    rays: *const rsa_ray,
+    out: *mut O,
+    n: usize,
+    out_name: &'static str,
+    out_none: O,
+    none: T,
+    answer: BatchOf<T>,
+    out_of: impl Fn(T) -> O,
+) -> Result<rsa_status> {
+    // SAFETY: the caller passes NULL or an accel handle.
+    let accel = unsafe { accel_ref(accel) }?;
+    // Checked whole first (NULL, alignment, size), nothing borrowed yet.
+    // SAFETY: the caller guarantees `n` readable rays or NULL.
+    let rays_ok = unsafe { handle::slice(rays, n, "rays", "n") }.map(|_| ());
+    // SAFETY: the caller guarantees `n` writable answers or NULL.
+    let out_ok = unsafe { handle::slice_mut(out, n, out_name, "n") }.map(|o| {
+        if rays_ok.is_err() {
+            o.fill(out_none);
+        }
+    });
+    if let Err(e) = rays_ok.and(out_ok) {
+        // No query can be answered: all `n` are invalid (unless `n` is
+        // too large to be an array at all).
+        if e.status == crate::error::Status::ErrNull {
+            accel.count_invalid(n as u64);
+        }
+        return Err(e);
+    }
+    let clock = accel.inside_clock();
+    let start = clock.start();
+    let mut ray_buf = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0, 0.0); BATCH_PART];
+    let mut answer_buf = [none; BATCH_PART];
+    let mut first_bad = None;
+    for at in (0..n).step_by(BATCH_PART) {
+        let m = BATCH_PART.min(n - at);
+        // SAFETY: `rays[0 .. n]` is readable and aligned (checked), and
+        // `at + m <= n`; the slice ends with this statement.
+        let part = unsafe { std::slice::from_raw_parts(rays.add(at), m) };
+        for (to, from) in ray_buf.iter_mut().zip(part) {
+            *to = Ray::from(*from);
+        }
+        if let Some((i, e)) = answer(accel, &ray_buf[..m], &mut answer_buf[..m]) {
+            first_bad.get_or_insert((at + i, e));
+        }
+        // SAFETY: `out[0 .. n]` is writable and aligned (checked), and
+        // `at + m <= n`; no slice of the rays lives now.
+        let written = unsafe { std::slice::from_raw_parts_mut(out.add(at), m) };
+        for (to, from) in written.iter_mut().zip(&answer_buf[..m]) {
+            *to = out_of(*from);
+        }
+    }
+    clock.stop(start, n as u64);
+    match first_bad {
+        None => Ok(rsa_status::RSA_OK),
+        Some((i, e)) => Err(e.context(&format!("ray {i} of {n}"))),
+    }
 }
 
 /// Rays of a batch answered at a time from buffers on the stack
