@@ -43,6 +43,12 @@ pub trait Rsa: Send + Sync + 'static {
     /// into `out`, when the RSA has a path for such a packet and takes
     /// these rays; false (nothing written) otherwise, and the caller asks
     /// ray by ray. The answers are those of [`Rsa::closest`].
+    /// Whether [`Rsa::closest_packet`] and [`Rsa::occluded_packet`] may
+    /// take a packet at all: a batch of an RSA that never does goes ray by
+    /// ray without offering its rays.
+    fn takes_packets(&self) -> bool {
+        false
+    }
     fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
         let _ = (rays, out);
         false
@@ -68,6 +74,7 @@ pub trait DynRsa: Send + Sync {
     fn describe(&self) -> String;
     fn details(&self) -> serde_json::Value;
     fn memory_bytes(&self) -> Option<usize>;
+    fn takes_packets(&self) -> bool;
     fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> bool;
     fn occluded_packet(&self, rays: &[Ray], out: &mut [bool]) -> bool;
 }
@@ -96,6 +103,9 @@ impl<T: Rsa> DynRsa for T {
     }
     fn memory_bytes(&self) -> Option<usize> {
         Rsa::memory_bytes(self)
+    }
+    fn takes_packets(&self) -> bool {
+        Rsa::takes_packets(self)
     }
     fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
         Rsa::closest_packet(self, rays, out)

@@ -43,6 +43,7 @@ fn invalid_ray(ray: &Ray) -> Error {
 
 /// What [`answer_batch`] did: queries answered and hit, and the first
 /// invalid ray with the number of invalid ones.
+#[derive(Default)]
 struct Batch {
     answered: u64,
     found: u64,
@@ -141,11 +142,7 @@ fn answer_batch<T: Answer>(
     answers: &mut [T],
     mut query: impl FnMut(&Ray) -> T::Found,
 ) -> Batch {
-    let mut b = Batch {
-        answered: 0,
-        found: 0,
-        bad: None,
-    };
+    let mut b = Batch::default();
     for (i, (ray, out)) in rays.iter().zip(answers.iter_mut()).enumerate() {
         if ray.is_valid() {
             let h = query(ray);
@@ -172,11 +169,7 @@ fn answer_batch_packets<T: Answer>(
     packet: impl Fn(&[Ray], &mut [T::Found]) -> bool,
     mut query: impl FnMut(&Ray) -> T::Found,
 ) -> Batch {
-    let mut b = Batch {
-        answered: 0,
-        found: 0,
-        bad: None,
-    };
+    let mut b = Batch::default();
     let mut found = [T::NOTHING; PACKET];
     for (k, (rs, hs)) in rays
         .chunks(PACKET)
@@ -637,7 +630,7 @@ impl Accel {
                 let mut ctx = Ctx::<NoCount>::new(&self.prims, self.run.k);
                 // Packets only without repetitions: K repeats each test of
                 // the single-ray traversal, which a packet does not make.
-                let b = if self.run.k == 1 {
+                let b = if self.run.k == 1 && rsa.takes_packets() {
                     answer_batch_packets(
                         rays,
                         answers,

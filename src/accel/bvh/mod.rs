@@ -42,10 +42,10 @@
 //!   same, the steps and tests differ.
 //! - `packets=on` (or off): uncounted batches (`rsa_shoot_n`,
 //!   `rsa_occluded_n` with `count=off`) answer coherent rays 16 at a time
-//!   (`packet`). The answers are the same; camera rays take 0.66-1.05 of
-//!   the single rays' time on the meshes measured and shadow rays
-//!   0.82-1.07, but on hair the shadow rays take 1.04-1.12 times as long,
-//!   which `off` avoids (docs/measurements.md, "Packets of coherent rays
+//!   (`packet`), with the same answers. On by default: camera and shadow
+//!   rays are faster in packets on most meshes measured; `off` is for
+//!   those where a packet's shared order costs more than it saves, such
+//!   as shadow rays on hair (docs/measurements.md, "Packets of coherent rays
 //!   through `rsa_shoot_n`").
 //!
 //! Answers: triangles are tested with the library's own watertight test,
@@ -413,20 +413,19 @@ impl Bvh {
     pub fn simd(&self) -> Simd {
         self.kernel.simd()
     }
-
-    /// Whether a batch's packets of coherent rays go through the packet
-    /// traversal (the `packet` module): a wide tree of triangles only, with the
-    /// library's test, and a kernel of AVX2 or AVX-512.
-    pub fn takes_packets(&self) -> bool {
-        self.cfg.packets && self.packets && matches!(self.kernel.simd(), Simd::Avx512 | Simd::Avx2)
-    }
 }
 
 impl Rsa for Bvh {
+    /// A wide tree of triangles only, with the library's test, a kernel of
+    /// AVX2 or AVX-512, and `packets=on`.
+    fn takes_packets(&self) -> bool {
+        self.cfg.packets && self.packets && matches!(self.kernel.simd(), Simd::Avx512 | Simd::Avx2)
+    }
+
     fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> bool {
         match &self.tree {
             Some(Trees::W8(tree))
-                if self.takes_packets() && !rays.is_empty() && rays.len() <= PACKET =>
+                if Rsa::takes_packets(self) && !rays.is_empty() && rays.len() <= PACKET =>
             {
                 self.kernel.packet::<false>(tree, rays, out)
             }
@@ -437,7 +436,7 @@ impl Rsa for Bvh {
     fn occluded_packet(&self, rays: &[Ray], out: &mut [bool]) -> bool {
         match &self.tree {
             Some(Trees::W8(tree))
-                if self.takes_packets() && !rays.is_empty() && rays.len() <= PACKET =>
+                if Rsa::takes_packets(self) && !rays.is_empty() && rays.len() <= PACKET =>
             {
                 let mut found = [None; PACKET];
                 let found = &mut found[..rays.len()];
@@ -530,7 +529,7 @@ impl Rsa for Bvh {
         serde_json::json!({
             "width": self.cfg.width,
             "simd": self.kernel.simd().name(),
-            "packets": self.takes_packets(),
+            "packets": Rsa::takes_packets(self),
             "sah_cost": f.sah,
             "sah_constants": {
                 "node": SahCost::default().node,

@@ -130,9 +130,9 @@ struct Lanes {
 }
 
 impl Lanes {
-    /// The lanes of `rays` (1 to `P` valid rays), or `None` when they do
-    /// not all go the same way on every axis.
-    fn new(rays: &[Ray], pre: &[RayPre; P]) -> Option<Lanes> {
+    /// The lanes of `rays` (1 to `P` valid rays that go the same way on
+    /// every axis, so that their near and far planes are the first's).
+    fn new(rays: &[Ray], pre: &[RayPre; P]) -> Lanes {
         let first = &pre[0];
         let mut l = Lanes {
             n: rays.len(),
@@ -147,9 +147,7 @@ impl Lanes {
             far: first.far,
         };
         for (i, (ray, r)) in rays.iter().zip(pre).enumerate() {
-            if r.near != l.near {
-                return None;
-            }
+            debug_assert_eq!(r.near, l.near);
             for a in 0..3 {
                 l.org[a][i] = r.org[a];
                 l.inv[a][i] = r.inv[a];
@@ -160,7 +158,7 @@ impl Lanes {
             l.tmin[i] = ray.tmin;
             l.tmax[i] = ray.tmax;
         }
-        Some(l)
+        l
     }
 
     /// The rays of `mask` that enter the box of `slot` in `planes`, and
@@ -267,9 +265,7 @@ pub fn query<const ANY: bool>(
         return false;
     }
     let pre: [RayPre; P] = std::array::from_fn(|i| RayPre::new(&rays[i.min(rays.len() - 1)]));
-    let Some(mut l) = Lanes::new(rays, &pre) else {
-        return false;
-    };
+    let mut l = Lanes::new(rays, &pre);
     let all = if l.n == P {
         u32::MAX >> (32 - P)
     } else {
