@@ -120,6 +120,14 @@ fn build_times_against_embree() {
                         d["leaves"]["budget_limited"]
                     );
                 }
+                if let Some(ms) = d.get("build_ms") {
+                    details[i] += &format!(
+                        ", ms: refs {:.1}, binary {:.1}, collapse {:.1}",
+                        ms["refs"].as_f64().unwrap_or(0.0),
+                        ms["binary_sah"].as_f64().unwrap_or(0.0),
+                        ms["collapse"].as_f64().unwrap_or(0.0)
+                    );
+                }
             }
         }
         let med: Vec<f64> = t.into_iter().map(median).collect();

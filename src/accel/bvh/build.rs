@@ -7,11 +7,12 @@
 //! built in parallel with `rayon::join`, and so is the binning of large
 //! nodes.
 //!
-//! Node slots are positional, so that parallel subtrees write disjoint
-//! parts of one array with no locking: a subtree of `n` objects owns
-//! `2n - 1` slots, its root the first, the left subtree (`nl` objects) the
-//! next `2nl - 1`, the right subtree the rest. Leaves holding several
-//! objects leave slots unused; they are never referenced.
+//! The nodes are pushed in depth-first order, so they take the room of
+//! the nodes made and no more (a leaf of several objects leaves no gap),
+//! and the collapse reads them in the order they lie. A subtree built as
+//! a parallel task pushes into its own list, which its parent appends
+//! after the left subtree with its indices moved; the left subtree pushes
+//! into the parent's list itself.
 
 use glam::Vec3A;
 
@@ -51,24 +52,15 @@ impl PrimRef {
 }
 
 /// A node of the binary BVH. Inner: `count == 0`, left child in the next
-/// slot, right child at `index`. Leaf: objects `refs[index..index + count]`.
+/// slot, right child at `index`. Leaf: objects `refs[index..index + count]`,
+/// `others` of them not triangles (the room is there beside the boxes).
 #[derive(Debug, Clone, Copy)]
 pub struct BNode {
     pub lo: Vec3A,
     pub hi: Vec3A,
     pub index: u32,
     pub count: u32,
-}
-
-impl Default for BNode {
-    fn default() -> Self {
-        BNode {
-            lo: Vec3A::INFINITY,
-            hi: Vec3A::NEG_INFINITY,
-            index: 0,
-            count: 0,
-        }
-    }
+    pub others: u32,
 }
 
 impl BNode {
@@ -101,8 +93,10 @@ pub struct Params {
 /// is the root. `refs` must not be empty.
 pub fn build(refs: &mut [PrimRef], p: &Params) -> Result<Vec<BNode>> {
     assert!(!refs.is_empty());
+    // A tree of n leaves has 2n - 1 nodes, so the pushes stay within the
+    // room reserved here; the pages of room no node takes are never
+    // touched.
     let mut nodes = try_vec(2 * refs.len() - 1, "the bvh's binary nodes")?;
-    nodes.resize(2 * refs.len() - 1, BNode::default());
     let (lo, hi, clo, chi) = bounds_of(refs, p.parallel);
     let set = Set {
         lo,
@@ -112,7 +106,7 @@ pub fn build(refs: &mut [PrimRef], p: &Params) -> Result<Vec<BNode>> {
         depth: 0,
         tris: refs.iter().filter(|r| !is_other(r)).count() as u32,
     };
-    node(refs, &mut nodes, 0, 0, set, p, &mut new_bins());
+    node(refs, &mut nodes, 0, set, p, &mut new_bins())?;
     Ok(nodes)
 }
 
@@ -371,30 +365,32 @@ fn partition(
     (i, cl, cr)
 }
 
-fn make_leaf(nodes: &mut [BNode], first: usize, s: &Set, n: usize) {
-    nodes[0] = BNode {
+fn make_leaf(nodes: &mut Vec<BNode>, first: usize, s: &Set, n: usize) {
+    nodes.push(BNode {
         lo: s.lo,
         hi: s.hi,
         index: first as u32,
         count: n as u32,
-    };
+        others: n as u32 - s.tris,
+    });
 }
 
-/// Builds the subtree of `refs` (which start at `first` in the whole
-/// array) into `nodes`, whose first slot is absolute slot `base`.
+/// Pushes the subtree of `refs` (which start at `first` in the whole
+/// array) onto `nodes` in depth-first order, its indices those of
+/// `nodes`. `nodes` has room for `2 * refs.len() - 1` more.
 fn node(
     refs: &mut [PrimRef],
-    nodes: &mut [BNode],
-    base: usize,
+    nodes: &mut Vec<BNode>,
     first: usize,
     s: Set,
     p: &Params,
     bins: &mut Bins,
-) {
+) -> Result<()> {
     let n = refs.len();
-    debug_assert_eq!(nodes.len(), 2 * n - 1);
+    debug_assert!(nodes.capacity() - nodes.len() >= 2 * n - 1);
     if n == 1 {
-        return make_leaf(nodes, first, &s, n);
+        make_leaf(nodes, first, &s, n);
+        return Ok(());
     }
     let leaf_cost = half_area(s.lo, s.hi) * p.cost.leaf(s.tris, n as u32 - s.tris);
 
@@ -409,7 +405,8 @@ fn node(
         if let Some(sp) = best_split(bins, nb, &p.cost) {
             let split_cost = half_area(s.lo, s.hi) * p.cost.node + sp.cost;
             if n <= p.leaf_size && leaf_cost <= split_cost {
-                return make_leaf(nodes, first, &s, n);
+                make_leaf(nodes, first, &s, n);
+                return Ok(());
             }
             let (k, cl, cr) = partition(refs, |r| binner.bin(r, sp.axis) < sp.plane);
             debug_assert_eq!(k as u32, sp.left.tris + sp.left.others);
@@ -422,7 +419,8 @@ fn node(
     }
     if sides.is_none() {
         if n <= p.leaf_size {
-            return make_leaf(nodes, first, &s, n);
+            make_leaf(nodes, first, &s, n);
+            return Ok(());
         }
         // No plane separates the centroids (or the SAH is done): split at
         // the object median of the widest centroid axis.
@@ -463,23 +461,38 @@ fn node(
         depth: s.depth + 1,
         tris: rtris,
     };
-    nodes[0] = BNode {
+    let me = nodes.len();
+    nodes.push(BNode {
         lo: s.lo,
         hi: s.hi,
-        index: (base + 2 * nl) as u32,
+        index: 0,
         count: 0,
-    };
+        others: 0,
+    });
     let (lrefs, rrefs) = refs.split_at_mut(nl);
-    let (lnodes, rnodes) = nodes[1..].split_at_mut(2 * nl - 1);
     let rfirst = first + nl;
-    let rbase = base + 2 * nl;
     if p.parallel && n >= PAR_SUBTREE {
-        rayon::join(
-            || node(lrefs, lnodes, base + 1, first, ls, p, bins),
-            || node(rrefs, rnodes, rbase, rfirst, rs, p, &mut new_bins()),
+        // The right subtree's own list: room for its nodes was counted in
+        // `nodes`, so appending it allocates nothing.
+        let mut right = try_vec(2 * rrefs.len() - 1, "the bvh's binary nodes")?;
+        let (l, r) = rayon::join(
+            || node(lrefs, nodes, first, ls, p, bins),
+            || node(rrefs, &mut right, rfirst, rs, p, &mut new_bins()),
         );
+        l?;
+        r?;
+        let off = nodes.len() as u32;
+        nodes[me].index = off;
+        nodes.extend(right.into_iter().map(|mut b| {
+            if !b.is_leaf() {
+                b.index += off;
+            }
+            b
+        }));
     } else {
-        node(lrefs, lnodes, base + 1, first, ls, p, bins);
-        node(rrefs, rnodes, rbase, rfirst, rs, p, bins);
+        node(lrefs, nodes, first, ls, p, bins)?;
+        nodes[me].index = nodes.len() as u32;
+        node(rrefs, nodes, rfirst, rs, p, bins)?;
     }
+    Ok(())
 }

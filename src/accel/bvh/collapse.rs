@@ -169,9 +169,7 @@ impl<const W: usize> Collapser<'_, W> {
     }
 
     fn kinds(&self, bn: &BNode) -> (u32, u32) {
-        let rs = &self.refs[bn.index as usize..(bn.index + bn.count) as usize];
-        let others = rs.iter().filter(|r| r.id & OTHER != 0).count() as u32;
-        (bn.count - others, others)
+        (bn.count - bn.others, bn.others)
     }
 
     fn leaf(&mut self, bn: &BNode) -> Result<NodeRef> {
@@ -184,8 +182,11 @@ impl<const W: usize> Collapser<'_, W> {
             rs.len().div_ceil(LANES) + 1,
             "the bvh's leaf blocks",
         )?;
-        let mut tris = Vec::with_capacity(LANES);
-        let mut others = Vec::with_capacity(LANES);
+        // A block's worth of each kind, on the stack.
+        let mut tris = [(0u32, [glam::Vec3::ZERO; 3]); LANES];
+        let mut n_tris = 0;
+        let mut others = [0u32; LANES];
+        let mut n_others = 0;
         // Objects in the leaf (N_ER counts a polygon once however many of
         // its pieces are here).
         let object = |r: &PrimRef| {
@@ -211,28 +212,30 @@ impl<const W: usize> Collapser<'_, W> {
                 };
                 (r.id, t.v)
             };
-            tris.push(lane);
-            if tris.len() == LANES {
+            tris[n_tris] = lane;
+            n_tris += 1;
+            if n_tris == LANES {
                 self.out.blocks.push(Block::triangles(&tris));
                 self.out.tri_lanes += LANES as u64;
                 self.out.tri_blocks += 1;
-                tris.clear();
+                n_tris = 0;
             }
         }
-        if !tris.is_empty() {
-            self.out.blocks.push(Block::triangles(&tris));
-            self.out.tri_lanes += tris.len() as u64;
+        if n_tris > 0 {
+            self.out.blocks.push(Block::triangles(&tris[..n_tris]));
+            self.out.tri_lanes += n_tris as u64;
             self.out.tri_blocks += 1;
         }
         for r in rs.iter().filter(|r| r.id & OTHER != 0) {
-            others.push(r.id & !OTHER);
-            if others.len() == LANES {
+            others[n_others] = r.id & !OTHER;
+            n_others += 1;
+            if n_others == LANES {
                 self.out.blocks.push(Block::others(&others));
-                others.clear();
+                n_others = 0;
             }
         }
-        if !others.is_empty() {
-            self.out.blocks.push(Block::others(&others));
+        if n_others > 0 {
+            self.out.blocks.push(Block::others(&others[..n_others]));
         }
         let count = self.out.blocks.len() - start;
         if start + count > NodeRef::MAX_START as usize + 1 {
