@@ -103,8 +103,6 @@ mod traverse;
 
 use std::time::Instant;
 
-use rayon::prelude::*;
-
 use crate::error::{try_vec, Error, Result};
 use crate::geometry::{Aabb, Hit, Primitive, Ray};
 use crate::scene::Scene;
@@ -354,11 +352,10 @@ impl Bvh {
         };
         let n = prims.iter().filter(|p| !p.never_hit()).count() + pieces.len();
         let mut refs: Vec<PrimRef> = try_vec(n, "the bvh's primitive references")?;
-        if parallel {
-            refs.par_extend(prims.par_iter().enumerate().filter(placed).map(prim_ref));
-        } else {
-            refs.extend(prims.iter().enumerate().filter(placed).map(prim_ref));
-        }
+        // On one thread: a filtered parallel extend gathers its parts in
+        // a list and copies them, and took twice one thread's time on two
+        // (docs/measurements.md, "The bvh's build, without gaps").
+        refs.extend(prims.iter().enumerate().filter(placed).map(prim_ref));
         refs.extend(pieces.refs().map(|(id, t)| {
             let mut b = Aabb::EMPTY;
             t.iter().for_each(|&v| b.grow(v));
