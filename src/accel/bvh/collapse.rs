@@ -5,6 +5,14 @@
 //! while building). What a node points to is written together: first the
 //! blocks of its leaf children, then its inner children side by side, then
 //! their subtrees, so that one node's children share cache lines and pages.
+//!
+//! With more than one build thread, the subtrees of the root's inner
+//! children are collapsed as parallel tasks, each into lists of its own,
+//! which are then appended in order with their references moved: the
+//! subtree of each child is one run of nodes and one of blocks in the
+//! one-thread layout too, so the tree is the same, node for node.
+
+use rayon::prelude::*;
 
 use crate::error::{try_reserve, try_vec, Error, Result, Status};
 use crate::geometry::Primitive;
@@ -35,13 +43,95 @@ pub struct Wide<const W: usize> {
     pub sah: f64,
 }
 
+/// What every task of a collapse reads.
+#[derive(Clone, Copy)]
+struct Input<'a> {
+    bnodes: &'a [BNode],
+    refs: &'a [PrimRef],
+    prims: &'a [Primitive],
+    pieces: &'a Pieces,
+    cost: SahCost,
+    parallel: bool,
+}
+
 struct Collapser<'a, const W: usize> {
     bnodes: &'a [BNode],
     refs: &'a [PrimRef],
     prims: &'a [Primitive],
     pieces: &'a Pieces,
     cost: SahCost,
+    parallel: bool,
     out: Wide<W>,
+}
+
+/// A subtree collapsed by a task of its own: `out.nodes[0]` is its root
+/// (whose slot the parent holds), the rest its descendants.
+struct Part<const W: usize> {
+    out: Wide<W>,
+    depth: u32,
+    sah: f64,
+    stack: u32,
+}
+
+impl<'a, const W: usize> Collapser<'a, W> {
+    /// A collapser with room for about `objects` objects' nodes and blocks.
+    fn new(i: Input<'a>, objects: usize) -> Result<Self> {
+        Ok(Collapser {
+            bnodes: i.bnodes,
+            refs: i.refs,
+            prims: i.prims,
+            pieces: i.pieces,
+            cost: i.cost,
+            parallel: i.parallel,
+            out: Wide {
+                nodes: try_vec(objects / (2 * W) + 1, "the bvh's wide nodes")?,
+                blocks: try_vec(objects / 3 + 1, "the bvh's leaf blocks")?,
+                root: NodeRef::NONE,
+                depth: 0,
+                stack: 1,
+                leaves: 0,
+                refs: 0,
+                tri_blocks: 0,
+                tri_lanes: 0,
+                sah: 0.0,
+            },
+        })
+    }
+
+    fn input(&self) -> Input<'a> {
+        Input {
+            bnodes: self.bnodes,
+            refs: self.refs,
+            prims: self.prims,
+            pieces: self.pieces,
+            cost: self.cost,
+            parallel: false,
+        }
+    }
+}
+
+/// Collapses the subtree of binary node `k` (an inner node) on its own.
+fn part<const W: usize>(input: Input<'_>, k: usize) -> Result<Part<W>> {
+    // Its objects lie from its leftmost leaf's first to its rightmost
+    // leaf's last.
+    let b = input.bnodes;
+    let (mut lo, mut hi) = (k, k);
+    while !b[lo].is_leaf() {
+        lo += 1;
+    }
+    while !b[hi].is_leaf() {
+        hi = b[hi].index as usize;
+    }
+    let objects = (b[hi].index + b[hi].count - b[lo].index) as usize;
+    let mut c = Collapser::<W>::new(input, objects)?;
+    let root = c.new_node()?;
+    let (depth, sah, stack) = c.fill(root, k)?;
+    Ok(Part {
+        out: c.out,
+        depth,
+        sah,
+        stack,
+    })
 }
 
 pub fn collapse<const W: usize>(
@@ -50,26 +140,17 @@ pub fn collapse<const W: usize>(
     prims: &[Primitive],
     pieces: &Pieces,
     cost: SahCost,
+    parallel: bool,
 ) -> Result<Wide<W>> {
-    let mut c = Collapser {
+    let input = Input {
         bnodes,
         refs,
         prims,
         pieces,
         cost,
-        out: Wide {
-            nodes: try_vec(refs.len() / (2 * W) + 1, "the bvh's wide nodes")?,
-            blocks: try_vec(refs.len() / 3 + 1, "the bvh's leaf blocks")?,
-            root: NodeRef::NONE,
-            depth: 0,
-            stack: 1,
-            leaves: 0,
-            refs: 0,
-            tri_blocks: 0,
-            tri_lanes: 0,
-            sah: 0.0,
-        },
+        parallel,
     };
+    let mut c = Collapser::<W>::new(input, refs.len())?;
     let root_area = bnodes[0].area().max(f32::MIN_POSITIVE) as f64;
     let (root, depth, sah) = c.subtree(0)?;
     c.out.root = root;
@@ -159,13 +240,85 @@ impl<const W: usize> Collapser<'_, W> {
             self.out.nodes[index].set(slot, &kb.aabb(), r);
         }
         let mut stack = 0;
-        for &(child, k) in &inner[..n_inner] {
-            let (d, s, st) = self.fill(child, k)?;
-            depth = depth.max(d);
-            sah += s;
-            stack = stack.max(st);
+        if self.parallel && n_inner > 1 {
+            // Only here, at the root: the tasks collapse on one thread.
+            self.parallel = false;
+            let input = self.input();
+            let parts: Vec<Result<Part<W>>> = inner[..n_inner]
+                .par_iter()
+                .map(|&(_, k)| part::<W>(input, k))
+                .collect();
+            for (part, &(child, _)) in parts.into_iter().zip(&inner[..n_inner]) {
+                let part = part?;
+                self.append(child, part.out)?;
+                depth = depth.max(part.depth);
+                sah += part.sah;
+                stack = stack.max(part.stack);
+            }
+        } else {
+            for &(child, k) in &inner[..n_inner] {
+                let (d, s, st) = self.fill(child, k)?;
+                depth = depth.max(d);
+                sah += s;
+                stack = stack.max(st);
+            }
         }
         Ok((depth + 1, sah, stack + len as u32 - 1))
+    }
+
+    /// Puts a part's root in slot `child` and appends the rest, its node
+    /// indices and block starts moved to where they land.
+    fn append(&mut self, child: usize, part: Wide<W>) -> Result<()> {
+        // The part's node i > 0 lands at `base + i - 1`; no child refers
+        // to its node 0, so an inner reference of index 0 is `NONE`.
+        let base = self.out.nodes.len() as u32;
+        let block_base = self.out.blocks.len() as u32;
+        let nodes = self.out.nodes.len() + part.nodes.len() - 1;
+        if nodes > NodeRef::MAX_START as usize {
+            return Err(Error::new(
+                Status::ErrNoMemory,
+                format!("bvh: more than {} wide nodes", NodeRef::MAX_START),
+            ));
+        }
+        if self.out.blocks.len() + part.blocks.len() > NodeRef::MAX_START as usize + 1 {
+            return Err(Error::new(
+                Status::ErrNoMemory,
+                format!(
+                    "bvh: more than {} leaf blocks",
+                    NodeRef::MAX_START as u64 + 1
+                ),
+            ));
+        }
+        let moved = |mut n: WideNode<W>| {
+            for r in n.child.iter_mut() {
+                if r.is_leaf() {
+                    *r = r.moved_by(block_base);
+                } else if *r != NodeRef::NONE {
+                    *r = NodeRef::inner(base + r.0 - 1);
+                }
+            }
+            n
+        };
+        try_reserve(
+            &mut self.out.nodes,
+            part.nodes.len() - 1,
+            "the bvh's wide nodes",
+        )?;
+        try_reserve(
+            &mut self.out.blocks,
+            part.blocks.len(),
+            "the bvh's leaf blocks",
+        )?;
+        self.out.nodes[child] = moved(part.nodes[0]);
+        self.out
+            .nodes
+            .extend(part.nodes[1..].iter().map(|&n| moved(n)));
+        self.out.blocks.extend_from_slice(&part.blocks);
+        self.out.leaves += part.leaves;
+        self.out.refs += part.refs;
+        self.out.tri_blocks += part.tri_blocks;
+        self.out.tri_lanes += part.tri_lanes;
+        Ok(())
     }
 
     fn kinds(&self, bn: &BNode) -> (u32, u32) {

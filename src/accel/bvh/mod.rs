@@ -375,7 +375,7 @@ impl Bvh {
         };
         let bnodes = build::build(&mut refs, &params)?;
         let t2 = Instant::now();
-        let wide = collapse::collapse::<W>(&bnodes, &refs, prims, &pieces, cost)?;
+        let wide = collapse::collapse::<W>(&bnodes, &refs, prims, &pieces, cost, parallel)?;
         let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
         let facts = Facts {
@@ -553,5 +553,72 @@ impl Rsa for Bvh {
                 "collapse": f.ms_collapse,
             },
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Triangles scattered in the unit box, with a few large ones, so that
+    /// the root has several inner children and the binary build runs in
+    /// parallel tasks.
+    fn scattered(n: usize) -> Scene {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut xyz = Vec::with_capacity(3 * n);
+        for i in 0..n {
+            let size = if i % 97 == 0 { 0.3 } else { 0.01 };
+            let a = [next(), next(), next()];
+            for _ in 0..2 {
+                xyz.push(a);
+            }
+            xyz[3 * i + 1][0] += size * next();
+            xyz[3 * i + 1][1] += size * next();
+            xyz.push([a[0], a[1] + size * next(), a[2] + size * next()]);
+        }
+        let idx: Vec<[u32; 3]> = (0..n as u32)
+            .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
+            .collect();
+        let mut s = Scene::new();
+        s.add_triangles(&xyz, &idx).unwrap();
+        s
+    }
+
+    fn layout<const W: usize>(t: &Tree<W>) -> (Vec<u32>, Vec<u32>) {
+        let mut nodes = vec![t.root.0];
+        for n in &t.nodes {
+            nodes.extend(n.planes.iter().flatten().map(|f| f.to_bits()));
+            nodes.extend(n.child.iter().map(|r| r.0));
+        }
+        let mut blocks = Vec::new();
+        for b in &t.blocks {
+            blocks.extend(b.id);
+            blocks.extend(b.v.iter().flatten().flatten().map(|f| f.to_bits()));
+        }
+        (nodes, blocks)
+    }
+
+    #[test]
+    fn two_threads_build_the_tree_of_one_node_for_node() {
+        let scene = scattered(40_000);
+        let built = |threads| {
+            let cfg = Config {
+                threads,
+                ..Config::default()
+            };
+            match Bvh::new(&scene, cfg).unwrap().tree {
+                Some(Trees::W8(t)) => layout(&t),
+                _ => panic!("an 8-wide tree"),
+            }
+        };
+        let (one, two) = (built(1), built(2));
+        assert!(one.0.len() > 1000 && one.1.len() > 1000);
+        assert!(one == two, "the trees of one and two threads differ");
     }
 }

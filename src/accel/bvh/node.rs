@@ -57,6 +57,13 @@ impl NodeRef {
         self.0 as usize
     }
 
+    /// A leaf reference with its blocks `by` further on.
+    pub fn moved_by(self, by: u32) -> NodeRef {
+        debug_assert!(self.is_leaf());
+        let r = self.blocks();
+        NodeRef::leaf(r.start as u32 + by, r.len() as u32)
+    }
+
     /// The blocks of a leaf reference.
     #[inline(always)]
     pub fn blocks(self) -> std::ops::Range<usize> {
