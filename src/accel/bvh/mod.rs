@@ -77,8 +77,9 @@
 //! loaded one slows both.) Counting on costs 0-2% on the SPD scenes
 //! (`rayshoot bench`, both sides timed chunk by chunk; 8 % more
 //! instructions by `callgrind`, but they are independent adds). The
-//! single-threaded build of the 1M mesh takes 0.57-0.60 s of CPU
-//! (Embree's: 0.45-0.66 s).
+//! build takes 1.1 to 1.55 times Embree's on one thread, 1.3 to 2.1 on
+//! two: Embree gains more from its second thread (docs/measurements.md,
+//! "The bvh's build, without gaps").
 //!
 //! A triangle goes into one leaf, whole: pre-splitting the triangles with
 //! the largest boxes (Karras and Aila, 10 % or 30 % more references) gains
