@@ -202,6 +202,20 @@ pub fn analyse(
         ),
     };
     let mut warnings = equations::warnings(&solution, &counts, &times);
+    // The ideal RSA answers each hit with its object's own test. An RSA
+    // that tests polygons as the triangles of their triangulation (the
+    // bvh) pays a triangle test for a success on one, so the ideal's
+    // C_succ is not its cost; the sum Θ_IT + Θ_TS comes from the run
+    // times alone and holds.
+    let pieces = rec.details["polygon_triangles"].as_u64().unwrap_or(0);
+    if pieces > 0 {
+        warnings.push(format!(
+            "this RSA tests polygons as {pieces} triangles, each one test, and the ideal RSA tests \
+             the polygon: C_succ is the polygon test's cost, not this RSA's cost of a success, so \
+             C_fail, C_TS and the split of Θ_IT + Θ_TS between them are off by the difference \
+             (Θ_IT + Θ_TS itself is not)"
+        ));
+    }
     for (i, s) in sols.iter().enumerate() {
         if s.c_succ < 0.0 || s.t_app < 0.0 || s.t_rsa_min < 0.0 {
             warnings.push(format!(

@@ -627,3 +627,37 @@ fn the_blocks_of_a_round_take_their_runs_in_turn() {
     assert_eq!(labels[18], "T_R (round 2/2)");
     assert_eq!(labels[19], "T_R(2) (round 2/2)");
 }
+
+/// The model's runs, the record's RSA testing polygons as triangles.
+struct InPieces(Model);
+
+impl Runner for InPieces {
+    fn run(&mut self, accel: &str, spec: &RunSpec) -> Result<RunReport> {
+        let mut r = self.0.run(accel, spec)?;
+        if matches!(spec.kind, RunKind::Record) {
+            r.details = serde_json::json!({ "polygon_triangles": 12 });
+        }
+        Ok(r)
+    }
+}
+
+#[test]
+fn an_rsa_that_tests_polygons_as_triangles_is_told_its_c_succ_is_not_its_own() {
+    let mut m = InPieces(Model {
+        round_noise: vec![0.0],
+        calls: 0,
+    });
+    let cfg = Config {
+        rounds: 2,
+        ..Config::default()
+    };
+    let p = profile(&mut m, "", &cfg, &mut |_: &str| ()).unwrap();
+    assert_eq!(p.warnings.len(), 1, "{:?}", p.warnings);
+    assert!(
+        p.warnings[0].contains("polygons as 12 triangles") && p.warnings[0].contains("C_succ"),
+        "{:?}",
+        p.warnings
+    );
+    // The costs are still those of the model's runs.
+    assert!((p.solution.c_succ - 100e-9).abs() < 1e-15);
+}
