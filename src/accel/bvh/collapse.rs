@@ -55,12 +55,7 @@ struct Input<'a> {
 }
 
 struct Collapser<'a, const W: usize> {
-    bnodes: &'a [BNode],
-    refs: &'a [PrimRef],
-    prims: &'a [Primitive],
-    pieces: &'a Pieces,
-    cost: SahCost,
-    parallel: bool,
+    inp: Input<'a>,
     out: Wide<W>,
 }
 
@@ -77,12 +72,7 @@ impl<'a, const W: usize> Collapser<'a, W> {
     /// A collapser with room for about `objects` objects' nodes and blocks.
     fn new(i: Input<'a>, objects: usize) -> Result<Self> {
         Ok(Collapser {
-            bnodes: i.bnodes,
-            refs: i.refs,
-            prims: i.prims,
-            pieces: i.pieces,
-            cost: i.cost,
-            parallel: i.parallel,
+            inp: i,
             out: Wide {
                 nodes: try_vec(objects / (2 * W) + 1, "the bvh's wide nodes")?,
                 blocks: try_vec(objects / 3 + 1, "the bvh's leaf blocks")?,
@@ -96,17 +86,6 @@ impl<'a, const W: usize> Collapser<'a, W> {
                 sah: 0.0,
             },
         })
-    }
-
-    fn input(&self) -> Input<'a> {
-        Input {
-            bnodes: self.bnodes,
-            refs: self.refs,
-            prims: self.prims,
-            pieces: self.pieces,
-            cost: self.cost,
-            parallel: false,
-        }
     }
 }
 
@@ -161,7 +140,7 @@ pub fn collapse<const W: usize>(
 
 impl<const W: usize> Collapser<'_, W> {
     fn right(&self, i: usize) -> usize {
-        self.bnodes[i].index as usize
+        self.inp.bnodes[i].index as usize
     }
 
     /// Allocates a wide node, or fails when there would be too many.
@@ -181,11 +160,15 @@ impl<const W: usize> Collapser<'_, W> {
     /// Writes binary node `i`'s subtree; returns its reference, its wide
     /// depth and its SAH cost (unnormalised areas).
     fn subtree(&mut self, i: usize) -> Result<(NodeRef, u32, f64)> {
-        let bn = self.bnodes[i];
+        let bn = self.inp.bnodes[i];
         if bn.is_leaf() {
             let r = self.leaf(&bn)?;
             let (tris, others) = self.kinds(&bn);
-            return Ok((r, 0, bn.area() as f64 * self.cost.leaf(tris, others) as f64));
+            return Ok((
+                r,
+                0,
+                bn.area() as f64 * self.inp.cost.leaf(tris, others) as f64,
+            ));
         }
         let index = self.new_node()?;
         let (depth, sah, stack) = self.fill(index, i)?;
@@ -199,7 +182,7 @@ impl<const W: usize> Collapser<'_, W> {
     /// together in memory. Returns the wide depth, the SAH cost and the
     /// most children - 1 summed along a path down from here.
     fn fill(&mut self, index: usize, i: usize) -> Result<(u32, f64, u32)> {
-        let bn = self.bnodes[i];
+        let bn = self.inp.bnodes[i];
         let mut kids = [0usize; W];
         kids[0] = i + 1;
         kids[1] = self.right(i);
@@ -208,7 +191,7 @@ impl<const W: usize> Collapser<'_, W> {
             let mut open = None;
             let mut area = f32::NEG_INFINITY;
             for (slot, &k) in kids[..len].iter().enumerate() {
-                let b = &self.bnodes[k];
+                let b = &self.inp.bnodes[k];
                 if !b.is_leaf() && b.area() > area {
                     area = b.area();
                     open = Some(slot);
@@ -222,14 +205,14 @@ impl<const W: usize> Collapser<'_, W> {
         }
         let kids = &kids[..len];
         let mut depth = 0;
-        let mut sah = bn.area() as f64 * self.cost.node as f64;
+        let mut sah = bn.area() as f64 * self.inp.cost.node as f64;
         let mut inner = [(0usize, 0usize); W];
         let mut n_inner = 0;
         for (slot, &k) in kids.iter().enumerate() {
-            let kb = self.bnodes[k];
+            let kb = self.inp.bnodes[k];
             let r = if kb.is_leaf() {
                 let (tris, others) = self.kinds(&kb);
-                sah += kb.area() as f64 * self.cost.leaf(tris, others) as f64;
+                sah += kb.area() as f64 * self.inp.cost.leaf(tris, others) as f64;
                 self.leaf(&kb)?
             } else {
                 let child = self.new_node()?;
@@ -240,10 +223,10 @@ impl<const W: usize> Collapser<'_, W> {
             self.out.nodes[index].set(slot, &kb.aabb(), r);
         }
         let mut stack = 0;
-        if self.parallel && n_inner > 1 {
+        if self.inp.parallel && n_inner > 1 {
             // Only here, at the root: the tasks collapse on one thread.
-            self.parallel = false;
-            let input = self.input();
+            self.inp.parallel = false;
+            let input = self.inp;
             let parts: Vec<Result<Part<W>>> = inner[..n_inner]
                 .par_iter()
                 .map(|&(_, k)| part::<W>(input, k))
@@ -326,7 +309,7 @@ impl<const W: usize> Collapser<'_, W> {
     }
 
     fn leaf(&mut self, bn: &BNode) -> Result<NodeRef> {
-        let rs = &self.refs[bn.index as usize..(bn.index + bn.count) as usize];
+        let rs = &self.inp.refs[bn.index as usize..(bn.index + bn.count) as usize];
         let start = self.out.blocks.len();
         // Room for every block of this leaf: a block of up to LANES
         // triangles, then of up to LANES others.
@@ -344,7 +327,7 @@ impl<const W: usize> Collapser<'_, W> {
         // its pieces are here).
         let object = |r: &PrimRef| {
             if r.id & PIECE != 0 {
-                self.pieces.triangle(r.id).0
+                self.inp.pieces.triangle(r.id).0
             } else {
                 r.id
             }
@@ -357,9 +340,10 @@ impl<const W: usize> Collapser<'_, W> {
                 continue;
             }
             let lane = if r.id & PIECE != 0 {
-                self.pieces.triangle(r.id)
+                self.inp.pieces.triangle(r.id)
             } else {
-                let (Primitive::Triangle(t) | Primitive::Moeller(t)) = &self.prims[r.id as usize]
+                let (Primitive::Triangle(t) | Primitive::Moeller(t)) =
+                    &self.inp.prims[r.id as usize]
                 else {
                     unreachable!("a reference without OTHER is a triangle")
                 };
