@@ -227,21 +227,23 @@ impl Binner {
 }
 
 fn bin_refs(refs: &[PrimRef], b: &Binner, nb: usize, bins: &mut Bins) {
+    let bins: &mut [Bin; 3 * MAX_BINS] = (&mut bins[..3 * MAX_BINS])
+        .try_into()
+        .expect("the bins of three axes");
     for a in 0..3 {
         bins[a * MAX_BINS..a * MAX_BINS + nb].fill(EMPTY_BIN);
     }
     for r in refs {
         let ix = b.bins(r);
-        let other = is_other(r);
+        let other = is_other(r) as u32;
         for a in 0..3 {
-            let bin = &mut bins[a * MAX_BINS + ix[a]];
+            // A bin index is below `nb <= MAX_BINS` already; the mask
+            // only lets the compiler see it.
+            let bin = &mut bins[a * MAX_BINS + (ix[a] & (MAX_BINS - 1))];
             bin.lo = bin.lo.min(r.lo);
             bin.hi = bin.hi.max(r.hi);
-            if other {
-                bin.others += 1;
-            } else {
-                bin.tris += 1;
-            }
+            bin.tris += 1 - other;
+            bin.others += other;
         }
     }
 }
