@@ -644,6 +644,43 @@ fn shoot_n_answers_every_ray_and_names_the_first_invalid() {
     }
 }
 
+/// The accelerators a batch is checked with: counted, and each kind of
+/// uncounted batch (the bvh's packets, the others' loops).
+const BATCH_ACCELS: [&str; 4] = [
+    "bvh",
+    "bvh;count=off",
+    "kdtree;count=off",
+    "naive;count=off",
+];
+
+/// Ray `i` of a batch longer than one part, with its invalid rays in a
+/// later part: a zero direction at 150, a NaN origin at 170.
+fn invalid_at_150_and_170(i: usize, r: rsa_ray) -> rsa_ray {
+    match i {
+        150 => ray([0.0; 3], [0.0; 3]),
+        170 => ray([f32::NAN; 3], [1.0, 0.0, 0.0]),
+        _ => r,
+    }
+}
+
+/// The batch's report, the same as the single calls' in rays, hits and
+/// invalid rays, with `valid` rays and two invalid ones.
+fn same_reports(
+    batch: *mut rsa_accel,
+    single: *mut rsa_accel,
+    valid: usize,
+    name: &str,
+) -> rsa_output {
+    let (b, o) = (report(batch), report(single));
+    assert_eq!(
+        (b.n_rays, b.n_hits, b.n_invalid),
+        (o.n_rays, o.n_hits, o.n_invalid),
+        "{name}"
+    );
+    assert_eq!((b.n_rays, b.n_invalid), (valid as u64, 2), "{name}");
+    b
+}
+
 #[test]
 fn a_batch_of_many_parts_answers_as_single_calls_and_counts_alike() {
     let s = rsa_scene_new();
@@ -663,19 +700,10 @@ fn a_batch_of_many_parts_answers_as_single_calls_and_counts_alike() {
     let rays: Vec<rsa_ray> = (0..n)
         .map(|i| {
             let a = i as f32 * 0.1;
-            match i {
-                150 => ray([0.0; 3], [0.0; 3]),
-                170 => ray([f32::NAN; 3], [1.0, 0.0, 0.0]),
-                _ => ray([0.0; 3], [a.cos(), a.sin(), 0.0]),
-            }
+            invalid_at_150_and_170(i, ray([0.0; 3], [a.cos(), a.sin(), 0.0]))
         })
         .collect();
-    for name in [
-        "bvh",
-        "bvh;count=off",
-        "kdtree;count=off",
-        "naive;count=off",
-    ] {
+    for name in BATCH_ACCELS {
         let batch = build(s, name).unwrap();
         let single = build(s, name).unwrap();
         let mut hits = vec![blank_hit(); n];
@@ -694,13 +722,7 @@ fn a_batch_of_many_parts_answers_as_single_calls_and_counts_alike() {
                 "{name}: ray {i}"
             );
         }
-        let (b, o) = (report(batch), report(single));
-        assert_eq!(
-            (b.n_rays, b.n_hits, b.n_invalid),
-            (o.n_rays, o.n_hits, o.n_invalid),
-            "{name}"
-        );
-        assert_eq!((b.n_rays, b.n_invalid), (198, 2), "{name}");
+        let b = same_reports(batch, single, n - 2, name);
         if !name.contains("count=off") {
             assert!(b.n_it_succ > 0 && b.n_it_fail > 0, "{name}: counted");
         }
@@ -766,19 +788,10 @@ fn a_batch_of_occlusion_queries_answers_as_single_calls() {
                 if i % 7 == 0 {
                     r.tmax = 0.5;
                 }
-                match i {
-                    150 => ray([0.0; 3], [0.0; 3]),
-                    170 => ray([f32::NAN; 3], [1.0, 0.0, 0.0]),
-                    _ => r,
-                }
+                invalid_at_150_and_170(i, r)
             })
             .collect();
-        for name in [
-            "bvh",
-            "bvh;count=off",
-            "kdtree;count=off",
-            "naive;count=off",
-        ] {
+        for name in BATCH_ACCELS {
             let batch = build(s, name).unwrap();
             let single = build(s, name).unwrap();
             let mut out = vec![true; n];
@@ -797,13 +810,7 @@ fn a_batch_of_occlusion_queries_answers_as_single_calls() {
                 blocked > 100 && blocked < n - 50,
                 "{name}: {blocked} blocked"
             );
-            let (b, o) = (report(batch), report(single));
-            assert_eq!(
-                (b.n_rays, b.n_hits, b.n_invalid),
-                (o.n_rays, o.n_hits, o.n_invalid),
-                "{name}"
-            );
-            assert_eq!((b.n_rays, b.n_invalid), (298, 2), "{name}");
+            same_reports(batch, single, n - 2, name);
             // SAFETY: NULL answers for a non-empty batch, and an empty one.
             unsafe {
                 assert_eq!(

@@ -16,12 +16,17 @@ use rsa::stats::{Ctx, NoCount};
 
 use common::{bumpy_sphere, grid_triangles, height_field, Rng};
 
-/// The kernels that have a packet path, of those this CPU has.
+/// The kernels that have a packet path, of those this CPU has; when it has
+/// none, the test that asks is skipped and says so.
 fn packet_kernels() -> Vec<Simd> {
-    [Simd::Avx512, Simd::Avx2]
+    let kernels: Vec<Simd> = [Simd::Avx512, Simd::Avx2]
         .into_iter()
         .filter(|k| k.available())
-        .collect()
+        .collect();
+    if kernels.is_empty() {
+        eprintln!("skipped: this CPU has neither AVX2 nor AVX-512, which the packets need");
+    }
+    kernels
 }
 
 fn build_rsa(text: &str, scene: &Scene) -> Box<dyn DynRsa> {
@@ -144,7 +149,6 @@ fn tilted_grid(n: u32) -> (Scene, Vec<[f32; 3]>) {
 fn packets_answer_as_single_rays_on_meshes_and_edges() {
     let kernels = packet_kernels();
     if kernels.is_empty() {
-        eprintln!("skipped: this CPU has neither AVX2 nor AVX-512, which the packets need");
         return;
     }
     let (grid, xyz) = tilted_grid(16);
@@ -187,7 +191,6 @@ fn packets_answer_as_single_rays_on_meshes_and_edges() {
 fn packets_answer_as_single_rays_on_the_spd_scenes() {
     let kernels = packet_kernels();
     if kernels.is_empty() {
-        eprintln!("skipped: this CPU has neither AVX2 nor AVX-512, which the packets need");
         return;
     }
     for name in common::TABLE1 {
@@ -251,7 +254,6 @@ fn a_batch_takes_packets_only_without_counting_and_answers_alike() {
 #[test]
 fn packets_decline_what_they_cannot_take() {
     if packet_kernels().is_empty() {
-        eprintln!("skipped: this CPU has neither AVX2 nor AVX-512, which the packets need");
         return;
     }
     let scene = bumpy_sphere(30);
@@ -293,7 +295,6 @@ fn packets_decline_what_they_cannot_take() {
 fn rays_in_no_order_take_packets_where_they_can() {
     // Shuffled camera rays: packets form only by chance, and answer alike.
     if packet_kernels().is_empty() {
-        eprintln!("skipped: this CPU has neither AVX2 nor AVX-512, which the packets need");
         return;
     }
     let scene = height_field(40);

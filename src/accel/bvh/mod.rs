@@ -354,7 +354,7 @@ impl Bvh {
         let n = prims.iter().filter(|p| !p.never_hit()).count() + pieces.len();
         let mut refs: Vec<PrimRef> = try_vec(n, "the bvh's primitive references")?;
         // On one thread: a filtered parallel extend gathers its parts in
-        // a list and copies them, and took twice one thread's time on two
+        // a list and copies them, and takes twice one thread's time on two
         // (docs/measurements.md, "The bvh's build, without gaps").
         refs.extend(prims.iter().enumerate().filter(placed).map(prim_ref));
         refs.extend(pieces.refs().map(|(id, t)| {

@@ -459,3 +459,28 @@ fn go_alone<const ANY: bool>(
         }
     }
 }
+
+/// [`query`] compiled for a kernel's instruction sets (the attributes),
+/// as `$name`; the rays a packet leaves to go on alone take `$single`,
+/// that kernel's single-ray query, from the node where they part.
+macro_rules! packets {
+    ($(#[$attr:meta])* $name:ident, $single:ident) => {
+        $(#[$attr])*
+        pub unsafe fn $name<const ANY: bool>(
+            tree: &$crate::accel::bvh::traverse::Tree<8>,
+            rays: &[$crate::geometry::Ray],
+            out: &mut [Option<$crate::geometry::Hit>],
+        ) -> bool {
+            // A packet's tree holds triangles only, so the query never
+            // asks the context for a primitive.
+            let alone = |from, ray: &$crate::geometry::Ray| {
+                let mut ctx = $crate::stats::Ctx::<$crate::stats::NoCount>::new(&[], 1);
+                // Safe to call here: the closure has this function's
+                // instruction sets, which are the query's.
+                $single::<_, 8, { $crate::accel::bvh::STACK }, ANY>(tree, from, ray, &mut ctx)
+            };
+            $crate::accel::bvh::packet::query::<ANY>(tree, rays, out, alone)
+        }
+    };
+}
+pub(crate) use packets;

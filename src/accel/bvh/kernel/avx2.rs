@@ -9,6 +9,7 @@ use std::arch::x86_64::*;
 use super::sse2::{boxes_sse, triangles_sse};
 use super::{moeller_lanes, Kernel, LaneHits, MoellerHits, RayPre};
 use crate::accel::bvh::node::{Block, WideNode};
+use crate::accel::bvh::packet::packets;
 use crate::accel::bvh::traverse::queries;
 use crate::geometry::moeller::{kernel as embree_kernel, Kernel as EmbreeKernel};
 
@@ -21,27 +22,15 @@ queries!(
     Avx2(())
 );
 
-/// The packet traversal ([`crate::accel::bvh::packet`]) compiled for AVX2.
-///
-/// # Safety
-/// Only after AVX2, AVX, FMA, BMI1/2, LZCNT and POPCNT were detected.
-#[target_feature(enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt")]
-pub unsafe fn packet_avx2<const ANY: bool>(
-    tree: &crate::accel::bvh::traverse::Tree<8>,
-    rays: &[crate::geometry::Ray],
-    out: &mut [Option<crate::geometry::Hit>],
-) -> bool {
-    // The rays a packet leaves to go on alone: a single ray's query
-    // from that node. A packet's tree holds triangles only, so the
-    // query never asks the context for a primitive.
-    let alone = |from, ray: &crate::geometry::Ray| {
-        let mut ctx = crate::stats::Ctx::<crate::stats::NoCount>::new(&[], 1);
-        // Safe to call here: the closure has this function's instruction
-        // sets, which are the query's.
-        query_avx2::<_, 8, { crate::accel::bvh::STACK }, ANY>(tree, from, ray, &mut ctx)
-    };
-    crate::accel::bvh::packet::query::<ANY>(tree, rays, out, alone)
-}
+packets!(
+    /// The packet traversal ([`crate::accel::bvh::packet`]) compiled for AVX2.
+    ///
+    /// # Safety
+    /// Only after AVX2, AVX, FMA, BMI1/2, LZCNT and POPCNT were detected.
+    #[target_feature(enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt")]
+    packet_avx2,
+    query_avx2
+);
 
 /// What sets the AVX-512 kernel apart from the AVX2 one; the rest of both
 /// is the one implementation of [`Kernel`] for every `Avx`, generic

@@ -5,6 +5,7 @@
 use std::arch::x86_64::*;
 
 use super::avx2::Avx;
+use crate::accel::bvh::packet::packets;
 use crate::accel::bvh::traverse::queries;
 
 #[derive(Debug, Clone, Copy)]
@@ -16,28 +17,16 @@ queries!(
     Avx512(())
 );
 
-/// The packet traversal ([`crate::accel::bvh::packet`]) compiled for
-/// AVX-512, whose 16 lanes hold a whole packet.
-///
-/// # Safety
-/// Only after AVX-512F/VL and the AVX2 set were detected.
-#[target_feature(enable = "avx512f,avx512vl,avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt")]
-pub unsafe fn packet_avx512<const ANY: bool>(
-    tree: &crate::accel::bvh::traverse::Tree<8>,
-    rays: &[crate::geometry::Ray],
-    out: &mut [Option<crate::geometry::Hit>],
-) -> bool {
-    // The rays a packet leaves to go on alone: a single ray's query
-    // from that node. A packet's tree holds triangles only, so the
-    // query never asks the context for a primitive.
-    let alone = |from, ray: &crate::geometry::Ray| {
-        let mut ctx = crate::stats::Ctx::<crate::stats::NoCount>::new(&[], 1);
-        // Safe to call here: the closure has this function's instruction
-        // sets, which are the query's.
-        query_avx512::<_, 8, { crate::accel::bvh::STACK }, ANY>(tree, from, ray, &mut ctx)
-    };
-    crate::accel::bvh::packet::query::<ANY>(tree, rays, out, alone)
-}
+packets!(
+    /// The packet traversal ([`crate::accel::bvh::packet`]) compiled for
+    /// AVX-512, whose 16 lanes hold a whole packet.
+    ///
+    /// # Safety
+    /// Only after AVX-512F/VL and the AVX2 set were detected.
+    #[target_feature(enable = "avx512f,avx512vl,avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt")]
+    packet_avx512,
+    query_avx512
+);
 
 // SAFETY: an `Avx512` token is made only by `query_avx512`, compiled for
 // AVX-512F/VL, AVX2, AVX and FMA and run only after they were detected
