@@ -347,6 +347,9 @@ fn same_answers_as_naive_on_random_scenes() {
             "kdtree:leaf_size=0,empty_bonus=0.5",
             "kdtree:c_it=20",
             "kdtree:max_depth=3",
+            "kdtree:any_order=near",
+            "kdtree:any_order=far",
+            "kdtree:any_order=longer,mailbox=off",
         ] {
             let kd = accel(&scene, spec);
             total += reference.differences(&format!("random {seed}/{n} {spec}"), &kd);
@@ -473,6 +476,55 @@ fn two_separated_triangles_give_one_split_and_two_leaves() {
     check_invariants("two triangles", &a);
 }
 
+/// Two triangles facing along x: a small one (0) at x = 1 and a large
+/// one (1) at x = 3. Every split between them costs the same, 1 + 1.5 *
+/// (p_l + p_r) = 2.8 (a child of length L of the 2 x 1 x 1 root box has
+/// area 4L + 2 of the box's 10), and the sweep keeps the first, in
+/// triangle 0's plane: its flat leaf below, triangle 1's leaf above. A ray
+/// along x at y = z = 0.4 misses triangle 0 and hits triangle 1, so an
+/// any-hit query that takes triangle 0's leaf first makes one more step
+/// and one failed test.
+#[test]
+fn the_any_hit_orders_take_the_children_as_they_say() {
+    let mut s = Scene::new();
+    s.add_triangles(
+        &[
+            [1.0, 0.0, 0.0],
+            [1.0, 0.5, 0.0],
+            [1.0, 0.0, 0.5],
+            [3.0, 0.0, 0.0],
+            [3.0, 1.0, 0.0],
+            [3.0, 0.0, 1.0],
+        ],
+        &[[0, 1, 2], [3, 4, 5]],
+    )
+    .unwrap();
+    let up = ray([0.0, 0.4, 0.4], [1.0, 0.0, 0.0]);
+    let down = ray([4.0, 0.4, 0.4], [-1.0, 0.0, 0.0]);
+    let (first, second) = ([2, 1, 0, 1, 0], [3, 2, 0, 1, 1]);
+    // Near to far: triangle 0's leaf first going up, triangle 1's going
+    // down. Farthest first: the other way. Longer first: the ray's
+    // interval, x from 1 to 3, is cut at 1, so going up triangle 0's part
+    // is empty and going down triangle 1's part is the whole: triangle 1's
+    // leaf first both ways.
+    for (order, want_up, want_down) in [
+        ("near", second, first),
+        ("far", first, second),
+        ("longer", first, first),
+    ] {
+        let a = accel(&s, &format!("kdtree:any_order={order}"));
+        let o = a.output();
+        assert_eq!((o.n_g, o.n_e, o.n_ee, o.n_er), (1, 2, 0, 2), "{order}");
+        assert!((o.details["sah_cost"].as_f64().unwrap() - 2.8).abs() < 1e-9);
+        assert!(a.occluded(&up).unwrap() && a.occluded(&down).unwrap());
+        assert_eq!(counts(&a, &up, false), want_up, "{order}, up");
+        assert_eq!(counts(&a, &down, false), want_down, "{order}, down");
+        // A closest-hit query goes near to far whatever the option.
+        assert_eq!(counts(&a, &up, true), second, "{order}, closest up");
+        assert_eq!(counts(&a, &down, true), first, "{order}, closest down");
+    }
+}
+
 #[test]
 fn empty_scene() {
     let s = Scene::new();
@@ -487,7 +539,7 @@ fn empty_scene() {
     // Every option in effect, defaults filled in (N = 0 gives depth 8).
     assert_eq!(
         a.output().accel,
-        "kdtree:c_ts=1,c_it=1.5,empty_bonus=0.08,max_depth=8,leaf_size=1,mailbox=on,threads=1"
+        "kdtree:c_ts=1,c_it=1.5,empty_bonus=0.08,max_depth=8,leaf_size=1,mailbox=on,threads=1,any_order=longer"
     );
 }
 
@@ -565,6 +617,7 @@ fn options_are_parsed_and_described() {
         "leaf_size",
         "mailbox",
         "threads",
+        "any_order",
     ] {
         assert!(e.message.contains(k), "{}", e.message);
     }
@@ -580,6 +633,7 @@ fn options_are_parsed_and_described() {
         "kdtree:leaf_size=-1",
         "kdtree:mailbox=maybe",
         "kdtree:threads=-2",
+        "kdtree:any_order=first",
     ] {
         assert!(
             Accel::build_with_env(&s, Some(bad), &no_env).is_err(),
@@ -588,11 +642,11 @@ fn options_are_parsed_and_described() {
     }
     let a = accel(
         &s,
-        "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=off,threads=3",
+        "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=off,threads=3,any_order=far",
     );
     assert_eq!(
         a.output().accel,
-        "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=off,threads=3"
+        "kdtree:c_ts=2,c_it=3,empty_bonus=0,max_depth=5,leaf_size=4,mailbox=off,threads=3,any_order=far"
     );
     assert!(a.output().details["depth"].as_u64().unwrap() <= 5);
     // The default depth follows the scene: round(8 + 1.3 log2 N).

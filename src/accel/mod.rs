@@ -138,12 +138,12 @@ pub fn registry() -> &'static [Entry] {
         },
         Entry {
             name: "bvh",
-            about: "wide SIMD BVH, binned SAH, packed watertight triangles (width=8|4, leaf_size=, bins=, threads=N, simd=auto|avx512|avx2|sse2|scalar)",
+            about: "wide SIMD BVH, binned SAH, packed watertight triangles (width=8|4, leaf_size=, bins=, threads=N, simd=auto|avx512|avx2|sse2|scalar, any_order=far|near, packets=on|off)",
             build: bvh::build,
         },
         Entry {
             name: "kdtree",
-            about: "SAH kd-tree with split clipping, O(N log N) build (c_ts=, c_it=, empty_bonus=, max_depth=, leaf_size=, mailbox=on|off, threads=N)",
+            about: "SAH kd-tree with split clipping, O(N log N) build (c_ts=, c_it=, empty_bonus=, max_depth=, leaf_size=, mailbox=on|off, threads=N, any_order=longer|near|far)",
             build: kdtree::build,
         },
         Entry {

@@ -50,6 +50,11 @@
 //!   spheres and cones, whose boxes are clipped, straddle more leaves: 2%
 //!   faster on the SPD testing procedure, 4.5% on random rays, 8% on
 //!   jacks4.
+//! - `any_order` (default `longer`; or `near`, `far`): where an any-hit
+//!   ray crosses both children of a split, the child taken first: the one
+//!   holding the longer part of the ray's interval, the one the ray
+//!   enters first (as a closest-hit query must), or the other. The
+//!   answers are the same; the steps and tests differ (see `traverse`).
 //! - `threads` (default 1; 0 = every core; at most 256,
 //!   [`MAX_THREADS`](super::spec::MAX_THREADS)): build threads. One by default,
 //!   so that T_B is a one-processor time, as in the paper's Table 1 and as
@@ -98,7 +103,7 @@ use node::Node;
 /// The deepest tree allowed (the traversal's stack holds one entry a level).
 pub const MAX_DEPTH: u32 = 60;
 
-const KNOWN: [&str; 7] = [
+const KNOWN: [&str; 8] = [
     "c_ts",
     "c_it",
     "empty_bonus",
@@ -106,7 +111,46 @@ const KNOWN: [&str; 7] = [
     "leaf_size",
     "mailbox",
     "threads",
+    "any_order",
 ];
+
+/// The order of an any-hit query where the ray crosses both children of a
+/// split (the `any_order` option).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AnyOrder {
+    /// The child the ray enters first.
+    Near,
+    /// The child the ray enters last.
+    Far,
+    /// The child that holds the longer part of the ray's interval.
+    Longer,
+}
+
+impl AnyOrder {
+    /// The orders as the traversal's constant parameter.
+    pub(crate) const NEAR: u8 = 0;
+    pub(crate) const FAR: u8 = 1;
+    pub(crate) const LONGER: u8 = 2;
+
+    fn parse(v: &str) -> Result<AnyOrder> {
+        match v {
+            "near" => Ok(AnyOrder::Near),
+            "far" => Ok(AnyOrder::Far),
+            "longer" => Ok(AnyOrder::Longer),
+            _ => Err(Error::invalid(format!(
+                "option any_order={v}: expected longer, near or far"
+            ))),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            AnyOrder::Near => "near",
+            AnyOrder::Far => "far",
+            AnyOrder::Longer => "longer",
+        }
+    }
+}
 
 /// The settings a tree was built with, defaults filled in.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -115,6 +159,7 @@ pub struct Settings {
     pub max_depth: u32,
     pub leaf_size: u32,
     pub mailbox: bool,
+    pub any_order: AnyOrder,
     /// Build threads (0: every core); the tree does not depend on it.
     pub threads: u32,
 }
@@ -127,6 +172,7 @@ impl Settings {
             max_depth: default_depth(n),
             leaf_size: 1,
             mailbox: true,
+            any_order: AnyOrder::Longer,
             threads: 1,
         }
     }
@@ -145,6 +191,9 @@ impl Settings {
             max_depth: integer(opts, "max_depth", d.max_depth, MAX_DEPTH)?,
             leaf_size: integer(opts, "leaf_size", d.leaf_size, u32::MAX >> 2)?,
             mailbox: opts.flag("mailbox", d.mailbox)?,
+            any_order: opts
+                .get("any_order")
+                .map_or(Ok(d.any_order), AnyOrder::parse)?,
             threads: integer(opts, "threads", d.threads, MAX_THREADS)?,
         })
     }
@@ -241,10 +290,16 @@ impl Rsa for KdTree {
     }
 
     fn occluded<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> bool {
-        if self.settings.mailbox {
-            self.occluded_impl::<I, true>(ray, ctx)
-        } else {
-            self.occluded_impl::<I, false>(ray, ctx)
+        const N: u8 = AnyOrder::NEAR;
+        const F: u8 = AnyOrder::FAR;
+        const L: u8 = AnyOrder::LONGER;
+        match (self.settings.mailbox, self.settings.any_order) {
+            (true, AnyOrder::Longer) => self.occluded_impl::<I, true, L>(ray, ctx),
+            (true, AnyOrder::Near) => self.occluded_impl::<I, true, N>(ray, ctx),
+            (true, AnyOrder::Far) => self.occluded_impl::<I, true, F>(ray, ctx),
+            (false, AnyOrder::Longer) => self.occluded_impl::<I, false, L>(ray, ctx),
+            (false, AnyOrder::Near) => self.occluded_impl::<I, false, N>(ray, ctx),
+            (false, AnyOrder::Far) => self.occluded_impl::<I, false, F>(ray, ctx),
         }
     }
 
@@ -260,14 +315,15 @@ impl Rsa for KdTree {
     fn describe(&self) -> String {
         let s = &self.settings;
         format!(
-            "kdtree:c_ts={},c_it={},empty_bonus={},max_depth={},leaf_size={},mailbox={},threads={}",
+            "kdtree:c_ts={},c_it={},empty_bonus={},max_depth={},leaf_size={},mailbox={},threads={},any_order={}",
             s.cost.c_ts,
             s.cost.c_it,
             s.cost.empty_bonus,
             s.max_depth,
             s.leaf_size,
             if s.mailbox { "on" } else { "off" },
-            s.threads
+            s.threads,
+            s.any_order.name()
         )
     }
 
@@ -303,6 +359,7 @@ impl Rsa for KdTree {
             "references": st.references,
             "bytes": Rsa::memory_bytes(self),
             "mailbox": self.settings.mailbox,
+            "any_order": self.settings.any_order.name(),
         })
     }
 }

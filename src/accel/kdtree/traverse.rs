@@ -9,6 +9,17 @@
 //! query ends at the first hit. The stack is a fixed array (a tree is never
 //! deeper than [`super::MAX_DEPTH`]), so a query allocates nothing.
 //!
+//! Any hit needs no order, so where the ray crosses both children it takes
+//! first the one holding the longer part of its interval
+//! ([`AnyOrder::Longer`], the default): a blocker is more likely where
+//! more of the ray is. A shadow ray mostly leaves a surface, and near to
+//! far it first walks the finely cut leaves around its origin, whose
+//! objects face away from the light; the longer part is mostly beyond
+//! them. On the 300k meshes' shadow rays that takes 0.48-0.88 of the time
+//! near to far takes, as farthest first does, and unlike farthest first it
+//! keeps the SPD scenes' steps at or below near to far's and Table 1's
+//! (docs/measurements.md, "The kd-tree's any-hit order").
+//!
 //! Speed: a step is bound by the latency of its chain (load the node, load
 //! the ray's origin and inverse direction along its axis, subtract,
 //! multiply, compare, go on). The parent tells the kind (axis or leaf) of
@@ -29,7 +40,7 @@ use crate::geometry::{Aabb, Hit, Ray, NO_HIT};
 use crate::stats::{Ctx, Instrument, NodeKind};
 
 use super::node::{Node, LEAF};
-use super::KdTree;
+use super::{AnyOrder, KdTree};
 
 /// Stack entries: one per level at most.
 const STACK: usize = 64;
@@ -118,7 +129,7 @@ impl KdTree {
     /// Every node visited is one traversal step; the root is visited (its
     /// box is tested) even when the ray misses it.
     #[inline(always)]
-    fn walk<'c, I: Instrument>(
+    fn walk<'c, I: Instrument, const ORDER: u8>(
         &self,
         ray: &Ray,
         ctx: &mut Ctx<'c, I>,
@@ -189,6 +200,19 @@ impl KdTree {
                 (index, kind) = first;
             } else if t_split < t_near - t_near.abs() * SLACK {
                 (index, kind) = second;
+            } else if ORDER == AnyOrder::FAR
+                || (ORDER == AnyOrder::LONGER && t_split - t_near < t_far - t_split)
+            {
+                // The second child now, with the rest of the interval; the
+                // first waits with its part (max/min as below).
+                stack[sp] = Entry {
+                    node: (first.0 << 2) | first.1,
+                    t_near,
+                    t_far: t_split.min(t_far),
+                };
+                sp += 1;
+                (index, kind) = second;
+                t_near = t_split.max(t_near);
             } else {
                 // max/min ignore a NaN t_split: both children then get the
                 // whole interval.
@@ -213,7 +237,7 @@ impl KdTree {
         let mut r = *ray;
         let mut best = None;
         let mut mb = MAILBOX.then(Mailbox::new);
-        self.walk(ray, ctx, |objs, ctx| {
+        self.walk::<I, { AnyOrder::NEAR }>(ray, ctx, |objs, ctx| {
             for &id in objs {
                 if let Some(mb) = mb.as_mut() {
                     if mb.seen(id) {
@@ -231,14 +255,14 @@ impl KdTree {
     }
 
     #[inline(always)]
-    pub(super) fn occluded_impl<I: Instrument, const MAILBOX: bool>(
+    pub(super) fn occluded_impl<I: Instrument, const MAILBOX: bool, const ORDER: u8>(
         &self,
         ray: &Ray,
         ctx: &mut Ctx<'_, I>,
     ) -> bool {
         let mut hit = false;
         let mut mb = MAILBOX.then(Mailbox::new);
-        self.walk(ray, ctx, |objs, ctx| {
+        self.walk::<I, ORDER>(ray, ctx, |objs, ctx| {
             for &id in objs {
                 if let Some(mb) = mb.as_mut() {
                     if mb.seen(id) {
