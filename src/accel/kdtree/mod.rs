@@ -280,6 +280,23 @@ impl KdTree {
     }
 }
 
+impl KdTree {
+    /// The any-hit query of the tree's order, each order its own
+    /// instantiation (a constant of the traversal, not a test per node).
+    #[inline(always)]
+    fn occluded_in_order<I: Instrument, const MAILBOX: bool>(
+        &self,
+        ray: &Ray,
+        ctx: &mut Ctx<'_, I>,
+    ) -> bool {
+        match self.settings.any_order {
+            AnyOrder::Longer => self.occluded_impl::<I, MAILBOX, { AnyOrder::LONGER }>(ray, ctx),
+            AnyOrder::Near => self.occluded_impl::<I, MAILBOX, { AnyOrder::NEAR }>(ray, ctx),
+            AnyOrder::Far => self.occluded_impl::<I, MAILBOX, { AnyOrder::FAR }>(ray, ctx),
+        }
+    }
+}
+
 impl Rsa for KdTree {
     fn closest<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> Option<Hit> {
         if self.settings.mailbox {
@@ -290,16 +307,10 @@ impl Rsa for KdTree {
     }
 
     fn occluded<I: Instrument>(&self, ray: &Ray, ctx: &mut Ctx<'_, I>) -> bool {
-        const N: u8 = AnyOrder::NEAR;
-        const F: u8 = AnyOrder::FAR;
-        const L: u8 = AnyOrder::LONGER;
-        match (self.settings.mailbox, self.settings.any_order) {
-            (true, AnyOrder::Longer) => self.occluded_impl::<I, true, L>(ray, ctx),
-            (true, AnyOrder::Near) => self.occluded_impl::<I, true, N>(ray, ctx),
-            (true, AnyOrder::Far) => self.occluded_impl::<I, true, F>(ray, ctx),
-            (false, AnyOrder::Longer) => self.occluded_impl::<I, false, L>(ray, ctx),
-            (false, AnyOrder::Near) => self.occluded_impl::<I, false, N>(ray, ctx),
-            (false, AnyOrder::Far) => self.occluded_impl::<I, false, F>(ray, ctx),
+        if self.settings.mailbox {
+            self.occluded_in_order::<I, true>(ray, ctx)
+        } else {
+            self.occluded_in_order::<I, false>(ray, ctx)
         }
     }
 

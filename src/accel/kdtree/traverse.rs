@@ -13,16 +13,12 @@
 //! first the one holding the longer part of its interval
 //! ([`AnyOrder::Longer`], the default): a blocker is more likely where
 //! more of the ray is. A shadow ray mostly leaves a surface, and near to
-//! far it first walks the finely cut leaves around its origin, whose
-//! objects face away from the light. On the 300k meshes' shadow rays
-//! longer first takes 0.41-1.01 of near to far's time, and it keeps the
-//! SPD scenes' steps at or below near to far's on nine of ten and below
-//! Table 1's on all ten. Farthest first is faster still (0.32-1.02 of
-//! near to far's on the meshes, 6 % less on the SPD scenes) but takes
-//! more steps than Table 1 on balls4 and tree11, where the blocker is
-//! mostly a neighbour of the origin. Longer first pays for choosing at
-//! every node: the next node's load waits for a comparison that no
-//! predictor guesses, which takes its gain on the SPD scenes' time
+//! far it would first walk the finely cut leaves around its origin, whose
+//! objects face away from the light. Farthest first skips them too, and
+//! is faster, but where the blocker is mostly a neighbour of the origin
+//! (balls4, tree11) it takes more steps a ray than the paper's Table 1,
+//! which longer first does not. Choosing at every node has its price: the
+//! next node's load waits for a comparison that no predictor guesses
 //! (docs/measurements.md, "The kd-tree's any-hit order").
 //!
 //! Speed: a step is bound by the latency of its chain (load the node, load
